@@ -529,11 +529,11 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t750 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t750*t750));  /* models/lib/hydraulics.spool:84 */
+    const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t768 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t768*t768*t768));  /* models/lib/hydraulics.spool:88 */
+    const double t_4c842a = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t_4c842a*t_4c842a*t_4c842a));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -555,72 +555,84 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
-    q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
+    q->q_29 = cos(p->veh_theta)*(p->veh_g*(p->veh_M*p->veh_K_r));
     q->q_30 = p->veh_rho_a*p->veh_C_f*p->veh_A_f;
     q->q_31 = p->veh_M*p->veh_g*sin(p->veh_theta);
-    q->q_32 = p->p2_S + p->p2_R;
+    q->q_32 = p->p2_R + p->p2_S;
     q->q_33 = p->tc_sr_switch - p->tc_sr_blend;
-    q->q_34 = p->tc_sr_switch + p->tc_sr_blend;
+    q->q_34 = p->tc_sr_blend + p->tc_sr_switch;
     q->q_35 = 2.0*p->tc_sr_blend;
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3643 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
-    const double t344 = p->p2_S + p->p2_R;
-    const double t3654 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
-    q->q_40 = t344 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3654)/p->p2_R)/p->sun2_J);
+    const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    const double t_1617df = p->p2_R + p->p2_S;
+    const double t_26fcb4 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    q->q_40 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3268 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3268))/t3268/p->fd_r);
-    q->q_43 = ((double)(p->gear_fixed > 0.5));
-    q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_46 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
-    q->q_47 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_48 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_49 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->a1r_prv_theta);
-    q->q_51 = cos(p->a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->a1r_prv_rho);
-    q->q_53 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
-    q->q_54 = sin(p->a123_prv_theta);
-    q->q_55 = cos(p->a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->a123_prv_rho);
-    q->q_57 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
-    q->q_58 = sin(p->a34_prv_theta);
-    q->q_59 = cos(p->a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->a34_prv_rho);
-    q->q_61 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
-    q->q_62 = sin(p->a24_prv_theta);
-    q->q_63 = cos(p->a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->a24_prv_rho);
-    q->q_65 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
-    q->q_66 = 1.0/p->line_pipe_gamma;
-    q->q_67 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
-    q->q_68 = -p->a1r_prv_k_stop;
-    q->q_69 = -p->a1r_prv_L_max;
-    q->q_70 = -p->a1r_piston_k_seat;
-    q->q_71 = 1.0/p->a1r_piston_gamma;
-    q->q_72 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
-    q->q_73 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
-    q->q_74 = -p->a123_prv_k_stop;
-    q->q_75 = -p->a123_prv_L_max;
-    q->q_76 = -p->a123_piston_k_seat;
-    q->q_77 = 1.0/p->a123_piston_gamma;
-    q->q_78 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
-    q->q_79 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
-    q->q_80 = -p->a34_prv_k_stop;
-    q->q_81 = -p->a34_prv_L_max;
-    q->q_82 = -p->a34_piston_k_seat;
-    q->q_83 = 1.0/p->a34_piston_gamma;
-    q->q_84 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
-    q->q_85 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
-    q->q_86 = -p->a24_prv_k_stop;
-    q->q_87 = -p->a24_prv_L_max;
-    q->q_88 = -p->a24_piston_k_seat;
-    q->q_89 = 1.0/p->a24_piston_gamma;
-    q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    const double t_d077b9 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
+    q->q_42 = (-(p->p2_S*(-(p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r))/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_cae187 = p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r);
+    const double t_fa155b = (-(p->p2_S*(-t_cae187/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_7296e2 = p->ring1_J*t_fa155b;
+    const double t_367240 = -(t_cae187 - (-t_7296e2*p->p1_S/p->p1_R - t_7296e2))/t_26fcb4;
+    q->q_43 = -(-(-(t_7296e2 - (t_367240*p->p2_S/p->p2_R + t_367240))*p->p1_S/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_fa155b;
+    const double t_e85474 = t_367240*p->p2_S/p->p2_R;
+    q->q_45 = -t_e85474/p->sun2_J;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    const double t_80b507 = -(-(t_7296e2 - (t_e85474 + t_367240))*p->p1_S/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_fa155b + t_80b507*p->p1_S);
+    q->q_47 = ((double)(p->gear_fixed > 0.5));
+    q->q_48 = p->c1r_n*q->c1r_mu_s*p->c1r_R_mean;
+    q->q_49 = p->c123_n*q->c123_mu_s*p->c123_R_mean;
+    q->q_50 = p->c34_R_mean*(p->c34_n*q->c34_mu_s);
+    q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
+    q->q_52 = p->line_pump_N_p*(q->line_pump_D/6.283185307179586);
+    q->q_53 = q->line_pump_K2/6.283185307179586*p->line_pump_N_p;
+    q->q_54 = sin(p->a1r_prv_theta);
+    q->q_55 = cos(p->a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->a1r_prv_rho);
+    q->q_57 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
+    q->q_58 = sin(p->a123_prv_theta);
+    q->q_59 = cos(p->a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->a123_prv_rho);
+    q->q_61 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
+    q->q_62 = sin(p->a34_prv_theta);
+    q->q_63 = cos(p->a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->a34_prv_rho);
+    q->q_65 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
+    q->q_66 = sin(p->a24_prv_theta);
+    q->q_67 = cos(p->a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->a24_prv_rho);
+    q->q_69 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
+    q->q_70 = 1.0/p->line_pipe_gamma;
+    q->q_71 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
+    q->q_72 = -p->a1r_prv_k_stop;
+    q->q_73 = -p->a1r_prv_L_max;
+    q->q_74 = -p->a1r_piston_k_seat;
+    q->q_75 = 1.0/p->a1r_piston_gamma;
+    q->q_76 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
+    q->q_77 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
+    q->q_78 = -p->a123_prv_k_stop;
+    q->q_79 = -p->a123_prv_L_max;
+    q->q_80 = -p->a123_piston_k_seat;
+    q->q_81 = 1.0/p->a123_piston_gamma;
+    q->q_82 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
+    q->q_83 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
+    q->q_84 = -p->a34_prv_k_stop;
+    q->q_85 = -p->a34_prv_L_max;
+    q->q_86 = -p->a34_piston_k_seat;
+    q->q_87 = 1.0/p->a34_piston_gamma;
+    q->q_88 = q->a34_piston_n*p->a34_piston_mu*q->a34_piston_R_mean;
+    q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
+    q->q_90 = -p->a24_prv_k_stop;
+    q->q_91 = -p->a24_prv_L_max;
+    q->q_92 = -p->a24_piston_k_seat;
+    q->q_93 = 1.0/p->a24_piston_gamma;
+    q->q_94 = q->a24_piston_R_mean*(q->a24_piston_n*p->a24_piston_mu);
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -635,185 +647,221 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    w->out_a_w = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
+    w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t388 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t388*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:98 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t4852 = t231/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t231/p->tc_sr_blend)*(t4852*t4852)));  /* models/lib/powertrain.spool:73 */
-    w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
+    w->tc_turbine_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (1.0 - w->tc_lam)*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t669 = ((double)(d->c24_locked > 0.5));
-            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-            const double t4871 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t442 = ((double)(d->c1r_locked > 0.5));
-            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
-            const double t594 = ((double)(d->c34_locked > 0.5));
-            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
-            const double t4888 = t4879 - t4887;
-            const double t4905 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t4864 + p->p2_S*(-(t4871 - (p->p1_S*(-t4888)/p->p1_R - t4888))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t4905 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t518 = ((double)(d->c123_locked > 0.5));
-            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
-            const double t4918 = (-(t4887 + t4914) - w->tc_turbine_tau)/p->turbine_J;
-            const double t4919 = p->ring1_J*t4905;
-            const double t4922 = t4879 + (t4919 - t4887);
-            const double t4929 = -(t4871 - (p->p1_S*(-t4922)/p->p1_R - t4922))/q->q_39;
-            const double t4931 = p->p2_S*t4929/p->p2_R;
-            const double t4941 = -(p->p1_S*(-(t4879 + (t4919 + (-t4887 - (t4929 + t4931)))))/p->p1_R - t4914)/p->sun1_J;
-            r[1] = t4918 - t4941 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4918 - t4905 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4864 + t4931)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t4905 + p->p1_S*t4941);  /* models/lib/driveline.spool:41 */
-            const double t4960 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t4961 = (t442 ? 1.0 : t4960);
-            const double t4967 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t4968 = (t594 ? 0.0 : t4967);
-            const double t4969 = t4961 - t4968;
-            const double t4982 = d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t4983 = (t669 ? 0.0 : t4982);
-            const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
-            J[0] = t4988 - (t442 ? 0.0 : 1.0);
-            const double t4990 = (t442 ? 0.0 : t4960);
-            const double t4991 = t4990 - t4968;
-            const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
-            const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
-            const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
-            J[1] = t5003;
-            const double t5004 = (t594 ? 1.0 : t4967);
-            const double t5005 = t4990 - t5004;
-            const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t5017;
-            const double t5018 = (t669 ? 1.0 : t4982);
-            const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
-            J[3] = t5023;
-            const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t5035;
-            const double t5041 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t5042 = (t518 ? 0.0 : t5041);
-            const double t5045 = -(t4968 + t5042)/p->turbine_J;
-            const double t5046 = p->ring1_J*t4988;
-            const double t5047 = -t4968;
-            const double t5049 = t4961 + (t5046 - t4968);
-            const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
-            const double t5056 = p->p2_S*t5054/p->p2_R;
-            const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
-            J[5] = t5045 - t5066;
-            const double t5068 = (t518 ? 1.0 : t5041);
-            const double t5071 = -(t4968 + t5068)/p->turbine_J;
-            const double t5072 = p->ring1_J*t5003;
-            const double t5074 = t4990 + (t5072 - t4968);
-            const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
-            const double t5081 = p->p2_S*t5079/p->p2_R;
-            const double t5091 = -(p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R - t5068)/p->sun1_J;
-            J[6] = t5071 - t5091 - (t518 ? 0.0 : 1.0);
-            const double t5096 = -(t5004 + t5042)/p->turbine_J;
-            const double t5097 = p->ring1_J*t5017;
-            const double t5100 = t4990 + (t5097 - t5004);
-            const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
-            const double t5107 = p->p2_S*t5105/p->p2_R;
-            const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
-            J[7] = t5096 - t5117;
-            const double t5119 = p->ring1_J*t5023;
-            const double t5121 = t4990 + (t5119 - t4968);
-            const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
-            const double t5128 = p->p2_S*t5126/p->p2_R;
-            const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
-            J[8] = t5045 - t5138;
-            const double t5140 = p->ring1_J*t5035;
-            const double t5142 = t4990 + (t5140 - t4968);
-            const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
-            const double t5151 = p->p2_S*t5149/p->p2_R;
-            const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
-            J[9] = t5045 - t5161;
-            J[10] = t5045 - t4988;
-            J[11] = t5071 - t5003;
-            J[12] = t5096 - t5017 - (t594 ? 0.0 : 1.0);
-            J[13] = t5045 - t5023;
-            J[14] = t5045 - t5035;
-            J[15] = -(t4983 + t5056)/p->sun2_J;
-            J[16] = -(t4983 + t5081)/p->sun2_J;
-            J[17] = -(t4983 + t5107)/p->sun2_J;
-            J[18] = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
-            J[19] = -(t4983 + t5151)/p->sun2_J;
-            J[20] = -(p->p1_S*t5066 + p->p1_R*t4988);
-            J[21] = -(p->p1_S*t5091 + p->p1_R*t5003);
-            J[22] = -(p->p1_S*t5117 + p->p1_R*t5017);
-            J[23] = -(p->p1_S*t5138 + p->p1_R*t5023);
-            J[24] = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_aa34a4;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_7c4659;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_b7a51e;
+            J[9] = q->q_43;
+            J[10] = -t_9f691a;
+            J[11] = t_f7a2ee;
+            J[12] = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[13] = -t_7b2a94;
+            J[14] = q->q_44;
+            J[15] = -t_3424f4/p->sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_297a4a/p->sun2_J;
+            J[18] = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[21] = -(p->p1_S*t_413964);
+            J[22] = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[23] = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -831,174 +879,170 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3821 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3821;  /* models/lib/driveline.spool:29 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3264 = p->p2_R*w->der_out_a_w;
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-    const double t3520 = p->out_J*w->der_out_a_w;
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
-    const double t4888 = t4879 - t4887;
-    const double t4892 = p->p1_S*(-t4888)/p->p1_R - t4888;
-    w->der_ring1_a_w = (t3264 + p->p2_S*(-(t4864 + p->p2_S*(-(t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t4892)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t5208 = t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t5221 = t4879 + (p->ring1_J*w->der_ring1_a_w - t4887);
-    w->p2_ring_tau = -(t5208 - (p->p1_S*(-t5221)/p->p1_R - t5221))/q->q_39;  /* models/at4.spool:83 */
-    const double t3524 = p->ring1_J*w->der_ring1_a_w;
-    const double t4920 = -t4887;
-    w->p1_ring_tau = -(t4879 + (t3524 + (t4920 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t4914);  /* models/at4.spool:79 */
-    const double t4916 = -(t4887 + t4914);
-    w->turbine_b_tau = t4916;  /* models/at4.spool:78 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    const double t_1b5340 = t_a21e39 - t_97f35e;
+    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_84d657 = w->der_out_a_w*p->p2_R;
+    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
+    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
+    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
+    const double t_a83c01 = -t_97f35e;
+    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
+    const double t_7fb115 = -(t_203708 + t_97f35e);
+    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t4864;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t4887;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t4914;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t4879;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
-    w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:120 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:121 */
-    const double t241 = 1.0 - w->tc_lam;
-    const double t2941 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t241*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2941);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:122 */
+    w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
+    w->der_W_eng = (w->eng_T_e - w->eng_T_f)*x->eng_w;  /* models/at4.spool:120 */
+    w->der_W_cl = w->c24_w_rel*w->c24_a_tau + (w->c34_a_tau*w->c34_w_rel + (w->c123_w_rel*w->c123_a_tau + w->c1r_a_tau*w->c1r_w_rel));  /* models/at4.spool:121 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    w->eng_flange_tau = -(t_32cec2 + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*t_3c8796);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*w->tc_turbine_w;  /* models/at4.spool:122 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
-    const double t142 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t142 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3310*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3324*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3338*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3352*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2977 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2977*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2977*t2977 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3006 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t3006*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3006*t3006 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_a60720 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3035 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t3035*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3035*t3035 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3064 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t3064*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3064*t3064 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
+    const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t806 = x->line_pipe_p + p->line_pipe_pa;
-    const double t5320 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5320)/(1.0 + p->line_pipe_beta0*t5320/(p->line_pipe_gamma*t806))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+    const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*((1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t906 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t906 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5254))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t5360 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:95 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+    const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+    w->der_a1r_piston_P = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V*(-w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v);  /* models/lib/clutch.spool:100 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1305 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1305 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5271))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1464 = x->a123_piston_P + p->a123_piston_pa;
-    const double t5402 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:95 */
+    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+    const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v)*(p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V);  /* models/lib/clutch.spool:100 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1675 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1675 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5288))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1834 = x->a34_piston_P + p->a34_piston_pa;
-    const double t5444 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+    const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    w->der_a34_piston_P = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V*(-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A);  /* models/lib/clutch.spool:100 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2044 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2044 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5305))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t2203 = x->a24_piston_P + p->a24_piston_pa;
-    const double t5486 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+    const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*((1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1016,23 +1060,22 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3564 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-    w->sun2_a_tau = -(t3564 + t4864);  /* models/at4.spool:81 */
-    const double t5206 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t5206;  /* models/lib/powertrain.spool:111 */
+    const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
+    w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3569 = w->p2_ring_tau + t3564;
-    w->p2_carrier_tau = -t3569;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3564;  /* models/lib/driveline.spool:42 */
-    const double t3553 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3553);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3553;  /* models/lib/driveline.spool:42 */
-    const double t3520 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3520 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_aa49f4 = t_f081e0 + w->p2_ring_tau;
+    w->p2_carrier_tau = -t_aa49f4;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_f081e0;  /* models/lib/driveline.spool:42 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(t_236d32 + w->p1_ring_tau);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1043,8 +1086,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
-    w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:134 */
+    w->ring1_a_tau = w->der_ring1_w*p->ring1_J;  /* models/lib/driveline.spool:21 */
+    w->T_in = w->c34_a_tau + w->c123_a_tau;  /* models/at4.spool:134 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
     w->lk_C123 = d->c123_locked;  /* models/at4.spool:140 */
     w->lk_C34 = d->c34_locked;  /* models/at4.spool:141 */
@@ -1054,14 +1097,14 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->W_converter = x->W_tc;  /* models/at4.spool:153 */
     w->W_road = x->W_rd;  /* models/at4.spool:154 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
+    w->E_kin = (p->sun2_J*(w->sun2_w*w->sun2_w) + (p->ring1_J*(x->ring1_w*x->ring1_w) + ((x->sun1_w*x->sun1_w)*p->sun1_J + (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w)))) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    w->ctl_gear_cmd = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
+    w->ctl_gear_cmd = (q->q_47 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1069,26 +1112,26 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
     w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t790 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t790;  /* models/lib/hydraulics.spool:98 */
+    const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t_81c81a;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1061 = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
-    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:101 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1443 = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
-    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:101 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1813 = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
-    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:101 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2182 = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
-    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:101 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    w->a1r_piston_T = t_e0afff*q->q_76;  /* models/lib/clutch.spool:101 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    w->a123_piston_T = q->q_82*t_f9e8a0;  /* models/lib/clutch.spool:101 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = q->q_88*t_422534;  /* models/lib/clutch.spool:101 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    w->a24_piston_T = t_ecbb88*q->q_94;  /* models/lib/clutch.spool:101 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1100,7 +1143,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
     w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
-    w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
+    w->line_tank_q = -(w->a123_tank_q + w->a1r_tank_q + w->a34_tank_q + w->a24_tank_q);  /* models/at4.spool:93 */
     w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1110,464 +1153,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1436 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1436;
+    const double t_4500fc = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t_4500fc;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3392 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3392;
+    const double t_7084af = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_7084af;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3305 = ((double)(w->veh_v < 0.0));
-    c = t3305;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2175 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2175;
+    const double t_4a277e = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t_4a277e;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3426 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3426;
+    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_ba9907;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1054 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1054;
+    const double t_532513 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t_532513;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3375 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3375;
+    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_91db37;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1806 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1806;
+    const double t_00b24a = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t_00b24a;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3409 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3409;
+    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_1e8c84;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3301 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3301;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4848 = ((double)(w->tc_sr <= q->q_33));
-    c = t4848;
+    const double t_f6bbb2 = ((double)(w->tc_sr <= q->q_33));
+    c = t_f6bbb2;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4850 = ((double)(w->tc_sr >= q->q_34));
-    c = t4850;
+    const double t_814a88 = ((double)(w->tc_sr >= q->q_34));
+    c = t_814a88;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3351 = ((double)(w->c24_F > 0.0));
-    c = t3351;
+    const double t_0ea2a3 = ((double)(w->c24_F > 0.0));
+    c = t_0ea2a3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t715 = ((double)(w->c24_w_rel < 0.0));
-    c = t715;
+    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+    c = t_6d0c37;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3309 = ((double)(w->c1r_F > 0.0));
-    c = t3309;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t489 = ((double)(w->c1r_w_rel < 0.0));
-    c = t489;
+    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+    c = t_0d6284;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3337 = ((double)(w->c34_F > 0.0));
-    c = t3337;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t640 = ((double)(w->c34_w_rel < 0.0));
-    c = t640;
+    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+    c = t_ed0bd2;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3323 = ((double)(w->c123_F > 0.0));
-    c = t3323;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t564 = ((double)(w->c123_w_rel < 0.0));
-    c = t564;
+    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+    c = t_70c2a8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4547 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4547;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t920 = ((double)(x->a1r_prv_L > 0.0));
-    c = t920;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1319 = ((double)(x->a123_prv_L > 0.0));
-    c = t1319;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1689 = ((double)(x->a34_prv_L > 0.0));
-    c = t1689;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t2058 = ((double)(x->a24_prv_L > 0.0));
-    c = t2058;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t900 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t900;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3365 = ((double)(1.0 + t906 > 0.0));
-    c = t3365;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5337 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t5337;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3368 = ((double)(1.0 - t906 > 0.0));
-    c = t3368;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t950 = ((double)(x->a1r_prv_L < 0.0));
-    c = t950;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3373 = ((double)(t1012 > 0.0));
-    c = t3373;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1067 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1067;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3378 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3378;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1299 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1299;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3382 = ((double)(1.0 + t1305 > 0.0));
-    c = t3382;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5379 = ((double)(x->a123_prv_L < q->q_75));
-    c = t5379;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3385 = ((double)(1.0 - t1305 > 0.0));
-    c = t3385;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1348 = ((double)(x->a123_prv_L < 0.0));
-    c = t1348;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3390 = ((double)(t1394 > 0.0));
-    c = t3390;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1449 = ((double)(x->a123_piston_x < 0.0));
-    c = t1449;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3395 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3395;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1669 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1669;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3399 = ((double)(1.0 + t1675 > 0.0));
-    c = t3399;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5421 = ((double)(x->a34_prv_L < q->q_81));
-    c = t5421;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3402 = ((double)(1.0 - t1675 > 0.0));
-    c = t3402;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1718 = ((double)(x->a34_prv_L < 0.0));
-    c = t1718;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3407 = ((double)(t1764 > 0.0));
-    c = t3407;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1819 = ((double)(x->a34_piston_x < 0.0));
-    c = t1819;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3412 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3412;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t2038 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t2038;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3416 = ((double)(1.0 + t2044 > 0.0));
-    c = t3416;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5463 = ((double)(x->a24_prv_L < q->q_87));
-    c = t5463;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3419 = ((double)(1.0 - t2044 > 0.0));
-    c = t3419;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2087 = ((double)(x->a24_prv_L < 0.0));
-    c = t2087;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3424 = ((double)(t2133 > 0.0));
-    c = t3424;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2188 = ((double)(x->a24_piston_x < 0.0));
-    c = t2188;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3429 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3429;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1581,27 +1624,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3469 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3469;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3471 = x->turbine_w/(t3469 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3471 >= q->q_34));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1813 = (t1806 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
-    const double t3411 = t1813*(t3409 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3411 > 0.0));
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1615,11 +1658,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1443 = (t1436 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
-    const double t3394 = t1443*(t3392 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3394 > 0.0));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1633,11 +1676,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1061 = (t1054 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
-    const double t3377 = t1061*(t3375 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3377 > 0.0));
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1651,26 +1694,26 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2182 = (t2175 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
-    const double t3428 = t2182*(t3426 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3428 > 0.0));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->ring1_w*q->q_32 - p->p2_R*((x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27))/p->p2_S < 0.0));
+    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t5537 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t5537/p->fd_r/q->q_28 < 0.0));
+    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
+    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1924,22 +1967,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t442 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t518 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t594 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t669 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2029,8 +2072,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4011 = 1.0/p->fd_r;
-        part[0] = t4011;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2044,14 +2087,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3393 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1438 = p->a123_piston_k_pack*t1437;
-        const double t1439 = t1437/p->a123_piston_dx_ref;
-        const double t1441 = 1.0 + (t1439*t1439);
-        part[0] = t3393*(d->rel_0 ? t1438*(1.0/p->a123_piston_dx_ref*(2.0*t1439)) + p->a123_piston_k_pack*t1441 : 0.0);
-        const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
-        part[1] = t1443*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
+        const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_261328*(d->rel_0 ? 1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+        part[1] = (d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2075,17 +2118,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t388 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t388*t388)));
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t4839 = w->veh_v*q->q_30;
-        part[0] = (t3306*q->q_30 + t4839*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_7375fc = q->q_30*w->veh_v;
+        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        part[0] = (t_7375fc*(d->rel_2 ? -1.0 : 1.0) + q->q_30*t_6c8827)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2104,11 +2147,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t406 = w->veh_brake*p->veh_F_brake_max;
-        const double t388 = tanh(w->veh_v/p->veh_v_eps);
-        const double t5772 = 1.0/p->veh_v_eps*(1.0 - (t388*t388));
-        part[0] = t406*t5772;
-        part[1] = t388*p->veh_F_brake_max;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+        part[0] = t_308aff*t_88cd78;
+        part[1] = p->veh_F_brake_max*t_9a2626;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2129,14 +2172,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3427 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2177 = p->a24_piston_k_pack*t2176;
-        const double t2178 = t2176/p->a24_piston_dx_ref;
-        const double t2180 = 1.0 + (t2178*t2178);
-        part[0] = t3427*(d->rel_3 ? t2177*(1.0/p->a24_piston_dx_ref*(2.0*t2178)) + p->a24_piston_k_pack*t2180 : 0.0);
-        const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
-        part[1] = t2182*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+        const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*(1.0/p->a24_piston_dx_ref)*t_023156 : 0.0);
+        const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+        part[1] = t_ecbb88*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2160,14 +2203,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3376 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1056 = p->a1r_piston_k_pack*t1055;
-        const double t1057 = t1055/p->a1r_piston_dx_ref;
-        const double t1059 = 1.0 + (t1057*t1057);
-        part[0] = t3376*(d->rel_5 ? t1056*(1.0/p->a1r_piston_dx_ref*(2.0*t1057)) + p->a1r_piston_k_pack*t1059 : 0.0);
-        const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
-        part[1] = t1061*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+        const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+        part[0] = t_56bb6e*(d->rel_5 ? 1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
+        const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+        part[1] = t_e0afff*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2182,14 +2225,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3410 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1808 = p->a34_piston_k_pack*t1807;
-        const double t1809 = t1807/p->a34_piston_dx_ref;
-        const double t1811 = 1.0 + (t1809*t1809);
-        part[0] = t3410*(d->rel_7 ? t1808*(1.0/p->a34_piston_dx_ref*(2.0*t1809)) + p->a34_piston_k_pack*t1811 : 0.0);
-        const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
-        part[1] = t1813*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+        const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+        const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        part[0] = (d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
+        const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+        part[1] = t_422534*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2220,9 +2263,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3302;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3302*t3302));
+        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->tc_turbine_w/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2230,29 +2273,29 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t237 = 3.0 - t231/p->tc_sr_blend;
-        const double t4852 = t231/q->q_35;
-        const double t4853 = (t4852*t4852);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t237*(1.0/q->q_35*(2.0*t4852)) + t4853*(-(1.0/p->tc_sr_blend))));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_b1b212 = (t_2d611c*t_2d611c);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*(1.0/q->q_35)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2940 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2950 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2940 - t2950);
-        const double t241 = 1.0 - w->tc_lam;
-        const double t2943 = w->eng_flange_w*p->tc_a_t;
-        const double t2933 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t241*(w->tc_turbine_w*p->tc_b_t + (t2943 + t2943)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933)));
-        const double t2945 = w->eng_flange_w*p->tc_b_t;
-        const double t2948 = w->tc_turbine_w*p->tc_c_t;
-        const double t2935 = w->eng_flange_w*p->tc_b_c;
-        const double t2938 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t241*(t2945 + (t2948 + t2948)) + w->tc_lam*(t2935 + (t2938 + t2938)));
+        const double t_69be45 = w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c));
+        const double t_b73681 = p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_b73681);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        part[1] = -((t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam + t_3c8796*(t_2973d0 + t_2973d0 + w->tc_turbine_w*p->tc_b_t));
+        const double t_940308 = p->tc_b_t*w->eng_flange_w;
+        const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        part[2] = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2263,411 +2306,367 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4960 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t4990 = (t442 ? 0.0 : t4960);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4967 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t4968 = (t594 ? 0.0 : t4967);
-        const double t4991 = t4990 - t4968;
-        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
-        const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4982 = d->c24_dir*t4981;
-        const double t4983 = (t669 ? 0.0 : t4982);
         {
-            const double pr = p->p2_S*(-(t4983 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(-1.0/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t5911 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0))) - t4968;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5937 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)))))))) - t4968;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t442 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5957 = t4990 - (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
         {
-            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5981 = t4990 - (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
         {
-            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4961 = (t442 ? 1.0 : t4960);
-        const double t4969 = t4961 - t4968;
-        const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
-        const double t4989 = t4988 - (t442 ? 0.0 : 1.0);
-        J[0] = t4989;
-        const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
-        J[1] = t5003;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        const double t5005 = t4990 - t5004;
-        const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t5017;
-        const double t5018 = (t669 ? 1.0 : t4982);
-        const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
-        J[3] = t5023;
-        const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t5035;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_d00090;
+        J[1] = 0.0;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        J[2] = t_c7161c;
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        J[3] = t_7b2a94;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t5041 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t5042 = (t518 ? 0.0 : t5041);
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5970 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5995 = p->ring1_J*t5970;
-        const double t5997 = t4990 + (t5995 - t5956);
-        const double t6003 = (p->p1_S*(-t5997)/p->p1_R - t5997)/q->q_39;
+        const double t_ad9dea = -t_a4f579;
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ad976d = p->ring1_J*t_c43aea;
+        const double t_a162a8 = t_ad976d - t_a4f579;
+        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
         {
-            const double pr = -(t5042 + t5956)/p->turbine_J - (-(p->p1_S*(-(t4990 + (t5995 + (-t5956 - (t6003 + p->p2_S*t6003/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5994 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6021 = p->ring1_J*t5994;
-        const double t6023 = t4990 + (t6021 - t5980);
-        const double t6029 = (p->p1_S*(-t6023)/p->p1_R - t6023)/q->q_39;
+        const double t_424bc3 = -t_5727ef;
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ec7939 = t_89f60e*p->ring1_J;
+        const double t_0f736d = t_ec7939 - t_5727ef;
+        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
         {
-            const double pr = -(t5042 + t5980)/p->turbine_J - (-(p->p1_S*(-(t4990 + (t6021 + (-t5980 - (t6029 + p->p2_S*t6029/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5072 = p->ring1_J*t5003;
-        const double t5047 = -t4968;
-        const double t5074 = t4990 + (t5072 - t4968);
-        const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
-        const double t5081 = p->p2_S*t5079/p->p2_R;
-        const double t5088 = p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
         {
-            const double pr = -(t4968 + t6051)/p->turbine_J - (-(t5088 - t6051)/p->sun1_J);
+            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
         {
-            const double pr = -(t4968 + t6071)/p->turbine_J - (-(t5088 - t6071)/p->sun1_J) - (t518 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5044 = -(t4968 + t5042);
         {
-            const double pr = (t5044 - 1.0)/p->turbine_J - (-(t5088 - t5042)/p->sun1_J);
+            const double pr = -1.0/p->turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t5045 = t5044/p->turbine_J;
-        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5924 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6086 = p->ring1_J*t5924;
-        const double t6088 = t5910 + (t6086 - t4968);
-        const double t6094 = (p->p1_S*(-t6088)/p->p1_R - t6088)/q->q_39;
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_b872d9 = t_6c2bde*p->ring1_J;
+        const double t_8db03d = t_b872d9 + t_e86295;
+        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
         {
-            const double pr = t5045 - (-(p->p1_S*(-(t5910 + (t6086 + (t5047 - (t6094 + p->p2_S*t6094/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5950 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6108 = p->ring1_J*t5950;
-        const double t6110 = t5936 + (t6108 - t4968);
-        const double t6116 = (p->p1_S*(-t6110)/p->p1_R - t6110)/q->q_39;
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_f40c2f = p->ring1_J*t_a8bcd9;
+        const double t_a0a444 = t_f40c2f + t_297868;
+        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
         {
-            const double pr = t5045 - (-(p->p1_S*(-(t5936 + (t6108 + (t5047 - (t6116 + p->p2_S*t6116/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5877 = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
-        const double t6130 = p->ring1_J*t5877;
-        const double t6132 = t4990 + (t6130 - t4968);
-        const double t6138 = (p->p1_S*(-t6132)/p->p1_R - t6132)/q->q_39;
+        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_becae3 = t_483a7d*p->ring1_J;
+        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
         {
-            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6130 + (t5047 - (t6138 + p->p2_S*t6138/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5892 = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
-        const double t6152 = p->ring1_J*t5892;
-        const double t6154 = t4990 + (t6152 - t4968);
-        const double t6160 = (p->p1_S*(-t6154)/p->p1_R - t6154)/q->q_39;
+        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+        const double t_742482 = t_69fe08*p->ring1_J;
+        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
         {
-            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6152 + (t5047 - (t6160 + p->p2_S*t6160/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5895 = -(-1.0/q->q_28/p->fd_r);
-        const double t5905 = p->p2_S*(-(t4983 + p->p2_S*(-(t5895 - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6174 = p->ring1_J*t5905;
-        const double t6176 = t4990 + (t6174 - t4968);
-        const double t6183 = -(t5895 - (p->p1_S*(-t6176)/p->p1_R - t6176))/q->q_39;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_6b2b53 = p->ring1_J*t_2507d9;
+        const double t_294df7 = -(-t_930509 - (-t_6b2b53*p->p1_S/p->p1_R - t_6b2b53))/q->q_39;
         {
-            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6174 + (t5047 - (t6183 + p->p2_S*t6183/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_294df7*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5046 = p->ring1_J*t4988;
-        const double t5049 = t4961 + (t5046 - t4968);
-        const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
-        const double t5056 = p->p2_S*t5054/p->p2_R;
-        const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
-        const double t5067 = t5045 - t5066;
-        J[5] = t5067;
-        const double t5068 = (t518 ? 1.0 : t5041);
-        const double t5071 = -(t4968 + t5068)/p->turbine_J;
-        const double t5091 = -(t5088 - t5068)/p->sun1_J;
-        const double t5093 = t5071 - t5091 - (t518 ? 0.0 : 1.0);
-        J[6] = t5093;
-        const double t5096 = -(t5004 + t5042)/p->turbine_J;
-        const double t5097 = p->ring1_J*t5017;
-        const double t5100 = t4990 + (t5097 - t5004);
-        const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
-        const double t5107 = p->p2_S*t5105/p->p2_R;
-        const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
-        const double t5118 = t5096 - t5117;
-        J[7] = t5118;
-        const double t5119 = p->ring1_J*t5023;
-        const double t5121 = t4990 + (t5119 - t4968);
-        const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
-        const double t5128 = p->p2_S*t5126/p->p2_R;
-        const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
-        const double t5139 = t5045 - t5138;
-        J[8] = t5139;
-        const double t5140 = p->ring1_J*t5035;
-        const double t5142 = t4990 + (t5140 - t4968);
-        const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
-        const double t5151 = p->p2_S*t5149/p->p2_R;
-        const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
-        const double t5162 = t5045 - t5161;
-        J[9] = t5162;
+        const double t_586b7d = t_9f691a*p->ring1_J;
+        const double t_b89b14 = t_be97be + t_586b7d;
+        const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+        const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+        const double t_44a6f5 = -t_aa34a4;
+        J[5] = t_44a6f5;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+        J[6] = t_02c160;
+        const double t_6a6955 = -t_68697b;
+        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_6b2d90 = t_c7161c*p->ring1_J;
+        const double t_54726f = t_6b2d90 - t_68697b;
+        const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+        const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+        const double t_14db52 = t_77ecf4 - t_7c4659;
+        J[7] = t_14db52;
+        const double t_c9c7ae = t_7b2a94*p->ring1_J;
+        const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+        const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+        const double t_9ec084 = -t_b7a51e;
+        J[8] = t_9ec084;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t6019 = -(t5042 + t5956)/p->turbine_J;
+        const double t_0bb324 = t_ad9dea/p->turbine_J;
         {
-            const double pr = t6019 - t5970;
+            const double pr = t_0bb324 - t_c43aea;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6045 = -(t5042 + t5980)/p->turbine_J;
+        const double t_a9ea5c = t_424bc3/p->turbine_J;
         {
-            const double pr = t6045 - t5994 - (t594 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6058 = -(t4968 + t6051)/p->turbine_J;
+        const double t_4d49e3 = -t_d18456/p->turbine_J;
         {
-            const double pr = t6058 - t5003;
+            const double pr = t_4d49e3;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6077 = -(t4968 + t6071)/p->turbine_J;
+        const double t_48584f = -t_8bbc07/p->turbine_J;
         {
-            const double pr = t6077 - t5003;
+            const double pr = t_48584f;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6084 = (t5044 - 1.0)/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
         {
-            const double pr = t6084 - t5003;
+            const double pr = t_527953;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t5045 - t5877;
+            const double pr = -t_483a7d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t5045 - t5892;
+            const double pr = -t_69fe08;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t5045 - t5905;
+            const double pr = -t_2507d9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t5045 - t5924;
+            const double pr = -t_6c2bde;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t5045 - t5950;
+            const double pr = -t_a8bcd9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5163 = t5045 - t4988;
-        J[10] = t5163;
-        const double t5164 = t5071 - t5003;
-        J[11] = t5164;
-        const double t5166 = t5096 - t5017 - (t594 ? 0.0 : 1.0);
-        J[12] = t5166;
-        const double t5167 = t5045 - t5023;
-        J[13] = t5167;
-        const double t5168 = t5045 - t5035;
-        J[14] = t5168;
+        const double t_9636d2 = -t_9f691a;
+        J[10] = t_9636d2;
+        J[11] = t_f7a2ee;
+        const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_ea87b7;
+        const double t_e89861 = -t_7b2a94;
+        J[13] = t_e89861;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
-        const double t6140 = p->p2_S*t6138/p->p2_R;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
         {
-            const double pr = -(t5871 + t6140)/p->sun2_J;
+            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t6162 = p->p2_S*t6160/p->p2_R;
+        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t5887 + t6162)/p->sun2_J - (t669 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6185 = p->p2_S*t6183/p->p2_R;
+        const double t_9be80f = t_294df7*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4983 + t6185)/p->sun2_J;
+            const double pr = -t_9be80f/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6096 = p->p2_S*t6094/p->p2_R;
+        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4983 + t6096)/p->sun2_J;
+            const double pr = -t_c1dcfa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t6118 = p->p2_S*t6116/p->p2_R;
+        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4983 + t6118)/p->sun2_J;
+            const double pr = -t_6861e7/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6005 = p->p2_S*t6003/p->p2_R;
+        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4983 + t6005)/p->sun2_J;
+            const double pr = -t_8bdd87/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6031 = p->p2_S*t6029/p->p2_R;
+        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4983 + t6031)/p->sun2_J;
+            const double pr = -t_704c2e/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5171 = -(t4983 + t5056)/p->sun2_J;
-        J[15] = t5171;
-        const double t5174 = -(t4983 + t5081)/p->sun2_J;
-        J[16] = t5174;
-        const double t5177 = -(t4983 + t5107)/p->sun2_J;
-        J[17] = t5177;
-        const double t5181 = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
-        J[18] = t5181;
-        const double t5184 = -(t4983 + t5151)/p->sun2_J;
-        J[19] = t5184;
+        const double t_ee7280 = -t_3424f4/p->sun2_J;
+        J[15] = t_ee7280;
+        J[16] = 0.0;
+        const double t_30179f = -t_297a4a/p->sun2_J;
+        J[17] = t_30179f;
+        const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_ce0549;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t6150 = -(p->p1_S*(-(t4990 + (t6130 + (t5047 - (t6138 + t6140)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6150 + p->p1_R*t5877);
+            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t6172 = -(p->p1_S*(-(t4990 + (t6152 + (t5047 - (t6160 + t6162)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6172 + p->p1_R*t5892);
+            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6195 = -(p->p1_S*(-(t4990 + (t6174 + (t5047 - (t6183 + t6185)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_7dc555 = -(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_9be80f)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6195 + p->p1_R*t5905);
+            const double pr = -(p->p1_R*t_2507d9 + p->p1_S*t_7dc555);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6106 = -(p->p1_S*(-(t5910 + (t6086 + (t5047 - (t6094 + t6096)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6106 + p->p1_R*t5924);
+            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t6128 = -(p->p1_S*(-(t5936 + (t6108 + (t5047 - (t6116 + t6118)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6128 + p->p1_R*t5950);
+            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6016 = -(p->p1_S*(-(t4990 + (t5995 + (-t5956 - (t6003 + t6005)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6016 + p->p1_R*t5970);
+            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6042 = -(p->p1_S*(-(t4990 + (t6021 + (-t5980 - (t6029 + t6031)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t6042 + p->p1_R*t5994);
+            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5190 = p->p1_R*t5003;
-        const double t6055 = -(t5088 - t6051)/p->sun1_J;
+        const double t_fb92cf = t_d18456/p->sun1_J;
         {
-            const double pr = -(t5190 + p->p1_S*t6055);
+            const double pr = -(t_fb92cf*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6074 = -(t5088 - t6071)/p->sun1_J;
+        const double t_6c41ff = t_8bbc07/p->sun1_J;
         {
-            const double pr = -(t5190 + p->p1_S*t6074);
+            const double pr = -(p->p1_S*t_6c41ff);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5188 = -(p->p1_S*t5066 + p->p1_R*t4988);
-        J[20] = t5188;
-        const double t5192 = -(p->p1_S*t5091 + t5190);
-        J[21] = t5192;
-        const double t5196 = -(p->p1_S*t5117 + p->p1_R*t5017);
-        J[22] = t5196;
-        const double t5200 = -(p->p1_S*t5138 + p->p1_R*t5023);
-        J[23] = t5200;
-        const double t5204 = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
-        J[24] = t5204;
+        const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+        J[20] = t_e70e8b;
+        const double t_8765e6 = -(p->p1_S*t_413964);
+        J[21] = t_8765e6;
+        const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+        J[22] = t_5d7c35;
+        const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+        J[23] = t_418825;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2708,84 +2707,66 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4011 = 1.0/p->fd_r;
-        part[0] = t4011;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5753 = 1.0/q->q_28;
-        part[0] = t5753;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4982 = d->c24_dir*t4981;
-        const double t4983 = (t669 ? 0.0 : t4982);
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4960 = d->c1r_dir*t4959;
-        const double t4990 = (t442 ? 0.0 : t4960);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4967 = d->c34_dir*t4966;
-        const double t4968 = (t594 ? 0.0 : t4967);
-        const double t4991 = t4990 - t4968;
-        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
-        part[0] = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(p->out_J - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
-        const double t5018 = (t669 ? 1.0 : t4982);
-        const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
-        part[1] = t5023;
-        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5877 = p->p2_S*(-(t4998 + t5871)/p->sun2_J)/q->q_40;
-        part[2] = t5877;
-        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5892 = p->p2_S*(-(t4998 + t5887)/p->sun2_J)/q->q_40;
-        part[3] = t5892;
-        const double t5895 = -(-1.0/q->q_28/p->fd_r);
-        const double t5905 = p->p2_S*(-(t4983 + p->p2_S*(-(t5895 - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t5905;
-        part[5] = p->p2_S*(-(t4983 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t4961 = (t442 ? 1.0 : t4960);
-        const double t4969 = t4961 - t4968;
-        const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
-        part[6] = t4988;
-        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5911 = t5910 - t4968;
-        const double t5924 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t5924;
-        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5937 = t5936 - t4968;
-        const double t5950 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t5950;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        const double t5005 = t4990 - t5004;
-        const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t5017;
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5957 = t4990 - t5956;
-        const double t5970 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t5970;
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5981 = t4990 - t5980;
-        const double t5994 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t5994;
+        part[0] = (p->p2_S*(-(-p->out_J/q->q_39*p->p2_S/p->p2_R)/p->sun2_J) + p->p2_R)/q->q_40;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        part[1] = t_7b2a94;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_483a7d;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
+        part[3] = t_69fe08;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[4] = t_2507d9;
+        part[5] = p->p2_S*(-(-p->veh_M/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_9f691a;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_6c2bde;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[8] = t_a8bcd9;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[9] = t_c7161c;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_c43aea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_89f60e;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2803,55 +2784,41 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4960 = d->c1r_dir*t4959;
-        const double t4990 = (t442 ? 0.0 : t4960);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4967 = d->c34_dir*t4966;
-        const double t4968 = (t594 ? 0.0 : t4967);
-        const double t4991 = t4990 - t4968;
-        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
-        const double t6270 = -(p->out_J - t4995)/q->q_39;
-        part[0] = t6270;
-        const double t5895 = -(-1.0/q->q_28/p->fd_r);
-        const double t5898 = -(t5895 - t4995)/q->q_39;
-        part[1] = t5898;
-        const double t6285 = -(-(-p->veh_M/q->q_28/p->fd_r) - t4995)/q->q_39;
-        part[2] = t6285;
-        const double t4961 = (t442 ? 1.0 : t4960);
-        const double t4969 = t4961 - t4968;
-        const double t4974 = (p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39;
-        part[3] = t4974;
-        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5911 = t5910 - t4968;
-        const double t5917 = (p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39;
-        part[4] = t5917;
-        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5937 = t5936 - t4968;
-        const double t5943 = (p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39;
-        part[5] = t5943;
-        const double t6296 = t4990 + (p->ring1_J - t4968);
-        part[6] = (p->p1_S*(-t6296)/p->p1_R - t6296)/q->q_39;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        const double t5005 = t4990 - t5004;
-        const double t5010 = (p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39;
-        part[7] = t5010;
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5957 = t4990 - t5956;
-        const double t5963 = (p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39;
-        part[8] = t5963;
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5981 = t4990 - t5980;
-        const double t5987 = (p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39;
-        part[9] = t5987;
+        const double t_ef7944 = -p->out_J/q->q_39;
+        part[0] = t_ef7944;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_49ced9 = t_930509/q->q_39;
+        part[1] = t_49ced9;
+        const double t_5c354f = -p->veh_M/q->q_28/p->fd_r/q->q_39;
+        part[2] = t_5c354f;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_2d5cd7;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
+        part[4] = t_437e1f;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
+        part[5] = t_ab1904;
+        const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
+        part[6] = t_ec0963/q->q_39;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+        part[7] = t_0bbe96;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_c1d4dd;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
+        part[9] = t_439b80;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2867,50 +2834,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4960 = d->c1r_dir*t4959;
-        const double t4961 = (t442 ? 1.0 : t4960);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4967 = d->c34_dir*t4966;
-        const double t4968 = (t594 ? 0.0 : t4967);
-        const double t4969 = t4961 - t4968;
-        const double t4970 = -t4969;
-        part[0] = t4970;
-        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5911 = t5910 - t4968;
-        const double t5912 = -t5911;
-        part[1] = t5912;
-        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5937 = t5936 - t4968;
-        const double t5938 = -t5937;
-        part[2] = t5938;
-        const double t4990 = (t442 ? 0.0 : t4960);
-        const double t6296 = t4990 + (p->ring1_J - t4968);
-        const double t6297 = -t6296;
-        part[3] = t6297;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        const double t5005 = t4990 - t5004;
-        const double t5006 = -t5005;
-        part[4] = t5006;
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5957 = t4990 - t5956;
-        const double t5958 = -t5957;
-        part[5] = t5958;
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5981 = t4990 - t5980;
-        const double t5982 = -t5981;
-        part[6] = t5982;
-        const double t5047 = -t4968;
-        const double t3643 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t4990 + (t5047 - t3643));
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        part[0] = t_a5a118;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_38125b = -t_e86295;
+        part[1] = t_38125b;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531889 = -t_297868;
+        part[2] = t_531889;
+        part[3] = -p->ring1_J;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[4] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[5] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[6] = t_5727ef;
+        const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -2924,20 +2873,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t5041 = d->c123_dir*t5040;
-        const double t5042 = (t518 ? 0.0 : t5041);
-        part[0] = -(p->p1_S/p->p1_R - t5042);
-        const double t5068 = (t518 ? 1.0 : t5041);
-        part[1] = t5068;
-        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t6051;
-        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[3] = t6071;
+        part[0] = -(p->p1_S/p->p1_R);
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[1] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[2] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[3] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -2947,38 +2893,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4967 = d->c34_dir*t4966;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t5041 = d->c123_dir*t5040;
-        const double t5042 = (t518 ? 0.0 : t5041);
-        const double t5095 = -(t5004 + t5042);
-        part[0] = t5095;
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        const double t6018 = -(t5042 + t5956);
-        part[1] = t6018;
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t6044 = -(t5042 + t5980);
-        part[2] = t6044;
-        const double t4968 = (t594 ? 0.0 : t4967);
-        const double t5068 = (t518 ? 1.0 : t5041);
-        const double t5070 = -(t4968 + t5068);
-        part[3] = t5070;
-        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
-        const double t6057 = -(t4968 + t6051);
-        part[4] = t6057;
-        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        const double t6076 = -(t4968 + t6071);
-        part[5] = t6076;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        part[0] = t_6a6955;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_ad9dea = -t_a4f579;
+        part[1] = t_ad9dea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_424bc3 = -t_5727ef;
+        part[2] = t_424bc3;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        part[3] = t_60b1b6;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_3d0119 = -t_d18456;
+        part[4] = t_3d0119;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_c63e31 = -t_8bbc07;
+        part[5] = t_c63e31;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2998,7 +2938,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[3];
         part[0] = 1.0/p->turbine_J;
-        part[1] = -1.0/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
+        part[1] = t_527953;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3013,18 +2954,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4982 = d->c24_dir*t4981;
-        const double t5018 = (t669 ? 1.0 : t4982);
-        part[0] = t5018;
-        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5871;
-        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        part[2] = t5887;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        part[0] = t_668325;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_a66b03;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        part[2] = t_3b3e35;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3033,18 +2972,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4967 = d->c34_dir*t4966;
-        const double t5004 = (t594 ? 1.0 : t4967);
-        part[0] = t5004;
-        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5956;
-        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[2] = t5980;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[0] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[1] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[2] = t_5727ef;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3053,18 +2990,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t5041 = d->c123_dir*t5040;
-        const double t5068 = (t518 ? 1.0 : t5041);
-        part[0] = t5068;
-        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t6051;
-        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[2] = t6071;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[0] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[1] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[2] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3073,18 +3008,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4960 = d->c1r_dir*t4959;
-        const double t4961 = (t442 ? 1.0 : t4960);
-        part[0] = t4961;
-        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5910;
-        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        part[2] = t5936;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        part[0] = t_be97be;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_e86295;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_297868;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3120,8 +3053,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t189 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t189;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3137,8 +3070,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t142 = w->eng_T_e - w->eng_T_f;
-        part[0] = t142;
+        const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+        part[0] = t_ed9359;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3170,20 +3103,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2933 = w->eng_flange_w*p->tc_a_c;
-        const double t2935 = w->eng_flange_w*p->tc_b_c;
-        const double t2938 = w->tc_turbine_w*p->tc_c_c;
-        const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
-        const double t2931 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2940 - t2931);
-        const double t5854 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933));
-        const double t241 = 1.0 - w->tc_lam;
-        const double t2924 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t5854 + t241*(w->tc_turbine_w*p->tc_b_p + (t2924 + t2924)));
-        const double t5862 = w->tc_lam*(t2935 + (t2938 + t2938));
-        const double t2926 = w->eng_flange_w*p->tc_b_p;
-        const double t2929 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t5862 + t241*(t2926 + (t2929 + t2929)));
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+        const double t_baf61c = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_baf61c);
+        const double t_61e017 = (t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        part[1] = -(t_61e017 + (w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce))*t_3c8796);
+        const double t_604166 = p->tc_b_p*w->eng_flange_w;
+        const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+        const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+        part[2] = -((t_604166 + (t_299df2 + t_299df2))*t_3c8796 + t_9aa4d0);
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3216,8 +3149,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         part[0] = 1.0/p->eng_J;
         part[1] = -1.0/p->eng_J;
-        const double t6334 = 1.0/p->eng_J;
-        part[2] = t6334;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3226,32 +3159,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t5906 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5906;
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t6047 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t6047;
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5952 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5952;
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5867 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5867;
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_91ae6d;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3315,20 +3248,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2977 = w->line_pump_out_p - w->a1r_p;
-        const double t5251 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5255 = q->a1r_prv_d - t5254;
-        const double t5264 = sqrt(sqrt(t2977*t2977 + q->q_53));
-        part[0] = (d->rel_21 ? t2977*(q->q_52*(p->a1r_prv_Cd*(t5251*(-(q->q_50*q->q_51)) + t5255*(3.14159265358979*q->q_50))))/t5264 : 0.0);
-        const double t5259 = p->a1r_prv_Cd*(t5251*t5255)*q->q_52;
-        const double t5260 = t2977*t5259;
-        const double t5263 = sqrt(t2977*t2977 + q->q_53);
-        part[1] = (d->rel_21 ? t5259/t5264 - t5260*((t2977 + t2977)/(2.0*t5263)/(2.0*t5264))/(t5264*t5264) : 0.0);
-        const double t6350 = 2.0*t5263;
-        const double t6351 = 2.0*t5264;
-        const double t6352 = (t5264*t5264);
-        part[2] = (d->rel_21 ? -t5259/t5264 - t5260*((-t2977 - t2977)/t6350/t6351)/t6352 : 0.0);
+        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+        const double t_1c9cca = q->q_54*(3.14159265358979*x->a1r_prv_L);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_49c0a7 = q->a1r_prv_d - t_beb727;
+        const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
+        const double t_00d58f = t_6849a3*t_fb7568;
+        const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_48173c = 2.0*t_1cd3e1;
+        const double t_4818a3 = 2.0*t_529f57;
+        const double t_a1ed9d = (t_529f57*t_529f57);
+        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3337,8 +3270,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3023 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t3023 + t3023)/12.566370614359172;
+        const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+        part[0] = p->a123_head_A*(t_57b3ad + t_57b3ad)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3361,20 +3294,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3006 = w->line_pump_out_p - w->a123_p;
-        const double t5268 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5272 = q->a123_prv_d - t5271;
-        const double t5281 = sqrt(sqrt(t3006*t3006 + q->q_57));
-        part[0] = (d->rel_22 ? t3006*(q->q_56*(p->a123_prv_Cd*(t5268*(-(q->q_54*q->q_55)) + t5272*(3.14159265358979*q->q_54))))/t5281 : 0.0);
-        const double t5276 = p->a123_prv_Cd*(t5268*t5272)*q->q_56;
-        const double t5277 = t3006*t5276;
-        const double t5280 = sqrt(t3006*t3006 + q->q_57);
-        part[1] = (d->rel_22 ? t5276/t5281 - t5277*((t3006 + t3006)/(2.0*t5280)/(2.0*t5281))/(t5281*t5281) : 0.0);
-        const double t6386 = 2.0*t5280;
-        const double t6387 = 2.0*t5281;
-        const double t6388 = (t5281*t5281);
-        part[2] = (d->rel_22 ? -t5276/t5281 - t5277*((-t3006 - t3006)/t6386/t6387)/t6388 : 0.0);
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7ba3c9 = q->a123_prv_d - t_b5f798;
+        const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
+        const double t_a60720 = w->line_pump_out_p - w->a123_p;
+        const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
+        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
+        const double t_550152 = t_bf865f*t_a60720;
+        const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
+        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        const double t_89d422 = 2.0*t_cc772f;
+        const double t_2ac648 = 2.0*t_58d4fd;
+        const double t_c47196 = (t_58d4fd*t_58d4fd);
+        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3383,8 +3316,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3052 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t3052 + t3052)/12.566370614359172;
+        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t_57e526 + t_57e526)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3407,20 +3340,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3035 = w->line_pump_out_p - w->a34_p;
-        const double t5285 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5289 = q->a34_prv_d - t5288;
-        const double t5298 = sqrt(sqrt(t3035*t3035 + q->q_61));
-        part[0] = (d->rel_23 ? t3035*(q->q_60*(p->a34_prv_Cd*(t5285*(-(q->q_58*q->q_59)) + t5289*(3.14159265358979*q->q_58))))/t5298 : 0.0);
-        const double t5293 = p->a34_prv_Cd*(t5285*t5289)*q->q_60;
-        const double t5294 = t3035*t5293;
-        const double t5297 = sqrt(t3035*t3035 + q->q_61);
-        part[1] = (d->rel_23 ? t5293/t5298 - t5294*((t3035 + t3035)/(2.0*t5297)/(2.0*t5298))/(t5298*t5298) : 0.0);
-        const double t6421 = 2.0*t5297;
-        const double t6422 = 2.0*t5298;
-        const double t6423 = (t5298*t5298);
-        part[2] = (d->rel_23 ? -t5293/t5298 - t5294*((-t3035 - t3035)/t6421/t6422)/t6423 : 0.0);
+        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_8cfedf = q->a34_prv_d - t_8cf75c;
+        const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
+        const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
+        const double t_2f044d = t_042d76*t_a6dcb0;
+        const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
+        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        const double t_7d6186 = 2.0*t_7f0b14;
+        const double t_cc347c = 2.0*t_f46bd9;
+        const double t_6e759a = (t_f46bd9*t_f46bd9);
+        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3443,20 +3376,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3064 = w->line_pump_out_p - w->a24_p;
-        const double t5302 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5306 = q->a24_prv_d - t5305;
-        const double t5315 = sqrt(sqrt(t3064*t3064 + q->q_65));
-        part[0] = (d->rel_24 ? t3064*(q->q_64*(p->a24_prv_Cd*(t5302*(-(q->q_62*q->q_63)) + t5306*(3.14159265358979*q->q_62))))/t5315 : 0.0);
-        const double t5310 = p->a24_prv_Cd*(t5302*t5306)*q->q_64;
-        const double t5311 = t3064*t5310;
-        const double t5314 = sqrt(t3064*t3064 + q->q_65);
-        part[1] = (d->rel_24 ? t5310/t5315 - t5311*((t3064 + t3064)/(2.0*t5314)/(2.0*t5315))/(t5315*t5315) : 0.0);
-        const double t6453 = 2.0*t5314;
-        const double t6454 = 2.0*t5315;
-        const double t6455 = (t5315*t5315);
-        part[2] = (d->rel_24 ? -t5310/t5315 - t5311*((-t3064 - t3064)/t6453/t6454)/t6455 : 0.0);
+        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+        const double t_a6cbc8 = q->q_66*(3.14159265358979*x->a24_prv_L);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_e9754d = q->a24_prv_d - t_81f094;
+        const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
+        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
+        const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
+        const double t_dc9dbf = t_39bcd8*t_832156;
+        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        const double t_0cd691 = 2.0*t_82b692;
+        const double t_2a51f4 = 2.0*t_df8ec6;
+        const double t_df7aaa = (t_df8ec6*t_df8ec6);
+        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3489,17 +3422,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t806 = x->line_pipe_p + p->line_pipe_pa;
-        const double t5320 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
-        const double t5327 = p->line_pipe_beta0*(1.0 + t5320)/(1.0 + p->line_pipe_beta0*t5320/(p->line_pipe_gamma*t806))/p->line_pipe_V;
-        part[0] = t5327;
-        const double t5319 = pow(p->line_pipe_pa/t806, q->q_66);
-        const double t6487 = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_66*t5319*(1.0/t806))));
-        const double t5323 = p->line_pipe_beta0*t5320;
-        const double t814 = p->line_pipe_gamma*t806;
-        const double t5325 = 1.0 + t5323/t814;
-        const double t5322 = p->line_pipe_beta0*(1.0 + t5320);
-        part[1] = w->line_pipe_a_q*((t6487/t5325 - t5322*(t6487/t814 - p->line_pipe_gamma*t5323/(t814*t814))/(t5325*t5325))/p->line_pipe_V);
+        const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+        const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_7756ba = (1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V;
+        part[0] = t_7756ba;
+        const double t_4aab7e = pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_a2caae = p->line_pipe_R*(-(1.0/t_9252ae*(q->q_70*t_4aab7e)))*p->line_pipe_beta0;
+        const double t_e25bee = p->line_pipe_beta0*t_257057;
+        const double t_ba8a19 = t_9252ae*p->line_pipe_gamma;
+        const double t_e69748 = 1.0 + t_e25bee/t_ba8a19;
+        const double t_475fd6 = (1.0 + t_257057)*p->line_pipe_beta0;
+        part[1] = w->line_pipe_a_q*((t_a2caae/t_e69748 - (t_a2caae/t_ba8a19 - t_e25bee*p->line_pipe_gamma/(t_ba8a19*t_ba8a19))*t_475fd6/(t_e69748*t_e69748))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3513,7 +3446,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a1r_prv_Kf*q->q_67;
+        part[0] = p->a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4176 + col] = 0
                 + part[0] * sw[4147 + col];
@@ -3527,14 +3460,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3366 = (d->rel_26 ? 1.0 + t906 : 0.0);
-        const double t3369 = (d->rel_28 ? 1.0 - t906 : 0.0);
-        part[0] = (d->rel_25 ? t3366*q->q_68 : (d->rel_27 ? t3369*q->q_68 : 0.0));
-        const double t5334 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6504 = 1.0/p->a1r_prv_v_stop;
-        const double t5338 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5334*(d->rel_26 ? t6504 : 0.0) : (d->rel_27 ? t5338*(d->rel_28 ? -t6504 : 0.0) : 0.0));
+        const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_495767 = 1.0/p->a1r_prv_v_stop;
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3543,8 +3476,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a1r_prv_M;
-        const double t6513 = 1.0/p->a1r_prv_M;
-        part[1] = t6513;
+        const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3558,16 +3491,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5342 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6341 = q->q_50*q->q_51;
-        const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5343 = q->a1r_prv_d + t5254;
-        const double t5350 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t5342*t6341 + t5343*(-3.14159265358979*q->q_50))))/t5350 : 0.0);
-        const double t5346 = q->q_52*(p->a1r_prv_Cd*(t5342*t5343));
-        const double t5347 = w->a1r_p*t5346;
-        const double t5349 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5346/t5350 - t5347*((w->a1r_p + w->a1r_p)/(2.0*t5349)/(2.0*t5350))/(t5350*t5350) : 0.0);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_e0b88e = t_beb727 + q->a1r_prv_d;
+        const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
+        const double t_bbae7c = w->a1r_p*t_bdad61;
+        const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3598,14 +3531,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1049 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1044 = exp(-(t1041*t1041));
-        part[0] = t1049*(p->a1r_piston_k_m + t1044*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1039 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m;
-        const double t1046 = t1031 + p->a1r_piston_c_m + t1039*t1044;
-        part[1] = t1046*((1.0 - (t1049*t1049))*(1.0/p->a1r_piston_v_eps)) + t1049*(t1039*(t1044*(-(1.0/p->a1r_piston_v_s*(2.0*t1041)))));
+        const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
+        part[0] = t_5543b1*(t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m) + p->a1r_piston_k_m);
+        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_b8ab27 = t_8743e6*t_b6ce1d + (p->a1r_piston_c_m + t_390a5a);
+        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*(1.0/p->a1r_piston_v_s)))*t_b6ce1d) + t_b8ab27*(1.0/p->a1r_piston_v_eps*(1.0 - (t_5543b1*t_5543b1)));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3613,10 +3546,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3379 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3379*q->q_70 : 0.0);
-        const double t5355 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5355*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_a94826 = x->a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3629,8 +3562,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t6578 = -1.0/p->a1r_piston_M;
-        part[5] = t6578;
+        const double t_cad429 = -1.0/p->a1r_piston_M;
+        part[5] = t_cad429;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3642,19 +3575,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t5360 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
-        const double t5367 = p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V;
-        part[0] = -t5367;
-        part[1] = t5367*(-p->a1r_piston_A);
-        const double t3001 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t5359 = pow(p->a1r_piston_pa/t1082, q->q_71);
-        const double t6593 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_71*t5359*(1.0/t1082))));
-        const double t5363 = p->a1r_piston_beta0*t5360;
-        const double t1090 = p->a1r_piston_gamma*t1082;
-        const double t5365 = 1.0 + t5363/t1090;
-        const double t5362 = p->a1r_piston_beta0*(1.0 + t5360);
-        part[2] = t3001*((t6593/t5365 - t5362*(t6593/t1090 - p->a1r_piston_gamma*t5363/(t1090*t1090))/(t5365*t5365))/p->a1r_piston_V);
+        const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+        const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_2f582d = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V;
+        part[0] = -t_2f582d;
+        part[1] = t_2f582d*(-p->a1r_piston_A);
+        const double t_27faed = pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_7cad2f = p->a1r_piston_beta0*(-(1.0/t_ff2455*(q->q_75*t_27faed))*p->a1r_piston_R);
+        const double t_41f686 = p->a1r_piston_beta0*t_461ea6;
+        const double t_a9b183 = p->a1r_piston_gamma*t_ff2455;
+        const double t_33646f = 1.0 + t_41f686/t_a9b183;
+        const double t_7487e8 = p->a1r_piston_beta0*(1.0 + t_461ea6);
+        const double t_3626b8 = -w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v;
+        part[2] = (t_7cad2f/t_33646f - (t_7cad2f/t_a9b183 - p->a1r_piston_gamma*t_41f686/(t_a9b183*t_a9b183))*t_7487e8/(t_33646f*t_33646f))/p->a1r_piston_V*t_3626b8;
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3669,7 +3602,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a123_prv_Kf*q->q_73;
+        part[0] = p->a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4582 + col] = 0
                 + part[0] * sw[4553 + col];
@@ -3683,14 +3616,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3383 = (d->rel_34 ? 1.0 + t1305 : 0.0);
-        const double t3386 = (d->rel_36 ? 1.0 - t1305 : 0.0);
-        part[0] = (d->rel_33 ? t3383*q->q_74 : (d->rel_35 ? t3386*q->q_74 : 0.0));
-        const double t5376 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6610 = 1.0/p->a123_prv_v_stop;
-        const double t5380 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5376*(d->rel_34 ? t6610 : 0.0) : (d->rel_35 ? t5380*(d->rel_36 ? -t6610 : 0.0) : 0.0));
+        const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3699,8 +3632,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a123_prv_M;
-        const double t6619 = 1.0/p->a123_prv_M;
-        part[1] = t6619;
+        const double t_e7084e = 1.0/p->a123_prv_M;
+        part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3714,16 +3647,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5384 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6377 = q->q_54*q->q_55;
-        const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5385 = q->a123_prv_d + t5271;
-        const double t5392 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t5384*t6377 + t5385*(-3.14159265358979*q->q_54))))/t5392 : 0.0);
-        const double t5388 = q->q_56*(p->a123_prv_Cd*(t5384*t5385));
-        const double t5389 = w->a123_p*t5388;
-        const double t5391 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5388/t5392 - t5389*((w->a123_p + w->a123_p)/(2.0*t5391)/(2.0*t5392))/(t5392*t5392) : 0.0);
+        const double t_8667ea = q->q_58*(-3.14159265358979*x->a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7bd370 = t_b5f798 + q->a123_prv_d;
+        const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
+        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
+        const double t_6f8a40 = t_0cd90b*w->a123_p;
+        const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
+        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3754,14 +3687,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1431 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1426 = exp(-(t1423*t1423));
-        part[0] = t1431*(p->a123_piston_k_m + t1426*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1421 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m;
-        const double t1428 = t1413 + p->a123_piston_c_m + t1421*t1426;
-        part[1] = t1428*((1.0 - (t1431*t1431))*(1.0/p->a123_piston_v_eps)) + t1431*(t1421*(t1426*(-(1.0/p->a123_piston_v_s*(2.0*t1423)))));
+        const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+        const double t_8415cc = exp(-(t_9d830d*t_9d830d));
+        part[0] = t_ce2891*((p->a123_piston_k_s - p->a123_piston_k_m)*t_8415cc + p->a123_piston_k_m);
+        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
+        part[1] = -(1.0/p->a123_piston_v_s*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)*t_26e04d;
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -3769,10 +3702,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3396 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3396*q->q_76 : 0.0);
-        const double t5397 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5397*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_9adbdc = q->q_80*x->a123_piston_x;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -3785,8 +3718,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t6684 = -1.0/p->a123_piston_M;
-        part[5] = t6684;
+        const double t_c2f7b6 = -1.0/p->a123_piston_M;
+        part[5] = t_c2f7b6;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -3798,19 +3731,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1464 = x->a123_piston_P + p->a123_piston_pa;
-        const double t5402 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
-        const double t5409 = p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V;
-        part[0] = -t5409;
-        part[1] = t5409*(-p->a123_piston_A);
-        const double t3030 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t5401 = pow(p->a123_piston_pa/t1464, q->q_77);
-        const double t6699 = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_77*t5401*(1.0/t1464))));
-        const double t5405 = p->a123_piston_beta0*t5402;
-        const double t1472 = p->a123_piston_gamma*t1464;
-        const double t5407 = 1.0 + t5405/t1472;
-        const double t5404 = p->a123_piston_beta0*(1.0 + t5402);
-        part[2] = t3030*((t6699/t5407 - t5404*(t6699/t1472 - p->a123_piston_gamma*t5405/(t1472*t1472))/(t5407*t5407))/p->a123_piston_V);
+        const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+        const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_cf6554 = p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V;
+        part[0] = -t_cf6554;
+        part[1] = -p->a123_piston_A*t_cf6554;
+        const double t_c18757 = -w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v;
+        const double t_2ec2d0 = pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_8f69f1 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_e363b1*(q->q_81*t_2ec2d0))));
+        const double t_1c3450 = p->a123_piston_beta0*t_3c9cab;
+        const double t_4aced0 = t_e363b1*p->a123_piston_gamma;
+        const double t_a13e9d = 1.0 + t_1c3450/t_4aced0;
+        const double t_a668ec = p->a123_piston_beta0*(1.0 + t_3c9cab);
+        part[2] = t_c18757*((t_8f69f1/t_a13e9d - (t_8f69f1/t_4aced0 - p->a123_piston_gamma*t_1c3450/(t_4aced0*t_4aced0))*t_a668ec/(t_a13e9d*t_a13e9d))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -3825,7 +3758,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a34_prv_Kf*q->q_79;
+        part[0] = p->a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4988 + col] = 0
                 + part[0] * sw[4959 + col];
@@ -3839,14 +3772,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3400 = (d->rel_42 ? 1.0 + t1675 : 0.0);
-        const double t3403 = (d->rel_44 ? 1.0 - t1675 : 0.0);
-        part[0] = (d->rel_41 ? t3400*q->q_80 : (d->rel_43 ? t3403*q->q_80 : 0.0));
-        const double t5418 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6716 = 1.0/p->a34_prv_v_stop;
-        const double t5422 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5418*(d->rel_42 ? t6716 : 0.0) : (d->rel_43 ? t5422*(d->rel_44 ? -t6716 : 0.0) : 0.0));
+        const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
+        const double t_0f989a = 1.0/p->a34_prv_v_stop;
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3855,8 +3788,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a34_prv_M;
-        const double t6725 = 1.0/p->a34_prv_M;
-        part[1] = t6725;
+        const double t_62702c = 1.0/p->a34_prv_M;
+        part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -3870,16 +3803,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5426 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6412 = q->q_58*q->q_59;
-        const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5427 = q->a34_prv_d + t5288;
-        const double t5434 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t5426*t6412 + t5427*(-3.14159265358979*q->q_58))))/t5434 : 0.0);
-        const double t5430 = q->q_60*(p->a34_prv_Cd*(t5426*t5427));
-        const double t5431 = w->a34_p*t5430;
-        const double t5433 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5430/t5434 - t5431*((w->a34_p + w->a34_p)/(2.0*t5433)/(2.0*t5434))/(t5434*t5434) : 0.0);
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_8faf92 = q->q_62*(-3.14159265358979*x->a34_prv_L);
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_f79e86 = q->a34_prv_d + t_8cf75c;
+        const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
+        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
+        const double t_869fb0 = t_abfc04*w->a34_p;
+        const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
+        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3910,14 +3843,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1801 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1796 = exp(-(t1793*t1793));
-        part[0] = t1801*(p->a34_piston_k_m + t1796*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1791 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m;
-        const double t1798 = t1783 + p->a34_piston_c_m + t1791*t1796;
-        part[1] = t1798*((1.0 - (t1801*t1801))*(1.0/p->a34_piston_v_eps)) + t1801*(t1791*(t1796*(-(1.0/p->a34_piston_v_s*(2.0*t1793)))));
+        const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t_746992 = exp(-(t_515770*t_515770));
+        part[0] = t_0f3abe*((p->a34_piston_k_s - p->a34_piston_k_m)*t_746992 + p->a34_piston_k_m);
+        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_711ff2 = t_225952*t_746992 + (p->a34_piston_c_m + t_d32e82);
+        part[1] = t_225952*(-(2.0*t_515770*(1.0/p->a34_piston_v_s))*t_746992)*t_0f3abe + 1.0/p->a34_piston_v_eps*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -3925,10 +3858,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3413 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3413*q->q_82 : 0.0);
-        const double t5439 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5439*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
+        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -3941,8 +3874,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t6790 = -1.0/p->a34_piston_M;
-        part[5] = t6790;
+        const double t_9b24d8 = -1.0/p->a34_piston_M;
+        part[5] = t_9b24d8;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -3954,19 +3887,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1834 = x->a34_piston_P + p->a34_piston_pa;
-        const double t5444 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
-        const double t5451 = p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V;
-        part[0] = -t5451;
-        part[1] = t5451*(-p->a34_piston_A);
-        const double t3059 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t5443 = pow(p->a34_piston_pa/t1834, q->q_83);
-        const double t6805 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_83*t5443*(1.0/t1834))));
-        const double t5447 = p->a34_piston_beta0*t5444;
-        const double t1842 = p->a34_piston_gamma*t1834;
-        const double t5449 = 1.0 + t5447/t1842;
-        const double t5446 = p->a34_piston_beta0*(1.0 + t5444);
-        part[2] = t3059*((t6805/t5449 - t5446*(t6805/t1842 - p->a34_piston_gamma*t5447/(t1842*t1842))/(t5449*t5449))/p->a34_piston_V);
+        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+        const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_afd9b6 = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_afd9b6;
+        part[1] = t_afd9b6*(-p->a34_piston_A);
+        const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_b73552 = p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7)))*p->a34_piston_beta0;
+        const double t_99b7b0 = t_070a6c*p->a34_piston_beta0;
+        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
+        const double t_a27ce8 = 1.0 + t_99b7b0/t_19292d;
+        const double t_ac67e3 = (1.0 + t_070a6c)*p->a34_piston_beta0;
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        part[2] = (t_b73552/t_a27ce8 - t_ac67e3*(t_b73552/t_19292d - p->a34_piston_gamma*t_99b7b0/(t_19292d*t_19292d))/(t_a27ce8*t_a27ce8))/p->a34_piston_V*t_63879d;
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -3981,7 +3914,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_85;
+        part[0] = q->q_89*p->a24_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -3995,14 +3928,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3417 = (d->rel_50 ? 1.0 + t2044 : 0.0);
-        const double t3420 = (d->rel_52 ? 1.0 - t2044 : 0.0);
-        part[0] = (d->rel_49 ? t3417*q->q_86 : (d->rel_51 ? t3420*q->q_86 : 0.0));
-        const double t5460 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t6822 = 1.0/p->a24_prv_v_stop;
-        const double t5464 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5460*(d->rel_50 ? t6822 : 0.0) : (d->rel_51 ? t5464*(d->rel_52 ? -t6822 : 0.0) : 0.0));
+        const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
+        const double t_002222 = 1.0/p->a24_prv_v_stop;
+        const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4011,8 +3944,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a24_prv_M;
-        const double t6831 = 1.0/p->a24_prv_M;
-        part[1] = t6831;
+        const double t_836b98 = 1.0/p->a24_prv_M;
+        part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4026,16 +3959,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5468 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6444 = q->q_62*q->q_63;
-        const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5469 = q->a24_prv_d + t5305;
-        const double t5476 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t5468*t6444 + t5469*(-3.14159265358979*q->q_62))))/t5476 : 0.0);
-        const double t5472 = q->q_64*(p->a24_prv_Cd*(t5468*t5469));
-        const double t5473 = w->a24_p*t5472;
-        const double t5475 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5472/t5476 - t5473*((w->a24_p + w->a24_p)/(2.0*t5475)/(2.0*t5476))/(t5476*t5476) : 0.0);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_ff334c = t_81f094 + q->a24_prv_d;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
+        const double t_64e7fb = t_6fcfbb*w->a24_p;
+        const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
+        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4066,14 +3999,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2170 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2165 = exp(-(t2162*t2162));
-        part[0] = t2170*(p->a24_piston_k_m + t2165*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2160 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m;
-        const double t2167 = t2152 + p->a24_piston_c_m + t2160*t2165;
-        part[1] = t2167*((1.0 - (t2170*t2170))*(1.0/p->a24_piston_v_eps)) + t2170*(t2160*(t2165*(-(1.0/p->a24_piston_v_s*(2.0*t2162)))));
+        const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        part[0] = (p->a24_piston_k_m + (p->a24_piston_k_s - p->a24_piston_k_m)*t_9705c5)*t_4295a6;
+        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
+        const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132))))*t_4295a6;
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4081,10 +4014,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3430 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3430*q->q_88 : 0.0);
-        const double t5481 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5481*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
+        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_a65020 = x->a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4097,8 +4030,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t6896 = -1.0/p->a24_piston_M;
-        part[5] = t6896;
+        const double t_e7c8ff = -1.0/p->a24_piston_M;
+        part[5] = t_e7c8ff;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4110,19 +4043,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2203 = x->a24_piston_P + p->a24_piston_pa;
-        const double t5486 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
-        const double t5493 = p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V;
-        part[0] = -t5493;
-        part[1] = t5493*(-p->a24_piston_A);
-        const double t3088 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t5485 = pow(p->a24_piston_pa/t2203, q->q_89);
-        const double t6911 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_89*t5485*(1.0/t2203))));
-        const double t5489 = p->a24_piston_beta0*t5486;
-        const double t2211 = p->a24_piston_gamma*t2203;
-        const double t5491 = 1.0 + t5489/t2211;
-        const double t5488 = p->a24_piston_beta0*(1.0 + t5486);
-        part[2] = t3088*((t6911/t5491 - t5488*(t6911/t2211 - p->a24_piston_gamma*t5489/(t2211*t2211))/(t5491*t5491))/p->a24_piston_V);
+        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+        const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+        const double t_d2b79e = (1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_d2b79e;
+        part[1] = -p->a24_piston_A*t_d2b79e;
+        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_84a783 = -(t_8a6e56*q->q_93*(1.0/t_fe4a45))*p->a24_piston_R*p->a24_piston_beta0;
+        const double t_8b195e = t_0f52fd*p->a24_piston_beta0;
+        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
+        const double t_94532c = 1.0 + t_8b195e/t_84a5e2;
+        const double t_150572 = (1.0 + t_0f52fd)*p->a24_piston_beta0;
+        part[2] = t_e26e8c*((t_84a783/t_94532c - t_150572*(t_84a783/t_84a5e2 - p->a24_piston_gamma*t_8b195e/(t_84a5e2*t_84a5e2))/(t_94532c*t_94532c))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4194,23 +4127,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1437;
-    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1446;
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t_7127f6;
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_12cf12;
     g[2] = w->veh_v;
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2176;
-    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2185;
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1055;
-    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1064;
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1807;
-    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1816;
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t_0f5474;
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_2f6cd2;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t_f857d9;
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_6936d9;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t_2bb1a0;
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_0210ed;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4222,108 +4155,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4548 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4548;
+    const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t_188723;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t903 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t903;
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t907 = 1.0 + t906;
-    g[26] = t907;
-    g[27] = x->a1r_prv_L - q->q_69;
-    const double t914 = 1.0 - t906;
-    g[28] = t914;
+    const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t_e14143;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_572fc2 = 1.0 + t_e8f8c6;
+    g[26] = t_572fc2;
+    g[27] = x->a1r_prv_L - q->q_73;
+    const double t_59feff = 1.0 - t_e8f8c6;
+    g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1012;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    g[30] = t_575c74;
     g[31] = x->a1r_piston_x;
-    const double t1073 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1073;
-    const double t1302 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1302;
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1306 = 1.0 + t1305;
-    g[34] = t1306;
-    g[35] = x->a123_prv_L - q->q_75;
-    const double t1313 = 1.0 - t1305;
-    g[36] = t1313;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t_3e67c3;
+    const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t_c23ebe;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_b02c0a = 1.0 + t_454850;
+    g[34] = t_b02c0a;
+    g[35] = x->a123_prv_L - q->q_79;
+    const double t_59f03b = 1.0 - t_454850;
+    g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1394;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    g[38] = t_40be71;
     g[39] = x->a123_piston_x;
-    const double t1455 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1455;
-    const double t1672 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1672;
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1676 = 1.0 + t1675;
-    g[42] = t1676;
-    g[43] = x->a34_prv_L - q->q_81;
-    const double t1683 = 1.0 - t1675;
-    g[44] = t1683;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t_3a69a0;
+    const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t_130894;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_649e27 = 1.0 + t_4004cc;
+    g[42] = t_649e27;
+    g[43] = x->a34_prv_L - q->q_85;
+    const double t_7bffc2 = 1.0 - t_4004cc;
+    g[44] = t_7bffc2;
     g[45] = x->a34_prv_L;
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1764;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t_d21364;
     g[47] = x->a34_piston_x;
-    const double t1825 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1825;
-    const double t2041 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t2041;
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t2045 = 1.0 + t2044;
-    g[50] = t2045;
-    g[51] = x->a24_prv_L - q->q_87;
-    const double t2052 = 1.0 - t2044;
-    g[52] = t2052;
+    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t_874532;
+    const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t_9cbb6b;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_ba96c4 = 1.0 + t_8f2ff3;
+    g[50] = t_ba96c4;
+    g[51] = x->a24_prv_L - q->q_91;
+    const double t_b0e37d = 1.0 - t_8f2ff3;
+    g[52] = t_b0e37d;
     g[53] = x->a24_prv_L;
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2133;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t_dde85c;
     g[55] = x->a24_piston_x;
-    const double t2194 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2194;
-    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t468;
-    const double t473 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t473;
+    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t_9d4894;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    g[57] = t_6a5fcd;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t491 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t491;
-    const double t3100 = fabs(w->c1r_a_tau);
-    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t3100 - t496;
-    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t544;
-    const double t548 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t548;
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    g[60] = t - t_488432;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t_1e4791 - t_d0e7b9;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t_35fc5b;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t566 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t566;
-    const double t3105 = fabs(w->c123_a_tau);
-    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t3105 - t571;
-    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t620;
-    const double t624 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t624;
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    g[65] = t - t_dfeddc;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    g[66] = t_a21f37 - t_949a67;
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t_f08db4;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t642 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t642;
-    const double t3110 = fabs(w->c34_a_tau);
-    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t3110 - t647;
-    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t695;
-    const double t699 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t699;
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    g[70] = t - t_b147e0;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    g[71] = t_1e62e0 - t_7cb0b3;
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    g[72] = t_2fc277;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t717 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t717;
-    const double t3115 = fabs(w->c24_a_tau);
-    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t3115 - t722;
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    g[75] = t - t_dc02a7;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4332,288 +4265,317 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4833 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t4833;  /* models/lib/driveline.spool:41 */
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3441 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3441;  /* models/lib/driveline.spool:29 */
-    const double t4835 = w->fd_b_w/q->q_28;
-    w->veh_v = t4835;  /* models/lib/powertrain.spool:110 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1438 = p->a123_piston_k_pack*t1437;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1441 = 1.0 + (t1439*t1439);
-    const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
-    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3393 = (d->rel_1 ? t1446 : 0.0);
-    const double t3394 = t1443*t3393;
-    w->c123_F = t3394;  /* models/lib/clutch.spool:98 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_261328 = (d->rel_1 ? t_12cf12 : 0.0);
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+    const double t_1e001a = t_261328*t_f9e8a0;
+    w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2967 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2967;  /* models/lib/clutch_wet.spool:47 */
-    const double t388 = tanh(w->veh_v/p->veh_v_eps);
-    const double t4837 = t388*q->q_29;
-    w->veh_RR = t4837;  /* models/lib/powertrain.spool:105 */
-    const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t4839 = w->veh_v*q->q_30;
-    const double t4841 = t3306*t4839/2.0;
-    w->veh_WR = t4841;  /* models/lib/powertrain.spool:106 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_7375fc = q->q_30*w->veh_v;
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2770 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2770;  /* models/lib/powertrain.spool:140 */
-    const double t406 = w->veh_brake*p->veh_F_brake_max;
-    const double t407 = t388*t406;
-    w->veh_F_b = t407;  /* models/lib/powertrain.spool:108 */
-    const double t410 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t410;  /* models/lib/powertrain.spool:109 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2177 = p->a24_piston_k_pack*t2176;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2180 = 1.0 + (t2178*t2178);
-    const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
-    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3427 = (d->rel_4 ? t2185 : 0.0);
-    const double t3428 = t2182*t3427;
-    w->c24_F = t3428;  /* models/lib/clutch.spool:98 */
-    const double t4846 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t4846;  /* models/lib/driveline.spool:41 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
+    const double t_6992f4 = t_ecbb88*t_929977;
+    w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1056 = p->a1r_piston_k_pack*t1055;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1059 = 1.0 + (t1057*t1057);
-    const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
-    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3376 = (d->rel_6 ? t1064 : 0.0);
-    const double t3377 = t1061*t3376;
-    w->c1r_F = t3377;  /* models/lib/clutch.spool:98 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
+    const double t_9cc642 = t_e0afff*t_56bb6e;
+    w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1808 = p->a34_piston_k_pack*t1807;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1811 = 1.0 + (t1809*t1809);
-    const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
-    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3410 = (d->rel_8 ? t1816 : 0.0);
-    const double t3411 = t1813*t3410;
-    w->c34_F = t3411;  /* models/lib/clutch.spool:98 */
-    const double t2968 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2968;  /* models/lib/clutch_wet.spool:47 */
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+    const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+    const double t_0dc57f = t_4f67e4*t_422534;
+    w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3303 = w->tc_turbine_w/t3302;
-    w->tc_sr = t3303;  /* models/lib/powertrain.spool:72 */
-    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t237 = 3.0 - t231/p->tc_sr_blend;
-    const double t4852 = t231/q->q_35;
-    const double t4853 = (t4852*t4852);
-    const double t4856 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t237*t4853));
-    w->tc_lam = t4856;  /* models/lib/powertrain.spool:73 */
-    const double t2933 = w->eng_flange_w*p->tc_a_c;
-    const double t2935 = w->eng_flange_w*p->tc_b_c;
-    const double t2938 = w->tc_turbine_w*p->tc_c_c;
-    const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
-    const double t2941 = w->tc_lam*t2940;
-    const double t241 = 1.0 - w->tc_lam;
-    const double t2943 = w->eng_flange_w*p->tc_a_t;
-    const double t2945 = w->eng_flange_w*p->tc_b_t;
-    const double t2948 = w->tc_turbine_w*p->tc_c_t;
-    const double t2950 = w->eng_flange_w*t2943 + w->tc_turbine_w*t2945 + w->tc_turbine_w*t2948;
-    const double t3485 = -(t2941 + t241*t2950);
-    w->tc_turbine_tau = t3485;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_b1b212 = (t_2d611c*t_2d611c);
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3264 = p->p2_R*w->der_out_a_w;
-            const double t669 = ((double)(d->c24_locked > 0.5));
-            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-            const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*t4861));
-            const double t3520 = p->out_J*w->der_out_a_w;
-            const double t3821 = w->der_out_a_w/p->fd_r;
-            const double t4871 = t3520 - (-(w->veh_F_R + p->veh_M*(t3821/q->q_28))/q->q_28/p->fd_r);
-            const double t442 = ((double)(d->c1r_locked > 0.5));
-            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-            const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t4876));
-            const double t594 = ((double)(d->c34_locked > 0.5));
-            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-            const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*t4884));
-            const double t4888 = t4879 - t4887;
-            const double t4892 = p->p1_S*(-t4888)/p->p1_R - t4888;
-            const double t4905 = (t3264 + p->p2_S*(-(t4864 + p->p2_S*(-(t4871 - t4892)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t4906 = t4905 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t4906;  /* models/lib/clutch_wet.spool:48 */
-            const double t518 = ((double)(d->c123_locked > 0.5));
-            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-            const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*t4911));
-            const double t4916 = -(t4887 + t4914);
-            const double t4918 = (t4916 - w->tc_turbine_tau)/p->turbine_J;
-            const double t4919 = p->ring1_J*t4905;
-            const double t4920 = -t4887;
-            const double t4922 = t4879 + (t4919 - t4887);
-            const double t4929 = -(t4871 - (p->p1_S*(-t4922)/p->p1_R - t4922))/q->q_39;
-            const double t4931 = p->p2_S*t4929/p->p2_R;
-            const double t4941 = -(p->p1_S*(-(t4879 + (t4919 + (t4920 - (t4929 + t4931)))))/p->p1_R - t4914)/p->sun1_J;
-            const double t4943 = t4918 - t4941 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t4943;  /* models/lib/clutch_wet.spool:48 */
-            const double t4945 = t4918 - t4905 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t4945;  /* models/lib/clutch_wet.spool:48 */
-            const double t4949 = -(t4864 + t4931)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t4949;  /* models/lib/clutch_wet.spool:48 */
-            const double t4954 = w->der_out_a_w*q->q_27 - (p->p1_R*t4905 + p->p1_S*t4941);
-            r[4] = t4954;  /* models/lib/driveline.spool:41 */
-            const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t4960 = d->c1r_dir*t4959;
-            const double t4961 = (t442 ? 1.0 : t4960);
-            const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t4967 = d->c34_dir*t4966;
-            const double t4968 = (t594 ? 0.0 : t4967);
-            const double t4969 = t4961 - t4968;
-            const double t4970 = -t4969;
-            const double t4974 = (p->p1_S*t4970/p->p1_R - t4969)/q->q_39;
-            const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t4982 = d->c24_dir*t4981;
-            const double t4983 = (t669 ? 0.0 : t4982);
-            const double t4988 = p->p2_S*(-(p->p2_S*t4974/p->p2_R + t4983)/p->sun2_J)/q->q_40;
-            const double t4989 = t4988 - (t442 ? 0.0 : 1.0);
-            J[0] = t4989;
-            const double t4990 = (t442 ? 0.0 : t4960);
-            const double t4991 = t4990 - t4968;
-            const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
-            const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
-            const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
-            J[1] = t5003;
-            const double t5004 = (t594 ? 1.0 : t4967);
-            const double t5005 = t4990 - t5004;
-            const double t5006 = -t5005;
-            const double t5010 = (p->p1_S*t5006/p->p1_R - t5005)/q->q_39;
-            const double t5017 = p->p2_S*(-(t4983 + p->p2_S*t5010/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t5017;
-            const double t5018 = (t669 ? 1.0 : t4982);
-            const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
-            J[3] = t5023;
-            const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t5035;
-            const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t5041 = d->c123_dir*t5040;
-            const double t5042 = (t518 ? 0.0 : t5041);
-            const double t5044 = -(t4968 + t5042);
-            const double t5045 = t5044/p->turbine_J;
-            const double t5046 = p->ring1_J*t4988;
-            const double t5047 = -t4968;
-            const double t5049 = t4961 + (t5046 - t4968);
-            const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
-            const double t5056 = p->p2_S*t5054/p->p2_R;
-            const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
-            const double t5067 = t5045 - t5066;
-            J[5] = t5067;
-            const double t5068 = (t518 ? 1.0 : t5041);
-            const double t5070 = -(t4968 + t5068);
-            const double t5071 = t5070/p->turbine_J;
-            const double t5072 = p->ring1_J*t5003;
-            const double t5074 = t4990 + (t5072 - t4968);
-            const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
-            const double t5081 = p->p2_S*t5079/p->p2_R;
-            const double t5088 = p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R;
-            const double t5091 = -(t5088 - t5068)/p->sun1_J;
-            const double t5093 = t5071 - t5091 - (t518 ? 0.0 : 1.0);
-            J[6] = t5093;
-            const double t5095 = -(t5004 + t5042);
-            const double t5096 = t5095/p->turbine_J;
-            const double t5097 = p->ring1_J*t5017;
-            const double t5100 = t4990 + (t5097 - t5004);
-            const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
-            const double t5107 = p->p2_S*t5105/p->p2_R;
-            const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
-            const double t5118 = t5096 - t5117;
-            J[7] = t5118;
-            const double t5119 = p->ring1_J*t5023;
-            const double t5121 = t4990 + (t5119 - t4968);
-            const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
-            const double t5128 = p->p2_S*t5126/p->p2_R;
-            const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
-            const double t5139 = t5045 - t5138;
-            J[8] = t5139;
-            const double t5140 = p->ring1_J*t5035;
-            const double t5142 = t4990 + (t5140 - t4968);
-            const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
-            const double t5151 = p->p2_S*t5149/p->p2_R;
-            const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
-            const double t5162 = t5045 - t5161;
-            J[9] = t5162;
-            const double t5163 = t5045 - t4988;
-            J[10] = t5163;
-            const double t5164 = t5071 - t5003;
-            J[11] = t5164;
-            const double t5166 = t5096 - t5017 - (t594 ? 0.0 : 1.0);
-            J[12] = t5166;
-            const double t5167 = t5045 - t5023;
-            J[13] = t5167;
-            const double t5168 = t5045 - t5035;
-            J[14] = t5168;
-            const double t5171 = -(t4983 + t5056)/p->sun2_J;
-            J[15] = t5171;
-            const double t5174 = -(t4983 + t5081)/p->sun2_J;
-            J[16] = t5174;
-            const double t5177 = -(t4983 + t5107)/p->sun2_J;
-            J[17] = t5177;
-            const double t5181 = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
-            J[18] = t5181;
-            const double t5184 = -(t4983 + t5151)/p->sun2_J;
-            J[19] = t5184;
-            const double t5188 = -(p->p1_S*t5066 + p->p1_R*t4988);
-            J[20] = t5188;
-            const double t5190 = p->p1_R*t5003;
-            const double t5192 = -(p->p1_S*t5091 + t5190);
-            J[21] = t5192;
-            const double t5196 = -(p->p1_S*t5117 + p->p1_R*t5017);
-            J[22] = t5196;
-            const double t5200 = -(p->p1_S*t5138 + p->p1_R*t5023);
-            J[23] = t5200;
-            const double t5204 = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
-            J[24] = t5204;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_84d657 = w->der_out_a_w*p->p2_R;
+            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+            const double t_7fb115 = -(t_203708 + t_97f35e);
+            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_a83c01 = -t_97f35e;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
+            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
+            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_a5a118 = -t_be97be;
+            const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+            const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_d00090;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+            const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            const double t_44a6f5 = -t_aa34a4;
+            J[5] = t_44a6f5;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_60b1b6 = -t_0c7a03;
+            const double t_f7a2ee = t_60b1b6/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            const double t_14db52 = t_77ecf4 - t_7c4659;
+            J[7] = t_14db52;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            const double t_9ec084 = -t_b7a51e;
+            J[8] = t_9ec084;
+            J[9] = q->q_43;
+            const double t_9636d2 = -t_9f691a;
+            J[10] = t_9636d2;
+            J[11] = t_f7a2ee;
+            const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_ea87b7;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_ee7280 = -t_3424f4/p->sun2_J;
+            J[15] = t_ee7280;
+            J[16] = 0.0;
+            const double t_30179f = -t_297a4a/p->sun2_J;
+            J[17] = t_30179f;
+            const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_ce0549;
+            J[19] = q->q_45;
+            const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[20] = t_e70e8b;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[22] = t_5d7c35;
+            const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[23] = t_418825;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -4631,65 +4593,65 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*t4861));
-    w->c24_a_tau = t4864;  /* models/lib/clutch_wet.spool:49 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-    const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*t4884));
-    w->c34_a_tau = t4887;  /* models/lib/clutch_wet.spool:49 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-    const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*t4911));
-    w->c123_a_tau = t4914;  /* models/lib/clutch_wet.spool:49 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-    const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t4876));
-    w->c1r_a_tau = t4879;  /* models/lib/clutch_wet.spool:49 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t5238 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t5238;  /* models/at4.spool:99 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2767 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2767;  /* models/lib/powertrain.spool:139 */
-    const double t5240 = t3310*q->q_44;
-    w->c1r_cap = t5240;  /* models/lib/clutch_wet.spool:46 */
-    const double t5242 = t3324*q->q_45;
-    w->c123_cap = t5242;  /* models/lib/clutch_wet.spool:46 */
-    const double t5244 = t3338*q->q_46;
-    w->c34_cap = t5244;  /* models/lib/clutch_wet.spool:46 */
-    const double t5246 = t3352*q->q_47;
-    w->c24_cap = t5246;  /* models/lib/clutch_wet.spool:46 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_b3be5c = q->q_48*t_617f1a;
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e604e8 = q->q_49*t_77b9f5;
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
+    const double t_4d7461 = t_d12b4e*q->q_50;
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    const double t_36d588 = q->q_51*t_c409d5;
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3023 = w->a123_w_drum*p->a123_head_rho;
-    const double t3026 = p->a123_head_A*(w->a123_w_drum*t3023)/12.566370614359172;
-    w->a123_P_c = t3026;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+    const double t_f035be = p->a123_head_A*(w->a123_w_drum*t_57b3ad)/12.566370614359172;
+    w->a123_P_c = t_f035be;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4568 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4568;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3052 = w->a34_w_drum*p->a34_head_rho;
-    const double t3055 = p->a34_head_A*(w->a34_w_drum*t3052)/12.566370614359172;
-    w->a34_P_c = t3055;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+    const double t_d1e37c = t_57e526*w->a34_w_drum*p->a34_head_A/12.566370614359172;
+    w->a34_P_c = t_d1e37c;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4584 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4584;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
@@ -4712,61 +4674,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t473 = d->c1r_t_released + p->c1r_t_check;
-    const double t475 = ((double)((t468 <= 0.0) && (t >= t473)));
-    const double c0 = t475;  /* models/lib/clutch_wet.spool:62 */
-    const double t488 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t488;  /* models/lib/clutch_wet.spool:71 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t491 = p->c1r_t_check + d->c1r_t_locked;
-    const double t3100 = fabs(w->c1r_a_tau);
-    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t3102 = ((double)((t442 && (t >= t491)) && (t3100 > t496)));
-    const double c2 = t3102;  /* models/lib/clutch_wet.spool:77 */
-    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t548 = d->c123_t_released + p->c123_t_check;
-    const double t550 = ((double)((t544 <= 0.0) && (t >= t548)));
-    const double c3 = t550;  /* models/lib/clutch_wet.spool:62 */
-    const double t563 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t563;  /* models/lib/clutch_wet.spool:71 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t566 = p->c123_t_check + d->c123_t_locked;
-    const double t3105 = fabs(w->c123_a_tau);
-    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t3107 = ((double)((t518 && (t >= t566)) && (t3105 > t571)));
-    const double c5 = t3107;  /* models/lib/clutch_wet.spool:77 */
-    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t624 = d->c34_t_released + p->c34_t_check;
-    const double t626 = ((double)((t620 <= 0.0) && (t >= t624)));
-    const double c6 = t626;  /* models/lib/clutch_wet.spool:62 */
-    const double t639 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t639;  /* models/lib/clutch_wet.spool:71 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t642 = p->c34_t_check + d->c34_t_locked;
-    const double t3110 = fabs(w->c34_a_tau);
-    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t3112 = ((double)((t594 && (t >= t642)) && (t3110 > t647)));
-    const double c8 = t3112;  /* models/lib/clutch_wet.spool:77 */
-    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t699 = d->c24_t_released + p->c24_t_check;
-    const double t701 = ((double)((t695 <= 0.0) && (t >= t699)));
-    const double c9 = t701;  /* models/lib/clutch_wet.spool:62 */
-    const double t714 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t714;  /* models/lib/clutch_wet.spool:71 */
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t717 = p->c24_t_check + d->c24_t_locked;
-    const double t3115 = fabs(w->c24_a_tau);
-    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t3117 = ((double)((t669 && (t >= t717)) && (t3115 > t722)));
-    const double c11 = t3117;  /* models/lib/clutch_wet.spool:77 */
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
+    const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t477 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t477 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t477 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t477 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t477 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -4796,9 +4758,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t489 = ((double)(w->c1r_w_rel < 0.0));
-        const double t490 = (t489 ? -1.0 : 1.0);
-        double v0 = t490;  /* models/lib/clutch_wet.spool:72 */
+        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
+        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -4843,11 +4805,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t552 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t552 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t552 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t552 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t552 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -4877,9 +4839,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t564 = ((double)(w->c123_w_rel < 0.0));
-        const double t565 = (t564 ? -1.0 : 1.0);
-        double v0 = t565;  /* models/lib/clutch_wet.spool:72 */
+        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
+        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -4924,11 +4886,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t628 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t628 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t628 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t628 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t628 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -4958,9 +4920,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t640 = ((double)(w->c34_w_rel < 0.0));
-        const double t641 = (t640 ? -1.0 : 1.0);
-        double v0 = t641;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
+        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5005,11 +4967,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t703 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t703 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t703 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t703 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t703 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5039,9 +5001,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t715 = ((double)(w->c24_w_rel < 0.0));
-        const double t716 = (t715 ? -1.0 : 1.0);
-        double v0 = t716;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
+        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5087,20 +5049,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3122 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1129 = t - p->a1r_pid_t_start;
-        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3125 = ((double)(w->a1r_row < 0.5));
-        const double t1131 = ((double)(t1129 < p->a1r_pid_t_eng));
-        const double t1134 = ((double)(t1129 < p->a1r_pid_t_high));
-        const double t1137 = ((double)(t1129 < p->a1r_pid_t_rel));
-        const double t3126 = ((double)(w->a1r_row < 1.5));
-        const double t3127 = ((double)(w->a1r_row < 2.5));
-        const double t3128 = ((double)(w->a1r_row < 3.5));
-        const double t3129 = ((double)(w->a1r_row < 4.5));
-        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((w->a1r_row < 0.5) ? ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_bcfa1a = ((double)(w->a1r_row < 0.5));
+        const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
+        const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
+        const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
+        const double t_567e4c = ((double)(w->a1r_row < 1.5));
+        const double t_e1168a = ((double)(w->a1r_row < 2.5));
+        const double t_885511 = ((double)(w->a1r_row < 3.5));
+        const double t_4cc189 = ((double)(w->a1r_row < 4.5));
+        double v3 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t_567e4c ? p->a1r_pid_Ki_low : (t_e1168a ? p->a1r_pid_Ki_fill : (t_885511 ? p->a1r_pid_Ki_eng : (t_4cc189 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t_567e4c ? p->a1r_pid_Kd_low : (t_e1168a ? p->a1r_pid_Kd_fill : (t_885511 ? p->a1r_pid_Kd_eng : (t_4cc189 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5136,8 +5098,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e + (d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ) + p->a1r_pid_N_d*d->a1r_pid_kd*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5156,11 +5118,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1220 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1190 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1196 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t_db5c4f = p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e;
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_e < 0.0) && (d->a1r_pid_u_pid < p->a1r_pid_u_lo)) || ((d->a1r_pid_e > 0.0) && (d->a1r_pid_u_pid > p->a1r_pid_u_hi))) ? pre->a1r_pid_integ : fmin(fmax(t_db5c4f + pre->a1r_pid_integ, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? p->a1r_pid_Ts*p->a1r_pid_N_d*t_c1ec80 + pre->a1r_pid_e_f : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5185,20 +5147,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3147 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1500 = t - p->a123_pid_t_start;
-        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3150 = ((double)(w->a123_row < 0.5));
-        const double t1502 = ((double)(t1500 < p->a123_pid_t_eng));
-        const double t1505 = ((double)(t1500 < p->a123_pid_t_high));
-        const double t1508 = ((double)(t1500 < p->a123_pid_t_rel));
-        const double t3151 = ((double)(w->a123_row < 1.5));
-        const double t3152 = ((double)(w->a123_row < 2.5));
-        const double t3153 = ((double)(w->a123_row < 3.5));
-        const double t3154 = ((double)(w->a123_row < 4.5));
-        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((w->a123_row < 0.5) ? ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_f8997e = ((double)(w->a123_row < 0.5));
+        const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
+        const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
+        const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
+        const double t_c41788 = ((double)(w->a123_row < 1.5));
+        const double t_b7d5fe = ((double)(w->a123_row < 2.5));
+        const double t_f4b065 = ((double)(w->a123_row < 3.5));
+        const double t_645425 = ((double)(w->a123_row < 4.5));
+        double v3 = (t_f8997e ? (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t_c41788 ? p->a123_pid_Ki_low : (t_b7d5fe ? p->a123_pid_Ki_fill : (t_f4b065 ? p->a123_pid_Ki_eng : (t_645425 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_f8997e ? (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t_c41788 ? p->a123_pid_Kd_low : (t_b7d5fe ? p->a123_pid_Kd_fill : (t_f4b065 ? p->a123_pid_Kd_eng : (t_645425 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5234,8 +5196,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*((d->a123_pid_e - pre->a123_pid_e_f)*(d->a123_pid_kd*p->a123_pid_N_d) + (p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e + (d->a123_pid_kp*d->a123_pid_e + pre->a123_pid_integ)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5254,11 +5216,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1589 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1559 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1565 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t_44546d = p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e;
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_e < 0.0) && (d->a123_pid_u_pid < p->a123_pid_u_lo)) || ((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0))) ? pre->a123_pid_integ : fmin(fmax(t_44546d + pre->a123_pid_integ, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5283,20 +5245,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3172 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1870 = t - p->a34_pid_t_start;
-        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3175 = ((double)(w->a34_row < 0.5));
-        const double t1872 = ((double)(t1870 < p->a34_pid_t_eng));
-        const double t1875 = ((double)(t1870 < p->a34_pid_t_high));
-        const double t1878 = ((double)(t1870 < p->a34_pid_t_rel));
-        const double t3176 = ((double)(w->a34_row < 1.5));
-        const double t3177 = ((double)(w->a34_row < 2.5));
-        const double t3178 = ((double)(w->a34_row < 3.5));
-        const double t3179 = ((double)(w->a34_row < 4.5));
-        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((w->a34_row < 0.5) ? ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_1033a3 = ((double)(w->a34_row < 0.5));
+        const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
+        const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
+        const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
+        const double t_deee09 = ((double)(w->a34_row < 1.5));
+        const double t_a0f28b = ((double)(w->a34_row < 2.5));
+        const double t_60759c = ((double)(w->a34_row < 3.5));
+        const double t_911a04 = ((double)(w->a34_row < 4.5));
+        double v3 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t_deee09 ? p->a34_pid_Ki_low : (t_a0f28b ? p->a34_pid_Ki_fill : (t_60759c ? p->a34_pid_Ki_eng : (t_911a04 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t_deee09 ? p->a34_pid_Kd_low : (t_a0f28b ? p->a34_pid_Kd_fill : (t_60759c ? p->a34_pid_Kd_eng : (t_911a04 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5332,8 +5294,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*((d->a34_pid_e - pre->a34_pid_e_f)*(d->a34_pid_kd*p->a34_pid_N_d) + (d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5352,11 +5314,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1959 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1929 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1935 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_e < 0.0) && (d->a34_pid_u_pid < p->a34_pid_u_lo)) || ((d->a34_pid_e > 0.0) && (d->a34_pid_u_pid > p->a34_pid_u_hi))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_N_d*p->a34_pid_Ts) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5381,20 +5343,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3197 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t2239 = t - p->a24_pid_t_start;
-        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3200 = ((double)(w->a24_row < 0.5));
-        const double t2241 = ((double)(t2239 < p->a24_pid_t_eng));
-        const double t2244 = ((double)(t2239 < p->a24_pid_t_high));
-        const double t2247 = ((double)(t2239 < p->a24_pid_t_rel));
-        const double t3201 = ((double)(w->a24_row < 1.5));
-        const double t3202 = ((double)(w->a24_row < 2.5));
-        const double t3203 = ((double)(w->a24_row < 3.5));
-        const double t3204 = ((double)(w->a24_row < 4.5));
-        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((w->a24_row < 0.5) ? ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c1b77c = ((double)(w->a24_row < 0.5));
+        const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
+        const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
+        const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
+        const double t_dd7ee2 = ((double)(w->a24_row < 1.5));
+        const double t_91528c = ((double)(w->a24_row < 2.5));
+        const double t_68b13f = ((double)(w->a24_row < 3.5));
+        const double t_098483 = ((double)(w->a24_row < 4.5));
+        double v3 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t_dd7ee2 ? p->a24_pid_Ki_low : (t_91528c ? p->a24_pid_Ki_fill : (t_68b13f ? p->a24_pid_Ki_eng : (t_098483 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t_dd7ee2 ? p->a24_pid_Kd_low : (t_91528c ? p->a24_pid_Kd_fill : (t_68b13f ? p->a24_pid_Kd_eng : (t_098483 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5430,8 +5392,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(p->a24_pid_N_d*d->a24_pid_kd*(d->a24_pid_e - pre->a24_pid_e_f) + (pre->a24_pid_integ + d->a24_pid_e*d->a24_pid_kp + d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5450,11 +5412,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t2328 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2298 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t2304 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t_b72119 = d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_e > 0.0) && (d->a24_pid_u_pid > p->a24_pid_u_hi)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_b72119, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + p->a24_pid_Ts*p->a24_pid_N_d*t_c5c4e5 : pre->a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5478,10 +5440,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
-        const double t2386 = t - d->ctl_t_ph;
-        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2386 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2386 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2386 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2386 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((t_4ff675 >= p->ctl_t_inertia_max) || (fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min))) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5494,32 +5456,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:208 */
-        const double t2378 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2378 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
-        const double t2440 = ((double)(t2378 && (d->ctl_nxt > 0.5)));
-        const double t2441 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2440 ? (t2441 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
-        double v3 = (t2440 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
-        const double t2444 = (t2441 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2440 ? ((t2444 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2444 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2444 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2452 = ((t2444 < 1.5) ? 1.0 : 0.0);
-        const double t2466 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2454 = ((t2444 < 3.5) ? 1.0 : 0.0);
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2456 = ((t2444 > 2.5) ? 1.0 : 0.0);
-        const double t2474 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2462 = (((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2440 ? t2464*(1.0 - t2452) + 2.0*t2466*(1.0 - t2454) + 3.0*t2468*(1.0 - t2456) + 4.0*t2474*(1.0 - t2462) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2384 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
-        const double t2390 = ((double)(d->ctl_ph < 2.5));
-        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        const double t2414 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)));
-        double v7 = ((t2390 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2414 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
-        const double t2394 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2394 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = (((d->ctl_nxt > 0.5) && t_93dd48) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t_ebc67a = ((double)((d->ctl_nxt > 0.5) && t_93dd48));
+        const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t_ebc67a ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t_ebc67a ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_ebc67a ? ((t_034eec < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_034eec < 3.5) ? 1.0 : 0.0)) + 3.0*((t_034eec > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_c429bc = ((t_034eec < 1.5) ? 1.0 : 0.0);
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_2efb15 = ((t_034eec < 3.5) ? 1.0 : 0.0);
+        const double t_2146c5 = (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_a65cb1 = (((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_ebc67a ? (1.0 - t_63d0b0)*(3.0*t_65bc77) + ((1.0 - t_c429bc)*t_878805 + 2.0*t_c81a8b*(1.0 - t_2efb15)) + 4.0*t_2146c5*(1.0 - t_a65cb1) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_4af4c4 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)));
+        double v7 = ((((d->ctl_nxt < 3.5) && (d->ctl_nxt > 2.5)) && t_ac06b8) ? t_4af4c4 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:217 */
         double v10 = d->ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->ctl_t_ph != v0) {
@@ -5593,43 +5555,43 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
-        const double t2378 = ((double)(d->ctl_ph < 0.5));
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        const double t2390 = ((double)(d->ctl_ph < 2.5));
-        const double t2386 = t - d->ctl_t_ph;
-        const double t2532 = ((double)(d->ctl_k_on < 1.5));
-        const double t2400 = ((double)(d->ctl_g_to < 1.5));
-        const double t2534 = ((double)(d->ctl_k_on < 2.5));
-        const double t2409 = ((double)(d->ctl_g_to < 3.5));
-        const double t2536 = ((double)(d->ctl_k_on < 3.5));
-        const double t2403 = ((double)(d->ctl_g_to < 2.5));
-        const double t2401 = p->ctl_R1/p->ctl_S1;
-        const double t2548 = p->ctl_S1 + p->ctl_R1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        const double t2406 = p->ctl_S1*t2405;
-        const double t2560 = (((t2532 ? (t2400 ? 1.0 : 0.0) : (t2534 ? (t2409 ? 1.0 : 0.0) : (t2536 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2403 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2532 ? t2401 : (t2534 ? (t2403 ? 1.0 : p->ctl_S1/t2548) : (t2536 ? (t2409 ? p->ctl_R1/t2548 : 1.0) : (t2403 ? p->ctl_R1*p->ctl_S2/t2406 : p->ctl_S2/t2405)))));
-        const double t2575 = p->ctl_A*(p->ctl_mu*(t2532 ? p->ctl_nr1 : (t2534 ? p->ctl_nr2 : (t2536 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2394 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2378 ? p->ctl_p_release : (t2384 ? p->ctl_p_fill : (t2390 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2386/p->ctl_t_torque, 1.0)*t2560))/t2575) : (t2394 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2560*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2575 + q->ctl_p_full*(fmax(t2386 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2386/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:222 */
-        const double t2617 = ((double)(d->ctl_k_off < 1.5));
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2618 = ((double)(d->ctl_k_off < 2.5));
-        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2466 = (t2465 ? 1.0 : 0.0);
-        const double t2619 = ((double)(d->ctl_k_off < 3.5));
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2549 = p->ctl_S1/t2548;
-        const double t2551 = p->ctl_R1/t2548;
-        const double t2554 = p->ctl_R1*p->ctl_S2/t2406;
-        const double t2555 = p->ctl_S2/t2405;
-        const double t2630 = (((t2617 ? t2464 : (t2618 ? t2466 : (t2619 ? t2468 : t2474))) < 0.5) ? 0.0 : (t2617 ? t2401 : (t2618 ? (t2470 ? 1.0 : t2549) : (t2619 ? (t2465 ? t2551 : 1.0) : (t2470 ? t2554 : t2555)))));
-        const double t2609 = ((double)(d->ctl_s_up > 0.5));
-        const double t2637 = p->ctl_A*(p->ctl_mu*(t2617 ? p->ctl_nr1 : (t2618 ? p->ctl_nr2 : (t2619 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2531 = fmin(t2386/p->ctl_t_torque, 1.0);
-        const double t2579 = fabs(d->ctl_T0);
-        double v1 = (t2378 ? p->ctl_p_release : (t2384 ? d->ctl_p_off0 + fmin(t2386/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2630*(t2609 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2637) - d->ctl_p_off0) : (t2390 ? p->ctl_p_touch + fabs(t2630*(1.0 - t2531)*(t2609 ? t2579 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2637 : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_087780 = ((double)(d->ctl_g_to < 3.5));
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
+        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_bded1f = p->ctl_R1 + p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_13dc83 = t_c02ae8*p->ctl_S1;
+        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_bded1f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_bded1f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_13dc83 : p->ctl_S2/t_c02ae8)))));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675/p->ctl_t_torque, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
+        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
+        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
+        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
+        const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
+        const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
+        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5647,31 +5609,31 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
-        const double t2532 = ((double)(d->ctl_k_on < 1.5));
-        const double t2659 = ((double)(d->ctl_ph > 0.5));
-        const double t2617 = ((double)(d->ctl_k_off < 1.5));
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2532 && (d->ctl_k_on > 0.5)) && t2659) ? d->ctl_p_on : ((t2659 && (t2617 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2464*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:240 */
-        const double t2534 = ((double)(d->ctl_k_on < 2.5));
-        const double t2618 = ((double)(d->ctl_k_off < 2.5));
-        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2466 = (t2465 ? 1.0 : 0.0);
-        const double t2664 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2659 && (t2534 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2659 && (t2618 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2466*t2664));  /* models/lib/shift.spool:242 */
-        const double t2536 = ((double)(d->ctl_k_on < 3.5));
-        const double t2619 = ((double)(d->ctl_k_off < 3.5));
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2659 && (t2536 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2659 && (t2619 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2468*t2664));  /* models/lib/shift.spool:244 */
-        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2659 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2659 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2474*t2664));  /* models/lib/shift.spool:246 */
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        double v4 = ((t2659 && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t2384 ? 2.0 : 3.0) : ((t2659 && (fabs(1.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2464));  /* models/lib/shift.spool:248 */
-        const double t2705 = (t2384 ? 2.0 : 3.0);
-        double v5 = ((t2659 && (fabs(2.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2466));  /* models/lib/shift.spool:249 */
-        const double t2497 = 3.0*t2468;
-        double v6 = ((t2659 && (fabs(3.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2497));  /* models/lib/shift.spool:250 */
-        double v7 = ((t2659 && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2474));  /* models/lib/shift.spool:251 */
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_c9610a = ((double)(d->ctl_ph > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + (q->ctl_p_full - p->ctl_p_release)*t_878805));  /* models/lib/shift.spool:240 */
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        double v1 = (((t_37e07f && (d->ctl_k_on > 1.5)) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 1.5) && t_66a5f7) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_c81a8b));  /* models/lib/shift.spool:242 */
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : (((t_b089e8 && (d->ctl_k_off > 2.5)) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_65bc77));  /* models/lib/shift.spool:244 */
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = (((d->ctl_k_on > 3.5) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_2146c5));  /* models/lib/shift.spool:246 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v4 = ((t_c9610a && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t_aab9c6 ? 2.0 : 3.0) : (((fabs(1.0 - d->ctl_k_off) < 0.5) && t_c9610a) ? 5.0 : 1.0 + 3.0*t_878805));  /* models/lib/shift.spool:248 */
+        const double t_4ad627 = (t_aab9c6 ? 2.0 : 3.0);
+        double v5 = (((fabs(2.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_c81a8b));  /* models/lib/shift.spool:249 */
+        const double t_2bf22c = 3.0*t_65bc77;
+        double v6 = (((fabs(3.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_2bf22c));  /* models/lib/shift.spool:250 */
+        double v7 = ((t_c9610a && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t_4ad627 : ((t_c9610a && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_2146c5));  /* models/lib/shift.spool:251 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5726,9 +5688,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2754 = w->drv_v_ref - w->drv_v;
-        const double t2759 = p->drv_Kp*t2754 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2759) < 1.0) ? d->drv_integ + 0.01*t2754 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5746,8 +5708,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2784 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2784 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2784 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -5759,7 +5721,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_30 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:42 */
-        double v0 = ((d->sch_g != d->sch_cmd) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
+        double v0 = ((d->sch_cmd != d->sch_g) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
         double v1 = d->sch_cmd;  /* models/lib/shift.spool:44 */
         if (d->sch_t_last != v0) {
             d->sch_t_last = v0;
@@ -5790,6 +5752,10 @@ int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_i
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = (((((((d->c1r_locked + d->c1r_dir) + (d->c1r_t_locked + d->c1r_t_released)) + ((d->c1r_n_lock + d->c1r_n_release) + (d->c123_locked + d->c123_dir))) + (((d->c123_t_locked + d->c123_t_released) + (d->c123_n_lock + d->c123_n_release)) + ((d->c34_locked + d->c34_dir) + (d->c34_t_locked + d->c34_t_released)))) + ((((d->c34_n_lock + d->c34_n_release) + (d->c24_locked + d->c24_dir)) + ((d->c24_t_locked + d->c24_t_released) + (d->c24_n_lock + d->c24_n_release))) + (((d->a1r_pid_ref_ok + d->a1r_pid_e) + (d->a1r_pid_kp + d->a1r_pid_ki)) + ((d->a1r_pid_kd + d->a1r_pid_p_cmd) + (d->a1r_pid_u_pid + d->a1r_pid_integ))))) + (((((d->a1r_pid_e_f + d->a1r_pid_u_cmd) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((d->a34_pid_ref_ok + d->a34_pid_e) + (d->a34_pid_kp + d->a34_pid_ki)))) + ((((d->a34_pid_kd + d->a34_pid_p_cmd) + (d->a34_pid_u_pid + d->a34_pid_integ)) + ((d->a34_pid_e_f + d->a34_pid_u_cmd) + (d->a24_pid_ref_ok + d->a24_pid_e))) + (((d->a24_pid_kp + d->a24_pid_ki) + (d->a24_pid_kd + d->a24_pid_p_cmd)) + ((d->a24_pid_u_pid + d->a24_pid_integ) + (d->a24_pid_e_f + d->a24_pid_u_cmd)))))) + (((((d->ctl_ph + d->ctl_nxt) + (d->ctl_g_cur + d->ctl_g_to)) + ((d->ctl_t_ph + d->ctl_T0) + (d->ctl_dw + d->ctl_p_on))) + (((d->ctl_p_off + d->ctl_p_off0) + (d->ctl_p_on3 + d->ctl_s_up)) + ((d->ctl_k_on + d->ctl_k_off) + (d->ctl_r1 + d->ctl_r2)))) + ((((d->ctl_r3 + d->ctl_r4) + (d->ctl_q1 + d->ctl_q2)) + ((d->ctl_q3 + d->ctl_q4) + (d->drv_integ + d->drv_u))) + ((d->sch_cmd + d->sch_g) + d->sch_t_last))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

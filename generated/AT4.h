@@ -9,7 +9,7 @@
 #define AT4_NU 1  /* inputs */
 #define AT4_NY 32  /* outputs */
 #define AT4_NP 437  /* tunable parameters (AT4_params) */
-#define AT4_NQ 91  /* values derived from them (AT4_derived) */
+#define AT4_NQ 95  /* values derived from them (AT4_derived) */
 #define AT4_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
 #define AT4_NK 5  /* solver work area (AT4_work): Newton warm starts */
 #define AT4_NZ 77  /* zero-crossing functions */
@@ -514,55 +514,59 @@ typedef struct AT4_derived {
     double q_39;  /* [1] hoisted: 1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R) */
     double q_40;  /* [1] hoisted: p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J) */
     double q_41;  /* [1] hoisted: c123.mu_1 - c123.mu_0 */
-    double q_42;  /* [kg*m2] hoisted: out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) */
-    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
-    double q_44;  /* [m] hoisted: c1r.mu_s*c1r.n*c1r.R_mean */
-    double q_45;  /* [m] hoisted: c123.mu_s*c123.n*c123.R_mean */
-    double q_46;  /* [m] hoisted: c34.mu_s*c34.n*c34.R_mean */
-    double q_47;  /* [m] hoisted: c24.mu_s*c24.n*c24.R_mean */
-    double q_48;  /* [m3/s] hoisted: line.pump.D/6.283185307179586*line.pump.N_p */
-    double q_49;  /* [m3/s] hoisted: line.pump.N_p*(line.pump.K2/6.283185307179586) */
-    double q_50;  /* [1] hoisted: sin(a1r.prv.theta) */
-    double q_51;  /* [1] hoisted: cos(a1r.prv.theta) */
-    double q_52;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a1r.prv.rho) */
-    double q_53;  /* [kg^2/(m^2*s^4)] hoisted: a1r.prv.dp_lam*a1r.prv.dp_lam */
-    double q_54;  /* [1] hoisted: sin(a123.prv.theta) */
-    double q_55;  /* [1] hoisted: cos(a123.prv.theta) */
-    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a123.prv.rho) */
-    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: a123.prv.dp_lam*a123.prv.dp_lam */
-    double q_58;  /* [1] hoisted: sin(a34.prv.theta) */
-    double q_59;  /* [1] hoisted: cos(a34.prv.theta) */
-    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a34.prv.rho) */
-    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: a34.prv.dp_lam*a34.prv.dp_lam */
-    double q_62;  /* [1] hoisted: sin(a24.prv.theta) */
-    double q_63;  /* [1] hoisted: cos(a24.prv.theta) */
-    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a24.prv.rho) */
-    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: a24.prv.dp_lam*a24.prv.dp_lam */
-    double q_66;  /* [1] hoisted: 1/line.pipe.gamma */
-    double q_67;  /* [s^3*A^2/(kg*m^2)] hoisted: (a1r.prv.imax - a1r.prv.imin)/a1r.prv.umax */
-    double q_68;  /* [N/m] hoisted: -a1r.prv.k_stop */
-    double q_69;  /* [m] hoisted: -a1r.prv.L_max */
-    double q_70;  /* [N/m] hoisted: -a1r.piston.k_seat */
-    double q_71;  /* [1] hoisted: 1/a1r.piston.gamma */
-    double q_72;  /* [m] hoisted: a1r.piston.R_mean*(a1r.piston.mu*a1r.piston.n) */
-    double q_73;  /* [s^3*A^2/(kg*m^2)] hoisted: (a123.prv.imax - a123.prv.imin)/a123.prv.umax */
-    double q_74;  /* [N/m] hoisted: -a123.prv.k_stop */
-    double q_75;  /* [m] hoisted: -a123.prv.L_max */
-    double q_76;  /* [N/m] hoisted: -a123.piston.k_seat */
-    double q_77;  /* [1] hoisted: 1/a123.piston.gamma */
-    double q_78;  /* [m] hoisted: a123.piston.R_mean*(a123.piston.mu*a123.piston.n) */
-    double q_79;  /* [s^3*A^2/(kg*m^2)] hoisted: (a34.prv.imax - a34.prv.imin)/a34.prv.umax */
-    double q_80;  /* [N/m] hoisted: -a34.prv.k_stop */
-    double q_81;  /* [m] hoisted: -a34.prv.L_max */
-    double q_82;  /* [N/m] hoisted: -a34.piston.k_seat */
-    double q_83;  /* [1] hoisted: 1/a34.piston.gamma */
-    double q_84;  /* [m] hoisted: a34.piston.R_mean*(a34.piston.mu*a34.piston.n) */
-    double q_85;  /* [s^3*A^2/(kg*m^2)] hoisted: (a24.prv.imax - a24.prv.imin)/a24.prv.umax */
-    double q_86;  /* [N/m] hoisted: -a24.prv.k_stop */
-    double q_87;  /* [m] hoisted: -a24.prv.L_max */
-    double q_88;  /* [N/m] hoisted: -a24.piston.k_seat */
-    double q_89;  /* [1] hoisted: 1/a24.piston.gamma */
-    double q_90;  /* [m] hoisted: a24.piston.R_mean*(a24.piston.mu*a24.piston.n) */
+    double q_42;  /* [1] hoisted: (p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)) */
+    double q_43;  /* [1] hoisted: -(-(p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) - (-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) + p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)))/p1.R)/sun1.J) */
+    double q_44;  /* [1] hoisted: -((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) */
+    double q_45;  /* [1] hoisted: -(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J */
+    double q_46;  /* [1] hoisted: p1.S + p1.R - (p1.R*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) + p1.S*(-(p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) - (-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) + p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)))/p1.R)/sun1.J)) */
+    double q_47;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
+    double q_48;  /* [m] hoisted: c1r.mu_s*c1r.n*c1r.R_mean */
+    double q_49;  /* [m] hoisted: c123.mu_s*c123.n*c123.R_mean */
+    double q_50;  /* [m] hoisted: c34.mu_s*c34.n*c34.R_mean */
+    double q_51;  /* [m] hoisted: c24.mu_s*c24.n*c24.R_mean */
+    double q_52;  /* [m3/s] hoisted: line.pump.D/6.283185307179586*line.pump.N_p */
+    double q_53;  /* [m3/s] hoisted: line.pump.N_p*(line.pump.K2/6.283185307179586) */
+    double q_54;  /* [1] hoisted: sin(a1r.prv.theta) */
+    double q_55;  /* [1] hoisted: cos(a1r.prv.theta) */
+    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a1r.prv.rho) */
+    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: a1r.prv.dp_lam*a1r.prv.dp_lam */
+    double q_58;  /* [1] hoisted: sin(a123.prv.theta) */
+    double q_59;  /* [1] hoisted: cos(a123.prv.theta) */
+    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a123.prv.rho) */
+    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: a123.prv.dp_lam*a123.prv.dp_lam */
+    double q_62;  /* [1] hoisted: sin(a34.prv.theta) */
+    double q_63;  /* [1] hoisted: cos(a34.prv.theta) */
+    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a34.prv.rho) */
+    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: a34.prv.dp_lam*a34.prv.dp_lam */
+    double q_66;  /* [1] hoisted: sin(a24.prv.theta) */
+    double q_67;  /* [1] hoisted: cos(a24.prv.theta) */
+    double q_68;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a24.prv.rho) */
+    double q_69;  /* [kg^2/(m^2*s^4)] hoisted: a24.prv.dp_lam*a24.prv.dp_lam */
+    double q_70;  /* [1] hoisted: 1/line.pipe.gamma */
+    double q_71;  /* [s^3*A^2/(kg*m^2)] hoisted: (a1r.prv.imax - a1r.prv.imin)/a1r.prv.umax */
+    double q_72;  /* [N/m] hoisted: -a1r.prv.k_stop */
+    double q_73;  /* [m] hoisted: -a1r.prv.L_max */
+    double q_74;  /* [N/m] hoisted: -a1r.piston.k_seat */
+    double q_75;  /* [1] hoisted: 1/a1r.piston.gamma */
+    double q_76;  /* [m] hoisted: a1r.piston.R_mean*(a1r.piston.mu*a1r.piston.n) */
+    double q_77;  /* [s^3*A^2/(kg*m^2)] hoisted: (a123.prv.imax - a123.prv.imin)/a123.prv.umax */
+    double q_78;  /* [N/m] hoisted: -a123.prv.k_stop */
+    double q_79;  /* [m] hoisted: -a123.prv.L_max */
+    double q_80;  /* [N/m] hoisted: -a123.piston.k_seat */
+    double q_81;  /* [1] hoisted: 1/a123.piston.gamma */
+    double q_82;  /* [m] hoisted: a123.piston.R_mean*(a123.piston.mu*a123.piston.n) */
+    double q_83;  /* [s^3*A^2/(kg*m^2)] hoisted: (a34.prv.imax - a34.prv.imin)/a34.prv.umax */
+    double q_84;  /* [N/m] hoisted: -a34.prv.k_stop */
+    double q_85;  /* [m] hoisted: -a34.prv.L_max */
+    double q_86;  /* [N/m] hoisted: -a34.piston.k_seat */
+    double q_87;  /* [1] hoisted: 1/a34.piston.gamma */
+    double q_88;  /* [m] hoisted: a34.piston.R_mean*(a34.piston.mu*a34.piston.n) */
+    double q_89;  /* [s^3*A^2/(kg*m^2)] hoisted: (a24.prv.imax - a24.prv.imin)/a24.prv.umax */
+    double q_90;  /* [N/m] hoisted: -a24.prv.k_stop */
+    double q_91;  /* [m] hoisted: -a24.prv.L_max */
+    double q_92;  /* [N/m] hoisted: -a24.piston.k_seat */
+    double q_93;  /* [1] hoisted: 1/a24.piston.gamma */
+    double q_94;  /* [m] hoisted: a24.piston.R_mean*(a24.piston.mu*a24.piston.n) */
 } AT4_derived;
 
 /* Continuous states. */
@@ -1074,7 +1078,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     const AT4_params *p, const AT4_derived *q, double *jac);
 void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q);
 /* After AT4_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -767,11 +767,11 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t768 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t768*t768));  /* models/lib/hydraulics.spool:84 */
+    const double t_e6b082 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t786 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t786*t786*t786));  /* models/lib/hydraulics.spool:88 */
+    const double t_e0f351 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = (1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351))*((p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)*(31.41592653589793*q->pt_line_pump_d_mg)/((p->pt_line_pump_d_d - p->pt_line_pump_d_s)*p->pt_line_pump_mu));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -791,74 +791,86 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:72 */
     q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:73 */
     q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:147 */
-    q->q_27 = p->pt_p1_S + p->pt_p1_R;
+    q->q_27 = p->pt_p1_R + p->pt_p1_S;
     q->q_28 = 1.0/p->pt_veh_r_r;
-    q->q_29 = p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g*cos(p->pt_veh_theta);
-    q->q_30 = p->pt_veh_rho_a*p->pt_veh_C_f*p->pt_veh_A_f;
-    q->q_31 = p->pt_veh_M*p->pt_veh_g*sin(p->pt_veh_theta);
+    q->q_29 = cos(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g);
+    q->q_30 = p->pt_veh_A_f*(p->pt_veh_rho_a*p->pt_veh_C_f);
+    q->q_31 = sin(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_g);
     q->q_32 = p->pt_p2_S + p->pt_p2_R;
     q->q_33 = p->pt_tc_sr_switch - p->pt_tc_sr_blend;
-    q->q_34 = p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    q->q_34 = p->pt_tc_sr_blend + p->pt_tc_sr_switch;
     q->q_35 = 2.0*p->pt_tc_sr_blend;
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
-    const double t363 = p->pt_p2_S + p->pt_p2_R;
-    const double t3680 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
-    q->q_40 = t363 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3680)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
+    const double t_0d0d54 = p->pt_p2_S + p->pt_p2_R;
+    const double t_05014e = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
+    q->q_40 = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3294 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3294))/t3294/p->pt_fd_r);
-    q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
-    q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
-    q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
-    q->q_46 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
-    q->q_47 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
-    q->q_48 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
-    q->q_49 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->pt_a1r_prv_theta);
-    q->q_51 = cos(p->pt_a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->pt_a1r_prv_rho);
-    q->q_53 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
-    q->q_54 = sin(p->pt_a123_prv_theta);
-    q->q_55 = cos(p->pt_a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->pt_a123_prv_rho);
-    q->q_57 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
-    q->q_58 = sin(p->pt_a34_prv_theta);
-    q->q_59 = cos(p->pt_a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->pt_a34_prv_rho);
-    q->q_61 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
-    q->q_62 = sin(p->pt_a24_prv_theta);
-    q->q_63 = cos(p->pt_a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->pt_a24_prv_rho);
-    q->q_65 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
-    q->q_66 = 1.0/p->pt_line_pipe_gamma;
-    q->q_67 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
-    q->q_68 = -p->pt_a1r_prv_k_stop;
-    q->q_69 = -p->pt_a1r_prv_L_max;
-    q->q_70 = -p->pt_a1r_piston_k_seat;
-    q->q_71 = 1.0/p->pt_a1r_piston_gamma;
-    q->q_72 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
-    q->q_73 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
-    q->q_74 = -p->pt_a123_prv_k_stop;
-    q->q_75 = -p->pt_a123_prv_L_max;
-    q->q_76 = -p->pt_a123_piston_k_seat;
-    q->q_77 = 1.0/p->pt_a123_piston_gamma;
-    q->q_78 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
-    q->q_79 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
-    q->q_80 = -p->pt_a34_prv_k_stop;
-    q->q_81 = -p->pt_a34_prv_L_max;
-    q->q_82 = -p->pt_a34_piston_k_seat;
-    q->q_83 = 1.0/p->pt_a34_piston_gamma;
-    q->q_84 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
-    q->q_85 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
-    q->q_86 = -p->pt_a24_prv_k_stop;
-    q->q_87 = -p->pt_a24_prv_L_max;
-    q->q_88 = -p->pt_a24_piston_k_seat;
-    q->q_89 = 1.0/p->pt_a24_piston_gamma;
-    q->q_90 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
+    const double t_145968 = 1.0/p->pt_veh_r_r;
+    const double t_bd9c2d = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
+    q->q_42 = (-(p->pt_p2_S*(-(p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r))/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_3d6fa5 = p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r);
+    const double t_ae0dad = (-(p->pt_p2_S*(-t_3d6fa5/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_a470de = p->pt_ring1_J*t_ae0dad;
+    const double t_4286d4 = -(t_3d6fa5 - (p->pt_p1_S*(-t_a470de)/p->pt_p1_R - t_a470de))/t_05014e;
+    q->q_43 = -(-(p->pt_p1_S*(-(t_a470de - (p->pt_p2_S*t_4286d4/p->pt_p2_R + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J);
+    q->q_44 = -t_ae0dad;
+    const double t_56e16b = p->pt_p2_S*t_4286d4/p->pt_p2_R;
+    q->q_45 = -t_56e16b/p->pt_sun2_J;
+    const double t_8a3900 = p->pt_p1_R + p->pt_p1_S;
+    const double t_cf1da0 = -(p->pt_p1_S*(-(t_a470de - (t_56e16b + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J;
+    q->q_46 = t_8a3900 - (p->pt_p1_S*t_cf1da0 + p->pt_p1_R*t_ae0dad);
+    q->q_47 = ((double)(p->pt_gear_fixed > 0.5));
+    q->q_48 = p->pt_c1r_R_mean*(p->pt_c1r_n*q->pt_c1r_mu_s);
+    q->q_49 = p->pt_c123_n*q->pt_c123_mu_s*p->pt_c123_R_mean;
+    q->q_50 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
+    q->q_51 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
+    q->q_52 = p->pt_line_pump_N_p*(q->pt_line_pump_D/6.283185307179586);
+    q->q_53 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->pt_a1r_prv_theta);
+    q->q_55 = cos(p->pt_a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->pt_a1r_prv_rho);
+    q->q_57 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
+    q->q_58 = sin(p->pt_a123_prv_theta);
+    q->q_59 = cos(p->pt_a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->pt_a123_prv_rho);
+    q->q_61 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
+    q->q_62 = sin(p->pt_a34_prv_theta);
+    q->q_63 = cos(p->pt_a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->pt_a34_prv_rho);
+    q->q_65 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
+    q->q_66 = sin(p->pt_a24_prv_theta);
+    q->q_67 = cos(p->pt_a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->pt_a24_prv_rho);
+    q->q_69 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
+    q->q_70 = 1.0/p->pt_line_pipe_gamma;
+    q->q_71 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
+    q->q_72 = -p->pt_a1r_prv_k_stop;
+    q->q_73 = -p->pt_a1r_prv_L_max;
+    q->q_74 = -p->pt_a1r_piston_k_seat;
+    q->q_75 = 1.0/p->pt_a1r_piston_gamma;
+    q->q_76 = q->pt_a1r_piston_R_mean*(q->pt_a1r_piston_n*p->pt_a1r_piston_mu);
+    q->q_77 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
+    q->q_78 = -p->pt_a123_prv_k_stop;
+    q->q_79 = -p->pt_a123_prv_L_max;
+    q->q_80 = -p->pt_a123_piston_k_seat;
+    q->q_81 = 1.0/p->pt_a123_piston_gamma;
+    q->q_82 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
+    q->q_83 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
+    q->q_84 = -p->pt_a34_prv_k_stop;
+    q->q_85 = -p->pt_a34_prv_L_max;
+    q->q_86 = -p->pt_a34_piston_k_seat;
+    q->q_87 = 1.0/p->pt_a34_piston_gamma;
+    q->q_88 = p->pt_a34_piston_mu*q->pt_a34_piston_n*q->pt_a34_piston_R_mean;
+    q->q_89 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
+    q->q_90 = -p->pt_a24_prv_k_stop;
+    q->q_91 = -p->pt_a24_prv_L_max;
+    q->q_92 = -p->pt_a24_piston_k_seat;
+    q->q_93 = 1.0/p->pt_a24_piston_gamma;
+    q->q_94 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
 }
 
 void AT4FTP75_inputs_default(double t, const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_inputs *u)
@@ -872,185 +884,221 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    w->pt_out_a_w = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->pt_out_a_w = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->pt_veh_WR = w->pt_veh_v*q->q_30*(d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t407*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
-    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t_4901d7*(p->pt_veh_F_brake_max*w->pt_veh_brake);  /* models/lib/powertrain.spool:108 */
+    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    w->pt_sun2_a_w = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*(d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t4878 = t250/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t250/p->pt_tc_sr_blend)*(t4878*t4878)));  /* models/lib/powertrain.spool:73 */
-    w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a739d9/p->pt_tc_sr_blend)*(t_55648a*t_55648a)));  /* models/lib/powertrain.spool:73 */
+    w->pt_tc_turbine_tau = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*(1.0 - w->pt_tc_lam) + (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam);  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t687 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-            const double t4897 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
-            const double t612 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
-            const double t4914 = t4905 - t4913;
-            const double t4931 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t4897 - (p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t4931 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t536 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
-            const double t4944 = (-(t4913 + t4940) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4945 = p->pt_ring1_J*t4931;
-            const double t4948 = t4905 + (t4945 - t4913);
-            const double t4955 = -(t4897 - (p->pt_p1_S*(-t4948)/p->pt_p1_R - t4948))/q->q_39;
-            const double t4957 = p->pt_p2_S*t4955/p->pt_p2_R;
-            const double t4967 = -(p->pt_p1_S*(-(t4905 + (t4945 + (-t4913 - (t4955 + t4957)))))/p->pt_p1_R - t4940)/p->pt_sun1_J;
-            r[1] = t4944 - t4967 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4944 - t4931 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4890 + t4957)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4931 + p->pt_p1_S*t4967);  /* models/lib/driveline.spool:41 */
-            const double t4986 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t4987 = (t461 ? 1.0 : t4986);
-            const double t4993 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t4994 = (t612 ? 0.0 : t4993);
-            const double t4995 = t4987 - t4994;
-            const double t5008 = d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t5009 = (t687 ? 0.0 : t5008);
-            const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
-            J[0] = t5014 - (t461 ? 0.0 : 1.0);
-            const double t5016 = (t461 ? 0.0 : t4986);
-            const double t5017 = t5016 - t4994;
-            const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
-            const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
-            const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
-            J[1] = t5029;
-            const double t5030 = (t612 ? 1.0 : t4993);
-            const double t5031 = t5016 - t5030;
-            const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t5043;
-            const double t5044 = (t687 ? 1.0 : t5008);
-            const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
-            J[3] = t5049;
-            const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t5061;
-            const double t5067 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t5068 = (t536 ? 0.0 : t5067);
-            const double t5071 = -(t4994 + t5068)/p->pt_turbine_J;
-            const double t5072 = p->pt_ring1_J*t5014;
-            const double t5073 = -t4994;
-            const double t5075 = t4987 + (t5072 - t4994);
-            const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
-            const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
-            const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            J[5] = t5071 - t5092;
-            const double t5094 = (t536 ? 1.0 : t5067);
-            const double t5097 = -(t4994 + t5094)/p->pt_turbine_J;
-            const double t5098 = p->pt_ring1_J*t5029;
-            const double t5100 = t5016 + (t5098 - t4994);
-            const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
-            const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
-            const double t5117 = -(p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R - t5094)/p->pt_sun1_J;
-            J[6] = t5097 - t5117 - (t536 ? 0.0 : 1.0);
-            const double t5122 = -(t5030 + t5068)/p->pt_turbine_J;
-            const double t5123 = p->pt_ring1_J*t5043;
-            const double t5126 = t5016 + (t5123 - t5030);
-            const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
-            const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
-            const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            J[7] = t5122 - t5143;
-            const double t5145 = p->pt_ring1_J*t5049;
-            const double t5147 = t5016 + (t5145 - t4994);
-            const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
-            const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
-            const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            J[8] = t5071 - t5164;
-            const double t5166 = p->pt_ring1_J*t5061;
-            const double t5168 = t5016 + (t5166 - t4994);
-            const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
-            const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
-            const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            J[9] = t5071 - t5187;
-            J[10] = t5071 - t5014;
-            J[11] = t5097 - t5029;
-            J[12] = t5122 - t5043 - (t612 ? 0.0 : 1.0);
-            J[13] = t5071 - t5049;
-            J[14] = t5071 - t5061;
-            J[15] = -(t5009 + t5082)/p->pt_sun2_J;
-            J[16] = -(t5009 + t5107)/p->pt_sun2_J;
-            J[17] = -(t5009 + t5133)/p->pt_sun2_J;
-            J[18] = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-            J[19] = -(t5009 + t5177)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
-            J[21] = -(p->pt_p1_S*t5117 + p->pt_p1_R*t5029);
-            J[22] = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
-            J[23] = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
-            J[24] = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_2b76fb = w->der_pt_out_a_w*p->pt_out_J - (-(w->der_pt_out_a_w/p->pt_fd_r/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - (p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76))/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + w->der_pt_out_a_w*p->pt_p2_R)/q->q_40;
+            r[0] = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+            const double t_8308cf = (-(t_2ecf9b + t_5cf11c) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (-t_5cf11c - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            r[1] = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            J[0] = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[5] = -t_4e6c9b;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            J[6] = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            J[7] = t_a6ab03 - t_e5c17b;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            J[8] = -t_12372f;
+            J[9] = q->q_43;
+            J[10] = -t_8c8ebd;
+            J[11] = t_cdba5b;
+            J[12] = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[13] = -t_0e6fa0;
+            J[14] = q->q_44;
+            J[15] = -t_3fa220/p->pt_sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_4dd33e/p->pt_sun2_J;
+            J[18] = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[21] = -(p->pt_p1_S*t_64e4ef);
+            J[22] = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[23] = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -1068,174 +1116,170 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3847;  /* models/lib/driveline.spool:29 */
+    const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
-    const double t4914 = t4905 - t4913;
-    const double t4918 = p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914;
-    w->der_pt_ring1_a_w = (t3290 + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t4918)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t5234 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t5247 = t4905 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t4913);
-    w->pt_p2_ring_tau = -(t5234 - (p->pt_p1_S*(-t5247)/p->pt_p1_R - t5247))/q->q_39;  /* models/at4.spool:83 */
-    const double t3550 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t4946 = -t4913;
-    w->pt_p1_ring_tau = -(t4905 + (t3550 + (t4946 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t4940);  /* models/at4.spool:79 */
-    const double t4942 = -(t4913 + t4940);
-    w->pt_turbine_b_tau = t4942;  /* models/at4.spool:78 */
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+    const double t_a0ac76 = t_c03099 - t_5cf11c;
+    const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+    const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+    w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_2426ac = t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+    const double t_980adb = t_c03099 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_5cf11c);
+    w->pt_p2_ring_tau = -(t_2426ac - (-t_980adb*p->pt_p1_S/p->pt_p1_R - t_980adb))/q->q_39;  /* models/at4.spool:83 */
+    const double t_355ad4 = -t_5cf11c;
+    const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    w->pt_p1_ring_tau = -(t_c03099 + (t_355ad4 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_2ecf9b);  /* models/at4.spool:79 */
+    const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+    w->pt_turbine_b_tau = t_1e571d;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t4890;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t4913;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t4940;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t4905;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
-    w->pt_eng_T_e = p->pt_eng_T_idle + w->pt_eng_throttle*(w->pt_eng_T_max - p->pt_eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
+    w->pt_eng_T_e = p->pt_eng_T_idle + (w->pt_eng_T_max - p->pt_eng_T_idle)*w->pt_eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->pt_eng_T_f = p->pt_eng_c_f0 + x->pt_eng_w*p->pt_eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:120 */
-    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
-    const double t260 = 1.0 - w->pt_tc_lam;
-    const double t2959 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t260*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2959);  /* models/lib/powertrain.spool:74 */
+    w->der_pt_W_cl = w->pt_c34_w_rel*w->pt_c34_a_tau + (w->pt_c123_a_tau*w->pt_c123_w_rel + w->pt_c1r_w_rel*w->pt_c1r_a_tau) + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_2ef4bf = (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam;
+    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w)) + t_2ef4bf);  /* models/lib/powertrain.spool:74 */
     w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:122 */
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:123 */
-    const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t161 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3336*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3350*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3364*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3378*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (w->pt_eng_flange_tau + t_021bdc)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    w->pt_c123_cap = q->q_49*t_e21b5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    w->pt_c34_cap = q->q_50*t_07bc59;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    w->pt_c24_cap = q->q_51*t_5b2f84;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->pt_line_pump_Q_lk = q->q_53 + w->pt_line_pump_dP*q->pt_line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2995*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2995*t2995 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? q->q_56*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d - q->q_55*(q->q_54*x->pt_a1r_prv_L))*(q->q_54*(3.14159265358979*x->pt_a1r_prv_L))))*t_13edf5/sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t3024*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3024*t3024 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? (q->pt_a123_prv_d - q->q_59*(q->q_58*x->pt_a123_prv_L))*(q->q_58*(3.14159265358979*x->pt_a123_prv_L))*p->pt_a123_prv_Cd*q->q_60*t_c29fce/sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a34_P_c = w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho)*p->pt_a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t3053*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3053*t3053 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? q->q_64*(q->q_62*(3.14159265358979*x->pt_a34_prv_L)*(q->pt_a34_prv_d - q->q_63*(q->q_62*x->pt_a34_prv_L))*p->pt_a34_prv_Cd)*t_5a4cf4/sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t3082*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3082*t3082 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
-    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t5346 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t5346)/(1.0 + p->pt_line_pipe_beta0*t5346/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? q->q_68*(p->pt_a24_prv_Cd*(q->q_66*(3.14159265358979*x->pt_a24_prv_L)*(q->pt_a24_prv_d - q->q_67*(q->q_66*x->pt_a24_prv_L))))*t_d74171/sqrt(sqrt(q->q_69 + t_d74171*t_d74171)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a123_supply_q + w->pt_a1r_supply_q + w->pt_a34_supply_q));  /* models/at4.spool:92 */
+    w->pt_line_pipe_a_q = -(w->pt_line_relief_a_q + w->pt_line_pump_out_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
+    const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+    const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*((1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(q->q_71*w->pt_a1r_prv_u + p->pt_a1r_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t924 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t924 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t5280))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72*(d->rel_26 ? 1.0 + t_b6de64 : 0.0) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(p->pt_a1r_prv_L0 + x->pt_a1r_prv_L) - p->pt_a1r_prv_D*x->pt_a1r_prv_v - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d + t_13164c)*(q->q_54*(-3.14159265358979*x->pt_a1r_prv_L)))*q->q_56)/sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t5386 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a1r_piston_Pf = (d->rel_30 ? p->pt_a1r_piston_P_c + x->pt_a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+    const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps)*((p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)) + (t_4380ae + p->pt_a1r_piston_c_m));  /* models/lib/clutch.spool:95 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    w->der_pt_a1r_piston_v = (p->pt_a1r_piston_A*t_383d69 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - p->pt_a1r_piston_D*x->pt_a1r_piston_v - w->pt_a1r_piston_F_drag - w->pt_c1r_F + w->pt_a1r_piston_F_seat)/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v)*((1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:100 */
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1323 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1323 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t5297))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*(q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max)) : (d->rel_35 ? (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_73d738 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - (x->pt_a123_prv_L + p->pt_a123_prv_L0)*p->pt_a123_prv_K - x->pt_a123_prv_v*p->pt_a123_prv_D - p->pt_a123_prv_A*w->pt_a123_p))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+    w->pt_a123_tank_q = -(d->rel_37 ? q->q_60*(p->pt_a123_prv_Cd*(q->q_58*(-3.14159265358979*x->pt_a123_prv_L)*(t_cb4e3a + q->pt_a123_prv_d)))*w->pt_a123_p/sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t5428 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a123_piston_Pf = (d->rel_38 ? p->pt_a123_piston_P_c + x->pt_a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+    const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = ((p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)) + (t_491af9 + p->pt_a123_piston_c_m))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? x->pt_a123_piston_x*q->q_80*(d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    w->der_pt_a123_piston_v = (p->pt_a123_piston_A*t_a267b4 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F + w->pt_a123_piston_F_seat)/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    w->der_pt_a123_piston_P = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V*(-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A);  /* models/lib/clutch.spool:100 */
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a34_prv_F = (p->pt_a34_prv_imin + q->q_83*w->pt_a34_prv_u)*p->pt_a34_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1693 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1693 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t5314))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*(q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max)) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a34_prv_v = (w->pt_a34_prv_F - p->pt_a34_prv_K*(p->pt_a34_prv_L0 + x->pt_a34_prv_L) - p->pt_a34_prv_D*x->pt_a34_prv_v - w->pt_a34_p*p->pt_a34_prv_A + w->pt_a34_prv_F_stop)/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*((t_d14e6e + q->pt_a34_prv_d)*(q->q_62*(-3.14159265358979*x->pt_a34_prv_L))*p->pt_a34_prv_Cd*q->q_64)/sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:88 */
     w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t5470 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = ((w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)) + (t_a0ff4a + p->pt_a34_piston_c_m))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(q->q_86*x->pt_a34_piston_x) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (t_3d7c21*p->pt_a34_piston_A - (x->pt_a34_piston_x + p->pt_a34_piston_x0)*p->pt_a34_piston_K - p->pt_a34_piston_D*x->pt_a34_piston_v - w->pt_a34_piston_F_drag - w->pt_c34_F + w->pt_a34_piston_F_seat)/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v)*(p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:100 */
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + q->q_89*w->pt_a24_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2062 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2062 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t5331))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90*(d->rel_50 ? 1.0 + t_8286df : 0.0) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - p->pt_a24_prv_D*x->pt_a24_prv_v - p->pt_a24_prv_A*w->pt_a24_p))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*((t_4b4626 + q->pt_a24_prv_d)*(q->q_66*(-3.14159265358979*x->pt_a24_prv_L)))))/sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t5512 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? p->pt_a24_piston_P_c + x->pt_a24_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps)*((p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)) + (p->pt_a24_piston_c_m + t_2d6711));  /* models/lib/clutch.spool:95 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    w->der_pt_a24_piston_v = (p->pt_a24_piston_A*t_9a53bb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F + w->pt_a24_piston_F_seat)/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+    const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+    w->der_pt_a24_piston_P = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V*(-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1253,23 +1297,22 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3590 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3590 + t4890);  /* models/at4.spool:81 */
-    const double t5232 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t5232;  /* models/lib/powertrain.spool:111 */
+    const double t_1cbcdb = w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
+    w->pt_sun2_a_tau = -(t_1cbcdb + t_c434f6);  /* models/at4.spool:81 */
+    const double t_7854b9 = -(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28;
+    w->pt_fd_b_tau = t_7854b9;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3595 = w->pt_p2_ring_tau + t3590;
-    w->pt_p2_carrier_tau = -t3595;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3590;  /* models/lib/driveline.spool:42 */
-    const double t3579 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3579);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3579;  /* models/lib/driveline.spool:42 */
-    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3546 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_550459 = t_1cbcdb + w->pt_p2_ring_tau;
+    w->pt_p2_carrier_tau = -t_550459;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t_1cbcdb;  /* models/lib/driveline.spool:42 */
+    const double t_ca649d = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(t_ca649d + w->pt_p1_ring_tau);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t_ca649d;  /* models/lib/driveline.spool:42 */
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+    w->pt_out_a_tau = t_89bfa7 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1281,7 +1324,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_out_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_tau = p->pt_ring1_J*w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:134 */
+    w->pt_T_in = w->pt_c34_a_tau + w->pt_c123_a_tau;  /* models/at4.spool:134 */
     w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
     w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:140 */
     w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:141 */
@@ -1291,13 +1334,13 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:153 */
     w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:154 */
     w->pt_sun2_w = w->pt_sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
+    w->pt_E_kin = (p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + (p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w)) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->pt_a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    w->pt_ctl_gear_cmd = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
+    w->pt_ctl_gear_cmd = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1305,26 +1348,26 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
     w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t808 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t808;  /* models/lib/hydraulics.spool:98 */
+    const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t_d8d206;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1079 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
-    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:101 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1461 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
-    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:101 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1831 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
-    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:101 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2200 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
-    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:101 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    w->pt_a1r_piston_T = q->q_76*t_675eb8;  /* models/lib/clutch.spool:101 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    w->pt_a123_piston_T = q->q_82*t_625c26;  /* models/lib/clutch.spool:101 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    w->pt_a34_piston_T = q->q_88*t_4dfffa;  /* models/lib/clutch.spool:101 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    w->pt_a24_piston_T = t_1cff85*q->q_94;  /* models/lib/clutch.spool:101 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1336,7 +1379,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
     w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
     w->pt_housing_flange_tau = -(-w->pt_c1r_a_tau - w->pt_c24_a_tau);  /* models/at4.spool:82 */
-    w->pt_line_tank_q = -(w->pt_a24_tank_q + (w->pt_a34_tank_q + (w->pt_a1r_tank_q + w->pt_a123_tank_q)));  /* models/at4.spool:93 */
+    w->pt_line_tank_q = -(w->pt_a123_tank_q + w->pt_a1r_tank_q + w->pt_a34_tank_q + w->pt_a24_tank_q);  /* models/at4.spool:93 */
     w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1346,464 +1389,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1454 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1454;
+    const double t_3d4848 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t_3d4848;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3418 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3418;
+    const double t_29ffe3 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t_29ffe3;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3331 = ((double)(w->pt_veh_v < 0.0));
-    c = t3331;
+    const double t_ae65e9 = ((double)(w->pt_veh_v < 0.0));
+    c = t_ae65e9;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2193 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2193;
+    const double t_b4407d = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t_b4407d;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3452 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3452;
+    const double t_3d19e6 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t_3d19e6;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1072 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1072;
+    const double t_cbc921 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t_cbc921;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3401 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3401;
+    const double t_b308df = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t_b308df;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1824 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1824;
+    const double t_66c681 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t_66c681;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3435 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3435;
+    const double t_83c376 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t_83c376;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3327 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3327;
+    const double t_407a79 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t_407a79;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4874 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t4874;
+    const double t_856bf3 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t_856bf3;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4876 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t4876;
+    const double t_94ce45 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t_94ce45;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3377 = ((double)(w->pt_c24_F > 0.0));
-    c = t3377;
+    const double t_3c2eb3 = ((double)(w->pt_c24_F > 0.0));
+    c = t_3c2eb3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t733;
+    const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t_09daf8;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3335 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3335;
+    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
+    c = t_bfa671;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t507;
+    const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t_bdea65;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3363 = ((double)(w->pt_c34_F > 0.0));
-    c = t3363;
+    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
+    c = t_b25abf;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t658;
+    const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t_13fa09;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3349 = ((double)(w->pt_c123_F > 0.0));
-    c = t3349;
+    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
+    c = t_9a7424;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t582;
+    const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t_6f656d;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4573 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4573;
+    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t_c787fb;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t938 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t938;
+    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t_5067a9;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1337 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1337;
+    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t_ae8feb;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1707 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1707;
+    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t_aff23d;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t2076 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t2076;
+    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t_0e5dc7;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t918 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t918;
+    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t_afd95d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3391 = ((double)(1.0 + t924 > 0.0));
-    c = t3391;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_711e11;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5363 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t5363;
+    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
+    c = t_913ee2;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3394 = ((double)(1.0 - t924 > 0.0));
-    c = t3394;
+    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
+    c = t_b3f424;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t968 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t968;
+    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t_119c9f;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3399 = ((double)(t1030 > 0.0));
-    c = t3399;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    const double t_729cb9 = ((double)(t_383d69 > 0.0));
+    c = t_729cb9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1085 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1085;
+    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t_7dea85;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3404 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3404;
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t_aa84f0;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1317 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1317;
+    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t_729286;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3408 = ((double)(1.0 + t1323 > 0.0));
-    c = t3408;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_9bf9aa;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5405 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t5405;
+    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
+    c = t_96d4cb;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3411 = ((double)(1.0 - t1323 > 0.0));
-    c = t3411;
+    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
+    c = t_cfb9f4;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1366 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1366;
+    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t_634c59;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3416 = ((double)(t1412 > 0.0));
-    c = t3416;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    const double t_be538e = ((double)(t_a267b4 > 0.0));
+    c = t_be538e;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1467 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1467;
+    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t_d14901;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3421 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3421;
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t_cc43fb;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1687 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1687;
+    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t_ec23d6;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3425 = ((double)(1.0 + t1693 > 0.0));
-    c = t3425;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_8a3cda;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5447 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t5447;
+    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
+    c = t_a756f9;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3428 = ((double)(1.0 - t1693 > 0.0));
-    c = t3428;
+    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
+    c = t_8ce07e;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1736 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1736;
+    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t_2c0417;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3433 = ((double)(t1782 > 0.0));
-    c = t3433;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
+    c = t_7423cd;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1837 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1837;
+    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t_d74e35;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3438 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3438;
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t_09932a;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t2056 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t2056;
+    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t_bed6e6;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3442 = ((double)(1.0 + t2062 > 0.0));
-    c = t3442;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_ec1ef7;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5489 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t5489;
+    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
+    c = t_e468e3;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3445 = ((double)(1.0 - t2062 > 0.0));
-    c = t3445;
+    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
+    c = t_e4ef49;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2105 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2105;
+    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t_289b29;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3450 = ((double)(t2151 > 0.0));
-    c = t3450;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    const double t_8ba6e4 = ((double)(t_9a53bb > 0.0));
+    c = t_8ba6e4;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2206 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2206;
+    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t_bf1f9d;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3455 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3455;
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t_c9e21b;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1817,27 +1860,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3495 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3495;
+    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t_312e9f;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3497 = x->pt_turbine_w/(t3495 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3497 >= q->q_34));
+    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t_f5a94c >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1831 = (t1824 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
-    const double t3437 = t1831*(t3435 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3437 > 0.0));
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_ec98c6 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1851,11 +1894,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1461 = (t1454 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
-    const double t3420 = t1461*(t3418 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3420 > 0.0));
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_accfe8 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1869,11 +1912,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1079 = (t1072 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
-    const double t3403 = t1079*(t3401 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3403 > 0.0));
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    c = ((double)(t_6fc8a8 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1887,26 +1930,26 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2200 = (t2193 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
-    const double t3454 = t2200*(t3452 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3454 > 0.0));
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_f26410 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->pt_ring1_w*q->q_32 - p->pt_p2_R*((x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27))/p->pt_p2_S < 0.0));
+    c = ((double)((q->q_32*x->pt_ring1_w - p->pt_p2_R*((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27))/p->pt_p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t5563 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t5563/p->pt_fd_r/q->q_28 < 0.0));
+    const double t_c3040d = (p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27;
+    c = ((double)(t_c3040d/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -2160,22 +2203,22 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked <= 0.0) && (t >= p->pt_c1r_t_check + d->pt_c1r_t_released)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t461 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = ((((t >= p->pt_c1r_t_check + d->pt_c1r_t_locked) && t_6512d9) && (fabs(w->pt_c1r_a_tau) > 1.0 - d->pt_c1r_locked + w->pt_c1r_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t536 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t612 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t_924339 && (t >= d->pt_c123_t_locked + p->pt_c123_t_check)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_6 = (((t >= d->pt_c34_t_released + p->pt_c34_t_check) && (w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_7 = (((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = ((((t >= p->pt_c34_t_check + d->pt_c34_t_locked) && t_3ce48b) && (fabs(w->pt_c34_a_tau) > 1.0 - d->pt_c34_locked + w->pt_c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t687 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_10 = (((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((fabs(w->pt_c24_a_tau) > 1.0 - d->pt_c24_locked + w->pt_c24_cap) && (t_639b38 && (t >= d->pt_c24_t_locked + p->pt_c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2265,8 +2308,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4037 = 1.0/p->pt_fd_r;
-        part[0] = t4037;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2280,14 +2323,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3419 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1456 = p->pt_a123_piston_k_pack*t1455;
-        const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-        const double t1459 = 1.0 + (t1457*t1457);
-        part[0] = t3419*(d->rel_0 ? t1456*(1.0/p->pt_a123_piston_dx_ref*(2.0*t1457)) + p->pt_a123_piston_k_pack*t1459 : 0.0);
-        const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
-        part[1] = t1461*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
+        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+        const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+        const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        part[0] = (d->rel_0 ? t_7549eb*p->pt_a123_piston_k_pack + 2.0*t_dd9903*(1.0/p->pt_a123_piston_dx_ref)*t_c4e069 : 0.0)*t_6e0233;
+        const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+        part[1] = t_625c26*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2311,17 +2354,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t407*t407)));
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t4865 = w->pt_veh_v*q->q_30;
-        part[0] = (t3332*q->q_30 + t4865*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_36859c = w->pt_veh_v*q->q_30;
+        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        part[0] = ((d->rel_2 ? -1.0 : 1.0)*t_36859c + q->q_30*t_fad9df)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2340,11 +2383,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t5798 = 1.0/p->pt_veh_v_eps*(1.0 - (t407*t407));
-        part[0] = t425*t5798;
-        part[1] = t407*p->pt_veh_F_brake_max;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t_03882b = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7));
+        const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+        part[0] = t_03882b*t_09ef97;
+        part[1] = p->pt_veh_F_brake_max*t_4901d7;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2365,14 +2408,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3453 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2195 = p->pt_a24_piston_k_pack*t2194;
-        const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-        const double t2198 = 1.0 + (t2196*t2196);
-        part[0] = t3453*(d->rel_3 ? t2195*(1.0/p->pt_a24_piston_dx_ref*(2.0*t2196)) + p->pt_a24_piston_k_pack*t2198 : 0.0);
-        const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
-        part[1] = t2200*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
+        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+        const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+        const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        part[0] = (d->rel_3 ? 2.0*t_f3b357*(1.0/p->pt_a24_piston_dx_ref)*t_6c8bb3 + p->pt_a24_piston_k_pack*t_735322 : 0.0)*t_f66ba0;
+        const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+        part[1] = t_1cff85*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2396,14 +2439,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3402 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1074 = p->pt_a1r_piston_k_pack*t1073;
-        const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-        const double t1077 = 1.0 + (t1075*t1075);
-        part[0] = t3402*(d->rel_5 ? t1074*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t1075)) + p->pt_a1r_piston_k_pack*t1077 : 0.0);
-        const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
-        part[1] = t1079*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_34fc6f = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+        const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+        const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+        part[0] = t_34fc6f*(d->rel_5 ? t_c00a86*p->pt_a1r_piston_k_pack + t_1328d4*(2.0*t_c678ed*(1.0/p->pt_a1r_piston_dx_ref)) : 0.0);
+        const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+        part[1] = (d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2418,14 +2461,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3436 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1826 = p->pt_a34_piston_k_pack*t1825;
-        const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-        const double t1829 = 1.0 + (t1827*t1827);
-        part[0] = t3436*(d->rel_7 ? t1826*(1.0/p->pt_a34_piston_dx_ref*(2.0*t1827)) + p->pt_a34_piston_k_pack*t1829 : 0.0);
-        const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
-        part[1] = t1831*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
+        const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+        const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+        const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+        part[0] = t_ead0d4*(d->rel_7 ? t_160238*(1.0/p->pt_a34_piston_dx_ref*(2.0*t_655116)) + t_a3b7e0*p->pt_a34_piston_k_pack : 0.0);
+        const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+        part[1] = (d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0)*t_4dfffa;
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2456,9 +2499,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3328;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3328*t3328));
+        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t_a8575f;
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->pt_tc_turbine_w/(t_a8575f*t_a8575f));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2466,29 +2509,29 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
-        const double t4878 = t250/q->q_35;
-        const double t4879 = (t4878*t4878);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t256*(1.0/q->q_35*(2.0*t4878)) + t4879*(-(1.0/p->pt_tc_sr_blend))));
+        const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+        const double t_55648a = t_a739d9/q->q_35;
+        const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+        const double t_b77e5a = (t_55648a*t_55648a);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_55648a*(1.0/q->q_35)*t_8cfbe8 + -(1.0/p->pt_tc_sr_blend)*t_b77e5a));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2958 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2968 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2958 - t2968);
-        const double t260 = 1.0 - w->pt_tc_lam;
-        const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t260*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2961 + t2961)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951)));
-        const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t260*(t2963 + (t2966 + t2966)) + w->pt_tc_lam*(t2953 + (t2956 + t2956)));
+        const double t_379fed = p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w);
+        const double t_2049ba = p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w);
+        part[0] = -(t_379fed - t_2049ba);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_0d54b8 + t_0d54b8)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b)));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+        const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+        part[2] = -(w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f)) + t_373b2e*(t_77b8a6 + (t_37ba27 + t_37ba27)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2499,411 +2542,367 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4986 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t5016 = (t461 ? 0.0 : t4986);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4993 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t4994 = (t612 ? 0.0 : t4993);
-        const double t5017 = t5016 - t4994;
-        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
-        const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean;
         {
-            const double pr = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
         {
-            const double pr = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5008 = d->pt_c24_dir*t5007;
-        const double t5009 = (t687 ? 0.0 : t5008);
         {
-            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t5937 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0))) - t4994;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5963 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))))))) - t4994;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t461 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5983 = t5016 - (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6007 = t5016 - (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
         {
-            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4987 = (t461 ? 1.0 : t4986);
-        const double t4995 = t4987 - t4994;
-        const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
-        const double t5015 = t5014 - (t461 ? 0.0 : 1.0);
-        J[0] = t5015;
-        const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
-        J[1] = t5029;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        const double t5031 = t5016 - t5030;
-        const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t5043;
-        const double t5044 = (t687 ? 1.0 : t5008);
-        const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
-        J[3] = t5049;
-        const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t5061;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_b076cd;
+        J[1] = 0.0;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t_472165;
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        J[3] = t_0e6fa0;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t5067 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t5068 = (t536 ? 0.0 : t5067);
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5996 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6021 = p->pt_ring1_J*t5996;
-        const double t6023 = t5016 + (t6021 - t5982);
-        const double t6029 = (p->pt_p1_S*(-t6023)/p->pt_p1_R - t6023)/q->q_39;
+        const double t_9cc14e = -t_9645c6;
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_abdf15 = p->pt_ring1_J*t_40b863;
+        const double t_69c2ef = t_abdf15 - t_9645c6;
+        const double t_5041bf = (-t_69c2ef*p->pt_p1_S/p->pt_p1_R - t_69c2ef)/q->q_39;
         {
-            const double pr = -(t5068 + t5982)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t5016 + (t6021 + (-t5982 - (t6029 + p->pt_p2_S*t6029/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = t_9cc14e/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_5041bf*p->pt_p2_S/p->pt_p2_R + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t6020 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6047 = p->pt_ring1_J*t6020;
-        const double t6049 = t5016 + (t6047 - t6006);
-        const double t6055 = (p->pt_p1_S*(-t6049)/p->pt_p1_R - t6049)/q->q_39;
+        const double t_aa344c = -t_6eb54a;
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_4c6819 = p->pt_ring1_J*t_355877;
+        const double t_4edf16 = t_4c6819 - t_6eb54a;
+        const double t_728bce = (p->pt_p1_S*(-t_4edf16)/p->pt_p1_R - t_4edf16)/q->q_39;
         {
-            const double pr = -(t5068 + t6006)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t5016 + (t6047 + (-t6006 - (t6055 + p->pt_p2_S*t6055/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = t_aa344c/p->pt_turbine_J - (-(-(t_aa344c - (t_728bce + t_728bce*p->pt_p2_S/p->pt_p2_R) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5098 = p->pt_ring1_J*t5029;
-        const double t5073 = -t4994;
-        const double t5100 = t5016 + (t5098 - t4994);
-        const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
-        const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
-        const double t5114 = p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_c81619 = (p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
         {
-            const double pr = -(t4994 + t6077)/p->pt_turbine_J - (-(t5114 - t6077)/p->pt_sun1_J);
+            const double pr = -t_245652/p->pt_turbine_J - t_245652/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
         {
-            const double pr = -(t4994 + t6097)/p->pt_turbine_J - (-(t5114 - t6097)/p->pt_sun1_J) - (t536 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_e3254b/p->pt_turbine_J - t_e3254b/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5070 = -(t4994 + t5068);
         {
-            const double pr = (t5070 - 1.0)/p->pt_turbine_J - (-(t5114 - t5068)/p->pt_sun1_J);
+            const double pr = -1.0/p->pt_turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t5071 = t5070/p->pt_turbine_J;
-        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5950 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6112 = p->pt_ring1_J*t5950;
-        const double t6114 = t5936 + (t6112 - t4994);
-        const double t6120 = (p->pt_p1_S*(-t6114)/p->pt_p1_R - t6114)/q->q_39;
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_aa9408 = p->pt_ring1_J*t_ead9cc;
+        const double t_2e100b = t_2c9b25 + t_aa9408;
+        const double t_9eaa01 = (-t_2e100b*p->pt_p1_S/p->pt_p1_R - t_2e100b)/q->q_39;
         {
-            const double pr = t5071 - (-(p->pt_p1_S*(-(t5936 + (t6112 + (t5073 - (t6120 + p->pt_p2_S*t6120/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_aa9408 - (p->pt_p2_S*t_9eaa01/p->pt_p2_R + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5976 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6134 = p->pt_ring1_J*t5976;
-        const double t6136 = t5962 + (t6134 - t4994);
-        const double t6142 = (p->pt_p1_S*(-t6136)/p->pt_p1_R - t6136)/q->q_39;
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_de51e5 = p->pt_ring1_J*t_c23748;
+        const double t_44b3cf = t_14b7fb + t_de51e5;
+        const double t_885cc7 = (p->pt_p1_S*(-t_44b3cf)/p->pt_p1_R - t_44b3cf)/q->q_39;
         {
-            const double pr = t5071 - (-(p->pt_p1_S*(-(t5962 + (t6134 + (t5073 - (t6142 + p->pt_p2_S*t6142/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = -(-(-(t_de51e5 - (t_885cc7 + t_885cc7*p->pt_p2_S/p->pt_p2_R) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5903 = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
-        const double t6156 = p->pt_ring1_J*t5903;
-        const double t6158 = t5016 + (t6156 - t4994);
-        const double t6164 = (p->pt_p1_S*(-t6158)/p->pt_p1_R - t6158)/q->q_39;
+        const double t_94838b = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_6b7ca5 = t_94838b*p->pt_ring1_J;
+        const double t_b9f16e = (p->pt_p1_S*(-t_6b7ca5)/p->pt_p1_R - t_6b7ca5)/q->q_39;
         {
-            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6156 + (t5073 - (t6164 + p->pt_p2_S*t6164/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_6b7ca5 - (p->pt_p2_S*t_b9f16e/p->pt_p2_R + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5918 = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
-        const double t6178 = p->pt_ring1_J*t5918;
-        const double t6180 = t5016 + (t6178 - t4994);
-        const double t6186 = (p->pt_p1_S*(-t6180)/p->pt_p1_R - t6180)/q->q_39;
+        const double t_c6140d = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_f1118c = p->pt_ring1_J*t_c6140d;
+        const double t_8264ee = (p->pt_p1_S*(-t_f1118c)/p->pt_p1_R - t_f1118c)/q->q_39;
         {
-            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6178 + (t5073 - (t6186 + p->pt_p2_S*t6186/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_8264ee*p->pt_p2_S/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5931 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(t5921 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6200 = p->pt_ring1_J*t5931;
-        const double t6202 = t5016 + (t6200 - t4994);
-        const double t6209 = -(t5921 - (p->pt_p1_S*(-t6202)/p->pt_p1_R - t6202))/q->q_39;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_458cf4 = p->pt_ring1_J*t_7c3ed6;
+        const double t_18fc2d = -(-t_e3a737 - (p->pt_p1_S*(-t_458cf4)/p->pt_p1_R - t_458cf4))/q->q_39;
         {
-            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6200 + (t5073 - (t6209 + p->pt_p2_S*t6209/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
+            const double pr = -(-(-(t_458cf4 - (t_18fc2d + t_18fc2d*p->pt_p2_S/p->pt_p2_R))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5072 = p->pt_ring1_J*t5014;
-        const double t5075 = t4987 + (t5072 - t4994);
-        const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
-        const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
-        const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-        const double t5093 = t5071 - t5092;
-        J[5] = t5093;
-        const double t5094 = (t536 ? 1.0 : t5067);
-        const double t5097 = -(t4994 + t5094)/p->pt_turbine_J;
-        const double t5117 = -(t5114 - t5094)/p->pt_sun1_J;
-        const double t5119 = t5097 - t5117 - (t536 ? 0.0 : 1.0);
-        J[6] = t5119;
-        const double t5122 = -(t5030 + t5068)/p->pt_turbine_J;
-        const double t5123 = p->pt_ring1_J*t5043;
-        const double t5126 = t5016 + (t5123 - t5030);
-        const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
-        const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
-        const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-        const double t5144 = t5122 - t5143;
-        J[7] = t5144;
-        const double t5145 = p->pt_ring1_J*t5049;
-        const double t5147 = t5016 + (t5145 - t4994);
-        const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
-        const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
-        const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-        const double t5165 = t5071 - t5164;
-        J[8] = t5165;
-        const double t5166 = p->pt_ring1_J*t5061;
-        const double t5168 = t5016 + (t5166 - t4994);
-        const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
-        const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
-        const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-        const double t5188 = t5071 - t5187;
-        J[9] = t5188;
+        const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+        const double t_fd9395 = t_1e7a4a + t_2ebe96;
+        const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+        const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+        const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_fddd80 = -t_4e6c9b;
+        J[5] = t_fddd80;
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+        const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+        const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+        J[6] = t_f36dc4;
+        const double t_c5f6c3 = -t_c50277;
+        const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+        const double t_84d24a = p->pt_ring1_J*t_472165;
+        const double t_a30e74 = t_84d24a - t_c50277;
+        const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+        const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+        const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+        J[7] = t_8ef7a3;
+        const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+        const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+        const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_986bde = -t_12372f;
+        J[8] = t_986bde;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t6045 = -(t5068 + t5982)/p->pt_turbine_J;
+        const double t_7a069a = t_9cc14e/p->pt_turbine_J;
         {
-            const double pr = t6045 - t5996;
+            const double pr = t_7a069a - t_40b863;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6071 = -(t5068 + t6006)/p->pt_turbine_J;
+        const double t_e3997a = t_aa344c/p->pt_turbine_J;
         {
-            const double pr = t6071 - t6020 - (t612 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_e3997a - t_355877 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6084 = -(t4994 + t6077)/p->pt_turbine_J;
+        const double t_a315a6 = -t_245652/p->pt_turbine_J;
         {
-            const double pr = t6084 - t5029;
+            const double pr = t_a315a6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6103 = -(t4994 + t6097)/p->pt_turbine_J;
+        const double t_b35867 = -t_e3254b/p->pt_turbine_J;
         {
-            const double pr = t6103 - t5029;
+            const double pr = t_b35867;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6110 = (t5070 - 1.0)/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
         {
-            const double pr = t6110 - t5029;
+            const double pr = t_867681;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t5071 - t5903;
+            const double pr = -t_94838b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t5071 - t5918;
+            const double pr = -t_c6140d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t5071 - t5931;
+            const double pr = -t_7c3ed6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t5071 - t5950;
+            const double pr = -t_ead9cc;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t5071 - t5976;
+            const double pr = -t_c23748;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5189 = t5071 - t5014;
-        J[10] = t5189;
-        const double t5190 = t5097 - t5029;
-        J[11] = t5190;
-        const double t5192 = t5122 - t5043 - (t612 ? 0.0 : 1.0);
-        J[12] = t5192;
-        const double t5193 = t5071 - t5049;
-        J[13] = t5193;
-        const double t5194 = t5071 - t5061;
-        J[14] = t5194;
+        const double t_92e37b = -t_8c8ebd;
+        J[10] = t_92e37b;
+        J[11] = t_cdba5b;
+        const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+        J[12] = t_b784b9;
+        const double t_45acb8 = -t_0e6fa0;
+        J[13] = t_45acb8;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
-        const double t6166 = p->pt_p2_S*t6164/p->pt_p2_R;
+        const double t_c12b9e = p->pt_p2_S*t_b9f16e/p->pt_p2_R;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
         {
-            const double pr = -(t5897 + t6166)/p->pt_sun2_J;
+            const double pr = -(t_c12b9e + t_8f2880)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t6188 = p->pt_p2_S*t6186/p->pt_p2_R;
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_9125db = t_8264ee*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t5913 + t6188)/p->pt_sun2_J - (t687 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_5c7190 + t_9125db)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6211 = p->pt_p2_S*t6209/p->pt_p2_R;
+        const double t_214d77 = t_18fc2d*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t5009 + t6211)/p->pt_sun2_J;
+            const double pr = -t_214d77/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6122 = p->pt_p2_S*t6120/p->pt_p2_R;
+        const double t_959d4a = p->pt_p2_S*t_9eaa01/p->pt_p2_R;
         {
-            const double pr = -(t5009 + t6122)/p->pt_sun2_J;
+            const double pr = -t_959d4a/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t6144 = p->pt_p2_S*t6142/p->pt_p2_R;
+        const double t_92f9b0 = t_885cc7*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t5009 + t6144)/p->pt_sun2_J;
+            const double pr = -t_92f9b0/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6031 = p->pt_p2_S*t6029/p->pt_p2_R;
+        const double t_1af2c6 = t_5041bf*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t5009 + t6031)/p->pt_sun2_J;
+            const double pr = -t_1af2c6/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6057 = p->pt_p2_S*t6055/p->pt_p2_R;
+        const double t_77765c = t_728bce*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t5009 + t6057)/p->pt_sun2_J;
+            const double pr = -t_77765c/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5197 = -(t5009 + t5082)/p->pt_sun2_J;
-        J[15] = t5197;
-        const double t5200 = -(t5009 + t5107)/p->pt_sun2_J;
-        J[16] = t5200;
-        const double t5203 = -(t5009 + t5133)/p->pt_sun2_J;
-        J[17] = t5203;
-        const double t5207 = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-        J[18] = t5207;
-        const double t5210 = -(t5009 + t5177)/p->pt_sun2_J;
-        J[19] = t5210;
+        const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+        J[15] = t_7422cc;
+        J[16] = 0.0;
+        const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+        J[17] = t_9f8a59;
+        const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        J[18] = t_ec975f;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t6176 = -(p->pt_p1_S*(-(t5016 + (t6156 + (t5073 - (t6164 + t6166)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_c55c79 = -(p->pt_p1_S*(-(t_6b7ca5 - (t_c12b9e + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6176 + p->pt_p1_R*t5903);
+            const double pr = -(p->pt_p1_S*t_c55c79 + t_94838b*p->pt_p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t6198 = -(p->pt_p1_S*(-(t5016 + (t6178 + (t5073 - (t6186 + t6188)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_1c3867 = -(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_9125db)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6198 + p->pt_p1_R*t5918);
+            const double pr = -(p->pt_p1_R*t_c6140d + p->pt_p1_S*t_1c3867);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6221 = -(p->pt_p1_S*(-(t5016 + (t6200 + (t5073 - (t6209 + t6211)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_80c449 = -(-(t_458cf4 - (t_18fc2d + t_214d77))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6221 + p->pt_p1_R*t5931);
+            const double pr = -(t_80c449*p->pt_p1_S + p->pt_p1_R*t_7c3ed6);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6132 = -(p->pt_p1_S*(-(t5936 + (t6112 + (t5073 - (t6120 + t6122)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_94062e = -(p->pt_p1_S*(-(t_aa9408 - (t_959d4a + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6132 + p->pt_p1_R*t5950);
+            const double pr = -(p->pt_p1_R*t_ead9cc + p->pt_p1_S*t_94062e);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t6154 = -(p->pt_p1_S*(-(t5962 + (t6134 + (t5073 - (t6142 + t6144)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_84b2bb = -(-(t_de51e5 - (t_885cc7 + t_92f9b0) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6154 + p->pt_p1_R*t5976);
+            const double pr = -(p->pt_p1_S*t_84b2bb + p->pt_p1_R*t_c23748);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6042 = -(p->pt_p1_S*(-(t5016 + (t6021 + (-t5982 - (t6029 + t6031)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_c85f3f = -(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_1af2c6 + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6042 + p->pt_p1_R*t5996);
+            const double pr = -(p->pt_p1_R*t_40b863 + p->pt_p1_S*t_c85f3f);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t6068 = -(p->pt_p1_S*(-(t5016 + (t6047 + (-t6006 - (t6055 + t6057)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t_41acce = -(-(t_aa344c - (t_728bce + t_77765c) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t6068 + p->pt_p1_R*t6020);
+            const double pr = -(p->pt_p1_R*t_355877 + p->pt_p1_S*t_41acce);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5216 = p->pt_p1_R*t5029;
-        const double t6081 = -(t5114 - t6077)/p->pt_sun1_J;
+        const double t_dca458 = t_245652/p->pt_sun1_J;
         {
-            const double pr = -(t5216 + p->pt_p1_S*t6081);
+            const double pr = -(p->pt_p1_S*t_dca458);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t6100 = -(t5114 - t6097)/p->pt_sun1_J;
+        const double t_906584 = t_e3254b/p->pt_sun1_J;
         {
-            const double pr = -(t5216 + p->pt_p1_S*t6100);
+            const double pr = -(t_906584*p->pt_p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5214 = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
-        J[20] = t5214;
-        const double t5218 = -(p->pt_p1_S*t5117 + t5216);
-        J[21] = t5218;
-        const double t5222 = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
-        J[22] = t5222;
-        const double t5226 = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
-        J[23] = t5226;
-        const double t5230 = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
-        J[24] = t5230;
+        const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+        J[20] = t_7e4b93;
+        const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+        J[21] = t_d1b6ee;
+        const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+        J[22] = t_13bd6e;
+        const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+        J[23] = t_b598a6;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2944,84 +2943,66 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4037 = 1.0/p->pt_fd_r;
-        part[0] = t4037;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5779 = 1.0/q->q_28;
-        part[0] = t5779;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t5008 = d->pt_c24_dir*t5007;
-        const double t5009 = (t687 ? 0.0 : t5008);
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4986 = d->pt_c1r_dir*t4985;
-        const double t5016 = (t461 ? 0.0 : t4986);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4993 = d->pt_c34_dir*t4992;
-        const double t4994 = (t612 ? 0.0 : t4993);
-        const double t5017 = t5016 - t4994;
-        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(p->pt_out_J - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
-        const double t5044 = (t687 ? 1.0 : t5008);
-        const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
-        part[1] = t5049;
-        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5903 = p->pt_p2_S*(-(t5024 + t5897)/p->pt_sun2_J)/q->q_40;
-        part[2] = t5903;
-        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t5918 = p->pt_p2_S*(-(t5024 + t5913)/p->pt_sun2_J)/q->q_40;
-        part[3] = t5918;
-        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5931 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(t5921 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t5931;
-        part[5] = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t4987 = (t461 ? 1.0 : t4986);
-        const double t4995 = t4987 - t4994;
-        const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
-        part[6] = t5014;
-        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5937 = t5936 - t4994;
-        const double t5950 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t5950;
-        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5963 = t5962 - t4994;
-        const double t5976 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t5976;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        const double t5031 = t5016 - t5030;
-        const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t5043;
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5983 = t5016 - t5982;
-        const double t5996 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t5996;
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t6007 = t5016 - t6006;
-        const double t6020 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t6020;
+        part[0] = (p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J) + p->pt_p2_R)/q->q_40;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        part[1] = t_0e6fa0;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        const double t_94838b = -t_8f2880/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[2] = t_94838b;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_c6140d = -t_5c7190/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[3] = t_c6140d;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[4] = t_7c3ed6;
+        part[5] = -(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[6] = t_8c8ebd;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[7] = t_ead9cc;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_c23748;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t_472165;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_40b863;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[11] = t_355877;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3039,55 +3020,41 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4986 = d->pt_c1r_dir*t4985;
-        const double t5016 = (t461 ? 0.0 : t4986);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4993 = d->pt_c34_dir*t4992;
-        const double t4994 = (t612 ? 0.0 : t4993);
-        const double t5017 = t5016 - t4994;
-        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
-        const double t6296 = -(p->pt_out_J - t5021)/q->q_39;
-        part[0] = t6296;
-        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5924 = -(t5921 - t5021)/q->q_39;
-        part[1] = t5924;
-        const double t6311 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t5021)/q->q_39;
-        part[2] = t6311;
-        const double t4987 = (t461 ? 1.0 : t4986);
-        const double t4995 = t4987 - t4994;
-        const double t5000 = (p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39;
-        part[3] = t5000;
-        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5937 = t5936 - t4994;
-        const double t5943 = (p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39;
-        part[4] = t5943;
-        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5963 = t5962 - t4994;
-        const double t5969 = (p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39;
-        part[5] = t5969;
-        const double t6322 = t5016 + (p->pt_ring1_J - t4994);
-        part[6] = (p->pt_p1_S*(-t6322)/p->pt_p1_R - t6322)/q->q_39;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        const double t5031 = t5016 - t5030;
-        const double t5036 = (p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39;
-        part[7] = t5036;
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5983 = t5016 - t5982;
-        const double t5989 = (p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39;
-        part[8] = t5989;
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t6007 = t5016 - t6006;
-        const double t6013 = (p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39;
-        part[9] = t6013;
+        const double t_8e18c5 = -p->pt_out_J/q->q_39;
+        part[0] = t_8e18c5;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_abab11 = t_e3a737/q->q_39;
+        part[1] = t_abab11;
+        const double t_8b5d31 = -p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39;
+        part[2] = t_8b5d31;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
+        part[3] = t_abfbd1;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_6ee0cf = (p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39;
+        part[4] = t_6ee0cf;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_3e9c8d = (p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39;
+        part[5] = t_3e9c8d;
+        const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
+        part[6] = t_a7b15e/q->q_39;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+        part[7] = t_0b0ae9;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_94112e = (p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39;
+        part[8] = t_94112e;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_3f8fe3 = (p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39;
+        part[9] = t_3f8fe3;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3103,50 +3070,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4986 = d->pt_c1r_dir*t4985;
-        const double t4987 = (t461 ? 1.0 : t4986);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4993 = d->pt_c34_dir*t4992;
-        const double t4994 = (t612 ? 0.0 : t4993);
-        const double t4995 = t4987 - t4994;
-        const double t4996 = -t4995;
-        part[0] = t4996;
-        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5937 = t5936 - t4994;
-        const double t5938 = -t5937;
-        part[1] = t5938;
-        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5963 = t5962 - t4994;
-        const double t5964 = -t5963;
-        part[2] = t5964;
-        const double t5016 = (t461 ? 0.0 : t4986);
-        const double t6322 = t5016 + (p->pt_ring1_J - t4994);
-        const double t6323 = -t6322;
-        part[3] = t6323;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        const double t5031 = t5016 - t5030;
-        const double t5032 = -t5031;
-        part[4] = t5032;
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5983 = t5016 - t5982;
-        const double t5984 = -t5983;
-        part[5] = t5984;
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t6007 = t5016 - t6006;
-        const double t6008 = -t6007;
-        part[6] = t6008;
-        const double t5073 = -t4994;
-        const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t5016 + (t5073 - t3669));
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        part[0] = t_16f405;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_7c1812 = -t_2c9b25;
+        part[1] = t_7c1812;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_b106e4 = -t_14b7fb;
+        part[2] = t_b106e4;
+        part[3] = -p->pt_ring1_J;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[4] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[5] = t_9645c6;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[6] = t_6eb54a;
+        const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = t_fa1799;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3160,20 +3109,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t5067 = d->pt_c123_dir*t5066;
-        const double t5068 = (t536 ? 0.0 : t5067);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t5068);
-        const double t5094 = (t536 ? 1.0 : t5067);
-        part[1] = t5094;
-        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t6077;
-        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[3] = t6097;
+        part[0] = -(p->pt_p1_S/p->pt_p1_R);
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[1] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[2] = t_245652;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[3] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3183,38 +3129,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4993 = d->pt_c34_dir*t4992;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t5067 = d->pt_c123_dir*t5066;
-        const double t5068 = (t536 ? 0.0 : t5067);
-        const double t5121 = -(t5030 + t5068);
-        part[0] = t5121;
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        const double t6044 = -(t5068 + t5982);
-        part[1] = t6044;
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t6070 = -(t5068 + t6006);
-        part[2] = t6070;
-        const double t4994 = (t612 ? 0.0 : t4993);
-        const double t5094 = (t536 ? 1.0 : t5067);
-        const double t5096 = -(t4994 + t5094);
-        part[3] = t5096;
-        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
-        const double t6083 = -(t4994 + t6077);
-        part[4] = t6083;
-        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        const double t6102 = -(t4994 + t6097);
-        part[5] = t6102;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        part[0] = t_c5f6c3;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_9cc14e = -t_9645c6;
+        part[1] = t_9cc14e;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_aa344c = -t_6eb54a;
+        part[2] = t_aa344c;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        part[3] = t_a7ca7e;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        const double t_d9c6e5 = -t_245652;
+        part[4] = t_d9c6e5;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        const double t_679cd1 = -t_e3254b;
+        part[5] = t_679cd1;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3234,7 +3174,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[3];
         part[0] = 1.0/p->pt_turbine_J;
-        part[1] = -1.0/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
+        part[1] = t_867681;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3249,18 +3190,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t5008 = d->pt_c24_dir*t5007;
-        const double t5044 = (t687 ? 1.0 : t5008);
-        part[0] = t5044;
-        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5897;
-        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        part[2] = t5913;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        part[0] = t_5a1892;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        part[1] = t_8f2880;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        part[2] = t_5c7190;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3269,18 +3208,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4993 = d->pt_c34_dir*t4992;
-        const double t5030 = (t612 ? 1.0 : t4993);
-        part[0] = t5030;
-        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5982;
-        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        part[2] = t6006;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[0] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t_9645c6;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[2] = t_6eb54a;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3289,18 +3226,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t5067 = d->pt_c123_dir*t5066;
-        const double t5094 = (t536 ? 1.0 : t5067);
-        part[0] = t5094;
-        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t6077;
-        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[2] = t6097;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[0] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[1] = t_245652;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[2] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3309,18 +3244,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4986 = d->pt_c1r_dir*t4985;
-        const double t4987 = (t461 ? 1.0 : t4986);
-        part[0] = t4987;
-        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5936;
-        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        part[2] = t5962;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        part[0] = t_1e7a4a;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        part[1] = t_2c9b25;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        part[2] = t_14b7fb;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3356,8 +3289,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t208 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t208;
+        const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t_215cc9;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3373,8 +3306,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t161;
+        const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t_021bdc;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3406,20 +3339,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
-        const double t2949 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2958 - t2949);
-        const double t5880 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951));
-        const double t260 = 1.0 - w->pt_tc_lam;
-        const double t2942 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t5880 + t260*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2942 + t2942)));
-        const double t5888 = w->pt_tc_lam*(t2953 + (t2956 + t2956));
-        const double t2944 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2947 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t5888 + t260*(t2944 + (t2947 + t2947)));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+        const double t_ae3ae2 = w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w);
+        part[0] = -(t_379fed - t_ae3ae2);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
+        const double t_d5b49d = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b));
+        part[1] = -(t_373b2e*(t_a0bdda + t_a0bdda + w->pt_tc_turbine_w*p->pt_tc_b_p) + t_d5b49d);
+        const double t_c900ea = w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f));
+        const double t_c302d1 = p->pt_tc_c_p*w->pt_tc_turbine_w;
+        const double t_64ea20 = p->pt_tc_b_p*w->pt_eng_flange_w;
+        part[2] = -(t_c900ea + (t_c302d1 + t_c302d1 + t_64ea20)*t_373b2e);
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3452,8 +3385,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         part[0] = 1.0/p->pt_eng_J;
         part[1] = -1.0/p->pt_eng_J;
-        const double t6360 = 1.0/p->pt_eng_J;
-        part[2] = t6360;
+        const double t_2168ff = 1.0/p->pt_eng_J;
+        part[2] = t_2168ff;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3462,32 +3395,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t5932 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5932;
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_b3a704;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t6073 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t6073;
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t_591df3*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5978 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5978;
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_50*t_d00ac9;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5893 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5893;
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_c3ea54;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3551,20 +3484,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t5277 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5281 = q->pt_a1r_prv_d - t5280;
-        const double t5290 = sqrt(sqrt(t2995*t2995 + q->q_53));
-        part[0] = (d->rel_21 ? t2995*(q->q_52*(p->pt_a1r_prv_Cd*(t5277*(-(q->q_50*q->q_51)) + t5281*(3.14159265358979*q->q_50))))/t5290 : 0.0);
-        const double t5285 = p->pt_a1r_prv_Cd*(t5277*t5281)*q->q_52;
-        const double t5286 = t2995*t5285;
-        const double t5289 = sqrt(t2995*t2995 + q->q_53);
-        part[1] = (d->rel_21 ? t5285/t5290 - t5286*((t2995 + t2995)/(2.0*t5289)/(2.0*t5290))/(t5290*t5290) : 0.0);
-        const double t6376 = 2.0*t5289;
-        const double t6377 = 2.0*t5290;
-        const double t6378 = (t5290*t5290);
-        part[2] = (d->rel_21 ? -t5285/t5290 - t5286*((-t2995 - t2995)/t6376/t6377)/t6378 : 0.0);
+        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t_74d6ce = q->q_54*(3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_726f82 = q->pt_a1r_prv_d - t_13164c;
+        const double t_2e8c67 = sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5));
+        part[0] = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
+        const double t_91afdf = q->q_56*(p->pt_a1r_prv_Cd*(t_726f82*t_74d6ce));
+        const double t_5c4438 = t_91afdf*t_13edf5;
+        const double t_2d5ba4 = sqrt(q->q_57 + t_13edf5*t_13edf5);
+        part[1] = (d->rel_21 ? t_91afdf/t_2e8c67 - t_5c4438*((t_13edf5 + t_13edf5)/(2.0*t_2d5ba4)/(2.0*t_2e8c67))/(t_2e8c67*t_2e8c67) : 0.0);
+        const double t_6a4254 = 2.0*t_2d5ba4;
+        const double t_b3934a = 2.0*t_2e8c67;
+        const double t_eb0458 = (t_2e8c67*t_2e8c67);
+        part[2] = (d->rel_21 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3573,8 +3506,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t3041 + t3041)/12.566370614359172;
+        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = (t_b3bf30 + t_b3bf30)*p->pt_a123_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3597,20 +3530,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t5294 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5298 = q->pt_a123_prv_d - t5297;
-        const double t5307 = sqrt(sqrt(t3024*t3024 + q->q_57));
-        part[0] = (d->rel_22 ? t3024*(q->q_56*(p->pt_a123_prv_Cd*(t5294*(-(q->q_54*q->q_55)) + t5298*(3.14159265358979*q->q_54))))/t5307 : 0.0);
-        const double t5302 = p->pt_a123_prv_Cd*(t5294*t5298)*q->q_56;
-        const double t5303 = t3024*t5302;
-        const double t5306 = sqrt(t3024*t3024 + q->q_57);
-        part[1] = (d->rel_22 ? t5302/t5307 - t5303*((t3024 + t3024)/(2.0*t5306)/(2.0*t5307))/(t5307*t5307) : 0.0);
-        const double t6412 = 2.0*t5306;
-        const double t6413 = 2.0*t5307;
-        const double t6414 = (t5307*t5307);
-        part[2] = (d->rel_22 ? -t5302/t5307 - t5303*((-t3024 - t3024)/t6412/t6413)/t6414 : 0.0);
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_45f903 = q->pt_a123_prv_d - t_cb4e3a;
+        const double t_d2431d = q->q_58*(3.14159265358979*x->pt_a123_prv_L);
+        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t_b10ba2 = sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce));
+        part[0] = (d->rel_22 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-(q->q_59*q->q_58))))*t_c29fce/t_b10ba2 : 0.0);
+        const double t_59db7b = t_45f903*t_d2431d*p->pt_a123_prv_Cd*q->q_60;
+        const double t_6737ed = t_59db7b*t_c29fce;
+        const double t_0baf7d = sqrt(q->q_61 + t_c29fce*t_c29fce);
+        part[1] = (d->rel_22 ? t_59db7b/t_b10ba2 - t_6737ed*((t_c29fce + t_c29fce)/(2.0*t_0baf7d)/(2.0*t_b10ba2))/(t_b10ba2*t_b10ba2) : 0.0);
+        const double t_245aa1 = 2.0*t_0baf7d;
+        const double t_30765a = 2.0*t_b10ba2;
+        const double t_707330 = (t_b10ba2*t_b10ba2);
+        part[2] = (d->rel_22 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3619,8 +3552,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t3070 + t3070)/12.566370614359172;
+        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = (t_4b8f40 + t_4b8f40)*p->pt_a34_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3643,20 +3576,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t5311 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5315 = q->pt_a34_prv_d - t5314;
-        const double t5324 = sqrt(sqrt(t3053*t3053 + q->q_61));
-        part[0] = (d->rel_23 ? t3053*(q->q_60*(p->pt_a34_prv_Cd*(t5311*(-(q->q_58*q->q_59)) + t5315*(3.14159265358979*q->q_58))))/t5324 : 0.0);
-        const double t5319 = p->pt_a34_prv_Cd*(t5311*t5315)*q->q_60;
-        const double t5320 = t3053*t5319;
-        const double t5323 = sqrt(t3053*t3053 + q->q_61);
-        part[1] = (d->rel_23 ? t5319/t5324 - t5320*((t3053 + t3053)/(2.0*t5323)/(2.0*t5324))/(t5324*t5324) : 0.0);
-        const double t6447 = 2.0*t5323;
-        const double t6448 = 2.0*t5324;
-        const double t6449 = (t5324*t5324);
-        part[2] = (d->rel_23 ? -t5319/t5324 - t5320*((-t3053 - t3053)/t6447/t6448)/t6449 : 0.0);
+        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_131b4f = q->pt_a34_prv_d - t_d14e6e;
+        const double t_7c0943 = q->q_62*(3.14159265358979*x->pt_a34_prv_L);
+        const double t_a7b323 = sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4));
+        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -(q->q_62*q->q_63)*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
+        const double t_de6138 = q->q_64*(t_7c0943*t_131b4f*p->pt_a34_prv_Cd);
+        const double t_863c79 = sqrt(q->q_65 + t_5a4cf4*t_5a4cf4);
+        const double t_47a820 = t_de6138*t_5a4cf4;
+        part[1] = (d->rel_23 ? t_de6138/t_a7b323 - (t_5a4cf4 + t_5a4cf4)/(2.0*t_863c79)/(2.0*t_a7b323)*t_47a820/(t_a7b323*t_a7b323) : 0.0);
+        const double t_ec2d00 = 2.0*t_863c79;
+        const double t_da033c = 2.0*t_a7b323;
+        const double t_dfa942 = (t_a7b323*t_a7b323);
+        part[2] = (d->rel_23 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3679,20 +3612,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t5328 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5332 = q->pt_a24_prv_d - t5331;
-        const double t5341 = sqrt(sqrt(t3082*t3082 + q->q_65));
-        part[0] = (d->rel_24 ? t3082*(q->q_64*(p->pt_a24_prv_Cd*(t5328*(-(q->q_62*q->q_63)) + t5332*(3.14159265358979*q->q_62))))/t5341 : 0.0);
-        const double t5336 = p->pt_a24_prv_Cd*(t5328*t5332)*q->q_64;
-        const double t5337 = t3082*t5336;
-        const double t5340 = sqrt(t3082*t3082 + q->q_65);
-        part[1] = (d->rel_24 ? t5336/t5341 - t5337*((t3082 + t3082)/(2.0*t5340)/(2.0*t5341))/(t5341*t5341) : 0.0);
-        const double t6479 = 2.0*t5340;
-        const double t6480 = 2.0*t5341;
-        const double t6481 = (t5341*t5341);
-        part[2] = (d->rel_24 ? -t5336/t5341 - t5337*((-t3082 - t3082)/t6479/t6480)/t6481 : 0.0);
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_9993a4 = q->pt_a24_prv_d - t_4b4626;
+        const double t_c74b34 = q->q_66*(3.14159265358979*x->pt_a24_prv_L);
+        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t_0bef76 = sqrt(sqrt(q->q_69 + t_d74171*t_d74171));
+        part[0] = (d->rel_24 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-(q->q_66*q->q_67)))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
+        const double t_69f96f = q->q_68*(p->pt_a24_prv_Cd*(t_c74b34*t_9993a4));
+        const double t_030e9e = t_69f96f*t_d74171;
+        const double t_0c35de = sqrt(q->q_69 + t_d74171*t_d74171);
+        part[1] = (d->rel_24 ? t_69f96f/t_0bef76 - t_030e9e*((t_d74171 + t_d74171)/(2.0*t_0c35de)/(2.0*t_0bef76))/(t_0bef76*t_0bef76) : 0.0);
+        const double t_ff563d = 2.0*t_0c35de;
+        const double t_f1e4d4 = 2.0*t_0bef76;
+        const double t_e910da = (t_0bef76*t_0bef76);
+        part[2] = (d->rel_24 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3725,17 +3658,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t5346 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
-        const double t5353 = p->pt_line_pipe_beta0*(1.0 + t5346)/(1.0 + p->pt_line_pipe_beta0*t5346/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V;
-        part[0] = t5353;
-        const double t5345 = pow(p->pt_line_pipe_pa/t824, q->q_66);
-        const double t6513 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_66*t5345*(1.0/t824))));
-        const double t5349 = p->pt_line_pipe_beta0*t5346;
-        const double t832 = p->pt_line_pipe_gamma*t824;
-        const double t5351 = 1.0 + t5349/t832;
-        const double t5348 = p->pt_line_pipe_beta0*(1.0 + t5346);
-        part[1] = w->pt_line_pipe_a_q*((t6513/t5351 - t5348*(t6513/t832 - p->pt_line_pipe_gamma*t5349/(t832*t832))/(t5351*t5351))/p->pt_line_pipe_V);
+        const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+        const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+        const double t_784e4f = (1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V;
+        part[0] = t_784e4f;
+        const double t_372fb1 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70);
+        const double t_a08a23 = -(t_372fb1*q->q_70*(1.0/t_474cb1))*p->pt_line_pipe_R*p->pt_line_pipe_beta0;
+        const double t_216fbb = t_e71544*p->pt_line_pipe_beta0;
+        const double t_98b5f9 = t_474cb1*p->pt_line_pipe_gamma;
+        const double t_9e78ec = 1.0 + t_216fbb/t_98b5f9;
+        const double t_622aa3 = (1.0 + t_e71544)*p->pt_line_pipe_beta0;
+        part[1] = w->pt_line_pipe_a_q*((t_a08a23/t_9e78ec - (t_a08a23/t_98b5f9 - t_216fbb*p->pt_line_pipe_gamma/(t_98b5f9*t_98b5f9))*t_622aa3/(t_9e78ec*t_9e78ec))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3749,7 +3682,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a1r_prv_Kf*q->q_67;
+        part[0] = p->pt_a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4147 + col] = 0
                 + part[0] * sw[4118 + col];
@@ -3763,14 +3696,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3392 = (d->rel_26 ? 1.0 + t924 : 0.0);
-        const double t3395 = (d->rel_28 ? 1.0 - t924 : 0.0);
-        part[0] = (d->rel_25 ? t3392*q->q_68 : (d->rel_27 ? t3395*q->q_68 : 0.0));
-        const double t5360 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t6530 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t5364 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5360*(d->rel_26 ? t6530 : 0.0) : (d->rel_27 ? t5364*(d->rel_28 ? -t6530 : 0.0) : 0.0));
+        const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t_93cb23 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
+        const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
+        part[0] = (d->rel_25 ? q->q_72*t_93cb23 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
+        const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
+        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
+        const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3779,8 +3712,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a1r_prv_M;
-        const double t6539 = 1.0/p->pt_a1r_prv_M;
-        part[1] = t6539;
+        const double t_973e61 = 1.0/p->pt_a1r_prv_M;
+        part[1] = t_973e61;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -3794,16 +3727,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5368 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t6367 = q->q_50*q->q_51;
-        const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5369 = q->pt_a1r_prv_d + t5280;
-        const double t5376 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t5368*t6367 + t5369*(-3.14159265358979*q->q_50))))/t5376 : 0.0);
-        const double t5372 = q->q_52*(p->pt_a1r_prv_Cd*(t5368*t5369));
-        const double t5373 = w->pt_a1r_p*t5372;
-        const double t5375 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5372/t5376 - t5373*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t5375)/(2.0*t5376))/(t5376*t5376) : 0.0);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_21d780 = q->q_54*(-3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_dfa017 = q->pt_a1r_prv_d + t_13164c;
+        const double t_6c59c7 = sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
+        const double t_e67ce9 = p->pt_a1r_prv_Cd*(t_dfa017*t_21d780)*q->q_56;
+        const double t_5657c0 = sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p);
+        const double t_9424ec = w->pt_a1r_p*t_e67ce9;
+        part[1] = -(d->rel_29 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3834,14 +3767,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1067 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1062 = exp(-(t1059*t1059));
-        part[0] = t1067*(p->pt_a1r_piston_k_m + t1062*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1057 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m;
-        const double t1064 = t1049 + p->pt_a1r_piston_c_m + t1057*t1062;
-        part[1] = t1064*((1.0 - (t1067*t1067))*(1.0/p->pt_a1r_piston_v_eps)) + t1067*(t1057*(t1062*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t1059)))));
+        const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t_5b5707 = exp(-(t_ccd4c1*t_ccd4c1));
+        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        part[0] = (p->pt_a1r_piston_k_m + (p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m)*t_5b5707)*t_942af6;
+        const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+        const double t_a7bd27 = p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m;
+        const double t_502ad0 = t_a7bd27*t_5b5707 + (t_4380ae + p->pt_a1r_piston_c_m);
+        part[1] = t_a7bd27*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t_ccd4c1))*t_5b5707)*t_942af6 + t_502ad0*((1.0 - (t_942af6*t_942af6))*(1.0/p->pt_a1r_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -3849,10 +3782,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3405 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3405*q->q_70 : 0.0);
-        const double t5381 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5381*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? q->q_74*t_533d58 : 0.0);
+        const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3865,8 +3798,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t6604 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t6604;
+        const double t_e43353 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t_e43353;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -3878,19 +3811,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t5386 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-        const double t5393 = p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V;
-        part[0] = -t5393;
-        part[1] = t5393*(-p->pt_a1r_piston_A);
-        const double t3019 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t5385 = pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-        const double t6619 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_71*t5385*(1.0/t1100))));
-        const double t5389 = p->pt_a1r_piston_beta0*t5386;
-        const double t1108 = p->pt_a1r_piston_gamma*t1100;
-        const double t5391 = 1.0 + t5389/t1108;
-        const double t5388 = p->pt_a1r_piston_beta0*(1.0 + t5386);
-        part[2] = t3019*((t6619/t5391 - t5388*(t6619/t1108 - p->pt_a1r_piston_gamma*t5389/(t1108*t1108))/(t5391*t5391))/p->pt_a1r_piston_V);
+        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_66ed74 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V;
+        part[0] = -t_66ed74;
+        part[1] = t_66ed74*(-p->pt_a1r_piston_A);
+        const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_3b34f0 = p->pt_a1r_piston_beta0*(-(t_e11dd6*q->q_75*(1.0/t_1168b3))*p->pt_a1r_piston_R);
+        const double t_4982ca = t_c745c5*p->pt_a1r_piston_beta0;
+        const double t_8120ce = t_1168b3*p->pt_a1r_piston_gamma;
+        const double t_e5a4f4 = 1.0 + t_4982ca/t_8120ce;
+        const double t_ed21c1 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0;
+        const double t_732c84 = -w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v;
+        part[2] = (t_3b34f0/t_e5a4f4 - t_ed21c1*(t_3b34f0/t_8120ce - p->pt_a1r_piston_gamma*t_4982ca/(t_8120ce*t_8120ce))/(t_e5a4f4*t_e5a4f4))/p->pt_a1r_piston_V*t_732c84;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -3905,7 +3838,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a123_prv_Kf*q->q_73;
+        part[0] = p->pt_a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4553 + col] = 0
                 + part[0] * sw[4524 + col];
@@ -3919,14 +3852,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3409 = (d->rel_34 ? 1.0 + t1323 : 0.0);
-        const double t3412 = (d->rel_36 ? 1.0 - t1323 : 0.0);
-        part[0] = (d->rel_33 ? t3409*q->q_74 : (d->rel_35 ? t3412*q->q_74 : 0.0));
-        const double t5402 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t6636 = 1.0/p->pt_a123_prv_v_stop;
-        const double t5406 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5402*(d->rel_34 ? t6636 : 0.0) : (d->rel_35 ? t5406*(d->rel_36 ? -t6636 : 0.0) : 0.0));
+        const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t_2cf3fa = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
+        const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
+        part[0] = (d->rel_33 ? t_2cf3fa*q->q_78 : (d->rel_35 ? q->q_78*t_deab42 : 0.0));
+        const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
+        const double t_e52e14 = q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max);
+        const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d915f3 : 0.0)*t_e52e14 : (d->rel_35 ? (d->rel_36 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3935,8 +3868,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a123_prv_M;
-        const double t6645 = 1.0/p->pt_a123_prv_M;
-        part[1] = t6645;
+        const double t_62c3aa = 1.0/p->pt_a123_prv_M;
+        part[1] = t_62c3aa;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -3950,16 +3883,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5410 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t6403 = q->q_54*q->q_55;
-        const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5411 = q->pt_a123_prv_d + t5297;
-        const double t5418 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t5410*t6403 + t5411*(-3.14159265358979*q->q_54))))/t5418 : 0.0);
-        const double t5414 = q->q_56*(p->pt_a123_prv_Cd*(t5410*t5411));
-        const double t5415 = w->pt_a123_p*t5414;
-        const double t5417 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5414/t5418 - t5415*((w->pt_a123_p + w->pt_a123_p)/(2.0*t5417)/(2.0*t5418))/(t5418*t5418) : 0.0);
+        const double t_a959a7 = q->q_58*(-3.14159265358979*x->pt_a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_c6b7f6 = t_cb4e3a + q->pt_a123_prv_d;
+        const double t_0fbd96 = sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p));
+        part[0] = -(d->rel_37 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
+        const double t_dfedd3 = q->q_60*(p->pt_a123_prv_Cd*(t_a959a7*t_c6b7f6));
+        const double t_2e535a = sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p);
+        const double t_2143b2 = t_dfedd3*w->pt_a123_p;
+        part[1] = -(d->rel_37 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3990,14 +3923,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1449 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1444 = exp(-(t1441*t1441));
-        part[0] = t1449*(p->pt_a123_piston_k_m + t1444*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1439 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m;
-        const double t1446 = t1431 + p->pt_a123_piston_c_m + t1439*t1444;
-        part[1] = t1446*((1.0 - (t1449*t1449))*(1.0/p->pt_a123_piston_v_eps)) + t1449*(t1439*(t1444*(-(1.0/p->pt_a123_piston_v_s*(2.0*t1441)))));
+        const double t_646b6c = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t_dedc61 = exp(-(t_415900*t_415900));
+        part[0] = t_646b6c*(p->pt_a123_piston_k_m + (p->pt_a123_piston_k_s - p->pt_a123_piston_k_m)*t_dedc61);
+        const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+        const double t_c8f5f3 = p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m;
+        const double t_392d89 = t_c8f5f3*t_dedc61 + (t_491af9 + p->pt_a123_piston_c_m);
+        part[1] = t_c8f5f3*(t_dedc61*(-(2.0*t_415900*(1.0/p->pt_a123_piston_v_s))))*t_646b6c + t_392d89*((1.0 - (t_646b6c*t_646b6c))*(1.0/p->pt_a123_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -4005,10 +3938,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3422 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3422*q->q_76 : 0.0);
-        const double t5423 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5423*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_a3ffdf : 0.0);
+        const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+        part[1] = (d->rel_39 ? t_7941a0*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4021,8 +3954,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t6710 = -1.0/p->pt_a123_piston_M;
-        part[5] = t6710;
+        const double t_da74b4 = -1.0/p->pt_a123_piston_M;
+        part[5] = t_da74b4;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4034,19 +3967,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t5428 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
-        const double t5435 = p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V;
-        part[0] = -t5435;
-        part[1] = t5435*(-p->pt_a123_piston_A);
-        const double t3048 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t5427 = pow(p->pt_a123_piston_pa/t1482, q->q_77);
-        const double t6725 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_77*t5427*(1.0/t1482))));
-        const double t5431 = p->pt_a123_piston_beta0*t5428;
-        const double t1490 = p->pt_a123_piston_gamma*t1482;
-        const double t5433 = 1.0 + t5431/t1490;
-        const double t5430 = p->pt_a123_piston_beta0*(1.0 + t5428);
-        part[2] = t3048*((t6725/t5433 - t5430*(t6725/t1490 - p->pt_a123_piston_gamma*t5431/(t1490*t1490))/(t5433*t5433))/p->pt_a123_piston_V);
+        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_a67b75 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V;
+        part[0] = -t_a67b75;
+        part[1] = t_a67b75*(-p->pt_a123_piston_A);
+        const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
+        const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
+        const double t_9043a6 = t_d846cc*p->pt_a123_piston_gamma;
+        const double t_b3c97b = 1.0 + t_739363/t_9043a6;
+        const double t_5bb5f0 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0;
+        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        part[2] = (t_90ba4d/t_b3c97b - t_5bb5f0*(t_90ba4d/t_9043a6 - t_739363*p->pt_a123_piston_gamma/(t_9043a6*t_9043a6))/(t_b3c97b*t_b3c97b))/p->pt_a123_piston_V*t_9264c4;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4061,7 +3994,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a34_prv_Kf*q->q_79;
+        part[0] = q->q_83*p->pt_a34_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[4959 + col] = 0
                 + part[0] * sw[4930 + col];
@@ -4075,14 +4008,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3426 = (d->rel_42 ? 1.0 + t1693 : 0.0);
-        const double t3429 = (d->rel_44 ? 1.0 - t1693 : 0.0);
-        part[0] = (d->rel_41 ? t3426*q->q_80 : (d->rel_43 ? t3429*q->q_80 : 0.0));
-        const double t5444 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t6742 = 1.0/p->pt_a34_prv_v_stop;
-        const double t5448 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5444*(d->rel_42 ? t6742 : 0.0) : (d->rel_43 ? t5448*(d->rel_44 ? -t6742 : 0.0) : 0.0));
+        const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t_6b357f = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
+        const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
+        part[0] = (d->rel_41 ? t_6b357f*q->q_84 : (d->rel_43 ? q->q_84*t_0fac3c : 0.0));
+        const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
+        const double t_dfcc5d = q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max);
+        const double t_689f1f = (p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_6b7d8c : 0.0)*t_dfcc5d : (d->rel_43 ? (d->rel_44 ? -t_6b7d8c : 0.0)*t_689f1f : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4091,8 +4024,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a34_prv_M;
-        const double t6751 = 1.0/p->pt_a34_prv_M;
-        part[1] = t6751;
+        const double t_41c6b7 = 1.0/p->pt_a34_prv_M;
+        part[1] = t_41c6b7;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4106,16 +4039,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5452 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t6438 = q->q_58*q->q_59;
-        const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5453 = q->pt_a34_prv_d + t5314;
-        const double t5460 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t5452*t6438 + t5453*(-3.14159265358979*q->q_58))))/t5460 : 0.0);
-        const double t5456 = q->q_60*(p->pt_a34_prv_Cd*(t5452*t5453));
-        const double t5457 = w->pt_a34_p*t5456;
-        const double t5459 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5456/t5460 - t5457*((w->pt_a34_p + w->pt_a34_p)/(2.0*t5459)/(2.0*t5460))/(t5460*t5460) : 0.0);
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_b3a71d = q->q_62*(-3.14159265358979*x->pt_a34_prv_L);
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_489486 = t_d14e6e + q->pt_a34_prv_d;
+        const double t_0e4e38 = sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
+        const double t_85d079 = t_489486*t_b3a71d*p->pt_a34_prv_Cd*q->q_64;
+        const double t_d5d977 = w->pt_a34_p*t_85d079;
+        const double t_118830 = sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p);
+        part[1] = -(d->rel_45 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4146,14 +4079,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1819 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1814 = exp(-(t1811*t1811));
-        part[0] = t1819*(p->pt_a34_piston_k_m + t1814*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1809 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m;
-        const double t1816 = t1801 + p->pt_a34_piston_c_m + t1809*t1814;
-        part[1] = t1816*((1.0 - (t1819*t1819))*(1.0/p->pt_a34_piston_v_eps)) + t1819*(t1809*(t1814*(-(1.0/p->pt_a34_piston_v_s*(2.0*t1811)))));
+        const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t_077cae = exp(-(t_06fdfb*t_06fdfb));
+        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        part[0] = (p->pt_a34_piston_k_m + (p->pt_a34_piston_k_s - p->pt_a34_piston_k_m)*t_077cae)*t_151b4e;
+        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
+        const double t_9e0d00 = t_9a6127*t_077cae + (t_a0ff4a + p->pt_a34_piston_c_m);
+        part[1] = t_151b4e*(t_9a6127*(-(2.0*t_06fdfb*(1.0/p->pt_a34_piston_v_s))*t_077cae)) + 1.0/p->pt_a34_piston_v_eps*(1.0 - (t_151b4e*t_151b4e))*t_9e0d00;
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4161,10 +4094,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3439 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3439*q->q_82 : 0.0);
-        const double t5465 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5465*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
+        const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? q->q_86*t_680413 : 0.0);
+        const double t_89db8f = q->q_86*x->pt_a34_piston_x;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0)*t_89db8f : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4177,8 +4110,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t6816 = -1.0/p->pt_a34_piston_M;
-        part[5] = t6816;
+        const double t_882a35 = -1.0/p->pt_a34_piston_M;
+        part[5] = t_882a35;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4190,19 +4123,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t5470 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
-        const double t5477 = p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V;
-        part[0] = -t5477;
-        part[1] = t5477*(-p->pt_a34_piston_A);
-        const double t3077 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t5469 = pow(p->pt_a34_piston_pa/t1852, q->q_83);
-        const double t6831 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_83*t5469*(1.0/t1852))));
-        const double t5473 = p->pt_a34_piston_beta0*t5470;
-        const double t1860 = p->pt_a34_piston_gamma*t1852;
-        const double t5475 = 1.0 + t5473/t1860;
-        const double t5472 = p->pt_a34_piston_beta0*(1.0 + t5470);
-        part[2] = t3077*((t6831/t5475 - t5472*(t6831/t1860 - p->pt_a34_piston_gamma*t5473/(t1860*t1860))/(t5475*t5475))/p->pt_a34_piston_V);
+        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+        const double t_fd5262 = p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V;
+        part[0] = -t_fd5262;
+        part[1] = t_fd5262*(-p->pt_a34_piston_A);
+        const double t_81a4a3 = -w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v;
+        const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_139d5b = -(q->q_87*t_df21ed*(1.0/t_d05052))*p->pt_a34_piston_R*p->pt_a34_piston_beta0;
+        const double t_ea48db = t_4a0621*p->pt_a34_piston_beta0;
+        const double t_78b520 = t_d05052*p->pt_a34_piston_gamma;
+        const double t_43daf8 = 1.0 + t_ea48db/t_78b520;
+        const double t_749e48 = p->pt_a34_piston_beta0*(1.0 + t_4a0621);
+        part[2] = t_81a4a3*((t_139d5b/t_43daf8 - (t_139d5b/t_78b520 - t_ea48db*p->pt_a34_piston_gamma/(t_78b520*t_78b520))*t_749e48/(t_43daf8*t_43daf8))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4217,7 +4150,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a24_prv_Kf*q->q_85;
+        part[0] = p->pt_a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5365 + col] = 0
                 + part[0] * sw[5336 + col];
@@ -4231,14 +4164,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3443 = (d->rel_50 ? 1.0 + t2062 : 0.0);
-        const double t3446 = (d->rel_52 ? 1.0 - t2062 : 0.0);
-        part[0] = (d->rel_49 ? t3443*q->q_86 : (d->rel_51 ? t3446*q->q_86 : 0.0));
-        const double t5486 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t6848 = 1.0/p->pt_a24_prv_v_stop;
-        const double t5490 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5486*(d->rel_50 ? t6848 : 0.0) : (d->rel_51 ? t5490*(d->rel_52 ? -t6848 : 0.0) : 0.0));
+        const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t_9311d9 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
+        const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
+        part[0] = (d->rel_49 ? t_9311d9*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
+        const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
+        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
+        const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_51 ? (d->rel_52 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4247,8 +4180,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a24_prv_M;
-        const double t6857 = 1.0/p->pt_a24_prv_M;
-        part[1] = t6857;
+        const double t_951e54 = 1.0/p->pt_a24_prv_M;
+        part[1] = t_951e54;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4262,16 +4195,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5494 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t6470 = q->q_62*q->q_63;
-        const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5495 = q->pt_a24_prv_d + t5331;
-        const double t5502 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t5494*t6470 + t5495*(-3.14159265358979*q->q_62))))/t5502 : 0.0);
-        const double t5498 = q->q_64*(p->pt_a24_prv_Cd*(t5494*t5495));
-        const double t5499 = w->pt_a24_p*t5498;
-        const double t5501 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5498/t5502 - t5499*((w->pt_a24_p + w->pt_a24_p)/(2.0*t5501)/(2.0*t5502))/(t5502*t5502) : 0.0);
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_107abd = t_4b4626 + q->pt_a24_prv_d;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_ec616e = q->q_66*(-3.14159265358979*x->pt_a24_prv_L);
+        const double t_3c074f = sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
+        const double t_7dd104 = q->q_68*(p->pt_a24_prv_Cd*(t_107abd*t_ec616e));
+        const double t_94c935 = w->pt_a24_p*t_7dd104;
+        const double t_3eecb3 = sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p);
+        part[1] = -(d->rel_53 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4302,14 +4235,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2188 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2183 = exp(-(t2180*t2180));
-        part[0] = t2188*(p->pt_a24_piston_k_m + t2183*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2178 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m;
-        const double t2185 = t2170 + p->pt_a24_piston_c_m + t2178*t2183;
-        part[1] = t2185*((1.0 - (t2188*t2188))*(1.0/p->pt_a24_piston_v_eps)) + t2188*(t2178*(t2183*(-(1.0/p->pt_a24_piston_v_s*(2.0*t2180)))));
+        const double t_c8739a = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
+        part[0] = t_c8739a*((p->pt_a24_piston_k_s - p->pt_a24_piston_k_m)*t_76ed11 + p->pt_a24_piston_k_m);
+        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t_792170 = p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m;
+        const double t_e86cba = t_792170*t_76ed11 + (p->pt_a24_piston_c_m + t_2d6711);
+        part[1] = t_c8739a*(-(2.0*t_97b3b4*(1.0/p->pt_a24_piston_v_s))*t_76ed11*t_792170) + t_e86cba*((1.0 - (t_c8739a*t_c8739a))*(1.0/p->pt_a24_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4317,10 +4250,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3456 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3456*q->q_88 : 0.0);
-        const double t5507 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5507*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
+        const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
+        const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4333,8 +4266,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t6922 = -1.0/p->pt_a24_piston_M;
-        part[5] = t6922;
+        const double t_006aef = -1.0/p->pt_a24_piston_M;
+        part[5] = t_006aef;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4346,19 +4279,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t5512 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
-        const double t5519 = p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V;
-        part[0] = -t5519;
-        part[1] = t5519*(-p->pt_a24_piston_A);
-        const double t3106 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t5511 = pow(p->pt_a24_piston_pa/t2221, q->q_89);
-        const double t6937 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_89*t5511*(1.0/t2221))));
-        const double t5515 = p->pt_a24_piston_beta0*t5512;
-        const double t2229 = p->pt_a24_piston_gamma*t2221;
-        const double t5517 = 1.0 + t5515/t2229;
-        const double t5514 = p->pt_a24_piston_beta0*(1.0 + t5512);
-        part[2] = t3106*((t6937/t5517 - t5514*(t6937/t2229 - p->pt_a24_piston_gamma*t5515/(t2229*t2229))/(t5517*t5517))/p->pt_a24_piston_V);
+        const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+        const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_795025 = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V;
+        part[0] = -t_795025;
+        part[1] = t_795025*(-p->pt_a24_piston_A);
+        const double t_e6707b = pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_454493 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_37e19e*(t_e6707b*q->q_93))));
+        const double t_29832b = t_959fe3*p->pt_a24_piston_beta0;
+        const double t_bc6fe2 = t_37e19e*p->pt_a24_piston_gamma;
+        const double t_b94665 = 1.0 + t_29832b/t_bc6fe2;
+        const double t_eec9d4 = p->pt_a24_piston_beta0*(1.0 + t_959fe3);
+        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        part[2] = (t_454493/t_b94665 - t_eec9d4*(t_454493/t_bc6fe2 - p->pt_a24_piston_gamma*t_29832b/(t_bc6fe2*t_bc6fe2))/(t_b94665*t_b94665))/p->pt_a24_piston_V*t_840388;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4430,23 +4363,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1455;
-    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1464;
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t_0e4916;
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t_c680d5;
     g[2] = w->pt_veh_v;
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2194;
-    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2203;
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1073;
-    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1082;
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1825;
-    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1834;
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t_7283e3;
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t_222cfc;
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t_6e8f1f;
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t_f841e3;
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t_d074f7;
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t_44b367;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4458,400 +4391,429 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4574 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4574;
+    const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t_da04ed;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t921 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t921;
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t925 = 1.0 + t924;
-    g[26] = t925;
-    g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t932 = 1.0 - t924;
-    g[28] = t932;
+    const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t_aa250f;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_0dd9f3 = 1.0 + t_b6de64;
+    g[26] = t_0dd9f3;
+    g[27] = x->pt_a1r_prv_L - q->q_73;
+    const double t_f1ee42 = 1.0 - t_b6de64;
+    g[28] = t_f1ee42;
     g[29] = x->pt_a1r_prv_L;
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1030;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    g[30] = t_383d69;
     g[31] = x->pt_a1r_piston_x;
-    const double t1091 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1091;
-    const double t1320 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1320;
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1324 = 1.0 + t1323;
-    g[34] = t1324;
-    g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1331 = 1.0 - t1323;
-    g[36] = t1331;
+    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t_bf5ba0;
+    const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t_29f598;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_cfda72 = 1.0 + t_73d738;
+    g[34] = t_cfda72;
+    g[35] = x->pt_a123_prv_L - q->q_79;
+    const double t_2e803f = 1.0 - t_73d738;
+    g[36] = t_2e803f;
     g[37] = x->pt_a123_prv_L;
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1412;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    g[38] = t_a267b4;
     g[39] = x->pt_a123_piston_x;
-    const double t1473 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1473;
-    const double t1690 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1690;
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1694 = 1.0 + t1693;
-    g[42] = t1694;
-    g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1701 = 1.0 - t1693;
-    g[44] = t1701;
+    const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t_1000cc;
+    const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t_f512a4;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_a156f0 = 1.0 + t_c1328e;
+    g[42] = t_a156f0;
+    g[43] = x->pt_a34_prv_L - q->q_85;
+    const double t_7a592d = 1.0 - t_c1328e;
+    g[44] = t_7a592d;
     g[45] = x->pt_a34_prv_L;
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1782;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t_3d7c21;
     g[47] = x->pt_a34_piston_x;
-    const double t1843 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1843;
-    const double t2059 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t2059;
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t2063 = 1.0 + t2062;
-    g[50] = t2063;
-    g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t2070 = 1.0 - t2062;
-    g[52] = t2070;
+    const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t_965f90;
+    const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t_893bc4;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_1f9ed1 = 1.0 + t_8286df;
+    g[50] = t_1f9ed1;
+    g[51] = x->pt_a24_prv_L - q->q_91;
+    const double t_142b24 = 1.0 - t_8286df;
+    g[52] = t_142b24;
     g[53] = x->pt_a24_prv_L;
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2151;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    g[54] = t_9a53bb;
     g[55] = x->pt_a24_piston_x;
-    const double t2212 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2212;
-    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t487;
-    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t491;
+    const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t_342c1d;
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    g[57] = t_5b6a41;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    g[58] = t - t_1a7689;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t509;
-    const double t3118 = fabs(w->pt_c1r_a_tau);
-    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t3118 - t514;
-    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t562;
-    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t566;
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t_c6c35d;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    g[61] = t_b09e2a - t_573059;
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
+    g[62] = t_71d564;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t_bd1848;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t584;
-    const double t3123 = fabs(w->pt_c123_a_tau);
-    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t3123 - t589;
-    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t638;
-    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t642;
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
+    g[65] = t - t_85e5ea;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t_ca6499 - t_071df6;
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    g[67] = t_691996;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t_1b5e5b;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t660;
-    const double t3128 = fabs(w->pt_c34_a_tau);
-    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t3128 - t665;
-    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t713;
-    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t717;
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t_e73aba;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    g[71] = t_02965c - t_aa5868;
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t_979bd7;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t_7482ae;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t735;
-    const double t3133 = fabs(w->pt_c24_a_tau);
-    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t3133 - t740;
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    g[75] = t - t_21375d;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    g[76] = t_1eb98e - t_a0c174;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t37 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
-    w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4859 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t4859;  /* models/lib/driveline.spool:41 */
+    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
+    w->pt_out_a_w = t_2440df;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3467 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3467;  /* models/lib/driveline.spool:29 */
-    const double t4861 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t4861;  /* models/lib/powertrain.spool:110 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1456 = p->pt_a123_piston_k_pack*t1455;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1459 = 1.0 + (t1457*t1457);
-    const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
-    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3419 = (d->rel_1 ? t1464 : 0.0);
-    const double t3420 = t1461*t3419;
-    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:98 */
+    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
+    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_6e0233 = (d->rel_1 ? t_c680d5 : 0.0);
+    const double t_accfe8 = t_625c26*t_6e0233;
+    w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2985 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2985;  /* models/lib/clutch_wet.spool:47 */
-    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t4863 = t407*q->q_29;
-    w->pt_veh_RR = t4863;  /* models/lib/powertrain.spool:105 */
-    const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t4865 = w->pt_veh_v*q->q_30;
-    const double t4867 = t3332*t4865/2.0;
-    w->pt_veh_WR = t4867;  /* models/lib/powertrain.spool:106 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_36859c = w->pt_veh_v*q->q_30;
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_8022e1 = t_36859c*t_fad9df/2.0;
+    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2788 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2788;  /* models/lib/powertrain.spool:140 */
-    const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t426 = t407*t425;
-    w->pt_veh_F_b = t426;  /* models/lib/powertrain.spool:108 */
-    const double t429 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t429;  /* models/lib/powertrain.spool:109 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2195 = p->pt_a24_piston_k_pack*t2194;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2198 = 1.0 + (t2196*t2196);
-    const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
-    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3453 = (d->rel_4 ? t2203 : 0.0);
-    const double t3454 = t2200*t3453;
-    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:98 */
-    const double t4872 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t4872;  /* models/lib/driveline.spool:41 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+    const double t_991a4a = t_4901d7*t_09ef97;
+    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+    const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_f66ba0 = (d->rel_4 ? t_222cfc : 0.0);
+    const double t_f26410 = t_1cff85*t_f66ba0;
+    w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1077 = 1.0 + (t1075*t1075);
-    const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
-    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3402 = (d->rel_6 ? t1082 : 0.0);
-    const double t3403 = t1079*t3402;
-    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:98 */
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_34fc6f = (d->rel_6 ? t_f841e3 : 0.0);
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+    const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+    const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+    const double t_6fc8a8 = t_34fc6f*t_675eb8;
+    w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1826 = p->pt_a34_piston_k_pack*t1825;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1829 = 1.0 + (t1827*t1827);
-    const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
-    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3436 = (d->rel_8 ? t1834 : 0.0);
-    const double t3437 = t1831*t3436;
-    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:98 */
-    const double t2986 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2986;  /* models/lib/clutch_wet.spool:47 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+    const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+    const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_ead0d4 = (d->rel_8 ? t_44b367 : 0.0);
+    const double t_ec98c6 = t_4dfffa*t_ead0d4;
+    w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3329 = w->pt_tc_turbine_w/t3328;
-    w->pt_tc_sr = t3329;  /* models/lib/powertrain.spool:72 */
-    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
-    const double t4878 = t250/q->q_35;
-    const double t4879 = (t4878*t4878);
-    const double t4882 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t256*t4879));
-    w->pt_tc_lam = t4882;  /* models/lib/powertrain.spool:73 */
-    const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
-    const double t2959 = w->pt_tc_lam*t2958;
-    const double t260 = 1.0 - w->pt_tc_lam;
-    const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2968 = w->pt_eng_flange_w*t2961 + w->pt_tc_turbine_w*t2963 + w->pt_tc_turbine_w*t2966;
-    const double t3511 = -(t2959 + t260*t2968);
-    w->pt_tc_turbine_tau = t3511;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
+    w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    const double t_b77e5a = (t_55648a*t_55648a);
+    const double t_fb3ce3 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_8cfbe8*t_b77e5a));
+    w->pt_tc_lam = t_fb3ce3;  /* models/lib/powertrain.spool:73 */
+    const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+    const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+    const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+    const double t_2049ba = t_37ba27*w->pt_tc_turbine_w + (t_77b8a6*w->pt_tc_turbine_w + t_0d54b8*w->pt_eng_flange_w);
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+    const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+    const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+    const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+    const double t_2ef4bf = t_379fed*w->pt_tc_lam;
+    const double t_d002df = -(t_2049ba*t_373b2e + t_2ef4bf);
+    w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t687 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-            const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t4887));
-            const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t4897 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3847/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-            const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t4902));
-            const double t612 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-            const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t4910));
-            const double t4914 = t4905 - t4913;
-            const double t4918 = p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914;
-            const double t4931 = (t3290 + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t4897 - t4918)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t4932 = t4931 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t4932;  /* models/lib/clutch_wet.spool:48 */
-            const double t536 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-            const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t4937));
-            const double t4942 = -(t4913 + t4940);
-            const double t4944 = (t4942 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4945 = p->pt_ring1_J*t4931;
-            const double t4946 = -t4913;
-            const double t4948 = t4905 + (t4945 - t4913);
-            const double t4955 = -(t4897 - (p->pt_p1_S*(-t4948)/p->pt_p1_R - t4948))/q->q_39;
-            const double t4957 = p->pt_p2_S*t4955/p->pt_p2_R;
-            const double t4967 = -(p->pt_p1_S*(-(t4905 + (t4945 + (t4946 - (t4955 + t4957)))))/p->pt_p1_R - t4940)/p->pt_sun1_J;
-            const double t4969 = t4944 - t4967 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t4969;  /* models/lib/clutch_wet.spool:48 */
-            const double t4971 = t4944 - t4931 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t4971;  /* models/lib/clutch_wet.spool:48 */
-            const double t4975 = -(t4890 + t4957)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t4975;  /* models/lib/clutch_wet.spool:48 */
-            const double t4980 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4931 + p->pt_p1_S*t4967);
-            r[4] = t4980;  /* models/lib/driveline.spool:41 */
-            const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t4986 = d->pt_c1r_dir*t4985;
-            const double t4987 = (t461 ? 1.0 : t4986);
-            const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t4993 = d->pt_c34_dir*t4992;
-            const double t4994 = (t612 ? 0.0 : t4993);
-            const double t4995 = t4987 - t4994;
-            const double t4996 = -t4995;
-            const double t5000 = (p->pt_p1_S*t4996/p->pt_p1_R - t4995)/q->q_39;
-            const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t5008 = d->pt_c24_dir*t5007;
-            const double t5009 = (t687 ? 0.0 : t5008);
-            const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*t5000/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
-            const double t5015 = t5014 - (t461 ? 0.0 : 1.0);
-            J[0] = t5015;
-            const double t5016 = (t461 ? 0.0 : t4986);
-            const double t5017 = t5016 - t4994;
-            const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
-            const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
-            const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
-            J[1] = t5029;
-            const double t5030 = (t612 ? 1.0 : t4993);
-            const double t5031 = t5016 - t5030;
-            const double t5032 = -t5031;
-            const double t5036 = (p->pt_p1_S*t5032/p->pt_p1_R - t5031)/q->q_39;
-            const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*t5036/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t5043;
-            const double t5044 = (t687 ? 1.0 : t5008);
-            const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
-            J[3] = t5049;
-            const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t5061;
-            const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t5067 = d->pt_c123_dir*t5066;
-            const double t5068 = (t536 ? 0.0 : t5067);
-            const double t5070 = -(t4994 + t5068);
-            const double t5071 = t5070/p->pt_turbine_J;
-            const double t5072 = p->pt_ring1_J*t5014;
-            const double t5073 = -t4994;
-            const double t5075 = t4987 + (t5072 - t4994);
-            const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
-            const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
-            const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            const double t5093 = t5071 - t5092;
-            J[5] = t5093;
-            const double t5094 = (t536 ? 1.0 : t5067);
-            const double t5096 = -(t4994 + t5094);
-            const double t5097 = t5096/p->pt_turbine_J;
-            const double t5098 = p->pt_ring1_J*t5029;
-            const double t5100 = t5016 + (t5098 - t4994);
-            const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
-            const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
-            const double t5114 = p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R;
-            const double t5117 = -(t5114 - t5094)/p->pt_sun1_J;
-            const double t5119 = t5097 - t5117 - (t536 ? 0.0 : 1.0);
-            J[6] = t5119;
-            const double t5121 = -(t5030 + t5068);
-            const double t5122 = t5121/p->pt_turbine_J;
-            const double t5123 = p->pt_ring1_J*t5043;
-            const double t5126 = t5016 + (t5123 - t5030);
-            const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
-            const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
-            const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            const double t5144 = t5122 - t5143;
-            J[7] = t5144;
-            const double t5145 = p->pt_ring1_J*t5049;
-            const double t5147 = t5016 + (t5145 - t4994);
-            const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
-            const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
-            const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            const double t5165 = t5071 - t5164;
-            J[8] = t5165;
-            const double t5166 = p->pt_ring1_J*t5061;
-            const double t5168 = t5016 + (t5166 - t4994);
-            const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
-            const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
-            const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
-            const double t5188 = t5071 - t5187;
-            J[9] = t5188;
-            const double t5189 = t5071 - t5014;
-            J[10] = t5189;
-            const double t5190 = t5097 - t5029;
-            J[11] = t5190;
-            const double t5192 = t5122 - t5043 - (t612 ? 0.0 : 1.0);
-            J[12] = t5192;
-            const double t5193 = t5071 - t5049;
-            J[13] = t5193;
-            const double t5194 = t5071 - t5061;
-            J[14] = t5194;
-            const double t5197 = -(t5009 + t5082)/p->pt_sun2_J;
-            J[15] = t5197;
-            const double t5200 = -(t5009 + t5107)/p->pt_sun2_J;
-            J[16] = t5200;
-            const double t5203 = -(t5009 + t5133)/p->pt_sun2_J;
-            J[17] = t5203;
-            const double t5207 = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-            J[18] = t5207;
-            const double t5210 = -(t5009 + t5177)/p->pt_sun2_J;
-            J[19] = t5210;
-            const double t5214 = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
-            J[20] = t5214;
-            const double t5216 = p->pt_p1_R*t5029;
-            const double t5218 = -(p->pt_p1_S*t5117 + t5216);
-            J[21] = t5218;
-            const double t5222 = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
-            J[22] = t5222;
-            const double t5226 = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
-            J[23] = t5226;
-            const double t5230 = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
-            J[24] = t5230;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
+            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_355ad4 = -t_5cf11c;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
+            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
+            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
+            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_16f405 = -t_1e7a4a;
+            const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
+            const double t_8c8ebd = -(t_abfbd1*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_b076cd;
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_fddd80 = -t_4e6c9b;
+            J[5] = t_fddd80;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_a7ca7e = -t_cd5e52;
+            const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            J[6] = t_f36dc4;
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+            J[7] = t_8ef7a3;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_986bde = -t_12372f;
+            J[8] = t_986bde;
+            J[9] = q->q_43;
+            const double t_92e37b = -t_8c8ebd;
+            J[10] = t_92e37b;
+            J[11] = t_cdba5b;
+            const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_b784b9;
+            const double t_45acb8 = -t_0e6fa0;
+            J[13] = t_45acb8;
+            J[14] = q->q_44;
+            const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+            J[15] = t_7422cc;
+            J[16] = 0.0;
+            const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+            J[17] = t_9f8a59;
+            const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_ec975f;
+            J[19] = q->q_45;
+            const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[20] = t_7e4b93;
+            const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+            J[21] = t_d1b6ee;
+            const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[22] = t_13bd6e;
+            const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_b598a6;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -4869,64 +4831,64 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t4887));
-    w->pt_c24_a_tau = t4890;  /* models/lib/clutch_wet.spool:49 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-    const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t4910));
-    w->pt_c34_a_tau = t4913;  /* models/lib/clutch_wet.spool:49 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-    const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t4937));
-    w->pt_c123_a_tau = t4940;  /* models/lib/clutch_wet.spool:49 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-    const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t4902));
-    w->pt_c1r_a_tau = t4905;  /* models/lib/clutch_wet.spool:49 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t5264 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t5264;  /* models/at4.spool:99 */
+    const double t_4bbf4a = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t_4bbf4a;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2785 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2785;  /* models/lib/powertrain.spool:139 */
-    const double t5266 = t3336*q->q_44;
-    w->pt_c1r_cap = t5266;  /* models/lib/clutch_wet.spool:46 */
-    const double t5268 = t3350*q->q_45;
-    w->pt_c123_cap = t5268;  /* models/lib/clutch_wet.spool:46 */
-    const double t5270 = t3364*q->q_46;
-    w->pt_c34_cap = t5270;  /* models/lib/clutch_wet.spool:46 */
-    const double t5272 = t3378*q->q_47;
-    w->pt_c24_cap = t5272;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
+    const double t_2fc9c9 = t_2021c2*q->q_48;
+    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
+    const double t_917086 = q->q_49*t_e21b5c;
+    w->pt_c123_cap = t_917086;  /* models/lib/clutch_wet.spool:46 */
+    const double t_18ccc2 = q->q_50*t_07bc59;
+    w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:46 */
+    const double t_ae7497 = q->q_51*t_5b2f84;
+    w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t3044 = p->pt_a123_head_A*(w->pt_a123_w_drum*t3041)/12.566370614359172;
-    w->pt_a123_P_c = t3044;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t_5fdc92 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30)/12.566370614359172;
+    w->pt_a123_P_c = t_5fdc92;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4594 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4594;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t3073 = p->pt_a34_head_A*(w->pt_a34_w_drum*t3070)/12.566370614359172;
-    w->pt_a34_P_c = t3073;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t_ec4012 = w->pt_a34_w_drum*t_4b8f40*p->pt_a34_head_A/12.566370614359172;
+    w->pt_a34_P_c = t_ec4012;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4610 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4610;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
@@ -4949,61 +4911,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t493 = ((double)((t487 <= 0.0) && (t >= t491)));
-    const double c0 = t493;  /* models/lib/clutch_wet.spool:62 */
-    const double t506 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t506;  /* models/lib/clutch_wet.spool:71 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t3118 = fabs(w->pt_c1r_a_tau);
-    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t3120 = ((double)((t461 && (t >= t509)) && (t3118 > t514)));
-    const double c2 = t3120;  /* models/lib/clutch_wet.spool:77 */
-    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t568 = ((double)((t562 <= 0.0) && (t >= t566)));
-    const double c3 = t568;  /* models/lib/clutch_wet.spool:62 */
-    const double t581 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t581;  /* models/lib/clutch_wet.spool:71 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t3123 = fabs(w->pt_c123_a_tau);
-    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t3125 = ((double)((t536 && (t >= t584)) && (t3123 > t589)));
-    const double c5 = t3125;  /* models/lib/clutch_wet.spool:77 */
-    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t644 = ((double)((t638 <= 0.0) && (t >= t642)));
-    const double c6 = t644;  /* models/lib/clutch_wet.spool:62 */
-    const double t657 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t657;  /* models/lib/clutch_wet.spool:71 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t3128 = fabs(w->pt_c34_a_tau);
-    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t3130 = ((double)((t612 && (t >= t660)) && (t3128 > t665)));
-    const double c8 = t3130;  /* models/lib/clutch_wet.spool:77 */
-    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t719 = ((double)((t713 <= 0.0) && (t >= t717)));
-    const double c9 = t719;  /* models/lib/clutch_wet.spool:62 */
-    const double t732 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t732;  /* models/lib/clutch_wet.spool:71 */
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t3133 = fabs(w->pt_c24_a_tau);
-    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t3135 = ((double)((t687 && (t >= t735)) && (t3133 > t740)));
-    const double c11 = t3135;  /* models/lib/clutch_wet.spool:77 */
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    const double t_e17676 = ((double)((t_5b6a41 <= 0.0) && (t >= t_1a7689)));
+    const double c0 = t_e17676;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    const double t_ca8963 = ((double)(((t >= t_c6c35d) && t_6512d9) && (t_b09e2a > t_573059)));
+    const double c2 = t_ca8963;  /* models/lib/clutch_wet.spool:77 */
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t_a0b432 = ((double)((t_71d564 <= 0.0) && (t >= t_bd1848)));
+    const double c3 = t_a0b432;  /* models/lib/clutch_wet.spool:62 */
+    const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t_bbcca2 = ((double)((t_924339 && (t >= t_85e5ea)) && (t_ca6499 > t_071df6)));
+    const double c5 = t_bbcca2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    const double t_41512c = ((double)((t >= t_1b5e5b) && (t_691996 <= 0.0)));
+    const double c6 = t_41512c;  /* models/lib/clutch_wet.spool:62 */
+    const double t_60c020 = ((double)((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)));
+    const double c7 = t_60c020;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    const double t_a28e49 = ((double)(((t >= t_e73aba) && t_3ce48b) && (t_02965c > t_aa5868)));
+    const double c8 = t_a28e49;  /* models/lib/clutch_wet.spool:77 */
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
+    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
+    const double t_95e763 = ((double)((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)));
+    const double c10 = t_95e763;  /* models/lib/clutch_wet.spool:71 */
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    const double t_9c7724 = ((double)((t_1eb98e > t_a0c174) && (t_639b38 && (t >= t_21375d))));
+    const double c11 = t_9c7724;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t495 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t495 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t495 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t495 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t495 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5033,9 +4995,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t508 = (t507 ? -1.0 : 1.0);
-        double v0 = t508;  /* models/lib/clutch_wet.spool:72 */
+        const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t_689440 = (t_bdea65 ? -1.0 : 1.0);
+        double v0 = t_689440;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5080,11 +5042,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t570 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t570 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t570 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t570 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t570 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fde9ac = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5114,9 +5076,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t583 = (t582 ? -1.0 : 1.0);
-        double v0 = t583;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t_6a9c4c = (t_6f656d ? -1.0 : 1.0);
+        double v0 = t_6a9c4c;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5161,11 +5123,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t646 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t646 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t646 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t646 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t646 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_2d13ee = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5195,9 +5157,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t659 = (t658 ? -1.0 : 1.0);
-        double v0 = t659;  /* models/lib/clutch_wet.spool:72 */
+        const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t_c3b242 = (t_13fa09 ? -1.0 : 1.0);
+        double v0 = t_c3b242;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5242,11 +5204,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t721 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t721 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t721 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t721 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t721 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_df0e80 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5276,9 +5238,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t734 = (t733 ? -1.0 : 1.0);
-        double v0 = t734;  /* models/lib/clutch_wet.spool:72 */
+        const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t_02d9f8 = (t_09daf8 ? -1.0 : 1.0);
+        double v0 = t_02d9f8;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5324,20 +5286,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3140 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1147 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3143 = ((double)(w->pt_a1r_row < 0.5));
-        const double t1149 = ((double)(t1147 < p->pt_a1r_pid_t_eng));
-        const double t1152 = ((double)(t1147 < p->pt_a1r_pid_t_high));
-        const double t1155 = ((double)(t1147 < p->pt_a1r_pid_t_rel));
-        const double t3144 = ((double)(w->pt_a1r_row < 1.5));
-        const double t3145 = ((double)(w->pt_a1r_row < 2.5));
-        const double t3146 = ((double)(w->pt_a1r_row < 3.5));
-        const double t3147 = ((double)(w->pt_a1r_row < 4.5));
-        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_86cd0a = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t_86cd0a - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_ac0a98 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t_ac0a98 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t_ac0a98 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t_ac0a98 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_0e38a5 = ((double)(w->pt_a1r_row < 0.5));
+        const double t_789ce9 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_eng));
+        const double t_09d309 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_high));
+        const double t_5155cc = ((double)(t_ac0a98 < p->pt_a1r_pid_t_rel));
+        const double t_925927 = ((double)(w->pt_a1r_row < 1.5));
+        const double t_3d429d = ((double)(w->pt_a1r_row < 2.5));
+        const double t_041e7a = ((double)(w->pt_a1r_row < 3.5));
+        const double t_f22afe = ((double)(w->pt_a1r_row < 4.5));
+        double v3 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Ki_fill : (t_09d309 ? p->pt_a1r_pid_Ki_eng : (t_5155cc ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t_925927 ? p->pt_a1r_pid_Ki_low : (t_3d429d ? p->pt_a1r_pid_Ki_fill : (t_041e7a ? p->pt_a1r_pid_Ki_eng : (t_f22afe ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Kd_fill : (t_09d309 ? p->pt_a1r_pid_Kd_eng : (t_5155cc ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t_925927 ? p->pt_a1r_pid_Kd_low : (t_3d429d ? p->pt_a1r_pid_Kd_fill : (t_041e7a ? p->pt_a1r_pid_Kd_eng : (t_f22afe ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5373,8 +5335,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + p->pt_a1r_pid_N_d*d->pt_a1r_pid_kd*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a1r_pid_A*d->pt_a1r_pid_p_cmd + p->pt_a1r_pid_K*p->pt_a1r_pid_L0)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5393,11 +5355,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1238 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1208 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1214 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_e > 0.0) && (d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi)) || ((d->pt_a1r_pid_e < 0.0) && (d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo))) ? pre->pt_a1r_pid_integ : fmin(fmax(t_4408d0 + pre->pt_a1r_pid_integ, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? p->pt_a1r_pid_N_d*p->pt_a1r_pid_Ts*t_0179f8 + pre->pt_a1r_pid_e_f : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5422,20 +5384,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3165 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1518 = t - p->pt_a123_pid_t_start;
-        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3168 = ((double)(w->pt_a123_row < 0.5));
-        const double t1520 = ((double)(t1518 < p->pt_a123_pid_t_eng));
-        const double t1523 = ((double)(t1518 < p->pt_a123_pid_t_high));
-        const double t1526 = ((double)(t1518 < p->pt_a123_pid_t_rel));
-        const double t3169 = ((double)(w->pt_a123_row < 1.5));
-        const double t3170 = ((double)(w->pt_a123_row < 2.5));
-        const double t3171 = ((double)(w->pt_a123_row < 3.5));
-        const double t3172 = ((double)(w->pt_a123_row < 4.5));
-        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_35d5c2 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t_35d5c2 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_a135e2 = t - p->pt_a123_pid_t_start;
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t_a135e2 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t_a135e2 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t_a135e2 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_4c9652 = ((double)(w->pt_a123_row < 0.5));
+        const double t_834d18 = ((double)(t_a135e2 < p->pt_a123_pid_t_eng));
+        const double t_0a0f12 = ((double)(t_a135e2 < p->pt_a123_pid_t_high));
+        const double t_625ed7 = ((double)(t_a135e2 < p->pt_a123_pid_t_rel));
+        const double t_8401d4 = ((double)(w->pt_a123_row < 1.5));
+        const double t_6f92d2 = ((double)(w->pt_a123_row < 2.5));
+        const double t_8122c9 = ((double)(w->pt_a123_row < 3.5));
+        const double t_d2c7d1 = ((double)(w->pt_a123_row < 4.5));
+        double v3 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Ki_fill : (t_0a0f12 ? p->pt_a123_pid_Ki_eng : (t_625ed7 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t_8401d4 ? p->pt_a123_pid_Ki_low : (t_6f92d2 ? p->pt_a123_pid_Ki_fill : (t_8122c9 ? p->pt_a123_pid_Ki_eng : (t_d2c7d1 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Kd_fill : (t_0a0f12 ? p->pt_a123_pid_Kd_eng : (t_625ed7 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t_8401d4 ? p->pt_a123_pid_Kd_low : (t_6f92d2 ? p->pt_a123_pid_Kd_fill : (t_8122c9 ? p->pt_a123_pid_Kd_eng : (t_d2c7d1 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5471,8 +5433,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e + (d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ) + (d->pt_a123_pid_e - pre->pt_a123_pid_e_f)*(p->pt_a123_pid_N_d*d->pt_a123_pid_kd));  /* models/lib/clutch.spool:221 */
+        double v1 = p->pt_a123_pid_umax*((p->pt_a123_pid_L0*p->pt_a123_pid_K + p->pt_a123_pid_A*d->pt_a123_pid_p_cmd)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5491,11 +5453,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1607 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1577 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1583 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t_a8d666 = p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e;
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0)) || ((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(t_a8d666 + pre->pt_a123_pid_integ, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_N_d*p->pt_a123_pid_Ts) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5520,20 +5482,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3190 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1888 = t - p->pt_a34_pid_t_start;
-        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3193 = ((double)(w->pt_a34_row < 0.5));
-        const double t1890 = ((double)(t1888 < p->pt_a34_pid_t_eng));
-        const double t1893 = ((double)(t1888 < p->pt_a34_pid_t_high));
-        const double t1896 = ((double)(t1888 < p->pt_a34_pid_t_rel));
-        const double t3194 = ((double)(w->pt_a34_row < 1.5));
-        const double t3195 = ((double)(w->pt_a34_row < 2.5));
-        const double t3196 = ((double)(w->pt_a34_row < 3.5));
-        const double t3197 = ((double)(w->pt_a34_row < 4.5));
-        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_0828ab = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t_0828ab - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_dd271d = t - p->pt_a34_pid_t_start;
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t_dd271d < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t_dd271d < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t_dd271d < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_ea9cbd = ((double)(w->pt_a34_row < 0.5));
+        const double t_a77707 = ((double)(t_dd271d < p->pt_a34_pid_t_eng));
+        const double t_5de0d5 = ((double)(t_dd271d < p->pt_a34_pid_t_high));
+        const double t_f846ac = ((double)(t_dd271d < p->pt_a34_pid_t_rel));
+        const double t_2524af = ((double)(w->pt_a34_row < 1.5));
+        const double t_156145 = ((double)(w->pt_a34_row < 2.5));
+        const double t_4159f2 = ((double)(w->pt_a34_row < 3.5));
+        const double t_f7a1c6 = ((double)(w->pt_a34_row < 4.5));
+        double v3 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Ki_fill : (t_5de0d5 ? p->pt_a34_pid_Ki_eng : (t_f846ac ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t_2524af ? p->pt_a34_pid_Ki_low : (t_156145 ? p->pt_a34_pid_Ki_fill : (t_4159f2 ? p->pt_a34_pid_Ki_eng : (t_f7a1c6 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Kd_fill : (t_5de0d5 ? p->pt_a34_pid_Kd_eng : (t_f846ac ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t_2524af ? p->pt_a34_pid_Kd_low : (t_156145 ? p->pt_a34_pid_Kd_fill : (t_4159f2 ? p->pt_a34_pid_Kd_eng : (t_f7a1c6 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5569,8 +5531,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = 6894.757293168361*(p->pt_a34_pid_N_d*d->pt_a34_pid_kd*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f) + (d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + (pre->pt_a34_pid_integ + d->pt_a34_pid_kp*d->pt_a34_pid_e))) + d->pt_a34_pid_ref_ok;  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + p->pt_a34_pid_A*d->pt_a34_pid_p_cmd)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5589,11 +5551,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1977 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1947 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1953 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_e > 0.0) && (d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi)) || ((d->pt_a34_pid_e < 0.0) && (d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo))) ? pre->pt_a34_pid_integ : fmin(fmax(t_047291 + pre->pt_a34_pid_integ, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? t_bdd850*(p->pt_a34_pid_N_d*p->pt_a34_pid_Ts) + pre->pt_a34_pid_e_f : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5618,20 +5580,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3215 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t2257 = t - p->pt_a24_pid_t_start;
-        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3218 = ((double)(w->pt_a24_row < 0.5));
-        const double t2259 = ((double)(t2257 < p->pt_a24_pid_t_eng));
-        const double t2262 = ((double)(t2257 < p->pt_a24_pid_t_high));
-        const double t2265 = ((double)(t2257 < p->pt_a24_pid_t_rel));
-        const double t3219 = ((double)(w->pt_a24_row < 1.5));
-        const double t3220 = ((double)(w->pt_a24_row < 2.5));
-        const double t3221 = ((double)(w->pt_a24_row < 3.5));
-        const double t3222 = ((double)(w->pt_a24_row < 4.5));
-        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_6a4195 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t_6a4195 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_600a1e = t - p->pt_a24_pid_t_start;
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t_600a1e < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t_600a1e < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t_600a1e < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_157196 = ((double)(w->pt_a24_row < 0.5));
+        const double t_adf22a = ((double)(t_600a1e < p->pt_a24_pid_t_eng));
+        const double t_a34ce5 = ((double)(t_600a1e < p->pt_a24_pid_t_high));
+        const double t_24e2ed = ((double)(t_600a1e < p->pt_a24_pid_t_rel));
+        const double t_24b950 = ((double)(w->pt_a24_row < 1.5));
+        const double t_3a6326 = ((double)(w->pt_a24_row < 2.5));
+        const double t_8f7cdd = ((double)(w->pt_a24_row < 3.5));
+        const double t_a5542d = ((double)(w->pt_a24_row < 4.5));
+        double v3 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Ki_fill : (t_a34ce5 ? p->pt_a24_pid_Ki_eng : (t_24e2ed ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t_24b950 ? p->pt_a24_pid_Ki_low : (t_3a6326 ? p->pt_a24_pid_Ki_fill : (t_8f7cdd ? p->pt_a24_pid_Ki_eng : (t_a5542d ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Kd_fill : (t_a34ce5 ? p->pt_a24_pid_Kd_eng : (t_24e2ed ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t_24b950 ? p->pt_a24_pid_Kd_low : (t_3a6326 ? p->pt_a24_pid_Kd_fill : (t_8f7cdd ? p->pt_a24_pid_Kd_eng : (t_a5542d ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5667,8 +5629,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e + (pre->pt_a24_pid_integ + d->pt_a24_pid_kp*d->pt_a24_pid_e) + (d->pt_a24_pid_e - pre->pt_a24_pid_e_f)*(d->pt_a24_pid_kd*p->pt_a24_pid_N_d));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a24_pid_A*d->pt_a24_pid_p_cmd + p->pt_a24_pid_K*p->pt_a24_pid_L0)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5687,11 +5649,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t2346 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2316 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t2322 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t_2a943f = p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e;
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_e < 0.0) && (d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo)) || ((d->pt_a24_pid_e > 0.0) && (d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi))) ? pre->pt_a24_pid_integ : fmin(fmax(t_2a943f + pre->pt_a24_pid_integ, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t_86c92c ? pre->pt_a24_pid_e_f + t_49dbe3*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5715,10 +5677,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
-        const double t2404 = t - d->pt_ctl_t_ph;
-        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2404 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2404 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2404 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2404 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out) < fmax(fabs(w->pt_ctl_w_in)*p->pt_ctl_sync_tol, p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5731,32 +5693,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:208 */
-        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2396 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
-        const double t2458 = ((double)(t2396 && (d->pt_ctl_nxt > 0.5)));
-        const double t2459 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2458 ? (t2459 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
-        double v3 = (t2458 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
-        const double t2462 = (t2459 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2458 ? ((t2462 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2462 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2462 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2470 = ((t2462 < 1.5) ? 1.0 : 0.0);
-        const double t2484 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2472 = ((t2462 < 3.5) ? 1.0 : 0.0);
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2474 = ((t2462 > 2.5) ? 1.0 : 0.0);
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2480 = (((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2458 ? t2482*(1.0 - t2470) + 2.0*t2484*(1.0 - t2472) + 3.0*t2486*(1.0 - t2474) + 4.0*t2492*(1.0 - t2480) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2402 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
-        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2432 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)));
-        double v7 = ((t2408 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2432 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
-        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2412 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t_826158 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t_33f922 = ((double)(t_826158 && (d->pt_ctl_nxt > 0.5)));
+        const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t_615318 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? (1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_615318 < 3.5) ? 1.0 : 0.0)) + ((t_615318 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0))*(3.0*((t_615318 > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_9ea3a3 = ((t_615318 > 2.5) ? 1.0 : 0.0);
+        const double t_81e184 = ((t_615318 < 1.5) ? 1.0 : 0.0);
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_a9a9bf = ((t_615318 < 3.5) ? 1.0 : 0.0);
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_d8f93f = (((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_33f922 ? 3.0*t_8b9604*(1.0 - t_9ea3a3) + ((1.0 - t_81e184)*t_48f590 + 2.0*t_114a06*(1.0 - t_a9a9bf)) + 4.0*t_bc5c59*(1.0 - t_d8f93f) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_7417de = ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out;
+        double v7 = ((((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5)) && t_928aa8) ? t_7417de - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t_84486b && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
         double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:217 */
         double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->pt_ctl_t_ph != v0) {
@@ -5830,43 +5792,43 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
-        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2404 = t - d->pt_ctl_t_ph;
-        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2418 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2427 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2421 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2419 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2566 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2424 = p->pt_ctl_S1*t2423;
-        const double t2578 = (((t2550 ? (t2418 ? 1.0 : 0.0) : (t2552 ? (t2427 ? 1.0 : 0.0) : (t2554 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2421 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2550 ? t2419 : (t2552 ? (t2421 ? 1.0 : p->pt_ctl_S1/t2566) : (t2554 ? (t2427 ? p->pt_ctl_R1/t2566 : 1.0) : (t2421 ? p->pt_ctl_R1*p->pt_ctl_S2/t2424 : p->pt_ctl_S2/t2423)))));
-        const double t2593 = p->pt_ctl_A*(p->pt_ctl_mu*(t2550 ? p->pt_ctl_nr1 : (t2552 ? p->pt_ctl_nr2 : (t2554 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2396 ? p->pt_ctl_p_release : (t2402 ? p->pt_ctl_p_fill : (t2408 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2404/p->pt_ctl_t_torque, 1.0)*t2578))/t2593) : (t2412 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2578*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2593 + q->pt_ctl_p_full*(fmax(t2404 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2404/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:222 */
-        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2484 = (t2483 ? 1.0 : 0.0);
-        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2567 = p->pt_ctl_S1/t2566;
-        const double t2569 = p->pt_ctl_R1/t2566;
-        const double t2572 = p->pt_ctl_R1*p->pt_ctl_S2/t2424;
-        const double t2573 = p->pt_ctl_S2/t2423;
-        const double t2648 = (((t2635 ? t2482 : (t2636 ? t2484 : (t2637 ? t2486 : t2492))) < 0.5) ? 0.0 : (t2635 ? t2419 : (t2636 ? (t2488 ? 1.0 : t2567) : (t2637 ? (t2483 ? t2569 : 1.0) : (t2488 ? t2572 : t2573)))));
-        const double t2627 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2655 = p->pt_ctl_A*(p->pt_ctl_mu*(t2635 ? p->pt_ctl_nr1 : (t2636 ? p->pt_ctl_nr2 : (t2637 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2549 = fmin(t2404/p->pt_ctl_t_torque, 1.0);
-        const double t2597 = fabs(d->pt_ctl_T0);
-        double v1 = (t2396 ? p->pt_ctl_p_release : (t2402 ? d->pt_ctl_p_off0 + fmin(t2404/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2648*(t2627 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2655) - d->pt_ctl_p_off0) : (t2408 ? p->pt_ctl_p_touch + fabs(t2648*(1.0 - t2549)*(t2627 ? t2597 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2655 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_46b645 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_0c6d90 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_0acc55 = p->pt_ctl_R1 + p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_d7763a = p->pt_ctl_S1*t_64de5a;
+        const double t_4430fc = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->pt_ctl_g_to > 1.5) && t_aeb20f) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0acc55) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0acc55 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a : p->pt_ctl_S2/t_64de5a)))));
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_1171e1 = p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_A;
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_1171e1)) : fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_49ab66 = p->pt_ctl_S1/t_0acc55;
+        const double t_8c1aa2 = p->pt_ctl_R1/t_0acc55;
+        const double t_db2093 = p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a;
+        const double t_e02b85 = p->pt_ctl_S2/t_64de5a;
+        const double t_f0293f = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_49ab66) : (t_4114dc ? (t_200d84 ? t_8c1aa2 : 1.0) : (t_aafac3 ? t_db2093 : t_e02b85)))));
+        const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t_7aa4c0 = (t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_mu*p->pt_ctl_A;
+        const double t_7e2398 = fabs(d->pt_ctl_T0);
+        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? (fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_f0293f*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : fmax(-w->pt_tc_turbine_tau, 0.0)*p->pt_ctl_c_flare))/t_7aa4c0) - d->pt_ctl_p_off0)*fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0) + d->pt_ctl_p_off0 : (t_928aa8 ? p->pt_ctl_p_touch + fabs((t_0e2e63 ? t_7e2398 : fmax(d->pt_ctl_T0, 0.0)*p->pt_ctl_c_flare)*((1.0 - t_d714c1)*t_f0293f))/t_7aa4c0 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -5884,31 +5846,31 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
-        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2677 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2550 && (d->pt_ctl_k_on > 0.5)) && t2677) ? d->pt_ctl_p_on : ((t2677 && (t2635 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2482*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
-        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2484 = (t2483 ? 1.0 : 0.0);
-        const double t2682 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2677 && (t2552 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2677 && (t2636 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2484*t2682));  /* models/lib/shift.spool:242 */
-        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2677 && (t2554 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2677 && (t2637 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2486*t2682));  /* models/lib/shift.spool:244 */
-        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2677 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2677 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2492*t2682));  /* models/lib/shift.spool:246 */
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        double v4 = ((t2677 && (fabs(1.0 - d->pt_ctl_k_on) < 0.5)) ? (t2402 ? 2.0 : 3.0) : ((t2677 && (fabs(1.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2482));  /* models/lib/shift.spool:248 */
-        const double t2723 = (t2402 ? 2.0 : 3.0);
-        double v5 = ((t2677 && (fabs(2.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2484));  /* models/lib/shift.spool:249 */
-        const double t2515 = 3.0*t2486;
-        double v6 = ((t2677 && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2515));  /* models/lib/shift.spool:250 */
-        double v7 = ((t2677 && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2492));  /* models/lib/shift.spool:251 */
+        const double t_4a79ba = ((double)(d->pt_ctl_ph > 0.5));
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = ((t_4a79ba && ((d->pt_ctl_k_on > 0.5) && t_b0a142)) ? d->pt_ctl_p_on : (((t_d0ea49 && (d->pt_ctl_k_off > 0.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((((d->pt_ctl_k_on > 1.5) && t_91d12c) && t_4a79ba) ? d->pt_ctl_p_on : ((((d->pt_ctl_k_off > 1.5) && t_a1e3cb) && t_4a79ba) ? d->pt_ctl_p_off : t_114a06*t_0c83ca + p->pt_ctl_p_release));  /* models/lib/shift.spool:242 */
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((((d->pt_ctl_k_on > 2.5) && t_a9fa1f) && t_4a79ba) ? d->pt_ctl_p_on : (((t_4114dc && (d->pt_ctl_k_off > 2.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:244 */
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:246 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v4 = (((fabs(1.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? (t_807656 ? 2.0 : 3.0) : (((fabs(1.0 - d->pt_ctl_k_off) < 0.5) && t_4a79ba) ? 5.0 : 1.0 + 3.0*t_48f590));  /* models/lib/shift.spool:248 */
+        const double t_3a34b3 = (t_807656 ? 2.0 : 3.0);
+        double v5 = (((fabs(2.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? t_3a34b3 : ((t_4a79ba && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_114a06));  /* models/lib/shift.spool:249 */
+        const double t_e6450a = 3.0*t_8b9604;
+        double v6 = ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t_3a34b3 : ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_e6450a));  /* models/lib/shift.spool:250 */
+        double v7 = ((t_4a79ba && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t_3a34b3 : ((t_4a79ba && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_bc5c59));  /* models/lib/shift.spool:251 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -5962,10 +5924,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
-        double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3254 = w->pt_v_ref - w->pt_drv_v;
-        const double t3256 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3254;
-        double v1 = ((fabs(t3256) < 1.0) ? d->pt_drv_integ + 0.01*t3254 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        double v0 = (w->pt_v_ref - w->pt_drv_v)*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;  /* models/lib/powertrain.spool:136 */
+        const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
+        const double t_0e1851 = t_4b6ca7*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;
+        double v1 = ((fabs(t_0e1851) < 1.0) ? 0.01*t_4b6ca7 + d->pt_drv_integ : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -5983,8 +5945,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2802 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2802 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2802 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g < p->pt_sch_n_gears)) ? 1.0 + d->pt_sch_g : (((w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g > 1.0)) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;
@@ -6027,6 +5989,10 @@ int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_w
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = (((((((d->pt_c1r_locked + d->pt_c1r_dir) + (d->pt_c1r_t_locked + d->pt_c1r_t_released)) + ((d->pt_c1r_n_lock + d->pt_c1r_n_release) + (d->pt_c123_locked + d->pt_c123_dir))) + (((d->pt_c123_t_locked + d->pt_c123_t_released) + (d->pt_c123_n_lock + d->pt_c123_n_release)) + ((d->pt_c34_locked + d->pt_c34_dir) + (d->pt_c34_t_locked + d->pt_c34_t_released)))) + ((((d->pt_c34_n_lock + d->pt_c34_n_release) + (d->pt_c24_locked + d->pt_c24_dir)) + ((d->pt_c24_t_locked + d->pt_c24_t_released) + (d->pt_c24_n_lock + d->pt_c24_n_release))) + (((d->pt_a1r_pid_ref_ok + d->pt_a1r_pid_e) + (d->pt_a1r_pid_kp + d->pt_a1r_pid_ki)) + ((d->pt_a1r_pid_kd + d->pt_a1r_pid_p_cmd) + (d->pt_a1r_pid_u_pid + d->pt_a1r_pid_integ))))) + (((((d->pt_a1r_pid_e_f + d->pt_a1r_pid_u_cmd) + (d->pt_a123_pid_ref_ok + d->pt_a123_pid_e)) + ((d->pt_a123_pid_kp + d->pt_a123_pid_ki) + (d->pt_a123_pid_kd + d->pt_a123_pid_p_cmd))) + (((d->pt_a123_pid_u_pid + d->pt_a123_pid_integ) + (d->pt_a123_pid_e_f + d->pt_a123_pid_u_cmd)) + ((d->pt_a34_pid_ref_ok + d->pt_a34_pid_e) + (d->pt_a34_pid_kp + d->pt_a34_pid_ki)))) + ((((d->pt_a34_pid_kd + d->pt_a34_pid_p_cmd) + (d->pt_a34_pid_u_pid + d->pt_a34_pid_integ)) + ((d->pt_a34_pid_e_f + d->pt_a34_pid_u_cmd) + (d->pt_a24_pid_ref_ok + d->pt_a24_pid_e))) + (((d->pt_a24_pid_kp + d->pt_a24_pid_ki) + (d->pt_a24_pid_kd + d->pt_a24_pid_p_cmd)) + ((d->pt_a24_pid_u_pid + d->pt_a24_pid_integ) + (d->pt_a24_pid_e_f + d->pt_a24_pid_u_cmd)))))) + (((((d->pt_ctl_ph + d->pt_ctl_nxt) + (d->pt_ctl_g_cur + d->pt_ctl_g_to)) + ((d->pt_ctl_t_ph + d->pt_ctl_T0) + (d->pt_ctl_dw + d->pt_ctl_p_on))) + (((d->pt_ctl_p_off + d->pt_ctl_p_off0) + (d->pt_ctl_p_on3 + d->pt_ctl_s_up)) + ((d->pt_ctl_k_on + d->pt_ctl_k_off) + (d->pt_ctl_r1 + d->pt_ctl_r2)))) + ((((d->pt_ctl_r3 + d->pt_ctl_r4) + (d->pt_ctl_q1 + d->pt_ctl_q2)) + ((d->pt_ctl_q3 + d->pt_ctl_q4) + (d->pt_drv_integ + d->pt_drv_u))) + ((d->pt_sch_cmd + d->pt_sch_g) + d->pt_sch_t_last))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

@@ -9,7 +9,7 @@
 #define AT4FTP75_NU 0  /* inputs */
 #define AT4FTP75_NY 17  /* outputs */
 #define AT4FTP75_NP 437  /* tunable parameters (AT4FTP75_params) */
-#define AT4FTP75_NQ 91  /* values derived from them (AT4FTP75_derived) */
+#define AT4FTP75_NQ 95  /* values derived from them (AT4FTP75_derived) */
 #define AT4FTP75_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
 #define AT4FTP75_NK 5  /* solver work area (AT4FTP75_work): Newton warm starts */
 #define AT4FTP75_NZ 77  /* zero-crossing functions */
@@ -514,55 +514,59 @@ typedef struct AT4FTP75_derived {
     double q_39;  /* [1] hoisted: 1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R) */
     double q_40;  /* [1] hoisted: pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J) */
     double q_41;  /* [1] hoisted: pt.c123.mu_1 - pt.c123.mu_0 */
-    double q_42;  /* [kg*m2] hoisted: pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) */
-    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
-    double q_44;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
-    double q_45;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
-    double q_46;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
-    double q_47;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
-    double q_48;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
-    double q_49;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
-    double q_50;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
-    double q_51;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
-    double q_52;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
-    double q_53;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
-    double q_54;  /* [1] hoisted: sin(pt.a123.prv.theta) */
-    double q_55;  /* [1] hoisted: cos(pt.a123.prv.theta) */
-    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
-    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
-    double q_58;  /* [1] hoisted: sin(pt.a34.prv.theta) */
-    double q_59;  /* [1] hoisted: cos(pt.a34.prv.theta) */
-    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
-    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
-    double q_62;  /* [1] hoisted: sin(pt.a24.prv.theta) */
-    double q_63;  /* [1] hoisted: cos(pt.a24.prv.theta) */
-    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
-    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
-    double q_66;  /* [1] hoisted: 1/pt.line.pipe.gamma */
-    double q_67;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
-    double q_68;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
-    double q_69;  /* [m] hoisted: -pt.a1r.prv.L_max */
-    double q_70;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
-    double q_71;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
-    double q_72;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
-    double q_73;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
-    double q_74;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
-    double q_75;  /* [m] hoisted: -pt.a123.prv.L_max */
-    double q_76;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
-    double q_77;  /* [1] hoisted: 1/pt.a123.piston.gamma */
-    double q_78;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
-    double q_79;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
-    double q_80;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
-    double q_81;  /* [m] hoisted: -pt.a34.prv.L_max */
-    double q_82;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
-    double q_83;  /* [1] hoisted: 1/pt.a34.piston.gamma */
-    double q_84;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
-    double q_85;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
-    double q_86;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
-    double q_87;  /* [m] hoisted: -pt.a24.prv.L_max */
-    double q_88;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
-    double q_89;  /* [1] hoisted: 1/pt.a24.piston.gamma */
-    double q_90;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
+    double q_42;  /* [1] hoisted: (pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)) */
+    double q_43;  /* [1] hoisted: -(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J) */
+    double q_44;  /* [1] hoisted: -((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) */
+    double q_45;  /* [1] hoisted: -(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J */
+    double q_46;  /* [1] hoisted: pt.p1.S + pt.p1.R - (pt.p1.R*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) + pt.p1.S*(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J)) */
+    double q_47;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
+    double q_48;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
+    double q_49;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
+    double q_50;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
+    double q_51;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
+    double q_52;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
+    double q_53;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
+    double q_54;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
+    double q_55;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
+    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
+    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
+    double q_58;  /* [1] hoisted: sin(pt.a123.prv.theta) */
+    double q_59;  /* [1] hoisted: cos(pt.a123.prv.theta) */
+    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
+    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
+    double q_62;  /* [1] hoisted: sin(pt.a34.prv.theta) */
+    double q_63;  /* [1] hoisted: cos(pt.a34.prv.theta) */
+    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
+    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
+    double q_66;  /* [1] hoisted: sin(pt.a24.prv.theta) */
+    double q_67;  /* [1] hoisted: cos(pt.a24.prv.theta) */
+    double q_68;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
+    double q_69;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
+    double q_70;  /* [1] hoisted: 1/pt.line.pipe.gamma */
+    double q_71;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
+    double q_72;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
+    double q_73;  /* [m] hoisted: -pt.a1r.prv.L_max */
+    double q_74;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
+    double q_75;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
+    double q_76;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
+    double q_77;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
+    double q_78;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
+    double q_79;  /* [m] hoisted: -pt.a123.prv.L_max */
+    double q_80;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
+    double q_81;  /* [1] hoisted: 1/pt.a123.piston.gamma */
+    double q_82;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
+    double q_83;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
+    double q_84;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
+    double q_85;  /* [m] hoisted: -pt.a34.prv.L_max */
+    double q_86;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
+    double q_87;  /* [1] hoisted: 1/pt.a34.piston.gamma */
+    double q_88;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
+    double q_89;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
+    double q_90;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
+    double q_91;  /* [m] hoisted: -pt.a24.prv.L_max */
+    double q_92;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
+    double q_93;  /* [1] hoisted: 1/pt.a24.piston.gamma */
+    double q_94;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
 } AT4FTP75_derived;
 
 /* Continuous states. */
@@ -1058,7 +1062,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *jac);
 void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* After AT4FTP75_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -148,16 +148,16 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
 {
     (void)p; (void)q;
     q->pump_d_mg = 2.0*p->pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t62 = p->pump_r_a2 - p->pump_e_g;
-    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t62*t62));  /* models/lib/hydraulics.spool:84 */
+    const double t_efdb3b = p->pump_r_a2 - p->pump_e_g;
+    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t_efdb3b*t_efdb3b));  /* models/lib/hydraulics.spool:84 */
     q->pump_K2 = 0.02*q->pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t83 = p->pump_e_c/p->pump_c_r;
-    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t83*t83*t83));  /* models/lib/hydraulics.spool:88 */
+    const double t_e5a7f9 = p->pump_e_c/p->pump_c_r;
+    q->pump_K1 = (p->pump_c_r*p->pump_c_r*p->pump_c_r)*(31.41592653589793*q->pump_d_mg)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t_e5a7f9*t_e5a7f9*t_e5a7f9));  /* models/lib/hydraulics.spool:88 */
     q->pipe_p0 = p->p_line;  /* models/lib/hydraulics.spool:46 */
     q->relief_p_crack = p->p_line;  /* models/lib/hydraulics.spool:106 */
     q->prv_d = sqrt(4.0*p->prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
     q->q_7 = q->pump_D/6.283185307179586*p->pump_N_p;
-    q->q_8 = p->pump_N_p*(q->pump_K2/6.283185307179586);
+    q->q_8 = q->pump_K2/6.283185307179586*p->pump_N_p;
     q->q_9 = sin(p->prv_theta);
     q->q_10 = cos(p->prv_theta);
     q->q_11 = sqrt(2.0/p->prv_rho);
@@ -168,14 +168,14 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_16 = -p->prv_L_max;
     q->q_17 = -p->piston_k_seat;
     q->q_18 = 1.0/p->piston_gamma;
-    q->q_19 = p->piston_R_mean*(p->piston_mu*p->piston_n);
-    const double t230 = sin(p->prv_theta);
-    const double t233 = cos(p->prv_theta);
-    q->q_20 = -(t230*t233);
-    q->q_21 = 3.14159265358979*t230;
+    q->q_19 = p->piston_n*p->piston_mu*p->piston_R_mean;
+    const double t_43fab0 = sin(p->prv_theta);
+    const double t_a63f17 = cos(p->prv_theta);
+    q->q_20 = -(t_43fab0*t_a63f17);
+    q->q_21 = 3.14159265358979*t_43fab0;
     q->q_22 = 1.0/p->prv_v_stop;
-    const double t764 = 1.0/p->prv_v_stop;
-    q->q_23 = -t764;
+    const double t_4d5955 = 1.0/p->prv_v_stop;
+    q->q_23 = -t_4d5955;
     q->q_24 = -p->prv_A/p->prv_M;
     q->q_25 = -p->piston_K;
     q->q_26 = 1.0/p->piston_dx_ref;
@@ -184,9 +184,9 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_29 = 1.0/p->piston_v_eps;
     q->q_30 = 1.0/p->piston_v_pack;
     q->q_31 = -(1.0/p->piston_v_seat);
-    const double t728 = t230*t233;
-    q->q_32 = t728;
-    q->q_33 = -3.14159265358979*t230;
+    const double t_b7a41f = t_43fab0*t_a63f17;
+    q->q_32 = t_b7a41f;
+    q->q_33 = -3.14159265358979*t_43fab0;
     q->q_34 = -p->piston_A;
 }
 
@@ -205,37 +205,37 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_8;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->relief_a_q = (d->rel_0 ? (w->pump_out_p - q->relief_p_crack)*p->relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:87 */
-    const double t561 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = (d->rel_1 ? t561*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t561*t561 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_0a0746 = w->pump_out_p - w->prv_work_p;
+    w->prv_supply_q = (d->rel_1 ? t_0a0746*(q->q_11*((q->prv_d - x->prv_L*q->q_9*q->q_10)*(3.14159265358979*x->prv_L*q->q_9)*p->prv_Cd))/sqrt(sqrt(q->q_12 + t_0a0746*t_0a0746)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
-    const double t121 = x->pipe_p + p->pipe_pa;
-    const double t909 = p->pipe_R*pow(p->pipe_pa/t121, q->q_13);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t909)/(1.0 + p->pipe_beta0*t909/(p->pipe_gamma*t121))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_fa111b = x->pipe_p + p->pipe_pa;
+    const double t_a8d029 = p->pipe_R*pow(p->pipe_pa/t_fa111b, q->q_13);
+    w->der_pipe_p = w->pipe_a_q*((1.0 + t_a8d029)*p->pipe_beta0/(1.0 + t_a8d029*p->pipe_beta0/(p->pipe_gamma*t_fa111b))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
+    w->prv_F = p->prv_Kf*(p->prv_imin + q->q_14*w->prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t209 = x->prv_v/p->prv_v_stop;
-    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t209 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t209 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t894 = x->prv_L*q->q_9*q->q_10;
-    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t894))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    w->prv_F_stop = (d->rel_2 ? (x->prv_L - p->prv_L_max)*q->q_15*(d->rel_3 ? 1.0 + t_c1dff4 : 0.0) : (d->rel_4 ? (x->prv_L + p->prv_L_max)*q->q_15*(d->rel_5 ? 1.0 - t_c1dff4 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - p->prv_D*x->prv_v - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_909034 = x->prv_L*q->q_9*q->q_10;
+    w->prv_tank_q = -(d->rel_6 ? (q->prv_d + t_909034)*(q->q_9*(-3.14159265358979*x->prv_L))*p->prv_Cd*q->q_11*w->prv_work_p/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:88 */
     w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t326 = w->piston_Pf*p->piston_k_m;
-    const double t336 = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t326 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t326 - p->piston_c_m)*exp(-(t336*t336)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:95 */
-    const double t350 = x->piston_x - p->piston_x_fill;
-    const double t352 = t350/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t350*(1.0 + (t352*t352)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t309 = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t309 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:89 */
-    const double t376 = x->piston_P + p->piston_pa;
-    const double t949 = p->piston_R*pow(p->piston_pa/t376, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - p->piston_A*x->piston_v)*(p->piston_beta0*(1.0 + t949)/(1.0 + p->piston_beta0*t949/(p->piston_gamma*t376))/p->piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_669ab2 = p->piston_k_m*w->piston_Pf;
+    const double t_7bc93d = x->piston_v/p->piston_v_s;
+    w->piston_F_drag = (t_669ab2 + p->piston_c_m + (p->piston_k_s*w->piston_Pf + p->piston_c_s - t_669ab2 - p->piston_c_m)*exp(-(t_7bc93d*t_7bc93d)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:95 */
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    w->piston_F_eng = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0)*(d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);  /* models/lib/clutch.spool:98 */
+    w->piston_F_seat = (d->rel_10 ? x->piston_x*q->q_17*(d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    w->der_piston_v = (t_13001b*p->piston_A - (x->piston_x + p->piston_x0)*p->piston_K - p->piston_D*x->piston_v - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_8d21b5 = x->piston_P + p->piston_pa;
+    const double t_89a0e5 = p->piston_R*pow(p->piston_pa/t_8d21b5, q->q_18);
+    w->der_piston_P = (1.0 + t_89a0e5)*p->piston_beta0/(1.0 + t_89a0e5*p->piston_beta0/(t_8d21b5*p->piston_gamma))/p->piston_V*(-w->prv_work_q - p->piston_A*x->piston_v);  /* models/lib/clutch.spool:100 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -253,12 +253,12 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t105 = w->pump_Q_t - w->pump_Q_lk;
-    w->pump_inlet_q = t105;  /* models/lib/hydraulics.spool:98 */
-    const double t350 = x->piston_x - p->piston_x_fill;
-    const double t352 = t350/p->piston_dx_ref;
-    const double t356 = (d->rel_8 ? p->piston_k_pack*t350*(1.0 + (t352*t352)) : 0.0);
-    w->piston_T = t356*q->q_19;  /* models/lib/clutch.spool:101 */
+    const double t_9124b7 = w->pump_Q_t - w->pump_Q_lk;
+    w->pump_inlet_q = t_9124b7;  /* models/lib/hydraulics.spool:98 */
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    const double t_3fabf5 = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);
+    w->piston_T = t_3fabf5*q->q_19;  /* models/lib/clutch.spool:101 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -268,98 +268,98 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t603 = ((double)(w->pump_out_p > q->relief_p_crack));
-    c = t603;
+    const double t_89942a = ((double)(w->pump_out_p > q->relief_p_crack));
+    c = t_89942a;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[3] = 1;
     }
-    const double t223 = ((double)(x->prv_L > 0.0));
-    c = t223;
+    const double t_0358d2 = ((double)(x->prv_L > 0.0));
+    c = t_0358d2;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[4] = 1;
     }
-    const double t203 = ((double)(x->prv_L > p->prv_L_max));
-    c = t203;
+    const double t_bcfa8c = ((double)(x->prv_L > p->prv_L_max));
+    c = t_bcfa8c;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[5] = 1;
     }
-    const double t209 = x->prv_v/p->prv_v_stop;
-    const double t582 = ((double)(1.0 + t209 > 0.0));
-    c = t582;
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_bcdaa3 = ((double)(1.0 + t_c1dff4 > 0.0));
+    c = t_bcdaa3;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[6] = 1;
     }
-    const double t926 = ((double)(x->prv_L < q->q_16));
-    c = t926;
+    const double t_e34e26 = ((double)(x->prv_L < q->q_16));
+    c = t_e34e26;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[7] = 1;
     }
-    const double t585 = ((double)(1.0 - t209 > 0.0));
-    c = t585;
+    const double t_f6bfc4 = ((double)(1.0 - t_c1dff4 > 0.0));
+    c = t_f6bfc4;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[8] = 1;
     }
-    const double t253 = ((double)(x->prv_L < 0.0));
-    c = t253;
+    const double t_3ead3c = ((double)(x->prv_L < 0.0));
+    c = t_3ead3c;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[9] = 1;
     }
-    const double t309 = x->piston_P + p->piston_P_c;
-    const double t590 = ((double)(t309 > 0.0));
-    c = t590;
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    const double t_52eab0 = ((double)(t_13001b > 0.0));
+    c = t_52eab0;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[10] = 1;
     }
-    const double t349 = ((double)(x->piston_x > p->piston_x_fill));
-    c = t349;
+    const double t_63842b = ((double)(x->piston_x > p->piston_x_fill));
+    c = t_63842b;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[11] = 1;
     }
-    const double t592 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
-    c = t592;
+    const double t_ff8740 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t_ff8740;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[12] = 1;
     }
-    const double t362 = ((double)(x->piston_x < 0.0));
-    c = t362;
+    const double t_b77654 = ((double)(x->piston_x < 0.0));
+    c = t_b77654;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[13] = 1;
     }
-    const double t595 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
-    c = t595;
+    const double t_80cfc5 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    c = t_80cfc5;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
@@ -441,61 +441,61 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const ClutchRig_params *p, const ClutchRig_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t121 = x->pipe_p + p->pipe_pa;
-    const double t908 = pow(p->pipe_pa/t121, q->q_13);
-    const double t909 = p->pipe_R*t908;
-    const double t911 = p->pipe_beta0*(1.0 + t909);
-    const double t912 = p->pipe_beta0*t909;
-    const double t129 = p->pipe_gamma*t121;
-    const double t914 = 1.0 + t912/t129;
-    const double t916 = t911/t914/p->pipe_V;
-    const double t891 = 3.14159265358979*x->prv_L*q->q_9;
-    const double t894 = x->prv_L*q->q_9*q->q_10;
-    const double t895 = q->prv_d - t894;
-    const double t899 = p->prv_Cd*(t891*t895)*q->q_11;
-    const double t611 = x->pipe_p - x->piston_P;
-    const double t961 = sqrt(t611*t611 + q->q_12);
-    const double t962 = sqrt(t961);
-    const double t964 = t611*t899;
-    const double t965 = 2.0*t961;
-    const double t967 = 2.0*t962;
-    const double t970 = (t962*t962);
-    const double t973 = (d->rel_1 ? t899/t962 - t964*((t611 + t611)/t965/t967)/t970 : 0.0);
-    const double t978 = (d->rel_1 ? t964/t962 : 0.0);
-    const double t988 = p->pipe_beta0*(p->pipe_R*(-(1.0/t121*(q->q_13*t908))));
-    jac[0] = t916*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t973)) + (-(t978 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t988/t914 - t911*(t988/t129 - p->pipe_gamma*t912/(t129*t129))/(t914*t914))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t_fa111b = x->pipe_p + p->pipe_pa;
+    const double t_93bbd1 = pow(p->pipe_pa/t_fa111b, q->q_13);
+    const double t_36e02c = p->pipe_R*(-(q->q_13*t_93bbd1*(1.0/t_fa111b)))*p->pipe_beta0;
+    const double t_a8d029 = p->pipe_R*t_93bbd1;
+    const double t_d5062e = t_a8d029*p->pipe_beta0;
+    const double t_60b1c3 = p->pipe_gamma*t_fa111b;
+    const double t_bf3d99 = 1.0 + t_d5062e/t_60b1c3;
+    const double t_c087bf = (1.0 + t_a8d029)*p->pipe_beta0;
+    const double t_909034 = x->prv_L*q->q_9*q->q_10;
+    const double t_b59ae6 = q->prv_d - t_909034;
+    const double t_c3ded6 = 3.14159265358979*x->prv_L*q->q_9;
+    const double t_214531 = q->q_11*(t_b59ae6*t_c3ded6*p->prv_Cd);
+    const double t_c00b29 = x->pipe_p - x->piston_P;
+    const double t_1cef3c = t_214531*t_c00b29;
+    const double t_3f7356 = sqrt(t_c00b29*t_c00b29 + q->q_12);
+    const double t_89eff5 = sqrt(t_3f7356);
+    const double t_a42446 = (d->rel_1 ? t_1cef3c/t_89eff5 : 0.0);
+    const double t_433b16 = 2.0*t_3f7356;
+    const double t_47cfd5 = 2.0*t_89eff5;
+    const double t_d8a357 = (t_89eff5*t_89eff5);
+    const double t_ad32cb = (d->rel_1 ? t_214531/t_89eff5 - (t_c00b29 + t_c00b29)/t_433b16/t_47cfd5*t_1cef3c/t_d8a357 : 0.0);
+    const double t_dc92e6 = t_c087bf/t_bf3d99/p->pipe_V;
+    jac[0] = (t_36e02c/t_bf3d99 - (t_36e02c/t_60b1c3 - p->pipe_gamma*t_d5062e/(t_60b1c3*t_60b1c3))*t_c087bf/(t_bf3d99*t_bf3d99))/p->pipe_V*(-((d->rel_12 ? (x->pipe_p - q->relief_p_crack)*p->relief_G : 0.0) - (q->q_7 - (q->pump_K1*x->pipe_p + q->q_8)) + t_a42446)) + -(t_ad32cb + ((d->rel_12 ? p->relief_G : 0.0) + q->pump_K1))*t_dc92e6;  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
     jac[4] = 0.0;  /* d der(piston.v) / d pipe.p */
-    const double t376 = x->piston_P + p->piston_pa;
-    const double t948 = pow(p->piston_pa/t376, q->q_18);
-    const double t949 = p->piston_R*t948;
-    const double t951 = p->piston_beta0*(1.0 + t949);
-    const double t952 = p->piston_beta0*t949;
-    const double t384 = p->piston_gamma*t376;
-    const double t954 = 1.0 + t952/t384;
-    const double t956 = t951/t954/p->piston_V;
-    jac[5] = t956*t973;  /* d der(piston.P) / d pipe.p */
-    const double t1010 = (d->rel_1 ? t611*(q->q_11*(p->prv_Cd*(t891*q->q_20 + t895*q->q_21)))/t962 : 0.0);
-    jac[6] = t916*(-t1010);  /* d der(pipe.p) / d prv.L */
+    const double t_8d21b5 = x->piston_P + p->piston_pa;
+    const double t_3c20ba = pow(p->piston_pa/t_8d21b5, q->q_18);
+    const double t_89a0e5 = p->piston_R*t_3c20ba;
+    const double t_d78c6e = (1.0 + t_89a0e5)*p->piston_beta0;
+    const double t_3d7942 = t_89a0e5*p->piston_beta0;
+    const double t_92679a = t_8d21b5*p->piston_gamma;
+    const double t_c414da = 1.0 + t_3d7942/t_92679a;
+    const double t_8d70dd = t_d78c6e/t_c414da/p->piston_V;
+    jac[5] = t_8d70dd*t_ad32cb;  /* d der(piston.P) / d pipe.p */
+    const double t_3838e5 = (d->rel_1 ? t_c00b29*((t_b59ae6*q->q_21 + q->q_20*t_c3ded6)*p->prv_Cd*q->q_11)/t_89eff5 : 0.0);
+    jac[6] = t_dc92e6*(-t_3838e5);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
-    const double t209 = x->prv_v/p->prv_v_stop;
-    const double t583 = (d->rel_3 ? 1.0 + t209 : 0.0);
-    const double t586 = (d->rel_5 ? 1.0 - t209 : 0.0);
-    jac[8] = ((d->rel_2 ? t583*q->q_15 : (d->rel_4 ? t586*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_8552bd = (d->rel_3 ? 1.0 + t_c1dff4 : 0.0);
+    const double t_994545 = (d->rel_5 ? 1.0 - t_c1dff4 : 0.0);
+    jac[8] = ((d->rel_2 ? q->q_15*t_8552bd : (d->rel_4 ? t_994545*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t931 = -3.14159265358979*x->prv_L*q->q_9;
-    const double t932 = q->prv_d + t894;
-    const double t1084 = sqrt(x->piston_P*x->piston_P + q->q_12);
-    const double t1085 = sqrt(t1084);
-    jac[11] = t956*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t931*q->q_32 + t932*q->q_33)))/t1085 : 0.0) - t1010));  /* d der(piston.P) / d prv.L */
+    const double t_bda823 = q->prv_d + t_909034;
+    const double t_8fd501 = q->q_9*(-3.14159265358979*x->prv_L);
+    const double t_c55a9c = sqrt(x->piston_P*x->piston_P + q->q_12);
+    const double t_b8480c = sqrt(t_c55a9c);
+    jac[11] = t_8d70dd*(-((d->rel_6 ? x->piston_P*(q->q_11*((t_bda823*q->q_33 + q->q_32*t_8fd501)*p->prv_Cd))/t_b8480c : 0.0) - t_3838e5));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
-    const double t923 = (x->prv_L - p->prv_L_max)*q->q_15;
-    const double t927 = (x->prv_L + p->prv_L_max)*q->q_15;
-    jac[14] = ((d->rel_2 ? t923*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t927*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    const double t_5138f8 = (x->prv_L - p->prv_L_max)*q->q_15;
+    const double t_fcb5f9 = (x->prv_L + p->prv_L_max)*q->q_15;
+    jac[14] = ((d->rel_2 ? (d->rel_3 ? q->q_22 : 0.0)*t_5138f8 : (d->rel_4 ? t_fcb5f9*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -503,42 +503,42 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t593 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
-    const double t350 = x->piston_x - p->piston_x_fill;
-    const double t352 = t350/p->piston_dx_ref;
-    const double t354 = 1.0 + (t352*t352);
-    const double t351 = p->piston_k_pack*t350;
-    const double t596 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
-    jac[22] = (q->q_25 - t593*(d->rel_8 ? p->piston_k_pack*t354 + t351*(2.0*t352*q->q_26) : 0.0) + (d->rel_10 ? t596*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t_7ced43 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    const double t_662f5d = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    const double t_2f2c29 = p->piston_k_pack*t_f86549;
+    const double t_a403ed = 1.0 + (t_85b4a4*t_85b4a4);
+    jac[22] = ((d->rel_10 ? t_7ced43*q->q_17 : 0.0) + (q->q_25 - t_662f5d*(d->rel_8 ? q->q_26*(2.0*t_85b4a4)*t_2f2c29 + t_a403ed*p->piston_k_pack : 0.0)))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
     jac[26] = 0.0;  /* d der(prv.v) / d piston.v */
     jac[27] = 1.0;  /* d der(piston.x) / d piston.v */
-    const double t344 = tanh(x->piston_v/p->piston_v_eps);
-    const double t309 = x->piston_P + p->piston_P_c;
-    const double t591 = (d->rel_7 ? t309 : 0.0);
-    const double t658 = p->piston_k_m*t591;
-    const double t663 = p->piston_c_s + p->piston_k_s*t591 - t658 - p->piston_c_m;
-    const double t336 = x->piston_v/p->piston_v_s;
-    const double t339 = exp(-(t336*t336));
-    const double t356 = (d->rel_8 ? t351*t354 : 0.0);
-    const double t944 = x->piston_x*q->q_17;
-    jac[28] = (q->q_27 - (t344*(t663*(t339*(-(2.0*t336*q->q_28)))) + (p->piston_c_m + t658 + t339*t663)*((1.0 - (t344*t344))*q->q_29)) - t356*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t944*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t956*q->q_34;  /* d der(piston.P) / d piston.v */
-    const double t1020 = (d->rel_1 ? -t899/t962 - t964*((-t611 - t611)/t965/t967)/t970 : 0.0);
-    jac[30] = t916*(-t1020);  /* d der(pipe.p) / d piston.P */
+    const double t_662833 = tanh(x->piston_v/p->piston_v_eps);
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    const double t_0918f9 = (d->rel_7 ? t_13001b : 0.0);
+    const double t_15d4d6 = p->piston_k_m*t_0918f9;
+    const double t_7c9eac = p->piston_k_s*t_0918f9 + p->piston_c_s - t_15d4d6 - p->piston_c_m;
+    const double t_7bc93d = x->piston_v/p->piston_v_s;
+    const double t_2ed61f = exp(-(t_7bc93d*t_7bc93d));
+    const double t_3fabf5 = (d->rel_8 ? t_2f2c29*t_a403ed : 0.0);
+    const double t_e31b03 = x->piston_x*q->q_17;
+    jac[28] = (q->q_27 - ((1.0 - (t_662833*t_662833))*q->q_29*(t_7c9eac*t_2ed61f + (p->piston_c_m + t_15d4d6)) + t_662833*(t_2ed61f*(-(q->q_28*(2.0*t_7bc93d)))*t_7c9eac)) - (d->rel_9 ? q->q_30 : 0.0)*t_3fabf5 + (d->rel_10 ? (d->rel_11 ? q->q_31 : 0.0)*t_e31b03 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t_8d70dd*q->q_34;  /* d der(piston.P) / d piston.v */
+    const double t_55afe8 = (d->rel_1 ? -t_214531/t_89eff5 - (-t_c00b29 - t_c00b29)/t_433b16/t_47cfd5*t_1cef3c/t_d8a357 : 0.0);
+    jac[30] = -t_55afe8*t_dc92e6;  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = q->q_24;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
-    const double t824 = (d->rel_7 ? 1.0 : 0.0);
-    const double t825 = p->piston_k_m*t824;
-    jac[34] = (p->piston_A - t344*(t825 + t339*(p->piston_k_s*t824 - t825)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t935 = q->q_11*(p->prv_Cd*(t931*t932));
-    const double t1094 = x->piston_P*t935;
-    const double t390 = p->piston_A*x->piston_v;
-    const double t1116 = p->piston_beta0*(p->piston_R*(-(1.0/t376*(q->q_18*t948))));
-    jac[35] = t956*(-((d->rel_6 ? t935/t1085 - t1094*((x->piston_P + x->piston_P)/(2.0*t1084)/(2.0*t1085))/(t1085*t1085) : 0.0) - t1020)) + (-((d->rel_6 ? t1094/t1085 : 0.0) - t978) - t390)*((t1116/t954 - t951*(t1116/t384 - p->piston_gamma*t952/(t384*t384))/(t954*t954))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    const double t_55fc9a = (d->rel_7 ? 1.0 : 0.0);
+    const double t_13fd49 = p->piston_k_m*t_55fc9a;
+    jac[34] = (p->piston_A - (t_13fd49 + (p->piston_k_s*t_55fc9a - t_13fd49)*t_2ed61f)*t_662833)/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t_0898e7 = t_bda823*t_8fd501*p->prv_Cd*q->q_11;
+    const double t_397d10 = x->piston_P*t_0898e7;
+    const double t_eec9ed = p->piston_A*x->piston_v;
+    const double t_b304a5 = p->piston_R*(-(1.0/t_8d21b5*(t_3c20ba*q->q_18)))*p->piston_beta0;
+    jac[35] = (-((d->rel_6 ? t_397d10/t_b8480c : 0.0) - t_a42446) - t_eec9ed)*((t_b304a5/t_c414da - (t_b304a5/t_92679a - t_3d7942*p->piston_gamma/(t_92679a*t_92679a))*t_d78c6e/(t_c414da*t_c414da))/p->piston_V) + t_8d70dd*(-((d->rel_6 ? t_0898e7/t_b8480c - t_397d10*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_55afe8));  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -547,27 +547,27 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
 {
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
-    const double t604 = w->pump_out_p - q->relief_p_crack;
-    g[0] = t604;
+    const double t_06540c = w->pump_out_p - q->relief_p_crack;
+    g[0] = t_06540c;
     g[1] = x->prv_L;
-    const double t206 = x->prv_L - p->prv_L_max;
-    g[2] = t206;
-    const double t209 = x->prv_v/p->prv_v_stop;
-    const double t210 = 1.0 + t209;
-    g[3] = t210;
+    const double t_ff3446 = x->prv_L - p->prv_L_max;
+    g[2] = t_ff3446;
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_cb888b = 1.0 + t_c1dff4;
+    g[3] = t_cb888b;
     g[4] = x->prv_L - q->q_16;
-    const double t217 = 1.0 - t209;
-    g[5] = t217;
+    const double t_60abce = 1.0 - t_c1dff4;
+    g[5] = t_60abce;
     g[6] = x->prv_L;
-    const double t309 = x->piston_P + p->piston_P_c;
-    g[7] = t309;
-    const double t350 = x->piston_x - p->piston_x_fill;
-    g[8] = t350;
-    const double t359 = 1.0 + x->piston_v/p->piston_v_pack;
-    g[9] = t359;
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    g[7] = t_13001b;
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    g[8] = t_f86549;
+    const double t_e3e101 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t_e3e101;
     g[10] = x->piston_x;
-    const double t367 = 1.0 - x->piston_v/p->piston_v_seat;
-    g[11] = t367;
+    const double t_070576 = 1.0 - x->piston_v/p->piston_v_seat;
+    g[11] = t_070576;
 }
 
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -593,20 +593,20 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t413 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v1 = (t413 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t420 = t - p->pid_t_start;
-        double v2 = ((w->pid_row < 0.5) ? ((t420 < p->pid_t_eng) ? p->pid_Kp_fill : ((t420 < p->pid_t_high) ? p->pid_Kp_eng : ((t420 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t418 = ((double)(w->pid_row < 0.5));
-        const double t422 = ((double)(t420 < p->pid_t_eng));
-        const double t425 = ((double)(t420 < p->pid_t_high));
-        const double t428 = ((double)(t420 < p->pid_t_rel));
-        const double t434 = ((double)(w->pid_row < 1.5));
-        const double t437 = ((double)(w->pid_row < 2.5));
-        const double t439 = ((double)(w->pid_row < 3.5));
-        const double t440 = ((double)(w->pid_row < 4.5));
-        double v3 = (t418 ? (t422 ? p->pid_Ki_fill : (t425 ? p->pid_Ki_eng : (t428 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t434 ? p->pid_Ki_low : (t437 ? p->pid_Ki_fill : (t439 ? p->pid_Ki_eng : (t440 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t418 ? (t422 ? p->pid_Kd_fill : (t425 ? p->pid_Kd_eng : (t428 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t434 ? p->pid_Kd_low : (t437 ? p->pid_Kd_fill : (t439 ? p->pid_Kd_eng : (t440 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_1cc0b6 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
+        double v1 = (t_1cc0b6 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_31e268 = t - p->pid_t_start;
+        double v2 = ((w->pid_row < 0.5) ? ((t_31e268 < p->pid_t_eng) ? p->pid_Kp_fill : ((t_31e268 < p->pid_t_high) ? p->pid_Kp_eng : ((t_31e268 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c0f098 = ((double)(w->pid_row < 0.5));
+        const double t_223df6 = ((double)(t_31e268 < p->pid_t_eng));
+        const double t_fbbb81 = ((double)(t_31e268 < p->pid_t_high));
+        const double t_58f445 = ((double)(t_31e268 < p->pid_t_rel));
+        const double t_a46596 = ((double)(w->pid_row < 1.5));
+        const double t_a5f1e8 = ((double)(w->pid_row < 2.5));
+        const double t_775dab = ((double)(w->pid_row < 3.5));
+        const double t_058ef7 = ((double)(w->pid_row < 4.5));
+        double v3 = (t_c0f098 ? (t_223df6 ? p->pid_Ki_fill : (t_fbbb81 ? p->pid_Ki_eng : (t_58f445 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t_a46596 ? p->pid_Ki_low : (t_a5f1e8 ? p->pid_Ki_fill : (t_775dab ? p->pid_Ki_eng : (t_058ef7 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_c0f098 ? (t_223df6 ? p->pid_Kd_fill : (t_fbbb81 ? p->pid_Kd_eng : (t_58f445 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t_a46596 ? p->pid_Kd_low : (t_a5f1e8 ? p->pid_Kd_fill : (t_775dab ? p->pid_Kd_eng : (t_058ef7 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_ref_ok != v0) {
             d->pid_ref_ok = v0;
             changed |= 1;
@@ -642,8 +642,8 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     {
     if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*(p->pid_Ts*d->pid_ki) + (pre->pid_integ + d->pid_e*d->pid_kp) + p->pid_N_d*d->pid_kd*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = p->pid_umax*((d->pid_p_cmd*p->pid_A + p->pid_L0*p->pid_K)/p->pid_Kf - p->pid_imin)/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;
@@ -662,11 +662,11 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     {
     if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t511 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        const double t481 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t511) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t481, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t487 = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t511 ? pre->pid_e_f + t487*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_54ff17 = ((double)(fabs(d->pid_e) < p->pid_e_max));
+        const double t_54ff3e = d->pid_e*(p->pid_Ts*d->pid_ki);
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t_54ff17) ? pre->pid_integ : ((((d->pid_e > 0.0) && (d->pid_u_pid > p->pid_u_hi)) || ((d->pid_e < 0.0) && (d->pid_u_pid < p->pid_u_lo))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t_54ff3e, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_1d578c = d->pid_e - pre->pid_e_f;
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t_54ff17 ? pre->pid_e_f + p->pid_N_d*p->pid_Ts*t_1d578c : pre->pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;
@@ -702,6 +702,10 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchR
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((d->pid_ref_ok + d->pid_e) + (d->pid_kp + d->pid_ki)) + ((d->pid_kd + d->pid_p_cmd) + (d->pid_u_pid + d->pid_integ))) + (d->pid_e_f + d->pid_u_cmd));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

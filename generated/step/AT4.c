@@ -529,11 +529,11 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t750 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t750*t750));  /* models/lib/hydraulics.spool:84 */
+    const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t768 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t768*t768*t768));  /* models/lib/hydraulics.spool:88 */
+    const double t_4c842a = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t_4c842a*t_4c842a*t_4c842a));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -555,132 +555,151 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
-    q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
+    q->q_29 = cos(p->veh_theta)*(p->veh_g*(p->veh_M*p->veh_K_r));
     q->q_30 = p->veh_rho_a*p->veh_C_f*p->veh_A_f;
     q->q_31 = p->veh_M*p->veh_g*sin(p->veh_theta);
-    q->q_32 = p->p2_S + p->p2_R;
+    q->q_32 = p->p2_R + p->p2_S;
     q->q_33 = p->tc_sr_switch - p->tc_sr_blend;
-    q->q_34 = p->tc_sr_switch + p->tc_sr_blend;
+    q->q_34 = p->tc_sr_blend + p->tc_sr_switch;
     q->q_35 = 2.0*p->tc_sr_blend;
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3643 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
-    const double t344 = p->p2_S + p->p2_R;
-    const double t3654 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
-    q->q_40 = t344 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3654)/p->p2_R)/p->sun2_J);
+    const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    const double t_1617df = p->p2_R + p->p2_S;
+    const double t_26fcb4 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    q->q_40 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3268 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3268))/t3268/p->fd_r);
-    q->q_43 = ((double)(p->gear_fixed > 0.5));
-    q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_46 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
-    q->q_47 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_48 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_49 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->a1r_prv_theta);
-    q->q_51 = cos(p->a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->a1r_prv_rho);
-    q->q_53 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
-    q->q_54 = sin(p->a123_prv_theta);
-    q->q_55 = cos(p->a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->a123_prv_rho);
-    q->q_57 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
-    q->q_58 = sin(p->a34_prv_theta);
-    q->q_59 = cos(p->a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->a34_prv_rho);
-    q->q_61 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
-    q->q_62 = sin(p->a24_prv_theta);
-    q->q_63 = cos(p->a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->a24_prv_rho);
-    q->q_65 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
-    q->q_66 = 1.0/p->line_pipe_gamma;
-    q->q_67 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
-    q->q_68 = -p->a1r_prv_k_stop;
-    q->q_69 = -p->a1r_prv_L_max;
-    q->q_70 = -p->a1r_piston_k_seat;
-    q->q_71 = 1.0/p->a1r_piston_gamma;
-    q->q_72 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
-    q->q_73 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
-    q->q_74 = -p->a123_prv_k_stop;
-    q->q_75 = -p->a123_prv_L_max;
-    q->q_76 = -p->a123_piston_k_seat;
-    q->q_77 = 1.0/p->a123_piston_gamma;
-    q->q_78 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
-    q->q_79 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
-    q->q_80 = -p->a34_prv_k_stop;
-    q->q_81 = -p->a34_prv_L_max;
-    q->q_82 = -p->a34_piston_k_seat;
-    q->q_83 = 1.0/p->a34_piston_gamma;
-    q->q_84 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
-    q->q_85 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
-    q->q_86 = -p->a24_prv_k_stop;
-    q->q_87 = -p->a24_prv_L_max;
-    q->q_88 = -p->a24_piston_k_seat;
-    q->q_89 = 1.0/p->a24_piston_gamma;
-    q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
-    q->q_91 = 1.0/p->a123_piston_dx_ref;
-    q->q_92 = 1.0/p->a123_piston_v_pack;
-    const double t325 = p->p1_S + p->p1_R;
-    q->q_93 = 1.0/t325;
-    q->q_94 = 1.0/p->p2_S;
-    q->q_95 = 1.0/p->a24_piston_dx_ref;
-    q->q_96 = 1.0/p->a24_piston_v_pack;
-    const double t4011 = 1.0/p->fd_r;
-    q->q_97 = t4011;
-    q->q_98 = 1.0/t3268;
-    q->q_99 = 1.0/p->veh_v_eps;
-    q->q_100 = 1.0/p->a1r_piston_dx_ref;
-    q->q_101 = 1.0/p->a1r_piston_v_pack;
-    q->q_102 = 1.0/p->a34_piston_dx_ref;
-    q->q_103 = 1.0/p->a34_piston_v_pack;
-    const double t232 = 2.0*p->tc_sr_blend;
-    q->q_104 = 1.0/t232;
-    q->q_105 = 1.0/p->tc_sr_blend;
-    q->q_106 = 1.0/p->ring1_J;
-    q->q_107 = 1.0/p->c1r_w_mu;
-    q->q_108 = 1.0/p->p1_S;
-    q->q_109 = 1.0/p->turbine_J;
-    q->q_110 = 1.0/p->c34_w_mu;
-    q->q_111 = 1.0/p->c123_w_mu;
-    q->q_112 = 1.0/p->c123_T_lock;
-    q->q_113 = 1.0/p->p2_R;
-    q->q_114 = 1.0/p->c1r_T_lock;
-    q->q_115 = 1.0/p->c34_T_lock;
-    q->q_116 = 1.0/p->c24_T_lock;
-    q->q_117 = 1.0/p->c24_w_mu;
-    q->q_118 = 1.0/p->eng_J;
-    q->q_119 = 1.0/p->line_pipe_V;
-    q->q_120 = 1.0/p->a1r_prv_v_stop;
-    q->q_121 = 1.0/p->a1r_prv_M;
-    q->q_122 = 1.0/p->a1r_piston_v_s;
-    q->q_123 = 1.0/p->a1r_piston_v_eps;
-    q->q_124 = 1.0/p->a1r_piston_v_seat;
-    q->q_125 = 1.0/p->a1r_piston_M;
-    q->q_126 = 1.0/p->a1r_piston_V;
-    q->q_127 = 1.0/p->a123_prv_v_stop;
-    q->q_128 = 1.0/p->a123_prv_M;
-    q->q_129 = 1.0/p->a123_piston_v_s;
-    q->q_130 = 1.0/p->a123_piston_v_eps;
-    q->q_131 = 1.0/p->a123_piston_v_seat;
-    q->q_132 = 1.0/p->a123_piston_M;
-    q->q_133 = 1.0/p->a123_piston_V;
-    q->q_134 = 1.0/p->a34_prv_v_stop;
-    q->q_135 = 1.0/p->a34_prv_M;
-    q->q_136 = 1.0/p->a34_piston_v_s;
-    q->q_137 = 1.0/p->a34_piston_v_eps;
-    q->q_138 = 1.0/p->a34_piston_v_seat;
-    q->q_139 = 1.0/p->a34_piston_M;
-    q->q_140 = 1.0/p->a34_piston_V;
-    q->q_141 = 1.0/p->a24_prv_v_stop;
-    q->q_142 = 1.0/p->a24_prv_M;
-    q->q_143 = 1.0/p->a24_piston_v_s;
-    q->q_144 = 1.0/p->a24_piston_v_eps;
-    q->q_145 = 1.0/p->a24_piston_v_seat;
-    q->q_146 = 1.0/p->a24_piston_M;
-    q->q_147 = 1.0/p->a24_piston_V;
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    const double t_d077b9 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
+    q->q_42 = (-(p->p2_S*(-(p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r))/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_cae187 = p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r);
+    const double t_fa155b = (-(p->p2_S*(-t_cae187/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_7296e2 = p->ring1_J*t_fa155b;
+    const double t_367240 = -(t_cae187 - (-t_7296e2*p->p1_S/p->p1_R - t_7296e2))/t_26fcb4;
+    q->q_43 = -(-(-(t_7296e2 - (t_367240*p->p2_S/p->p2_R + t_367240))*p->p1_S/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_fa155b;
+    const double t_e85474 = t_367240*p->p2_S/p->p2_R;
+    q->q_45 = -t_e85474/p->sun2_J;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    const double t_80b507 = -(-(t_7296e2 - (t_e85474 + t_367240))*p->p1_S/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_fa155b + t_80b507*p->p1_S);
+    q->q_47 = ((double)(p->gear_fixed > 0.5));
+    q->q_48 = p->c1r_n*q->c1r_mu_s*p->c1r_R_mean;
+    q->q_49 = p->c123_n*q->c123_mu_s*p->c123_R_mean;
+    q->q_50 = p->c34_R_mean*(p->c34_n*q->c34_mu_s);
+    q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
+    q->q_52 = p->line_pump_N_p*(q->line_pump_D/6.283185307179586);
+    q->q_53 = q->line_pump_K2/6.283185307179586*p->line_pump_N_p;
+    q->q_54 = sin(p->a1r_prv_theta);
+    q->q_55 = cos(p->a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->a1r_prv_rho);
+    q->q_57 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
+    q->q_58 = sin(p->a123_prv_theta);
+    q->q_59 = cos(p->a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->a123_prv_rho);
+    q->q_61 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
+    q->q_62 = sin(p->a34_prv_theta);
+    q->q_63 = cos(p->a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->a34_prv_rho);
+    q->q_65 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
+    q->q_66 = sin(p->a24_prv_theta);
+    q->q_67 = cos(p->a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->a24_prv_rho);
+    q->q_69 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
+    q->q_70 = 1.0/p->line_pipe_gamma;
+    q->q_71 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
+    q->q_72 = -p->a1r_prv_k_stop;
+    q->q_73 = -p->a1r_prv_L_max;
+    q->q_74 = -p->a1r_piston_k_seat;
+    q->q_75 = 1.0/p->a1r_piston_gamma;
+    q->q_76 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
+    q->q_77 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
+    q->q_78 = -p->a123_prv_k_stop;
+    q->q_79 = -p->a123_prv_L_max;
+    q->q_80 = -p->a123_piston_k_seat;
+    q->q_81 = 1.0/p->a123_piston_gamma;
+    q->q_82 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
+    q->q_83 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
+    q->q_84 = -p->a34_prv_k_stop;
+    q->q_85 = -p->a34_prv_L_max;
+    q->q_86 = -p->a34_piston_k_seat;
+    q->q_87 = 1.0/p->a34_piston_gamma;
+    q->q_88 = q->a34_piston_n*p->a34_piston_mu*q->a34_piston_R_mean;
+    q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
+    q->q_90 = -p->a24_prv_k_stop;
+    q->q_91 = -p->a24_prv_L_max;
+    q->q_92 = -p->a24_piston_k_seat;
+    q->q_93 = 1.0/p->a24_piston_gamma;
+    q->q_94 = q->a24_piston_R_mean*(q->a24_piston_n*p->a24_piston_mu);
+    q->q_95 = 1.0/p->a123_piston_dx_ref;
+    q->q_96 = 1.0/p->a123_piston_v_pack;
+    q->q_97 = 1.0/t_e04442;
+    q->q_98 = 1.0/p->p2_S;
+    q->q_99 = 1.0/p->a24_piston_dx_ref;
+    q->q_100 = 1.0/p->a24_piston_v_pack;
+    const double t_22be13 = 1.0/p->fd_r;
+    q->q_101 = t_22be13;
+    q->q_102 = 1.0/t_e3a368;
+    q->q_103 = 1.0/p->veh_v_eps;
+    q->q_104 = 1.0/p->a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->a1r_piston_v_pack;
+    q->q_106 = 1.0/p->a34_piston_dx_ref;
+    q->q_107 = 1.0/p->a34_piston_v_pack;
+    const double t_66c66a = 2.0*p->tc_sr_blend;
+    q->q_108 = 1.0/t_66c66a;
+    q->q_109 = 1.0/p->tc_sr_blend;
+    q->q_110 = 1.0/p->ring1_J;
+    q->q_111 = 1.0/p->c1r_w_mu;
+    q->q_112 = 1.0/p->p1_S;
+    q->q_113 = 1.0/p->turbine_J;
+    q->q_114 = 1.0/p->c34_w_mu;
+    q->q_115 = 1.0/p->c123_w_mu;
+    q->q_116 = 1.0/p->c123_T_lock;
+    q->q_117 = 1.0/p->p2_R;
+    q->q_118 = 1.0/p->c1r_T_lock;
+    q->q_119 = 1.0/p->c34_T_lock;
+    q->q_120 = 1.0/p->c24_T_lock;
+    q->q_121 = 1.0/p->c24_w_mu;
+    const double t_a8c499 = -t_cae187;
+    q->q_122 = (t_a8c499*p->p2_S/p->p2_R - t_cae187)/p->ring1_J;
+    const double t_ff69b9 = (t_a8c499*p->p2_S/p->p2_R - t_cae187)/p->ring1_J;
+    q->q_123 = -t_ff69b9;
+    const double t_a59618 = t_a8c499*p->p2_S/p->p2_R;
+    q->q_124 = -t_a59618;
+    q->q_125 = t_e04442 - t_ff69b9*p->p1_R;
+    q->q_126 = t_ff69b9*t_1617df - p->p2_R;
+    q->q_127 = 1.0/p->eng_J;
+    q->q_128 = 1.0/p->line_pipe_V;
+    q->q_129 = 1.0/p->a1r_prv_v_stop;
+    q->q_130 = 1.0/p->a1r_prv_M;
+    q->q_131 = 1.0/p->a1r_piston_v_s;
+    q->q_132 = 1.0/p->a1r_piston_v_eps;
+    q->q_133 = 1.0/p->a1r_piston_v_seat;
+    q->q_134 = 1.0/p->a1r_piston_M;
+    q->q_135 = 1.0/p->a1r_piston_V;
+    q->q_136 = 1.0/p->a123_prv_v_stop;
+    q->q_137 = 1.0/p->a123_prv_M;
+    q->q_138 = 1.0/p->a123_piston_v_s;
+    q->q_139 = 1.0/p->a123_piston_v_eps;
+    q->q_140 = 1.0/p->a123_piston_v_seat;
+    q->q_141 = 1.0/p->a123_piston_M;
+    q->q_142 = 1.0/p->a123_piston_V;
+    q->q_143 = 1.0/p->a34_prv_v_stop;
+    q->q_144 = 1.0/p->a34_prv_M;
+    q->q_145 = 1.0/p->a34_piston_v_s;
+    q->q_146 = 1.0/p->a34_piston_v_eps;
+    q->q_147 = 1.0/p->a34_piston_v_seat;
+    q->q_148 = 1.0/p->a34_piston_M;
+    q->q_149 = 1.0/p->a34_piston_V;
+    q->q_150 = 1.0/p->a24_prv_v_stop;
+    q->q_151 = 1.0/p->a24_prv_M;
+    q->q_152 = 1.0/p->a24_piston_v_s;
+    q->q_153 = 1.0/p->a24_piston_v_eps;
+    q->q_154 = 1.0/p->a24_piston_v_seat;
+    q->q_155 = 1.0/p->a24_piston_M;
+    q->q_156 = 1.0/p->a24_piston_V;
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -695,185 +714,221 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    w->out_a_w = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
+    w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t388 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t388*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:98 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t6638 = t231/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t231/p->tc_sr_blend)*(t6638*t6638)));  /* models/lib/powertrain.spool:73 */
-    w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
+    w->tc_turbine_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (1.0 - w->tc_lam)*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t669 = ((double)(d->c24_locked > 0.5));
-            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-            const double t6657 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t442 = ((double)(d->c1r_locked > 0.5));
-            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
-            const double t594 = ((double)(d->c34_locked > 0.5));
-            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
-            const double t6674 = t6665 - t6673;
-            const double t6691 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t6650 + p->p2_S*(-(t6657 - (p->p1_S*(-t6674)/p->p1_R - t6674))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t6691 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t518 = ((double)(d->c123_locked > 0.5));
-            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
-            const double t6704 = (-(t6673 + t6700) - w->tc_turbine_tau)/p->turbine_J;
-            const double t6705 = p->ring1_J*t6691;
-            const double t6708 = t6665 + (t6705 - t6673);
-            const double t6715 = -(t6657 - (p->p1_S*(-t6708)/p->p1_R - t6708))/q->q_39;
-            const double t6717 = p->p2_S*t6715/p->p2_R;
-            const double t6727 = -(p->p1_S*(-(t6665 + (t6705 + (-t6673 - (t6715 + t6717)))))/p->p1_R - t6700)/p->sun1_J;
-            r[1] = t6704 - t6727 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6704 - t6691 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6650 + t6717)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t6691 + p->p1_S*t6727);  /* models/lib/driveline.spool:41 */
-            const double t6746 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t6747 = (t442 ? 1.0 : t6746);
-            const double t6753 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t6754 = (t594 ? 0.0 : t6753);
-            const double t6755 = t6747 - t6754;
-            const double t6768 = d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t6769 = (t669 ? 0.0 : t6768);
-            const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
-            J[0] = t6774 - (t442 ? 0.0 : 1.0);
-            const double t6776 = (t442 ? 0.0 : t6746);
-            const double t6777 = t6776 - t6754;
-            const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
-            const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
-            const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
-            J[1] = t6789;
-            const double t6790 = (t594 ? 1.0 : t6753);
-            const double t6791 = t6776 - t6790;
-            const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6803;
-            const double t6804 = (t669 ? 1.0 : t6768);
-            const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
-            J[3] = t6809;
-            const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6821;
-            const double t6827 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t6828 = (t518 ? 0.0 : t6827);
-            const double t6831 = -(t6754 + t6828)/p->turbine_J;
-            const double t6832 = p->ring1_J*t6774;
-            const double t6833 = -t6754;
-            const double t6835 = t6747 + (t6832 - t6754);
-            const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
-            const double t6842 = p->p2_S*t6840/p->p2_R;
-            const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
-            J[5] = t6831 - t6852;
-            const double t6854 = (t518 ? 1.0 : t6827);
-            const double t6857 = -(t6754 + t6854)/p->turbine_J;
-            const double t6858 = p->ring1_J*t6789;
-            const double t6860 = t6776 + (t6858 - t6754);
-            const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
-            const double t6867 = p->p2_S*t6865/p->p2_R;
-            const double t6877 = -(p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R - t6854)/p->sun1_J;
-            J[6] = t6857 - t6877 - (t518 ? 0.0 : 1.0);
-            const double t6882 = -(t6790 + t6828)/p->turbine_J;
-            const double t6883 = p->ring1_J*t6803;
-            const double t6886 = t6776 + (t6883 - t6790);
-            const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
-            const double t6893 = p->p2_S*t6891/p->p2_R;
-            const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
-            J[7] = t6882 - t6903;
-            const double t6905 = p->ring1_J*t6809;
-            const double t6907 = t6776 + (t6905 - t6754);
-            const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
-            const double t6914 = p->p2_S*t6912/p->p2_R;
-            const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
-            J[8] = t6831 - t6924;
-            const double t6926 = p->ring1_J*t6821;
-            const double t6928 = t6776 + (t6926 - t6754);
-            const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
-            const double t6937 = p->p2_S*t6935/p->p2_R;
-            const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
-            J[9] = t6831 - t6947;
-            J[10] = t6831 - t6774;
-            J[11] = t6857 - t6789;
-            J[12] = t6882 - t6803 - (t594 ? 0.0 : 1.0);
-            J[13] = t6831 - t6809;
-            J[14] = t6831 - t6821;
-            J[15] = -(t6769 + t6842)/p->sun2_J;
-            J[16] = -(t6769 + t6867)/p->sun2_J;
-            J[17] = -(t6769 + t6893)/p->sun2_J;
-            J[18] = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
-            J[19] = -(t6769 + t6937)/p->sun2_J;
-            J[20] = -(p->p1_S*t6852 + p->p1_R*t6774);
-            J[21] = -(p->p1_S*t6877 + p->p1_R*t6789);
-            J[22] = -(p->p1_S*t6903 + p->p1_R*t6803);
-            J[23] = -(p->p1_S*t6924 + p->p1_R*t6809);
-            J[24] = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_aa34a4;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_7c4659;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_b7a51e;
+            J[9] = q->q_43;
+            J[10] = -t_9f691a;
+            J[11] = t_f7a2ee;
+            J[12] = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[13] = -t_7b2a94;
+            J[14] = q->q_44;
+            J[15] = -t_3424f4/p->sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_297a4a/p->sun2_J;
+            J[18] = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[21] = -(p->p1_S*t_413964);
+            J[22] = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[23] = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -891,174 +946,170 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3821 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3821;  /* models/lib/driveline.spool:29 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3264 = p->p2_R*w->der_out_a_w;
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-    const double t3520 = p->out_J*w->der_out_a_w;
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
-    const double t6674 = t6665 - t6673;
-    const double t6678 = p->p1_S*(-t6674)/p->p1_R - t6674;
-    w->der_ring1_a_w = (t3264 + p->p2_S*(-(t6650 + p->p2_S*(-(t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t6678)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t6994 = t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t7007 = t6665 + (p->ring1_J*w->der_ring1_a_w - t6673);
-    w->p2_ring_tau = -(t6994 - (p->p1_S*(-t7007)/p->p1_R - t7007))/q->q_39;  /* models/at4.spool:83 */
-    const double t3524 = p->ring1_J*w->der_ring1_a_w;
-    const double t6706 = -t6673;
-    w->p1_ring_tau = -(t6665 + (t3524 + (t6706 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t6700);  /* models/at4.spool:79 */
-    const double t6702 = -(t6673 + t6700);
-    w->turbine_b_tau = t6702;  /* models/at4.spool:78 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    const double t_1b5340 = t_a21e39 - t_97f35e;
+    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_84d657 = w->der_out_a_w*p->p2_R;
+    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
+    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
+    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
+    const double t_a83c01 = -t_97f35e;
+    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
+    const double t_7fb115 = -(t_203708 + t_97f35e);
+    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t6650;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t6673;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t6700;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t6665;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
-    w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:120 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:121 */
-    const double t241 = 1.0 - w->tc_lam;
-    const double t2941 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t241*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2941);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:122 */
+    w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
+    w->der_W_eng = (w->eng_T_e - w->eng_T_f)*x->eng_w;  /* models/at4.spool:120 */
+    w->der_W_cl = w->c24_w_rel*w->c24_a_tau + (w->c34_a_tau*w->c34_w_rel + (w->c123_w_rel*w->c123_a_tau + w->c1r_a_tau*w->c1r_w_rel));  /* models/at4.spool:121 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    w->eng_flange_tau = -(t_32cec2 + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*t_3c8796);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*w->tc_turbine_w;  /* models/at4.spool:122 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
-    const double t142 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t142 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3310*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3324*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3338*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3352*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2977 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2977*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2977*t2977 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3006 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t3006*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3006*t3006 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_a60720 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3035 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t3035*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3035*t3035 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3064 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t3064*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3064*t3064 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
+    const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t806 = x->line_pipe_p + p->line_pipe_pa;
-    const double t7106 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t7106)/(1.0 + p->line_pipe_beta0*t7106/(p->line_pipe_gamma*t806))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+    const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*((1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t906 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t906 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t7040))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t7146 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t7146)/(1.0 + p->a1r_piston_beta0*t7146/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:95 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+    const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+    w->der_a1r_piston_P = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V*(-w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v);  /* models/lib/clutch.spool:100 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1305 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1305 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t7057))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1464 = x->a123_piston_P + p->a123_piston_pa;
-    const double t7188 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t7188)/(1.0 + p->a123_piston_beta0*t7188/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:95 */
+    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+    const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v)*(p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V);  /* models/lib/clutch.spool:100 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1675 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1675 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t7074))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1834 = x->a34_piston_P + p->a34_piston_pa;
-    const double t7230 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t7230)/(1.0 + p->a34_piston_beta0*t7230/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+    const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    w->der_a34_piston_P = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V*(-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A);  /* models/lib/clutch.spool:100 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2044 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2044 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t7091))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t2203 = x->a24_piston_P + p->a24_piston_pa;
-    const double t7272 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t7272)/(1.0 + p->a24_piston_beta0*t7272/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+    const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*((1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1076,23 +1127,22 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3564 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
-    w->sun2_a_tau = -(t3564 + t6650);  /* models/at4.spool:81 */
-    const double t6992 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t6992;  /* models/lib/powertrain.spool:111 */
+    const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
+    w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3569 = w->p2_ring_tau + t3564;
-    w->p2_carrier_tau = -t3569;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3564;  /* models/lib/driveline.spool:42 */
-    const double t3553 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3553);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3553;  /* models/lib/driveline.spool:42 */
-    const double t3520 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3520 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_aa49f4 = t_f081e0 + w->p2_ring_tau;
+    w->p2_carrier_tau = -t_aa49f4;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_f081e0;  /* models/lib/driveline.spool:42 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(t_236d32 + w->p1_ring_tau);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1103,8 +1153,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
-    w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:134 */
+    w->ring1_a_tau = w->der_ring1_w*p->ring1_J;  /* models/lib/driveline.spool:21 */
+    w->T_in = w->c34_a_tau + w->c123_a_tau;  /* models/at4.spool:134 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
     w->lk_C123 = d->c123_locked;  /* models/at4.spool:140 */
     w->lk_C34 = d->c34_locked;  /* models/at4.spool:141 */
@@ -1114,14 +1164,14 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->W_converter = x->W_tc;  /* models/at4.spool:153 */
     w->W_road = x->W_rd;  /* models/at4.spool:154 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
+    w->E_kin = (p->sun2_J*(w->sun2_w*w->sun2_w) + (p->ring1_J*(x->ring1_w*x->ring1_w) + ((x->sun1_w*x->sun1_w)*p->sun1_J + (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w)))) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    w->ctl_gear_cmd = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
+    w->ctl_gear_cmd = (q->q_47 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1129,26 +1179,26 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
     w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t790 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t790;  /* models/lib/hydraulics.spool:98 */
+    const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t_81c81a;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1061 = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
-    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:101 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1443 = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
-    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:101 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1813 = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
-    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:101 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2182 = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
-    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:101 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    w->a1r_piston_T = t_e0afff*q->q_76;  /* models/lib/clutch.spool:101 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    w->a123_piston_T = q->q_82*t_f9e8a0;  /* models/lib/clutch.spool:101 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = q->q_88*t_422534;  /* models/lib/clutch.spool:101 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    w->a24_piston_T = t_ecbb88*q->q_94;  /* models/lib/clutch.spool:101 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1160,7 +1210,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
     w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
-    w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
+    w->line_tank_q = -(w->a123_tank_q + w->a1r_tank_q + w->a34_tank_q + w->a24_tank_q);  /* models/at4.spool:93 */
     w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1170,464 +1220,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1436 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1436;
+    const double t_4500fc = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t_4500fc;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3392 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3392;
+    const double t_7084af = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_7084af;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3305 = ((double)(w->veh_v < 0.0));
-    c = t3305;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2175 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2175;
+    const double t_4a277e = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t_4a277e;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3426 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3426;
+    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_ba9907;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1054 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1054;
+    const double t_532513 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t_532513;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3375 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3375;
+    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_91db37;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1806 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1806;
+    const double t_00b24a = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t_00b24a;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3409 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3409;
+    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_1e8c84;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3301 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3301;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6634 = ((double)(w->tc_sr <= q->q_33));
-    c = t6634;
+    const double t_f6bbb2 = ((double)(w->tc_sr <= q->q_33));
+    c = t_f6bbb2;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6636 = ((double)(w->tc_sr >= q->q_34));
-    c = t6636;
+    const double t_814a88 = ((double)(w->tc_sr >= q->q_34));
+    c = t_814a88;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3351 = ((double)(w->c24_F > 0.0));
-    c = t3351;
+    const double t_0ea2a3 = ((double)(w->c24_F > 0.0));
+    c = t_0ea2a3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t715 = ((double)(w->c24_w_rel < 0.0));
-    c = t715;
+    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+    c = t_6d0c37;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3309 = ((double)(w->c1r_F > 0.0));
-    c = t3309;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t489 = ((double)(w->c1r_w_rel < 0.0));
-    c = t489;
+    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+    c = t_0d6284;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3337 = ((double)(w->c34_F > 0.0));
-    c = t3337;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t640 = ((double)(w->c34_w_rel < 0.0));
-    c = t640;
+    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+    c = t_ed0bd2;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3323 = ((double)(w->c123_F > 0.0));
-    c = t3323;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t564 = ((double)(w->c123_w_rel < 0.0));
-    c = t564;
+    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+    c = t_70c2a8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4547 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4547;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t920 = ((double)(x->a1r_prv_L > 0.0));
-    c = t920;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1319 = ((double)(x->a123_prv_L > 0.0));
-    c = t1319;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1689 = ((double)(x->a34_prv_L > 0.0));
-    c = t1689;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t2058 = ((double)(x->a24_prv_L > 0.0));
-    c = t2058;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t900 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t900;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3365 = ((double)(1.0 + t906 > 0.0));
-    c = t3365;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t7123 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t7123;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3368 = ((double)(1.0 - t906 > 0.0));
-    c = t3368;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t950 = ((double)(x->a1r_prv_L < 0.0));
-    c = t950;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3373 = ((double)(t1012 > 0.0));
-    c = t3373;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1067 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1067;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3378 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3378;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1299 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1299;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3382 = ((double)(1.0 + t1305 > 0.0));
-    c = t3382;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t7165 = ((double)(x->a123_prv_L < q->q_75));
-    c = t7165;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3385 = ((double)(1.0 - t1305 > 0.0));
-    c = t3385;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1348 = ((double)(x->a123_prv_L < 0.0));
-    c = t1348;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3390 = ((double)(t1394 > 0.0));
-    c = t3390;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1449 = ((double)(x->a123_piston_x < 0.0));
-    c = t1449;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3395 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3395;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1669 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1669;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3399 = ((double)(1.0 + t1675 > 0.0));
-    c = t3399;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t7207 = ((double)(x->a34_prv_L < q->q_81));
-    c = t7207;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3402 = ((double)(1.0 - t1675 > 0.0));
-    c = t3402;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1718 = ((double)(x->a34_prv_L < 0.0));
-    c = t1718;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3407 = ((double)(t1764 > 0.0));
-    c = t3407;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1819 = ((double)(x->a34_piston_x < 0.0));
-    c = t1819;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3412 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3412;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t2038 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t2038;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3416 = ((double)(1.0 + t2044 > 0.0));
-    c = t3416;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7249 = ((double)(x->a24_prv_L < q->q_87));
-    c = t7249;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3419 = ((double)(1.0 - t2044 > 0.0));
-    c = t3419;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2087 = ((double)(x->a24_prv_L < 0.0));
-    c = t2087;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3424 = ((double)(t2133 > 0.0));
-    c = t3424;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2188 = ((double)(x->a24_piston_x < 0.0));
-    c = t2188;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3429 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3429;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1641,27 +1691,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3469 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3469;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3471 = x->turbine_w/(t3469 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3471 >= q->q_34));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1813 = (t1806 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
-    const double t3411 = t1813*(t3409 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3411 > 0.0));
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1675,11 +1725,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1443 = (t1436 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
-    const double t3394 = t1443*(t3392 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3394 > 0.0));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1693,11 +1743,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1061 = (t1054 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
-    const double t3377 = t1061*(t3375 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3377 > 0.0));
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1711,26 +1761,26 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2182 = (t2175 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
-    const double t3428 = t2182*(t3426 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3428 > 0.0));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->ring1_w*q->q_32 - p->p2_R*((x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27))/p->p2_S < 0.0));
+    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t7323 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t7323/p->fd_r/q->q_28 < 0.0));
+    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
+    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1744,157 +1794,157 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[100] = 1;
     }
-    c = ((double)(1.0 + x->a123_piston_v*q->q_92 > 0.0));
+    c = ((double)(1.0 + q->q_96*x->a123_piston_v > 0.0));
     if (d->rel_70 != c) {
         d->rel_70 = c;
         changed = 1;
         if (flip)
             flip[101] = 1;
     }
-    c = ((double)(1.0 + x->a24_piston_v*q->q_96 > 0.0));
+    c = ((double)(1.0 + x->a24_piston_v*q->q_100 > 0.0));
     if (d->rel_71 != c) {
         d->rel_71 = c;
         changed = 1;
         if (flip)
             flip[102] = 1;
     }
-    c = ((double)(1.0 + x->a1r_piston_v*q->q_101 > 0.0));
+    c = ((double)(1.0 + q->q_105*x->a1r_piston_v > 0.0));
     if (d->rel_72 != c) {
         d->rel_72 = c;
         changed = 1;
         if (flip)
             flip[103] = 1;
     }
-    c = ((double)(1.0 + x->a34_piston_v*q->q_103 > 0.0));
+    c = ((double)(1.0 + x->a34_piston_v*q->q_107 > 0.0));
     if (d->rel_73 != c) {
         d->rel_73 = c;
         changed = 1;
         if (flip)
             flip[104] = 1;
     }
-    c = ((double)(1.0 + x->a1r_prv_v*q->q_120 > 0.0));
+    c = ((double)(1.0 + x->a1r_prv_v*q->q_129 > 0.0));
     if (d->rel_74 != c) {
         d->rel_74 = c;
         changed = 1;
         if (flip)
             flip[105] = 1;
     }
-    const double t7903 = x->a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7903 > 0.0));
+    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
+    c = ((double)(1.0 - t_fb1e9f > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
         if (flip)
             flip[106] = 1;
     }
-    c = ((double)(1.0 - x->a1r_piston_v*q->q_124 > 0.0));
+    c = ((double)(1.0 - q->q_133*x->a1r_piston_v > 0.0));
     if (d->rel_76 != c) {
         d->rel_76 = c;
         changed = 1;
         if (flip)
             flip[107] = 1;
     }
-    c = ((double)(1.0 + x->a123_prv_v*q->q_127 > 0.0));
+    c = ((double)(1.0 + q->q_136*x->a123_prv_v > 0.0));
     if (d->rel_77 != c) {
         d->rel_77 = c;
         changed = 1;
         if (flip)
             flip[108] = 1;
     }
-    const double t7942 = x->a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7942 > 0.0));
+    const double t_008b00 = q->q_136*x->a123_prv_v;
+    c = ((double)(1.0 - t_008b00 > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
         if (flip)
             flip[109] = 1;
     }
-    c = ((double)(1.0 - x->a123_piston_v*q->q_131 > 0.0));
+    c = ((double)(1.0 - q->q_140*x->a123_piston_v > 0.0));
     if (d->rel_79 != c) {
         d->rel_79 = c;
         changed = 1;
         if (flip)
             flip[110] = 1;
     }
-    c = ((double)(1.0 + x->a34_prv_v*q->q_134 > 0.0));
+    c = ((double)(1.0 + q->q_143*x->a34_prv_v > 0.0));
     if (d->rel_80 != c) {
         d->rel_80 = c;
         changed = 1;
         if (flip)
             flip[111] = 1;
     }
-    const double t7981 = x->a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t7981 > 0.0));
+    const double t_939db6 = q->q_143*x->a34_prv_v;
+    c = ((double)(1.0 - t_939db6 > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
         if (flip)
             flip[112] = 1;
     }
-    c = ((double)(1.0 - x->a34_piston_v*q->q_138 > 0.0));
+    c = ((double)(1.0 - x->a34_piston_v*q->q_147 > 0.0));
     if (d->rel_82 != c) {
         d->rel_82 = c;
         changed = 1;
         if (flip)
             flip[113] = 1;
     }
-    c = ((double)(1.0 + x->a24_prv_v*q->q_141 > 0.0));
+    c = ((double)(1.0 + x->a24_prv_v*q->q_150 > 0.0));
     if (d->rel_83 != c) {
         d->rel_83 = c;
         changed = 1;
         if (flip)
             flip[114] = 1;
     }
-    const double t8020 = x->a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t8020 > 0.0));
+    const double t_e409f0 = x->a24_prv_v*q->q_150;
+    c = ((double)(1.0 - t_e409f0 > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
         if (flip)
             flip[115] = 1;
     }
-    c = ((double)(1.0 - x->a24_piston_v*q->q_145 > 0.0));
+    c = ((double)(1.0 - q->q_154*x->a24_piston_v > 0.0));
     if (d->rel_85 != c) {
         d->rel_85 = c;
         changed = 1;
         if (flip)
             flip[116] = 1;
     }
-    const double t1808 = p->a34_piston_k_pack*t1807;
-    const double t7576 = t1807*q->q_102;
-    const double t7583 = 1.0 + x->a34_piston_v*q->q_103;
-    const double t7584 = ((double)(t7583 > 0.0));
-    c = ((double)((t1806 ? t1808*(1.0 + (t7576*t7576)) : 0.0)*(t7584 ? t7583 : 0.0) > 0.0));
+    const double t_18da06 = t_2bb1a0*q->q_106;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_859690 = 1.0 + x->a34_piston_v*q->q_107;
+    const double t_f9db3a = ((double)(t_859690 > 0.0));
+    c = ((double)((t_00b24a ? (1.0 + (t_18da06*t_18da06))*t_f21531 : 0.0)*(t_f9db3a ? t_859690 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1438 = p->a123_piston_k_pack*t1437;
-    const double t7524 = t1437*q->q_91;
-    const double t7531 = 1.0 + x->a123_piston_v*q->q_92;
-    const double t7532 = ((double)(t7531 > 0.0));
-    c = ((double)((t1436 ? t1438*(1.0 + (t7524*t7524)) : 0.0)*(t7532 ? t7531 : 0.0) > 0.0));
+    const double t_6b13e7 = q->q_95*t_7127f6;
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_4a1e7c = 1.0 + q->q_96*x->a123_piston_v;
+    const double t_3b0e79 = ((double)(t_4a1e7c > 0.0));
+    c = ((double)((t_4500fc ? (1.0 + (t_6b13e7*t_6b13e7))*t_eefa7d : 0.0)*(t_3b0e79 ? t_4a1e7c : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1056 = p->a1r_piston_k_pack*t1055;
-    const double t7564 = t1055*q->q_100;
-    const double t7571 = 1.0 + x->a1r_piston_v*q->q_101;
-    const double t7572 = ((double)(t7571 > 0.0));
-    c = ((double)((t1054 ? t1056*(1.0 + (t7564*t7564)) : 0.0)*(t7572 ? t7571 : 0.0) > 0.0));
+    const double t_615423 = 1.0 + q->q_105*x->a1r_piston_v;
+    const double t_f2e1e5 = ((double)(t_615423 > 0.0));
+    const double t_2ae8f5 = t_f857d9*q->q_104;
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    c = ((double)((t_f2e1e5 ? t_615423 : 0.0)*(t_532513 ? (1.0 + (t_2ae8f5*t_2ae8f5))*t_130aaf : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3438 = x->sun1_w*p->p1_S + x->ring1_w*p->p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3438*q->q_93)) < 0.0));
+    const double t_ecce48 = x->ring1_w*p->p1_R + p->p1_S*x->sun1_w;
+    c = ((double)(q->q_102*(t_ecce48*q->q_97*q->q_101) < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -2163,22 +2213,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t442 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t518 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t594 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t669 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2268,8 +2318,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4011 = 1.0/p->fd_r;
-        part[0] = t4011;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2283,16 +2333,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3393 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1438 = p->a123_piston_k_pack*t1437;
-        const double t4850 = 1.0/p->a123_piston_dx_ref;
-        const double t1439 = t1437/p->a123_piston_dx_ref;
-        const double t1441 = 1.0 + (t1439*t1439);
-        part[0] = t3393*(d->rel_0 ? t1438*(t4850*(2.0*t1439)) + p->a123_piston_k_pack*t1441 : 0.0);
-        const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
-        const double t4858 = 1.0/p->a123_piston_v_pack;
-        part[1] = t1443*(d->rel_1 ? t4858 : 0.0);
+        const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_34f2ee = 1.0/p->a123_piston_dx_ref;
+        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_261328*(d->rel_0 ? t_34f2ee*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        const double t_e5e88b = 1.0/p->a123_piston_v_pack;
+        const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+        part[1] = (d->rel_1 ? t_e5e88b : 0.0)*t_f9e8a0;
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2316,18 +2366,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t4863 = 1.0/p->veh_v_eps;
-        const double t388 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = t4863*(1.0 - (t388*t388))*q->q_29;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_29*(t_afe5ea*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t6625 = w->veh_v*q->q_30;
-        part[0] = (t3306*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6625)/2.0;
+        const double t_7375fc = q->q_30*w->veh_v;
+        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        part[0] = (t_7375fc*(d->rel_2 ? -1.0 : 1.0) + q->q_30*t_6c8827)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2346,12 +2396,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t406 = w->veh_brake*p->veh_F_brake_max;
-        const double t4863 = 1.0/p->veh_v_eps;
-        const double t388 = tanh(w->veh_v/p->veh_v_eps);
-        const double t4866 = t4863*(1.0 - (t388*t388));
-        part[0] = t406*t4866;
-        part[1] = t388*p->veh_F_brake_max;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = t_afe5ea*(1.0 - (t_9a2626*t_9a2626));
+        const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+        part[0] = t_308aff*t_88cd78;
+        part[1] = p->veh_F_brake_max*t_9a2626;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2372,16 +2422,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3427 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2177 = p->a24_piston_k_pack*t2176;
-        const double t4878 = 1.0/p->a24_piston_dx_ref;
-        const double t2178 = t2176/p->a24_piston_dx_ref;
-        const double t2180 = 1.0 + (t2178*t2178);
-        part[0] = t3427*(d->rel_3 ? t2177*(t4878*(2.0*t2178)) + p->a24_piston_k_pack*t2180 : 0.0);
-        const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
-        const double t4886 = 1.0/p->a24_piston_v_pack;
-        part[1] = t2182*(d->rel_4 ? t4886 : 0.0);
+        const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+        const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+        const double t_3d0bf7 = 1.0/p->a24_piston_dx_ref;
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*t_3d0bf7*t_023156 : 0.0);
+        const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+        const double t_e952e1 = 1.0/p->a24_piston_v_pack;
+        part[1] = t_ecbb88*(d->rel_4 ? t_e952e1 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2405,16 +2455,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3376 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1056 = p->a1r_piston_k_pack*t1055;
-        const double t4895 = 1.0/p->a1r_piston_dx_ref;
-        const double t1057 = t1055/p->a1r_piston_dx_ref;
-        const double t1059 = 1.0 + (t1057*t1057);
-        part[0] = t3376*(d->rel_5 ? t1056*(t4895*(2.0*t1057)) + p->a1r_piston_k_pack*t1059 : 0.0);
-        const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
-        const double t4903 = 1.0/p->a1r_piston_v_pack;
-        part[1] = t1061*(d->rel_6 ? t4903 : 0.0);
+        const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_4173b0 = 1.0/p->a1r_piston_dx_ref;
+        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+        const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+        part[0] = t_56bb6e*(d->rel_5 ? t_4173b0*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
+        const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+        const double t_745860 = 1.0/p->a1r_piston_v_pack;
+        part[1] = t_e0afff*(d->rel_6 ? t_745860 : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2429,16 +2479,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3410 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1808 = p->a34_piston_k_pack*t1807;
-        const double t4909 = 1.0/p->a34_piston_dx_ref;
-        const double t1809 = t1807/p->a34_piston_dx_ref;
-        const double t1811 = 1.0 + (t1809*t1809);
-        part[0] = t3410*(d->rel_7 ? t1808*(t4909*(2.0*t1809)) + p->a34_piston_k_pack*t1811 : 0.0);
-        const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
-        const double t4917 = 1.0/p->a34_piston_v_pack;
-        part[1] = t1813*(d->rel_8 ? t4917 : 0.0);
+        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_e8929c = 1.0/p->a34_piston_dx_ref;
+        const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+        const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+        const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        part[0] = (d->rel_7 ? t_f21531*(t_e8929c*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
+        const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+        const double t_393f13 = 1.0/p->a34_piston_v_pack;
+        part[1] = t_422534*(d->rel_8 ? t_393f13 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2469,9 +2519,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3302;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3302*t3302));
+        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->tc_turbine_w/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2479,30 +2529,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t237 = 3.0 - t231/p->tc_sr_blend;
-        const double t6638 = t231/q->q_35;
-        const double t4928 = 1.0/p->tc_sr_blend;
-        const double t6639 = (t6638*t6638);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t237*(1.0/q->q_35*(2.0*t6638)) + (-t4928*t6639)));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_b1b212 = (t_2d611c*t_2d611c);
+        const double t_f55091 = 1.0/p->tc_sr_blend;
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*(1.0/q->q_35)) + (t_b1b212*(-t_f55091))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2940 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2950 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2940 - t2950);
-        const double t241 = 1.0 - w->tc_lam;
-        const double t2943 = w->eng_flange_w*p->tc_a_t;
-        const double t2933 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t241*(w->tc_turbine_w*p->tc_b_t + (t2943 + t2943)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933)));
-        const double t2945 = w->eng_flange_w*p->tc_b_t;
-        const double t2948 = w->tc_turbine_w*p->tc_c_t;
-        const double t2935 = w->eng_flange_w*p->tc_b_c;
-        const double t2938 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t241*(t2945 + (t2948 + t2948)) + w->tc_lam*(t2935 + (t2938 + t2938)));
+        const double t_69be45 = w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c));
+        const double t_b73681 = p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_b73681);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        part[1] = -((t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam + t_3c8796*(t_2973d0 + t_2973d0 + w->tc_turbine_w*p->tc_b_t));
+        const double t_940308 = p->tc_b_t*w->eng_flange_w;
+        const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        part[2] = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2513,411 +2563,367 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6746 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t6776 = (t442 ? 0.0 : t6746);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6753 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t6754 = (t594 ? 0.0 : t6753);
-        const double t6777 = t6776 - t6754;
-        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
-        const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647)))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6768 = d->c24_dir*t6767;
-        const double t6769 = (t669 ? 0.0 : t6768);
         {
-            const double pr = p->p2_S*(-(t6769 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(-1.0/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t8326 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662)) - t6754;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8347 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37)))))) - t6754;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t442 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8366 = t6776 - (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
         {
-            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8387 = t6776 - (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
         {
-            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6747 = (t442 ? 1.0 : t6746);
-        const double t6755 = t6747 - t6754;
-        const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
-        const double t6775 = t6774 - (t442 ? 0.0 : 1.0);
-        J[0] = t6775;
-        const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
-        J[1] = t6789;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        const double t6791 = t6776 - t6790;
-        const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t6803;
-        const double t6804 = (t669 ? 1.0 : t6768);
-        const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
-        J[3] = t6809;
-        const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t6821;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_d00090;
+        J[1] = 0.0;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        J[2] = t_c7161c;
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        J[3] = t_7b2a94;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6827 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t6828 = (t518 ? 0.0 : t6827);
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        const double t8379 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8401 = p->ring1_J*t8379;
-        const double t8403 = t6776 + (t8401 - t8365);
-        const double t8409 = (p->p1_S*(-t8403)/p->p1_R - t8403)/q->q_39;
+        const double t_ad9dea = -t_a4f579;
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ad976d = p->ring1_J*t_c43aea;
+        const double t_a162a8 = t_ad976d - t_a4f579;
+        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
         {
-            const double pr = -(t6828 + t8365)/p->turbine_J - (-(p->p1_S*(-(t6776 + (t8401 + (-t8365 - (t8409 + p->p2_S*t8409/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8400 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8427 = p->ring1_J*t8400;
-        const double t8429 = t6776 + (t8427 - t8386);
-        const double t8435 = (p->p1_S*(-t8429)/p->p1_R - t8429)/q->q_39;
+        const double t_424bc3 = -t_5727ef;
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ec7939 = t_89f60e*p->ring1_J;
+        const double t_0f736d = t_ec7939 - t_5727ef;
+        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
         {
-            const double pr = -(t6828 + t8386)/p->turbine_J - (-(p->p1_S*(-(t6776 + (t8427 + (-t8386 - (t8435 + p->p2_S*t8435/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
-        const double t6858 = p->ring1_J*t6789;
-        const double t6833 = -t6754;
-        const double t6860 = t6776 + (t6858 - t6754);
-        const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
-        const double t6867 = p->p2_S*t6865/p->p2_R;
-        const double t6874 = p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
         {
-            const double pr = -(t6754 + t8456)/p->turbine_J - (-(t6874 - t8456)/p->sun1_J);
+            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
         {
-            const double pr = -(t6754 + t8471)/p->turbine_J - (-(t6874 - t8471)/p->sun1_J) - (t518 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6830 = -(t6754 + t6828);
         {
-            const double pr = (t6830 - 1.0)/p->turbine_J - (-(t6874 - t6828)/p->sun1_J);
+            const double pr = -1.0/p->turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6831 = t6830/p->turbine_J;
-        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
-        const double t8339 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8486 = p->ring1_J*t8339;
-        const double t8488 = t8325 + (t8486 - t6754);
-        const double t8494 = (p->p1_S*(-t8488)/p->p1_R - t8488)/q->q_39;
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_b872d9 = t_6c2bde*p->ring1_J;
+        const double t_8db03d = t_b872d9 + t_e86295;
+        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
         {
-            const double pr = t6831 - (-(p->p1_S*(-(t8325 + (t8486 + (t6833 - (t8494 + p->p2_S*t8494/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8360 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8508 = p->ring1_J*t8360;
-        const double t8510 = t8346 + (t8508 - t6754);
-        const double t8516 = (p->p1_S*(-t8510)/p->p1_R - t8510)/q->q_39;
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_f40c2f = p->ring1_J*t_a8bcd9;
+        const double t_a0a444 = t_f40c2f + t_297868;
+        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
         {
-            const double pr = t6831 - (-(p->p1_S*(-(t8346 + (t8508 + (t6833 - (t8516 + p->p2_S*t8516/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8296 = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647)))/p->sun2_J)/q->q_40;
-        const double t8530 = p->ring1_J*t8296;
-        const double t8532 = t6776 + (t8530 - t6754);
-        const double t8538 = (p->p1_S*(-t8532)/p->p1_R - t8532)/q->q_39;
+        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_becae3 = t_483a7d*p->ring1_J;
+        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
         {
-            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8530 + (t6833 - (t8538 + p->p2_S*t8538/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8308 = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
-        const double t8552 = p->ring1_J*t8308;
-        const double t8554 = t6776 + (t8552 - t6754);
-        const double t8560 = (p->p1_S*(-t8554)/p->p1_R - t8554)/q->q_39;
+        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+        const double t_742482 = t_69fe08*p->ring1_J;
+        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
         {
-            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8552 + (t6833 - (t8560 + p->p2_S*t8560/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8311 = -(-1.0/q->q_28/p->fd_r);
-        const double t8321 = p->p2_S*(-(t6769 + p->p2_S*(-(t8311 - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8574 = p->ring1_J*t8321;
-        const double t8576 = t6776 + (t8574 - t6754);
-        const double t8583 = -(t8311 - (p->p1_S*(-t8576)/p->p1_R - t8576))/q->q_39;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_6b2b53 = p->ring1_J*t_2507d9;
+        const double t_294df7 = -(-t_930509 - (-t_6b2b53*p->p1_S/p->p1_R - t_6b2b53))/q->q_39;
         {
-            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8574 + (t6833 - (t8583 + p->p2_S*t8583/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_294df7*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6832 = p->ring1_J*t6774;
-        const double t6835 = t6747 + (t6832 - t6754);
-        const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
-        const double t6842 = p->p2_S*t6840/p->p2_R;
-        const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
-        const double t6853 = t6831 - t6852;
-        J[5] = t6853;
-        const double t6854 = (t518 ? 1.0 : t6827);
-        const double t6857 = -(t6754 + t6854)/p->turbine_J;
-        const double t6877 = -(t6874 - t6854)/p->sun1_J;
-        const double t6879 = t6857 - t6877 - (t518 ? 0.0 : 1.0);
-        J[6] = t6879;
-        const double t6882 = -(t6790 + t6828)/p->turbine_J;
-        const double t6883 = p->ring1_J*t6803;
-        const double t6886 = t6776 + (t6883 - t6790);
-        const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
-        const double t6893 = p->p2_S*t6891/p->p2_R;
-        const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
-        const double t6904 = t6882 - t6903;
-        J[7] = t6904;
-        const double t6905 = p->ring1_J*t6809;
-        const double t6907 = t6776 + (t6905 - t6754);
-        const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
-        const double t6914 = p->p2_S*t6912/p->p2_R;
-        const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
-        const double t6925 = t6831 - t6924;
-        J[8] = t6925;
-        const double t6926 = p->ring1_J*t6821;
-        const double t6928 = t6776 + (t6926 - t6754);
-        const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
-        const double t6937 = p->p2_S*t6935/p->p2_R;
-        const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
-        const double t6948 = t6831 - t6947;
-        J[9] = t6948;
+        const double t_586b7d = t_9f691a*p->ring1_J;
+        const double t_b89b14 = t_be97be + t_586b7d;
+        const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+        const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+        const double t_44a6f5 = -t_aa34a4;
+        J[5] = t_44a6f5;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+        J[6] = t_02c160;
+        const double t_6a6955 = -t_68697b;
+        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_6b2d90 = t_c7161c*p->ring1_J;
+        const double t_54726f = t_6b2d90 - t_68697b;
+        const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+        const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+        const double t_14db52 = t_77ecf4 - t_7c4659;
+        J[7] = t_14db52;
+        const double t_c9c7ae = t_7b2a94*p->ring1_J;
+        const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+        const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+        const double t_9ec084 = -t_b7a51e;
+        J[8] = t_9ec084;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8425 = -(t6828 + t8365)/p->turbine_J;
+        const double t_0bb324 = t_ad9dea/p->turbine_J;
         {
-            const double pr = t8425 - t8379;
+            const double pr = t_0bb324 - t_c43aea;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8451 = -(t6828 + t8386)/p->turbine_J;
+        const double t_a9ea5c = t_424bc3/p->turbine_J;
         {
-            const double pr = t8451 - t8400 - (t594 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8463 = -(t6754 + t8456)/p->turbine_J;
+        const double t_4d49e3 = -t_d18456/p->turbine_J;
         {
-            const double pr = t8463 - t6789;
+            const double pr = t_4d49e3;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8477 = -(t6754 + t8471)/p->turbine_J;
+        const double t_48584f = -t_8bbc07/p->turbine_J;
         {
-            const double pr = t8477 - t6789;
+            const double pr = t_48584f;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8484 = (t6830 - 1.0)/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
         {
-            const double pr = t8484 - t6789;
+            const double pr = t_527953;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6831 - t8296;
+            const double pr = -t_483a7d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6831 - t8308;
+            const double pr = -t_69fe08;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6831 - t8321;
+            const double pr = -t_2507d9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6831 - t8339;
+            const double pr = -t_6c2bde;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6831 - t8360;
+            const double pr = -t_a8bcd9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6949 = t6831 - t6774;
-        J[10] = t6949;
-        const double t6950 = t6857 - t6789;
-        J[11] = t6950;
-        const double t6952 = t6882 - t6803 - (t594 ? 0.0 : 1.0);
-        J[12] = t6952;
-        const double t6953 = t6831 - t6809;
-        J[13] = t6953;
-        const double t6954 = t6831 - t6821;
-        J[14] = t6954;
+        const double t_9636d2 = -t_9f691a;
+        J[10] = t_9636d2;
+        J[11] = t_f7a2ee;
+        const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_ea87b7;
+        const double t_e89861 = -t_7b2a94;
+        J[13] = t_e89861;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
-        const double t8540 = p->p2_S*t8538/p->p2_R;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
         {
-            const double pr = -(t8290 + t8540)/p->sun2_J;
+            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8562 = p->p2_S*t8560/p->p2_R;
+        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t8303 + t8562)/p->sun2_J - (t669 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8585 = p->p2_S*t8583/p->p2_R;
+        const double t_9be80f = t_294df7*p->p2_S/p->p2_R;
         {
-            const double pr = -(t6769 + t8585)/p->sun2_J;
+            const double pr = -t_9be80f/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8496 = p->p2_S*t8494/p->p2_R;
+        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
         {
-            const double pr = -(t6769 + t8496)/p->sun2_J;
+            const double pr = -t_c1dcfa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8518 = p->p2_S*t8516/p->p2_R;
+        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
         {
-            const double pr = -(t6769 + t8518)/p->sun2_J;
+            const double pr = -t_6861e7/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8411 = p->p2_S*t8409/p->p2_R;
+        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
         {
-            const double pr = -(t6769 + t8411)/p->sun2_J;
+            const double pr = -t_8bdd87/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8437 = p->p2_S*t8435/p->p2_R;
+        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
         {
-            const double pr = -(t6769 + t8437)/p->sun2_J;
+            const double pr = -t_704c2e/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6957 = -(t6769 + t6842)/p->sun2_J;
-        J[15] = t6957;
-        const double t6960 = -(t6769 + t6867)/p->sun2_J;
-        J[16] = t6960;
-        const double t6963 = -(t6769 + t6893)/p->sun2_J;
-        J[17] = t6963;
-        const double t6967 = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
-        J[18] = t6967;
-        const double t6970 = -(t6769 + t6937)/p->sun2_J;
-        J[19] = t6970;
+        const double t_ee7280 = -t_3424f4/p->sun2_J;
+        J[15] = t_ee7280;
+        J[16] = 0.0;
+        const double t_30179f = -t_297a4a/p->sun2_J;
+        J[17] = t_30179f;
+        const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_ce0549;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8550 = -(p->p1_S*(-(t6776 + (t8530 + (t6833 - (t8538 + t8540)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8550 + p->p1_R*t8296);
+            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8572 = -(p->p1_S*(-(t6776 + (t8552 + (t6833 - (t8560 + t8562)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8572 + p->p1_R*t8308);
+            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8595 = -(p->p1_S*(-(t6776 + (t8574 + (t6833 - (t8583 + t8585)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_7dc555 = -(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_9be80f)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8595 + p->p1_R*t8321);
+            const double pr = -(p->p1_R*t_2507d9 + p->p1_S*t_7dc555);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8506 = -(p->p1_S*(-(t8325 + (t8486 + (t6833 - (t8494 + t8496)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8506 + p->p1_R*t8339);
+            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8528 = -(p->p1_S*(-(t8346 + (t8508 + (t6833 - (t8516 + t8518)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8528 + p->p1_R*t8360);
+            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8422 = -(p->p1_S*(-(t6776 + (t8401 + (-t8365 - (t8409 + t8411)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8422 + p->p1_R*t8379);
+            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8448 = -(p->p1_S*(-(t6776 + (t8427 + (-t8386 - (t8435 + t8437)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8448 + p->p1_R*t8400);
+            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6976 = p->p1_R*t6789;
-        const double t8460 = -(t6874 - t8456)/p->sun1_J;
+        const double t_fb92cf = t_d18456/p->sun1_J;
         {
-            const double pr = -(t6976 + p->p1_S*t8460);
+            const double pr = -(t_fb92cf*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8474 = -(t6874 - t8471)/p->sun1_J;
+        const double t_6c41ff = t_8bbc07/p->sun1_J;
         {
-            const double pr = -(t6976 + p->p1_S*t8474);
+            const double pr = -(p->p1_S*t_6c41ff);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6974 = -(p->p1_S*t6852 + p->p1_R*t6774);
-        J[20] = t6974;
-        const double t6978 = -(p->p1_S*t6877 + t6976);
-        J[21] = t6978;
-        const double t6982 = -(p->p1_S*t6903 + p->p1_R*t6803);
-        J[22] = t6982;
-        const double t6986 = -(p->p1_S*t6924 + p->p1_R*t6809);
-        J[23] = t6986;
-        const double t6990 = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
-        J[24] = t6990;
+        const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+        J[20] = t_e70e8b;
+        const double t_8765e6 = -(p->p1_S*t_413964);
+        J[21] = t_8765e6;
+        const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+        J[22] = t_5d7c35;
+        const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+        J[23] = t_418825;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2958,84 +2964,66 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4011 = 1.0/p->fd_r;
-        part[0] = t4011;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8269 = 1.0/q->q_28;
-        part[0] = t8269;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6768 = d->c24_dir*t6767;
-        const double t6769 = (t669 ? 0.0 : t6768);
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6746 = d->c1r_dir*t6745;
-        const double t6776 = (t442 ? 0.0 : t6746);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6753 = d->c34_dir*t6752;
-        const double t6754 = (t594 ? 0.0 : t6753);
-        const double t6777 = t6776 - t6754;
-        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
-        part[0] = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(p->out_J - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
-        const double t6804 = (t669 ? 1.0 : t6768);
-        const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
-        part[1] = t6809;
-        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
-        const double t8296 = p->p2_S*(-(t6784 + t8290)/p->sun2_J)/q->q_40;
-        part[2] = t8296;
-        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8308 = p->p2_S*(-(t6784 + t8303)/p->sun2_J)/q->q_40;
-        part[3] = t8308;
-        const double t8311 = -(-1.0/q->q_28/p->fd_r);
-        const double t8321 = p->p2_S*(-(t6769 + p->p2_S*(-(t8311 - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t8321;
-        part[5] = p->p2_S*(-(t6769 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6747 = (t442 ? 1.0 : t6746);
-        const double t6755 = t6747 - t6754;
-        const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
-        part[6] = t6774;
-        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
-        const double t8326 = t8325 - t6754;
-        const double t8339 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t8339;
-        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8347 = t8346 - t6754;
-        const double t8360 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t8360;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        const double t6791 = t6776 - t6790;
-        const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t6803;
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        const double t8366 = t6776 - t8365;
-        const double t8379 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t8379;
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8387 = t6776 - t8386;
-        const double t8400 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t8400;
+        part[0] = (p->p2_S*(-(-p->out_J/q->q_39*p->p2_S/p->p2_R)/p->sun2_J) + p->p2_R)/q->q_40;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        part[1] = t_7b2a94;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_483a7d;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
+        part[3] = t_69fe08;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[4] = t_2507d9;
+        part[5] = p->p2_S*(-(-p->veh_M/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_9f691a;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_6c2bde;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[8] = t_a8bcd9;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[9] = t_c7161c;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_c43aea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_89f60e;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3053,55 +3041,41 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6746 = d->c1r_dir*t6745;
-        const double t6776 = (t442 ? 0.0 : t6746);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6753 = d->c34_dir*t6752;
-        const double t6754 = (t594 ? 0.0 : t6753);
-        const double t6777 = t6776 - t6754;
-        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
-        const double t8666 = -(p->out_J - t6781)/q->q_39;
-        part[0] = t8666;
-        const double t8311 = -(-1.0/q->q_28/p->fd_r);
-        const double t8314 = -(t8311 - t6781)/q->q_39;
-        part[1] = t8314;
-        const double t8680 = -(-(-p->veh_M/q->q_28/p->fd_r) - t6781)/q->q_39;
-        part[2] = t8680;
-        const double t6747 = (t442 ? 1.0 : t6746);
-        const double t6755 = t6747 - t6754;
-        const double t6760 = (p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39;
-        part[3] = t6760;
-        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
-        const double t8326 = t8325 - t6754;
-        const double t8332 = (p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39;
-        part[4] = t8332;
-        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8347 = t8346 - t6754;
-        const double t8353 = (p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39;
-        part[5] = t8353;
-        const double t8691 = t6776 + (p->ring1_J - t6754);
-        part[6] = (p->p1_S*(-t8691)/p->p1_R - t8691)/q->q_39;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        const double t6791 = t6776 - t6790;
-        const double t6796 = (p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39;
-        part[7] = t6796;
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        const double t8366 = t6776 - t8365;
-        const double t8372 = (p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39;
-        part[8] = t8372;
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8387 = t6776 - t8386;
-        const double t8393 = (p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39;
-        part[9] = t8393;
+        const double t_ef7944 = -p->out_J/q->q_39;
+        part[0] = t_ef7944;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_49ced9 = t_930509/q->q_39;
+        part[1] = t_49ced9;
+        const double t_5c354f = -p->veh_M/q->q_28/p->fd_r/q->q_39;
+        part[2] = t_5c354f;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_2d5cd7;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
+        part[4] = t_437e1f;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
+        part[5] = t_ab1904;
+        const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
+        part[6] = t_ec0963/q->q_39;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+        part[7] = t_0bbe96;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_c1d4dd;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
+        part[9] = t_439b80;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3117,50 +3091,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6746 = d->c1r_dir*t6745;
-        const double t6747 = (t442 ? 1.0 : t6746);
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6753 = d->c34_dir*t6752;
-        const double t6754 = (t594 ? 0.0 : t6753);
-        const double t6755 = t6747 - t6754;
-        const double t6756 = -t6755;
-        part[0] = t6756;
-        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
-        const double t8326 = t8325 - t6754;
-        const double t8327 = -t8326;
-        part[1] = t8327;
-        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8347 = t8346 - t6754;
-        const double t8348 = -t8347;
-        part[2] = t8348;
-        const double t6776 = (t442 ? 0.0 : t6746);
-        const double t8691 = t6776 + (p->ring1_J - t6754);
-        const double t8692 = -t8691;
-        part[3] = t8692;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        const double t6791 = t6776 - t6790;
-        const double t6792 = -t6791;
-        part[4] = t6792;
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        const double t8366 = t6776 - t8365;
-        const double t8367 = -t8366;
-        part[5] = t8367;
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8387 = t6776 - t8386;
-        const double t8388 = -t8387;
-        part[6] = t8388;
-        const double t6833 = -t6754;
-        const double t3643 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t6776 + (t6833 - t3643));
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        part[0] = t_a5a118;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_38125b = -t_e86295;
+        part[1] = t_38125b;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531889 = -t_297868;
+        part[2] = t_531889;
+        part[3] = -p->ring1_J;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[4] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[5] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[6] = t_5727ef;
+        const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3174,20 +3130,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6827 = d->c123_dir*t6826;
-        const double t6828 = (t518 ? 0.0 : t6827);
-        part[0] = -(p->p1_S/p->p1_R - t6828);
-        const double t6854 = (t518 ? 1.0 : t6827);
-        part[1] = t6854;
-        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
-        part[2] = t8456;
-        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[3] = t8471;
+        part[0] = -(p->p1_S/p->p1_R);
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[1] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[2] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[3] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3197,38 +3150,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6753 = d->c34_dir*t6752;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6827 = d->c123_dir*t6826;
-        const double t6828 = (t518 ? 0.0 : t6827);
-        const double t6881 = -(t6790 + t6828);
-        part[0] = t6881;
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        const double t8424 = -(t6828 + t8365);
-        part[1] = t8424;
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8450 = -(t6828 + t8386);
-        part[2] = t8450;
-        const double t6754 = (t594 ? 0.0 : t6753);
-        const double t6854 = (t518 ? 1.0 : t6827);
-        const double t6856 = -(t6754 + t6854);
-        part[3] = t6856;
-        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
-        const double t8462 = -(t6754 + t8456);
-        part[4] = t8462;
-        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        const double t8476 = -(t6754 + t8471);
-        part[5] = t8476;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        part[0] = t_6a6955;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_ad9dea = -t_a4f579;
+        part[1] = t_ad9dea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_424bc3 = -t_5727ef;
+        part[2] = t_424bc3;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        part[3] = t_60b1b6;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_3d0119 = -t_d18456;
+        part[4] = t_3d0119;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_c63e31 = -t_8bbc07;
+        part[5] = t_c63e31;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3247,9 +3194,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t5402 = 1.0/p->turbine_J;
-        part[0] = t5402;
-        part[1] = -1.0/p->turbine_J;
+        const double t_5bc56a = 1.0/p->turbine_J;
+        part[0] = t_5bc56a;
+        const double t_527953 = -1.0/p->turbine_J;
+        part[1] = t_527953;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3264,18 +3212,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t669 = ((double)(d->c24_locked > 0.5));
-        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6768 = d->c24_dir*t6767;
-        const double t6804 = (t669 ? 1.0 : t6768);
-        part[0] = t6804;
-        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
-        part[1] = t8290;
-        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        part[2] = t8303;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        part[0] = t_668325;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_a66b03;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        part[2] = t_3b3e35;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3284,18 +3230,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t594 = ((double)(d->c34_locked > 0.5));
-        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6753 = d->c34_dir*t6752;
-        const double t6790 = (t594 ? 1.0 : t6753);
-        part[0] = t6790;
-        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
-        part[1] = t8365;
-        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        part[2] = t8386;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[0] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[1] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[2] = t_5727ef;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3304,18 +3248,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t518 = ((double)(d->c123_locked > 0.5));
-        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6827 = d->c123_dir*t6826;
-        const double t6854 = (t518 ? 1.0 : t6827);
-        part[0] = t6854;
-        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
-        part[1] = t8456;
-        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[2] = t8471;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[0] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[1] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[2] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3324,18 +3266,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t442 = ((double)(d->c1r_locked > 0.5));
-        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6746 = d->c1r_dir*t6745;
-        const double t6747 = (t442 ? 1.0 : t6746);
-        part[0] = t6747;
-        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
-        part[1] = t8325;
-        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        part[2] = t8346;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        part[0] = t_be97be;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_e86295;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_297868;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3371,8 +3311,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t189 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t189;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3388,8 +3328,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t142 = w->eng_T_e - w->eng_T_f;
-        part[0] = t142;
+        const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+        part[0] = t_ed9359;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3421,20 +3361,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2933 = w->eng_flange_w*p->tc_a_c;
-        const double t2935 = w->eng_flange_w*p->tc_b_c;
-        const double t2938 = w->tc_turbine_w*p->tc_c_c;
-        const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
-        const double t2931 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2940 - t2931);
-        const double t4949 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933));
-        const double t241 = 1.0 - w->tc_lam;
-        const double t2924 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t4949 + t241*(w->tc_turbine_w*p->tc_b_p + (t2924 + t2924)));
-        const double t4957 = w->tc_lam*(t2935 + (t2938 + t2938));
-        const double t2926 = w->eng_flange_w*p->tc_b_p;
-        const double t2929 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t4957 + t241*(t2926 + (t2929 + t2929)));
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+        const double t_baf61c = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_baf61c);
+        const double t_61e017 = (t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        part[1] = -(t_61e017 + (w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce))*t_3c8796);
+        const double t_604166 = p->tc_b_p*w->eng_flange_w;
+        const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+        const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+        part[2] = -((t_604166 + (t_299df2 + t_299df2))*t_3c8796 + t_9aa4d0);
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3465,10 +3405,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t5423 = 1.0/p->eng_J;
-        part[0] = t5423;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[0] = t_4251f9;
         part[1] = -1.0/p->eng_J;
-        part[2] = t5423;
+        part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3477,32 +3417,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4998 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t4998*q->q_44;
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5087 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t5087*q->q_45;
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5044 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t5044*q->q_46;
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4960 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4960*q->q_47;
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_91ae6d;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3566,20 +3506,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2977 = w->line_pump_out_p - w->a1r_p;
-        const double t7037 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t7041 = q->a1r_prv_d - t7040;
-        const double t7050 = sqrt(sqrt(t2977*t2977 + q->q_53));
-        part[0] = (d->rel_21 ? t2977*(q->q_52*(p->a1r_prv_Cd*(t7037*(-(q->q_50*q->q_51)) + t7041*(3.14159265358979*q->q_50))))/t7050 : 0.0);
-        const double t7045 = p->a1r_prv_Cd*(t7037*t7041)*q->q_52;
-        const double t7046 = t2977*t7045;
-        const double t7049 = sqrt(t2977*t2977 + q->q_53);
-        part[1] = (d->rel_21 ? t7045/t7050 - t7046*((t2977 + t2977)/(2.0*t7049)/(2.0*t7050))/(t7050*t7050) : 0.0);
-        const double t8719 = 2.0*t7049;
-        const double t8720 = 2.0*t7050;
-        const double t8721 = (t7050*t7050);
-        part[2] = (d->rel_21 ? -t7045/t7050 - t7046*((-t2977 - t2977)/t8719/t8720)/t8721 : 0.0);
+        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+        const double t_1c9cca = q->q_54*(3.14159265358979*x->a1r_prv_L);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_49c0a7 = q->a1r_prv_d - t_beb727;
+        const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
+        const double t_00d58f = t_6849a3*t_fb7568;
+        const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_48173c = 2.0*t_1cd3e1;
+        const double t_4818a3 = 2.0*t_529f57;
+        const double t_a1ed9d = (t_529f57*t_529f57);
+        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3588,8 +3528,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3023 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t3023 + t3023)/12.566370614359172;
+        const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+        part[0] = p->a123_head_A*(t_57b3ad + t_57b3ad)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3612,20 +3552,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3006 = w->line_pump_out_p - w->a123_p;
-        const double t7054 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t7058 = q->a123_prv_d - t7057;
-        const double t7067 = sqrt(sqrt(t3006*t3006 + q->q_57));
-        part[0] = (d->rel_22 ? t3006*(q->q_56*(p->a123_prv_Cd*(t7054*(-(q->q_54*q->q_55)) + t7058*(3.14159265358979*q->q_54))))/t7067 : 0.0);
-        const double t7062 = p->a123_prv_Cd*(t7054*t7058)*q->q_56;
-        const double t7063 = t3006*t7062;
-        const double t7066 = sqrt(t3006*t3006 + q->q_57);
-        part[1] = (d->rel_22 ? t7062/t7067 - t7063*((t3006 + t3006)/(2.0*t7066)/(2.0*t7067))/(t7067*t7067) : 0.0);
-        const double t8748 = 2.0*t7066;
-        const double t8749 = 2.0*t7067;
-        const double t8750 = (t7067*t7067);
-        part[2] = (d->rel_22 ? -t7062/t7067 - t7063*((-t3006 - t3006)/t8748/t8749)/t8750 : 0.0);
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7ba3c9 = q->a123_prv_d - t_b5f798;
+        const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
+        const double t_a60720 = w->line_pump_out_p - w->a123_p;
+        const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
+        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
+        const double t_550152 = t_bf865f*t_a60720;
+        const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
+        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        const double t_89d422 = 2.0*t_cc772f;
+        const double t_2ac648 = 2.0*t_58d4fd;
+        const double t_c47196 = (t_58d4fd*t_58d4fd);
+        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3634,8 +3574,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3052 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t3052 + t3052)/12.566370614359172;
+        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t_57e526 + t_57e526)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3658,20 +3598,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3035 = w->line_pump_out_p - w->a34_p;
-        const double t7071 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t7075 = q->a34_prv_d - t7074;
-        const double t7084 = sqrt(sqrt(t3035*t3035 + q->q_61));
-        part[0] = (d->rel_23 ? t3035*(q->q_60*(p->a34_prv_Cd*(t7071*(-(q->q_58*q->q_59)) + t7075*(3.14159265358979*q->q_58))))/t7084 : 0.0);
-        const double t7079 = p->a34_prv_Cd*(t7071*t7075)*q->q_60;
-        const double t7080 = t3035*t7079;
-        const double t7083 = sqrt(t3035*t3035 + q->q_61);
-        part[1] = (d->rel_23 ? t7079/t7084 - t7080*((t3035 + t3035)/(2.0*t7083)/(2.0*t7084))/(t7084*t7084) : 0.0);
-        const double t8777 = 2.0*t7083;
-        const double t8778 = 2.0*t7084;
-        const double t8779 = (t7084*t7084);
-        part[2] = (d->rel_23 ? -t7079/t7084 - t7080*((-t3035 - t3035)/t8777/t8778)/t8779 : 0.0);
+        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_8cfedf = q->a34_prv_d - t_8cf75c;
+        const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
+        const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
+        const double t_2f044d = t_042d76*t_a6dcb0;
+        const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
+        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        const double t_7d6186 = 2.0*t_7f0b14;
+        const double t_cc347c = 2.0*t_f46bd9;
+        const double t_6e759a = (t_f46bd9*t_f46bd9);
+        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3694,20 +3634,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t3064 = w->line_pump_out_p - w->a24_p;
-        const double t7088 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t7092 = q->a24_prv_d - t7091;
-        const double t7101 = sqrt(sqrt(t3064*t3064 + q->q_65));
-        part[0] = (d->rel_24 ? t3064*(q->q_64*(p->a24_prv_Cd*(t7088*(-(q->q_62*q->q_63)) + t7092*(3.14159265358979*q->q_62))))/t7101 : 0.0);
-        const double t7096 = p->a24_prv_Cd*(t7088*t7092)*q->q_64;
-        const double t7097 = t3064*t7096;
-        const double t7100 = sqrt(t3064*t3064 + q->q_65);
-        part[1] = (d->rel_24 ? t7096/t7101 - t7097*((t3064 + t3064)/(2.0*t7100)/(2.0*t7101))/(t7101*t7101) : 0.0);
-        const double t8806 = 2.0*t7100;
-        const double t8807 = 2.0*t7101;
-        const double t8808 = (t7101*t7101);
-        part[2] = (d->rel_24 ? -t7096/t7101 - t7097*((-t3064 - t3064)/t8806/t8807)/t8808 : 0.0);
+        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+        const double t_a6cbc8 = q->q_66*(3.14159265358979*x->a24_prv_L);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_e9754d = q->a24_prv_d - t_81f094;
+        const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
+        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
+        const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
+        const double t_dc9dbf = t_39bcd8*t_832156;
+        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        const double t_0cd691 = 2.0*t_82b692;
+        const double t_2a51f4 = 2.0*t_df8ec6;
+        const double t_df7aaa = (t_df8ec6*t_df8ec6);
+        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3740,17 +3680,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t806 = x->line_pipe_p + p->line_pipe_pa;
-        const double t7106 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
-        const double t7113 = p->line_pipe_beta0*(1.0 + t7106)/(1.0 + p->line_pipe_beta0*t7106/(p->line_pipe_gamma*t806))/p->line_pipe_V;
-        part[0] = t7113;
-        const double t7105 = pow(p->line_pipe_pa/t806, q->q_66);
-        const double t8831 = p->line_pipe_beta0*(p->line_pipe_R*(-(1.0/t806*(q->q_66*t7105))));
-        const double t7109 = p->line_pipe_beta0*t7106;
-        const double t814 = p->line_pipe_gamma*t806;
-        const double t7111 = 1.0 + t7109/t814;
-        const double t7108 = p->line_pipe_beta0*(1.0 + t7106);
-        part[1] = w->line_pipe_a_q*((t8831/t7111 - t7108*(t8831/t814 - p->line_pipe_gamma*t7109/(t814*t814))/(t7111*t7111))/p->line_pipe_V);
+        const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+        const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_7756ba = (1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V;
+        part[0] = t_7756ba;
+        const double t_4aab7e = pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_a2caae = p->line_pipe_R*(-(1.0/t_9252ae*(q->q_70*t_4aab7e)))*p->line_pipe_beta0;
+        const double t_e25bee = p->line_pipe_beta0*t_257057;
+        const double t_ba8a19 = t_9252ae*p->line_pipe_gamma;
+        const double t_e69748 = 1.0 + t_e25bee/t_ba8a19;
+        const double t_475fd6 = (1.0 + t_257057)*p->line_pipe_beta0;
+        part[1] = w->line_pipe_a_q*((t_a2caae/t_e69748 - (t_a2caae/t_ba8a19 - t_e25bee*p->line_pipe_gamma/(t_ba8a19*t_ba8a19))*t_475fd6/(t_e69748*t_e69748))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3764,7 +3704,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a1r_prv_Kf*q->q_67;
+        part[0] = p->a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4176 + col] = 0
                 + part[0] * sw[4147 + col];
@@ -3778,14 +3718,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3366 = (d->rel_26 ? 1.0 + t906 : 0.0);
-        const double t3369 = (d->rel_28 ? 1.0 - t906 : 0.0);
-        part[0] = (d->rel_25 ? t3366*q->q_68 : (d->rel_27 ? t3369*q->q_68 : 0.0));
-        const double t5608 = 1.0/p->a1r_prv_v_stop;
-        const double t7120 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t7124 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5608 : 0.0)*t7120 : (d->rel_27 ? (d->rel_28 ? -t5608 : 0.0)*t7124 : 0.0));
+        const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_495767 = 1.0/p->a1r_prv_v_stop;
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3793,9 +3733,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5617 = 1.0/p->a1r_prv_M;
-        part[0] = t5617;
-        part[1] = t5617;
+        const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[0] = t_5f14eb;
+        part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3809,16 +3749,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7128 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t8710 = q->q_50*q->q_51;
-        const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t7129 = q->a1r_prv_d + t7040;
-        const double t7136 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t7128*t8710 + t7129*(-3.14159265358979*q->q_50))))/t7136 : 0.0);
-        const double t7132 = q->q_52*(p->a1r_prv_Cd*(t7128*t7129));
-        const double t7133 = w->a1r_p*t7132;
-        const double t7135 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t7132/t7136 - t7133*((w->a1r_p + w->a1r_p)/(2.0*t7135)/(2.0*t7136))/(t7136*t7136) : 0.0);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_e0b88e = t_beb727 + q->a1r_prv_d;
+        const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
+        const double t_bbae7c = w->a1r_p*t_bdad61;
+        const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3849,16 +3789,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1049 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1044 = exp(-(t1041*t1041));
-        part[0] = t1049*(p->a1r_piston_k_m + t1044*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1039 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m;
-        const double t1046 = t1031 + p->a1r_piston_c_m + t1039*t1044;
-        const double t5656 = 1.0/p->a1r_piston_v_eps;
-        const double t5659 = 1.0/p->a1r_piston_v_s;
-        part[1] = t1046*((1.0 - (t1049*t1049))*t5656) + t1049*(t1039*(t1044*(-(t5659*(2.0*t1041)))));
+        const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
+        part[0] = t_5543b1*(t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m) + p->a1r_piston_k_m);
+        const double t_08411a = 1.0/p->a1r_piston_v_s;
+        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_b8ab27 = t_8743e6*t_b6ce1d + (p->a1r_piston_c_m + t_390a5a);
+        const double t_c2d4b9 = 1.0/p->a1r_piston_v_eps;
+        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*t_08411a))*t_b6ce1d) + t_b8ab27*(t_c2d4b9*(1.0 - (t_5543b1*t_5543b1)));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3866,11 +3806,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3379 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3379*q->q_70 : 0.0);
-        const double t5670 = 1.0/p->a1r_piston_v_seat;
-        const double t7141 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5670 : 0.0)*t7141 : 0.0);
+        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_a94826 = x->a1r_piston_x*q->q_74;
+        const double t_e158bc = 1.0/p->a1r_piston_v_seat;
+        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -t_e158bc : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3878,14 +3818,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5676 = 1.0/p->a1r_piston_M;
-        part[0] = t5676;
+        const double t_30b350 = 1.0/p->a1r_piston_M;
+        part[0] = t_30b350;
         part[1] = p->a1r_piston_A/p->a1r_piston_M;
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t5682 = -1.0/p->a1r_piston_M;
-        part[5] = t5682;
+        const double t_cad429 = -1.0/p->a1r_piston_M;
+        part[5] = t_cad429;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3897,19 +3837,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t7146 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
-        const double t7153 = p->a1r_piston_beta0*(1.0 + t7146)/(1.0 + p->a1r_piston_beta0*t7146/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V;
-        part[0] = -t7153;
-        part[1] = -p->a1r_piston_A*t7153;
-        const double t3001 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t7145 = pow(p->a1r_piston_pa/t1082, q->q_71);
-        const double t8883 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t1082*(q->q_71*t7145))));
-        const double t7149 = p->a1r_piston_beta0*t7146;
-        const double t1090 = p->a1r_piston_gamma*t1082;
-        const double t7151 = 1.0 + t7149/t1090;
-        const double t7148 = p->a1r_piston_beta0*(1.0 + t7146);
-        part[2] = t3001*((t8883/t7151 - t7148*(t8883/t1090 - p->a1r_piston_gamma*t7149/(t1090*t1090))/(t7151*t7151))/p->a1r_piston_V);
+        const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+        const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_2f582d = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V;
+        part[0] = -t_2f582d;
+        part[1] = t_2f582d*(-p->a1r_piston_A);
+        const double t_27faed = pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_7cad2f = p->a1r_piston_beta0*(-(1.0/t_ff2455*(q->q_75*t_27faed))*p->a1r_piston_R);
+        const double t_41f686 = p->a1r_piston_beta0*t_461ea6;
+        const double t_a9b183 = p->a1r_piston_gamma*t_ff2455;
+        const double t_33646f = 1.0 + t_41f686/t_a9b183;
+        const double t_7487e8 = p->a1r_piston_beta0*(1.0 + t_461ea6);
+        const double t_3626b8 = -w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v;
+        part[2] = (t_7cad2f/t_33646f - (t_7cad2f/t_a9b183 - p->a1r_piston_gamma*t_41f686/(t_a9b183*t_a9b183))*t_7487e8/(t_33646f*t_33646f))/p->a1r_piston_V*t_3626b8;
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3924,7 +3864,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a123_prv_Kf*q->q_73;
+        part[0] = p->a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4582 + col] = 0
                 + part[0] * sw[4553 + col];
@@ -3938,14 +3878,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3383 = (d->rel_34 ? 1.0 + t1305 : 0.0);
-        const double t3386 = (d->rel_36 ? 1.0 - t1305 : 0.0);
-        part[0] = (d->rel_33 ? t3383*q->q_74 : (d->rel_35 ? t3386*q->q_74 : 0.0));
-        const double t5716 = 1.0/p->a123_prv_v_stop;
-        const double t7162 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t7166 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5716 : 0.0)*t7162 : (d->rel_35 ? (d->rel_36 ? -t5716 : 0.0)*t7166 : 0.0));
+        const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3953,9 +3893,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5725 = 1.0/p->a123_prv_M;
-        part[0] = t5725;
-        part[1] = t5725;
+        const double t_e7084e = 1.0/p->a123_prv_M;
+        part[0] = t_e7084e;
+        part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3969,16 +3909,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7170 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t8739 = q->q_54*q->q_55;
-        const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t7171 = q->a123_prv_d + t7057;
-        const double t7178 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t7170*t8739 + t7171*(-3.14159265358979*q->q_54))))/t7178 : 0.0);
-        const double t7174 = q->q_56*(p->a123_prv_Cd*(t7170*t7171));
-        const double t7175 = w->a123_p*t7174;
-        const double t7177 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t7174/t7178 - t7175*((w->a123_p + w->a123_p)/(2.0*t7177)/(2.0*t7178))/(t7178*t7178) : 0.0);
+        const double t_8667ea = q->q_58*(-3.14159265358979*x->a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7bd370 = t_b5f798 + q->a123_prv_d;
+        const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
+        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
+        const double t_6f8a40 = t_0cd90b*w->a123_p;
+        const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
+        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4009,16 +3949,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1431 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1426 = exp(-(t1423*t1423));
-        part[0] = t1431*(p->a123_piston_k_m + t1426*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1421 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m;
-        const double t1428 = t1413 + p->a123_piston_c_m + t1421*t1426;
-        const double t5764 = 1.0/p->a123_piston_v_eps;
-        const double t5767 = 1.0/p->a123_piston_v_s;
-        part[1] = t1428*((1.0 - (t1431*t1431))*t5764) + t1431*(t1421*(t1426*(-(t5767*(2.0*t1423)))));
+        const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+        const double t_8415cc = exp(-(t_9d830d*t_9d830d));
+        part[0] = t_ce2891*((p->a123_piston_k_s - p->a123_piston_k_m)*t_8415cc + p->a123_piston_k_m);
+        const double t_1b274b = 1.0/p->a123_piston_v_s;
+        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_488335 = 1.0/p->a123_piston_v_eps;
+        const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
+        part[1] = -(t_1b274b*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*t_488335*t_26e04d;
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -4026,11 +3966,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3396 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3396*q->q_76 : 0.0);
-        const double t5778 = 1.0/p->a123_piston_v_seat;
-        const double t7183 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5778 : 0.0)*t7183 : 0.0);
+        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_b8c6c2 = 1.0/p->a123_piston_v_seat;
+        const double t_9adbdc = q->q_80*x->a123_piston_x;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -t_b8c6c2 : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4038,14 +3978,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5784 = 1.0/p->a123_piston_M;
-        part[0] = t5784;
+        const double t_d96e2b = 1.0/p->a123_piston_M;
+        part[0] = t_d96e2b;
         part[1] = p->a123_piston_A/p->a123_piston_M;
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t5790 = -1.0/p->a123_piston_M;
-        part[5] = t5790;
+        const double t_c2f7b6 = -1.0/p->a123_piston_M;
+        part[5] = t_c2f7b6;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -4057,19 +3997,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1464 = x->a123_piston_P + p->a123_piston_pa;
-        const double t7188 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
-        const double t7195 = p->a123_piston_beta0*(1.0 + t7188)/(1.0 + p->a123_piston_beta0*t7188/(p->a123_piston_gamma*t1464))/p->a123_piston_V;
-        part[0] = -t7195;
-        part[1] = -p->a123_piston_A*t7195;
-        const double t3030 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t7187 = pow(p->a123_piston_pa/t1464, q->q_77);
-        const double t8935 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t1464*(q->q_77*t7187))));
-        const double t7191 = p->a123_piston_beta0*t7188;
-        const double t1472 = p->a123_piston_gamma*t1464;
-        const double t7193 = 1.0 + t7191/t1472;
-        const double t7190 = p->a123_piston_beta0*(1.0 + t7188);
-        part[2] = t3030*((t8935/t7193 - t7190*(t8935/t1472 - p->a123_piston_gamma*t7191/(t1472*t1472))/(t7193*t7193))/p->a123_piston_V);
+        const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+        const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_cf6554 = p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V;
+        part[0] = -t_cf6554;
+        part[1] = -p->a123_piston_A*t_cf6554;
+        const double t_c18757 = -w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v;
+        const double t_2ec2d0 = pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_8f69f1 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_e363b1*(q->q_81*t_2ec2d0))));
+        const double t_1c3450 = p->a123_piston_beta0*t_3c9cab;
+        const double t_4aced0 = t_e363b1*p->a123_piston_gamma;
+        const double t_a13e9d = 1.0 + t_1c3450/t_4aced0;
+        const double t_a668ec = p->a123_piston_beta0*(1.0 + t_3c9cab);
+        part[2] = t_c18757*((t_8f69f1/t_a13e9d - (t_8f69f1/t_4aced0 - p->a123_piston_gamma*t_1c3450/(t_4aced0*t_4aced0))*t_a668ec/(t_a13e9d*t_a13e9d))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -4084,7 +4024,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a34_prv_Kf*q->q_79;
+        part[0] = p->a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4988 + col] = 0
                 + part[0] * sw[4959 + col];
@@ -4098,14 +4038,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3400 = (d->rel_42 ? 1.0 + t1675 : 0.0);
-        const double t3403 = (d->rel_44 ? 1.0 - t1675 : 0.0);
-        part[0] = (d->rel_41 ? t3400*q->q_80 : (d->rel_43 ? t3403*q->q_80 : 0.0));
-        const double t5824 = 1.0/p->a34_prv_v_stop;
-        const double t7204 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t7208 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5824 : 0.0)*t7204 : (d->rel_43 ? (d->rel_44 ? -t5824 : 0.0)*t7208 : 0.0));
+        const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
+        const double t_0f989a = 1.0/p->a34_prv_v_stop;
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4113,9 +4053,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5833 = 1.0/p->a34_prv_M;
-        part[0] = t5833;
-        part[1] = t5833;
+        const double t_62702c = 1.0/p->a34_prv_M;
+        part[0] = t_62702c;
+        part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -4129,16 +4069,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7212 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t8768 = q->q_58*q->q_59;
-        const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t7213 = q->a34_prv_d + t7074;
-        const double t7220 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t7212*t8768 + t7213*(-3.14159265358979*q->q_58))))/t7220 : 0.0);
-        const double t7216 = q->q_60*(p->a34_prv_Cd*(t7212*t7213));
-        const double t7217 = w->a34_p*t7216;
-        const double t7219 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t7216/t7220 - t7217*((w->a34_p + w->a34_p)/(2.0*t7219)/(2.0*t7220))/(t7220*t7220) : 0.0);
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_8faf92 = q->q_62*(-3.14159265358979*x->a34_prv_L);
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_f79e86 = q->a34_prv_d + t_8cf75c;
+        const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
+        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
+        const double t_869fb0 = t_abfc04*w->a34_p;
+        const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
+        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4169,16 +4109,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1801 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1796 = exp(-(t1793*t1793));
-        part[0] = t1801*(p->a34_piston_k_m + t1796*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1791 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m;
-        const double t1798 = t1783 + p->a34_piston_c_m + t1791*t1796;
-        const double t5872 = 1.0/p->a34_piston_v_eps;
-        const double t5875 = 1.0/p->a34_piston_v_s;
-        part[1] = t1798*((1.0 - (t1801*t1801))*t5872) + t1801*(t1791*(t1796*(-(t5875*(2.0*t1793)))));
+        const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t_746992 = exp(-(t_515770*t_515770));
+        part[0] = t_0f3abe*((p->a34_piston_k_s - p->a34_piston_k_m)*t_746992 + p->a34_piston_k_m);
+        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_e5349d = 1.0/p->a34_piston_v_s;
+        const double t_386bc3 = 1.0/p->a34_piston_v_eps;
+        const double t_711ff2 = t_225952*t_746992 + (p->a34_piston_c_m + t_d32e82);
+        part[1] = t_225952*(-(2.0*t_515770*t_e5349d)*t_746992)*t_0f3abe + t_386bc3*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -4186,11 +4126,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3413 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3413*q->q_82 : 0.0);
-        const double t5886 = 1.0/p->a34_piston_v_seat;
-        const double t7225 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5886 : 0.0)*t7225 : 0.0);
+        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_cfc2b5 = 1.0/p->a34_piston_v_seat;
+        const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t_cfc2b5 : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4198,14 +4138,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5892 = 1.0/p->a34_piston_M;
-        part[0] = t5892;
+        const double t_96acd9 = 1.0/p->a34_piston_M;
+        part[0] = t_96acd9;
         part[1] = p->a34_piston_A/p->a34_piston_M;
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t5898 = -1.0/p->a34_piston_M;
-        part[5] = t5898;
+        const double t_9b24d8 = -1.0/p->a34_piston_M;
+        part[5] = t_9b24d8;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -4217,19 +4157,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1834 = x->a34_piston_P + p->a34_piston_pa;
-        const double t7230 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
-        const double t7237 = p->a34_piston_beta0*(1.0 + t7230)/(1.0 + p->a34_piston_beta0*t7230/(p->a34_piston_gamma*t1834))/p->a34_piston_V;
-        part[0] = -t7237;
-        part[1] = -p->a34_piston_A*t7237;
-        const double t3059 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t7229 = pow(p->a34_piston_pa/t1834, q->q_83);
-        const double t8987 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t1834*(q->q_83*t7229))));
-        const double t7233 = p->a34_piston_beta0*t7230;
-        const double t1842 = p->a34_piston_gamma*t1834;
-        const double t7235 = 1.0 + t7233/t1842;
-        const double t7232 = p->a34_piston_beta0*(1.0 + t7230);
-        part[2] = t3059*((t8987/t7235 - t7232*(t8987/t1842 - p->a34_piston_gamma*t7233/(t1842*t1842))/(t7235*t7235))/p->a34_piston_V);
+        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+        const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_afd9b6 = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_afd9b6;
+        part[1] = t_afd9b6*(-p->a34_piston_A);
+        const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_b73552 = p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7)))*p->a34_piston_beta0;
+        const double t_99b7b0 = t_070a6c*p->a34_piston_beta0;
+        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
+        const double t_a27ce8 = 1.0 + t_99b7b0/t_19292d;
+        const double t_ac67e3 = (1.0 + t_070a6c)*p->a34_piston_beta0;
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        part[2] = (t_b73552/t_a27ce8 - t_ac67e3*(t_b73552/t_19292d - p->a34_piston_gamma*t_99b7b0/(t_19292d*t_19292d))/(t_a27ce8*t_a27ce8))/p->a34_piston_V*t_63879d;
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -4244,7 +4184,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_85;
+        part[0] = q->q_89*p->a24_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -4258,14 +4198,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3417 = (d->rel_50 ? 1.0 + t2044 : 0.0);
-        const double t3420 = (d->rel_52 ? 1.0 - t2044 : 0.0);
-        part[0] = (d->rel_49 ? t3417*q->q_86 : (d->rel_51 ? t3420*q->q_86 : 0.0));
-        const double t5932 = 1.0/p->a24_prv_v_stop;
-        const double t7246 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t7250 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5932 : 0.0)*t7246 : (d->rel_51 ? (d->rel_52 ? -t5932 : 0.0)*t7250 : 0.0));
+        const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
+        const double t_002222 = 1.0/p->a24_prv_v_stop;
+        const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4273,9 +4213,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5941 = 1.0/p->a24_prv_M;
-        part[0] = t5941;
-        part[1] = t5941;
+        const double t_836b98 = 1.0/p->a24_prv_M;
+        part[0] = t_836b98;
+        part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4289,16 +4229,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7254 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t8797 = q->q_62*q->q_63;
-        const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t7255 = q->a24_prv_d + t7091;
-        const double t7262 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t7254*t8797 + t7255*(-3.14159265358979*q->q_62))))/t7262 : 0.0);
-        const double t7258 = q->q_64*(p->a24_prv_Cd*(t7254*t7255));
-        const double t7259 = w->a24_p*t7258;
-        const double t7261 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7258/t7262 - t7259*((w->a24_p + w->a24_p)/(2.0*t7261)/(2.0*t7262))/(t7262*t7262) : 0.0);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_ff334c = t_81f094 + q->a24_prv_d;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
+        const double t_64e7fb = t_6fcfbb*w->a24_p;
+        const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
+        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4329,16 +4269,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2170 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2165 = exp(-(t2162*t2162));
-        part[0] = t2170*(p->a24_piston_k_m + t2165*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2160 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m;
-        const double t2167 = t2152 + p->a24_piston_c_m + t2160*t2165;
-        const double t5980 = 1.0/p->a24_piston_v_eps;
-        const double t5983 = 1.0/p->a24_piston_v_s;
-        part[1] = t2167*((1.0 - (t2170*t2170))*t5980) + t2170*(t2160*(t2165*(-(t5983*(2.0*t2162)))));
+        const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        part[0] = (p->a24_piston_k_m + (p->a24_piston_k_s - p->a24_piston_k_m)*t_9705c5)*t_4295a6;
+        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
+        const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
+        const double t_6eedad = 1.0/p->a24_piston_v_eps;
+        const double t_125225 = 1.0/p->a24_piston_v_s;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*t_6eedad) + t_579302*(t_9705c5*(-(t_125225*(2.0*t_9e8132))))*t_4295a6;
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4346,11 +4286,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3430 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3430*q->q_88 : 0.0);
-        const double t5994 = 1.0/p->a24_piston_v_seat;
-        const double t7267 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t5994 : 0.0)*t7267 : 0.0);
+        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_8a1088 = 1.0/p->a24_piston_v_seat;
+        const double t_a65020 = x->a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t_8a1088 : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4358,14 +4298,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t6000 = 1.0/p->a24_piston_M;
-        part[0] = t6000;
+        const double t_730032 = 1.0/p->a24_piston_M;
+        part[0] = t_730032;
         part[1] = p->a24_piston_A/p->a24_piston_M;
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t6006 = -1.0/p->a24_piston_M;
-        part[5] = t6006;
+        const double t_e7c8ff = -1.0/p->a24_piston_M;
+        part[5] = t_e7c8ff;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4377,19 +4317,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2203 = x->a24_piston_P + p->a24_piston_pa;
-        const double t7272 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
-        const double t7279 = p->a24_piston_beta0*(1.0 + t7272)/(1.0 + p->a24_piston_beta0*t7272/(p->a24_piston_gamma*t2203))/p->a24_piston_V;
-        part[0] = -t7279;
-        part[1] = -p->a24_piston_A*t7279;
-        const double t3088 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t7271 = pow(p->a24_piston_pa/t2203, q->q_89);
-        const double t9039 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t2203*(q->q_89*t7271))));
-        const double t7275 = p->a24_piston_beta0*t7272;
-        const double t2211 = p->a24_piston_gamma*t2203;
-        const double t7277 = 1.0 + t7275/t2211;
-        const double t7274 = p->a24_piston_beta0*(1.0 + t7272);
-        part[2] = t3088*((t9039/t7277 - t7274*(t9039/t2211 - p->a24_piston_gamma*t7275/(t2211*t2211))/(t7277*t7277))/p->a24_piston_V);
+        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+        const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+        const double t_d2b79e = (1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_d2b79e;
+        part[1] = -p->a24_piston_A*t_d2b79e;
+        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_84a783 = -(t_8a6e56*q->q_93*(1.0/t_fe4a45))*p->a24_piston_R*p->a24_piston_beta0;
+        const double t_8b195e = t_0f52fd*p->a24_piston_beta0;
+        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
+        const double t_94532c = 1.0 + t_8b195e/t_84a5e2;
+        const double t_150572 = (1.0 + t_0f52fd)*p->a24_piston_beta0;
+        part[2] = t_e26e8c*((t_84a783/t_94532c - t_150572*(t_84a783/t_84a5e2 - p->a24_piston_gamma*t_8b195e/(t_84a5e2*t_84a5e2))/(t_94532c*t_94532c))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4461,23 +4401,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1437;
-    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1446;
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t_7127f6;
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_12cf12;
     g[2] = w->veh_v;
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2176;
-    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2185;
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1055;
-    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1064;
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1807;
-    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1816;
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t_0f5474;
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_2f6cd2;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t_f857d9;
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_6936d9;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t_2bb1a0;
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_0210ed;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4489,108 +4429,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4548 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4548;
+    const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t_188723;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t903 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t903;
-    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t907 = 1.0 + t906;
-    g[26] = t907;
-    g[27] = x->a1r_prv_L - q->q_69;
-    const double t914 = 1.0 - t906;
-    g[28] = t914;
+    const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t_e14143;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_572fc2 = 1.0 + t_e8f8c6;
+    g[26] = t_572fc2;
+    g[27] = x->a1r_prv_L - q->q_73;
+    const double t_59feff = 1.0 - t_e8f8c6;
+    g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1012;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    g[30] = t_575c74;
     g[31] = x->a1r_piston_x;
-    const double t1073 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1073;
-    const double t1302 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1302;
-    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1306 = 1.0 + t1305;
-    g[34] = t1306;
-    g[35] = x->a123_prv_L - q->q_75;
-    const double t1313 = 1.0 - t1305;
-    g[36] = t1313;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t_3e67c3;
+    const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t_c23ebe;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_b02c0a = 1.0 + t_454850;
+    g[34] = t_b02c0a;
+    g[35] = x->a123_prv_L - q->q_79;
+    const double t_59f03b = 1.0 - t_454850;
+    g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1394;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    g[38] = t_40be71;
     g[39] = x->a123_piston_x;
-    const double t1455 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1455;
-    const double t1672 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1672;
-    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1676 = 1.0 + t1675;
-    g[42] = t1676;
-    g[43] = x->a34_prv_L - q->q_81;
-    const double t1683 = 1.0 - t1675;
-    g[44] = t1683;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t_3a69a0;
+    const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t_130894;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_649e27 = 1.0 + t_4004cc;
+    g[42] = t_649e27;
+    g[43] = x->a34_prv_L - q->q_85;
+    const double t_7bffc2 = 1.0 - t_4004cc;
+    g[44] = t_7bffc2;
     g[45] = x->a34_prv_L;
-    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1764;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t_d21364;
     g[47] = x->a34_piston_x;
-    const double t1825 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1825;
-    const double t2041 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t2041;
-    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t2045 = 1.0 + t2044;
-    g[50] = t2045;
-    g[51] = x->a24_prv_L - q->q_87;
-    const double t2052 = 1.0 - t2044;
-    g[52] = t2052;
+    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t_874532;
+    const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t_9cbb6b;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_ba96c4 = 1.0 + t_8f2ff3;
+    g[50] = t_ba96c4;
+    g[51] = x->a24_prv_L - q->q_91;
+    const double t_b0e37d = 1.0 - t_8f2ff3;
+    g[52] = t_b0e37d;
     g[53] = x->a24_prv_L;
-    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2133;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t_dde85c;
     g[55] = x->a24_piston_x;
-    const double t2194 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2194;
-    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t468;
-    const double t473 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t473;
+    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t_9d4894;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    g[57] = t_6a5fcd;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t491 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t491;
-    const double t3100 = fabs(w->c1r_a_tau);
-    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t3100 - t496;
-    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t544;
-    const double t548 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t548;
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    g[60] = t - t_488432;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t_1e4791 - t_d0e7b9;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t_35fc5b;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t566 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t566;
-    const double t3105 = fabs(w->c123_a_tau);
-    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t3105 - t571;
-    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t620;
-    const double t624 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t624;
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    g[65] = t - t_dfeddc;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    g[66] = t_a21f37 - t_949a67;
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t_f08db4;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t642 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t642;
-    const double t3110 = fabs(w->c34_a_tau);
-    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t3110 - t647;
-    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t695;
-    const double t699 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t699;
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    g[70] = t - t_b147e0;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    g[71] = t_1e62e0 - t_7cb0b3;
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    g[72] = t_2fc277;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t717 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t717;
-    const double t3115 = fabs(w->c24_a_tau);
-    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t3115 - t722;
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    g[75] = t - t_dc02a7;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4599,288 +4539,317 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6619 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t6619;  /* models/lib/driveline.spool:41 */
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3441 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3441;  /* models/lib/driveline.spool:29 */
-    const double t6621 = w->fd_b_w/q->q_28;
-    w->veh_v = t6621;  /* models/lib/powertrain.spool:110 */
-    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1438 = p->a123_piston_k_pack*t1437;
-    const double t1439 = t1437/p->a123_piston_dx_ref;
-    const double t1441 = 1.0 + (t1439*t1439);
-    const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
-    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3393 = (d->rel_1 ? t1446 : 0.0);
-    const double t3394 = t1443*t3393;
-    w->c123_F = t3394;  /* models/lib/clutch.spool:98 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_261328 = (d->rel_1 ? t_12cf12 : 0.0);
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+    const double t_1e001a = t_261328*t_f9e8a0;
+    w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2967 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2967;  /* models/lib/clutch_wet.spool:47 */
-    const double t388 = tanh(w->veh_v/p->veh_v_eps);
-    const double t6623 = t388*q->q_29;
-    w->veh_RR = t6623;  /* models/lib/powertrain.spool:105 */
-    const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t6625 = w->veh_v*q->q_30;
-    const double t6627 = t3306*t6625/2.0;
-    w->veh_WR = t6627;  /* models/lib/powertrain.spool:106 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_7375fc = q->q_30*w->veh_v;
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2770 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2770;  /* models/lib/powertrain.spool:140 */
-    const double t406 = w->veh_brake*p->veh_F_brake_max;
-    const double t407 = t388*t406;
-    w->veh_F_b = t407;  /* models/lib/powertrain.spool:108 */
-    const double t410 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t410;  /* models/lib/powertrain.spool:109 */
-    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2177 = p->a24_piston_k_pack*t2176;
-    const double t2178 = t2176/p->a24_piston_dx_ref;
-    const double t2180 = 1.0 + (t2178*t2178);
-    const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
-    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3427 = (d->rel_4 ? t2185 : 0.0);
-    const double t3428 = t2182*t3427;
-    w->c24_F = t3428;  /* models/lib/clutch.spool:98 */
-    const double t6632 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t6632;  /* models/lib/driveline.spool:41 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
+    const double t_6992f4 = t_ecbb88*t_929977;
+    w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1056 = p->a1r_piston_k_pack*t1055;
-    const double t1057 = t1055/p->a1r_piston_dx_ref;
-    const double t1059 = 1.0 + (t1057*t1057);
-    const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
-    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3376 = (d->rel_6 ? t1064 : 0.0);
-    const double t3377 = t1061*t3376;
-    w->c1r_F = t3377;  /* models/lib/clutch.spool:98 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
+    const double t_9cc642 = t_e0afff*t_56bb6e;
+    w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1808 = p->a34_piston_k_pack*t1807;
-    const double t1809 = t1807/p->a34_piston_dx_ref;
-    const double t1811 = 1.0 + (t1809*t1809);
-    const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
-    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3410 = (d->rel_8 ? t1816 : 0.0);
-    const double t3411 = t1813*t3410;
-    w->c34_F = t3411;  /* models/lib/clutch.spool:98 */
-    const double t2968 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2968;  /* models/lib/clutch_wet.spool:47 */
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+    const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+    const double t_0dc57f = t_4f67e4*t_422534;
+    w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3303 = w->tc_turbine_w/t3302;
-    w->tc_sr = t3303;  /* models/lib/powertrain.spool:72 */
-    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t237 = 3.0 - t231/p->tc_sr_blend;
-    const double t6638 = t231/q->q_35;
-    const double t6639 = (t6638*t6638);
-    const double t6642 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t237*t6639));
-    w->tc_lam = t6642;  /* models/lib/powertrain.spool:73 */
-    const double t2933 = w->eng_flange_w*p->tc_a_c;
-    const double t2935 = w->eng_flange_w*p->tc_b_c;
-    const double t2938 = w->tc_turbine_w*p->tc_c_c;
-    const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
-    const double t2941 = w->tc_lam*t2940;
-    const double t241 = 1.0 - w->tc_lam;
-    const double t2943 = w->eng_flange_w*p->tc_a_t;
-    const double t2945 = w->eng_flange_w*p->tc_b_t;
-    const double t2948 = w->tc_turbine_w*p->tc_c_t;
-    const double t2950 = w->eng_flange_w*t2943 + w->tc_turbine_w*t2945 + w->tc_turbine_w*t2948;
-    const double t3485 = -(t2941 + t241*t2950);
-    w->tc_turbine_tau = t3485;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_b1b212 = (t_2d611c*t_2d611c);
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3264 = p->p2_R*w->der_out_a_w;
-            const double t669 = ((double)(d->c24_locked > 0.5));
-            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-            const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*t6647));
-            const double t3520 = p->out_J*w->der_out_a_w;
-            const double t3821 = w->der_out_a_w/p->fd_r;
-            const double t6657 = t3520 - (-(w->veh_F_R + p->veh_M*(t3821/q->q_28))/q->q_28/p->fd_r);
-            const double t442 = ((double)(d->c1r_locked > 0.5));
-            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-            const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t6662));
-            const double t594 = ((double)(d->c34_locked > 0.5));
-            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-            const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*t6670));
-            const double t6674 = t6665 - t6673;
-            const double t6678 = p->p1_S*(-t6674)/p->p1_R - t6674;
-            const double t6691 = (t3264 + p->p2_S*(-(t6650 + p->p2_S*(-(t6657 - t6678)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t6692 = t6691 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t6692;  /* models/lib/clutch_wet.spool:48 */
-            const double t518 = ((double)(d->c123_locked > 0.5));
-            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-            const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*t6697));
-            const double t6702 = -(t6673 + t6700);
-            const double t6704 = (t6702 - w->tc_turbine_tau)/p->turbine_J;
-            const double t6705 = p->ring1_J*t6691;
-            const double t6706 = -t6673;
-            const double t6708 = t6665 + (t6705 - t6673);
-            const double t6715 = -(t6657 - (p->p1_S*(-t6708)/p->p1_R - t6708))/q->q_39;
-            const double t6717 = p->p2_S*t6715/p->p2_R;
-            const double t6727 = -(p->p1_S*(-(t6665 + (t6705 + (t6706 - (t6715 + t6717)))))/p->p1_R - t6700)/p->sun1_J;
-            const double t6729 = t6704 - t6727 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t6729;  /* models/lib/clutch_wet.spool:48 */
-            const double t6731 = t6704 - t6691 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t6731;  /* models/lib/clutch_wet.spool:48 */
-            const double t6735 = -(t6650 + t6717)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t6735;  /* models/lib/clutch_wet.spool:48 */
-            const double t6740 = w->der_out_a_w*q->q_27 - (p->p1_R*t6691 + p->p1_S*t6727);
-            r[4] = t6740;  /* models/lib/driveline.spool:41 */
-            const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t6746 = d->c1r_dir*t6745;
-            const double t6747 = (t442 ? 1.0 : t6746);
-            const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t6753 = d->c34_dir*t6752;
-            const double t6754 = (t594 ? 0.0 : t6753);
-            const double t6755 = t6747 - t6754;
-            const double t6756 = -t6755;
-            const double t6760 = (p->p1_S*t6756/p->p1_R - t6755)/q->q_39;
-            const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t6768 = d->c24_dir*t6767;
-            const double t6769 = (t669 ? 0.0 : t6768);
-            const double t6774 = p->p2_S*(-(p->p2_S*t6760/p->p2_R + t6769)/p->sun2_J)/q->q_40;
-            const double t6775 = t6774 - (t442 ? 0.0 : 1.0);
-            J[0] = t6775;
-            const double t6776 = (t442 ? 0.0 : t6746);
-            const double t6777 = t6776 - t6754;
-            const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
-            const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
-            const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
-            J[1] = t6789;
-            const double t6790 = (t594 ? 1.0 : t6753);
-            const double t6791 = t6776 - t6790;
-            const double t6792 = -t6791;
-            const double t6796 = (p->p1_S*t6792/p->p1_R - t6791)/q->q_39;
-            const double t6803 = p->p2_S*(-(t6769 + p->p2_S*t6796/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6803;
-            const double t6804 = (t669 ? 1.0 : t6768);
-            const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
-            J[3] = t6809;
-            const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6821;
-            const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t6827 = d->c123_dir*t6826;
-            const double t6828 = (t518 ? 0.0 : t6827);
-            const double t6830 = -(t6754 + t6828);
-            const double t6831 = t6830/p->turbine_J;
-            const double t6832 = p->ring1_J*t6774;
-            const double t6833 = -t6754;
-            const double t6835 = t6747 + (t6832 - t6754);
-            const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
-            const double t6842 = p->p2_S*t6840/p->p2_R;
-            const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
-            const double t6853 = t6831 - t6852;
-            J[5] = t6853;
-            const double t6854 = (t518 ? 1.0 : t6827);
-            const double t6856 = -(t6754 + t6854);
-            const double t6857 = t6856/p->turbine_J;
-            const double t6858 = p->ring1_J*t6789;
-            const double t6860 = t6776 + (t6858 - t6754);
-            const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
-            const double t6867 = p->p2_S*t6865/p->p2_R;
-            const double t6874 = p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R;
-            const double t6877 = -(t6874 - t6854)/p->sun1_J;
-            const double t6879 = t6857 - t6877 - (t518 ? 0.0 : 1.0);
-            J[6] = t6879;
-            const double t6881 = -(t6790 + t6828);
-            const double t6882 = t6881/p->turbine_J;
-            const double t6883 = p->ring1_J*t6803;
-            const double t6886 = t6776 + (t6883 - t6790);
-            const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
-            const double t6893 = p->p2_S*t6891/p->p2_R;
-            const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
-            const double t6904 = t6882 - t6903;
-            J[7] = t6904;
-            const double t6905 = p->ring1_J*t6809;
-            const double t6907 = t6776 + (t6905 - t6754);
-            const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
-            const double t6914 = p->p2_S*t6912/p->p2_R;
-            const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
-            const double t6925 = t6831 - t6924;
-            J[8] = t6925;
-            const double t6926 = p->ring1_J*t6821;
-            const double t6928 = t6776 + (t6926 - t6754);
-            const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
-            const double t6937 = p->p2_S*t6935/p->p2_R;
-            const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
-            const double t6948 = t6831 - t6947;
-            J[9] = t6948;
-            const double t6949 = t6831 - t6774;
-            J[10] = t6949;
-            const double t6950 = t6857 - t6789;
-            J[11] = t6950;
-            const double t6952 = t6882 - t6803 - (t594 ? 0.0 : 1.0);
-            J[12] = t6952;
-            const double t6953 = t6831 - t6809;
-            J[13] = t6953;
-            const double t6954 = t6831 - t6821;
-            J[14] = t6954;
-            const double t6957 = -(t6769 + t6842)/p->sun2_J;
-            J[15] = t6957;
-            const double t6960 = -(t6769 + t6867)/p->sun2_J;
-            J[16] = t6960;
-            const double t6963 = -(t6769 + t6893)/p->sun2_J;
-            J[17] = t6963;
-            const double t6967 = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
-            J[18] = t6967;
-            const double t6970 = -(t6769 + t6937)/p->sun2_J;
-            J[19] = t6970;
-            const double t6974 = -(p->p1_S*t6852 + p->p1_R*t6774);
-            J[20] = t6974;
-            const double t6976 = p->p1_R*t6789;
-            const double t6978 = -(p->p1_S*t6877 + t6976);
-            J[21] = t6978;
-            const double t6982 = -(p->p1_S*t6903 + p->p1_R*t6803);
-            J[22] = t6982;
-            const double t6986 = -(p->p1_S*t6924 + p->p1_R*t6809);
-            J[23] = t6986;
-            const double t6990 = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
-            J[24] = t6990;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_84d657 = w->der_out_a_w*p->p2_R;
+            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+            const double t_7fb115 = -(t_203708 + t_97f35e);
+            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_a83c01 = -t_97f35e;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
+            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
+            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_a5a118 = -t_be97be;
+            const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+            const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_d00090;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+            const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            const double t_44a6f5 = -t_aa34a4;
+            J[5] = t_44a6f5;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_60b1b6 = -t_0c7a03;
+            const double t_f7a2ee = t_60b1b6/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            const double t_14db52 = t_77ecf4 - t_7c4659;
+            J[7] = t_14db52;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            const double t_9ec084 = -t_b7a51e;
+            J[8] = t_9ec084;
+            J[9] = q->q_43;
+            const double t_9636d2 = -t_9f691a;
+            J[10] = t_9636d2;
+            J[11] = t_f7a2ee;
+            const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_ea87b7;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_ee7280 = -t_3424f4/p->sun2_J;
+            J[15] = t_ee7280;
+            J[16] = 0.0;
+            const double t_30179f = -t_297a4a/p->sun2_J;
+            J[17] = t_30179f;
+            const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_ce0549;
+            J[19] = q->q_45;
+            const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[20] = t_e70e8b;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[22] = t_5d7c35;
+            const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[23] = t_418825;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -4898,65 +4867,65 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
-    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*t6647));
-    w->c24_a_tau = t6650;  /* models/lib/clutch_wet.spool:49 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
-    const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*t6670));
-    w->c34_a_tau = t6673;  /* models/lib/clutch_wet.spool:49 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
-    const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*t6697));
-    w->c123_a_tau = t6700;  /* models/lib/clutch_wet.spool:49 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
-    const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t6662));
-    w->c1r_a_tau = t6665;  /* models/lib/clutch_wet.spool:49 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t7024 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t7024;  /* models/at4.spool:99 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2767 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2767;  /* models/lib/powertrain.spool:139 */
-    const double t7026 = t3310*q->q_44;
-    w->c1r_cap = t7026;  /* models/lib/clutch_wet.spool:46 */
-    const double t7028 = t3324*q->q_45;
-    w->c123_cap = t7028;  /* models/lib/clutch_wet.spool:46 */
-    const double t7030 = t3338*q->q_46;
-    w->c34_cap = t7030;  /* models/lib/clutch_wet.spool:46 */
-    const double t7032 = t3352*q->q_47;
-    w->c24_cap = t7032;  /* models/lib/clutch_wet.spool:46 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_b3be5c = q->q_48*t_617f1a;
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e604e8 = q->q_49*t_77b9f5;
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
+    const double t_4d7461 = t_d12b4e*q->q_50;
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    const double t_36d588 = q->q_51*t_c409d5;
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3023 = w->a123_w_drum*p->a123_head_rho;
-    const double t3026 = p->a123_head_A*(w->a123_w_drum*t3023)/12.566370614359172;
-    w->a123_P_c = t3026;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+    const double t_f035be = p->a123_head_A*(w->a123_w_drum*t_57b3ad)/12.566370614359172;
+    w->a123_P_c = t_f035be;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4568 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4568;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3052 = w->a34_w_drum*p->a34_head_rho;
-    const double t3055 = p->a34_head_A*(w->a34_w_drum*t3052)/12.566370614359172;
-    w->a34_P_c = t3055;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+    const double t_d1e37c = t_57e526*w->a34_w_drum*p->a34_head_A/12.566370614359172;
+    w->a34_P_c = t_d1e37c;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4584 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4584;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
@@ -4979,61 +4948,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t473 = d->c1r_t_released + p->c1r_t_check;
-    const double t475 = ((double)((t468 <= 0.0) && (t >= t473)));
-    const double c0 = t475;  /* models/lib/clutch_wet.spool:62 */
-    const double t488 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t488;  /* models/lib/clutch_wet.spool:71 */
-    const double t442 = ((double)(d->c1r_locked > 0.5));
-    const double t491 = p->c1r_t_check + d->c1r_t_locked;
-    const double t3100 = fabs(w->c1r_a_tau);
-    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t3102 = ((double)((t442 && (t >= t491)) && (t3100 > t496)));
-    const double c2 = t3102;  /* models/lib/clutch_wet.spool:77 */
-    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t548 = d->c123_t_released + p->c123_t_check;
-    const double t550 = ((double)((t544 <= 0.0) && (t >= t548)));
-    const double c3 = t550;  /* models/lib/clutch_wet.spool:62 */
-    const double t563 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t563;  /* models/lib/clutch_wet.spool:71 */
-    const double t518 = ((double)(d->c123_locked > 0.5));
-    const double t566 = p->c123_t_check + d->c123_t_locked;
-    const double t3105 = fabs(w->c123_a_tau);
-    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t3107 = ((double)((t518 && (t >= t566)) && (t3105 > t571)));
-    const double c5 = t3107;  /* models/lib/clutch_wet.spool:77 */
-    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t624 = d->c34_t_released + p->c34_t_check;
-    const double t626 = ((double)((t620 <= 0.0) && (t >= t624)));
-    const double c6 = t626;  /* models/lib/clutch_wet.spool:62 */
-    const double t639 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t639;  /* models/lib/clutch_wet.spool:71 */
-    const double t594 = ((double)(d->c34_locked > 0.5));
-    const double t642 = p->c34_t_check + d->c34_t_locked;
-    const double t3110 = fabs(w->c34_a_tau);
-    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t3112 = ((double)((t594 && (t >= t642)) && (t3110 > t647)));
-    const double c8 = t3112;  /* models/lib/clutch_wet.spool:77 */
-    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t699 = d->c24_t_released + p->c24_t_check;
-    const double t701 = ((double)((t695 <= 0.0) && (t >= t699)));
-    const double c9 = t701;  /* models/lib/clutch_wet.spool:62 */
-    const double t714 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t714;  /* models/lib/clutch_wet.spool:71 */
-    const double t669 = ((double)(d->c24_locked > 0.5));
-    const double t717 = p->c24_t_check + d->c24_t_locked;
-    const double t3115 = fabs(w->c24_a_tau);
-    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t3117 = ((double)((t669 && (t >= t717)) && (t3115 > t722)));
-    const double c11 = t3117;  /* models/lib/clutch_wet.spool:77 */
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
+    const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t477 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t477 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t477 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t477 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t477 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5063,9 +5032,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t489 = ((double)(w->c1r_w_rel < 0.0));
-        const double t490 = (t489 ? -1.0 : 1.0);
-        double v0 = t490;  /* models/lib/clutch_wet.spool:72 */
+        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
+        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -5110,11 +5079,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t552 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t552 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t552 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t552 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t552 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5144,9 +5113,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t564 = ((double)(w->c123_w_rel < 0.0));
-        const double t565 = (t564 ? -1.0 : 1.0);
-        double v0 = t565;  /* models/lib/clutch_wet.spool:72 */
+        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
+        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -5191,11 +5160,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t628 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t628 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t628 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t628 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t628 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5225,9 +5194,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t640 = ((double)(w->c34_w_rel < 0.0));
-        const double t641 = (t640 ? -1.0 : 1.0);
-        double v0 = t641;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
+        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5272,11 +5241,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t703 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t703 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t703 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t703 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t703 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5306,9 +5275,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t715 = ((double)(w->c24_w_rel < 0.0));
-        const double t716 = (t715 ? -1.0 : 1.0);
-        double v0 = t716;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
+        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5354,20 +5323,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3122 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1129 = t - p->a1r_pid_t_start;
-        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3125 = ((double)(w->a1r_row < 0.5));
-        const double t1131 = ((double)(t1129 < p->a1r_pid_t_eng));
-        const double t1134 = ((double)(t1129 < p->a1r_pid_t_high));
-        const double t1137 = ((double)(t1129 < p->a1r_pid_t_rel));
-        const double t3126 = ((double)(w->a1r_row < 1.5));
-        const double t3127 = ((double)(w->a1r_row < 2.5));
-        const double t3128 = ((double)(w->a1r_row < 3.5));
-        const double t3129 = ((double)(w->a1r_row < 4.5));
-        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((w->a1r_row < 0.5) ? ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_bcfa1a = ((double)(w->a1r_row < 0.5));
+        const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
+        const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
+        const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
+        const double t_567e4c = ((double)(w->a1r_row < 1.5));
+        const double t_e1168a = ((double)(w->a1r_row < 2.5));
+        const double t_885511 = ((double)(w->a1r_row < 3.5));
+        const double t_4cc189 = ((double)(w->a1r_row < 4.5));
+        double v3 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t_567e4c ? p->a1r_pid_Ki_low : (t_e1168a ? p->a1r_pid_Ki_fill : (t_885511 ? p->a1r_pid_Ki_eng : (t_4cc189 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t_567e4c ? p->a1r_pid_Kd_low : (t_e1168a ? p->a1r_pid_Kd_fill : (t_885511 ? p->a1r_pid_Kd_eng : (t_4cc189 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5403,8 +5372,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e + (d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ) + p->a1r_pid_N_d*d->a1r_pid_kd*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5423,11 +5392,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1220 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1190 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1196 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t_db5c4f = p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e;
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_e < 0.0) && (d->a1r_pid_u_pid < p->a1r_pid_u_lo)) || ((d->a1r_pid_e > 0.0) && (d->a1r_pid_u_pid > p->a1r_pid_u_hi))) ? pre->a1r_pid_integ : fmin(fmax(t_db5c4f + pre->a1r_pid_integ, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? p->a1r_pid_Ts*p->a1r_pid_N_d*t_c1ec80 + pre->a1r_pid_e_f : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5452,20 +5421,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3147 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1500 = t - p->a123_pid_t_start;
-        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3150 = ((double)(w->a123_row < 0.5));
-        const double t1502 = ((double)(t1500 < p->a123_pid_t_eng));
-        const double t1505 = ((double)(t1500 < p->a123_pid_t_high));
-        const double t1508 = ((double)(t1500 < p->a123_pid_t_rel));
-        const double t3151 = ((double)(w->a123_row < 1.5));
-        const double t3152 = ((double)(w->a123_row < 2.5));
-        const double t3153 = ((double)(w->a123_row < 3.5));
-        const double t3154 = ((double)(w->a123_row < 4.5));
-        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((w->a123_row < 0.5) ? ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_f8997e = ((double)(w->a123_row < 0.5));
+        const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
+        const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
+        const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
+        const double t_c41788 = ((double)(w->a123_row < 1.5));
+        const double t_b7d5fe = ((double)(w->a123_row < 2.5));
+        const double t_f4b065 = ((double)(w->a123_row < 3.5));
+        const double t_645425 = ((double)(w->a123_row < 4.5));
+        double v3 = (t_f8997e ? (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t_c41788 ? p->a123_pid_Ki_low : (t_b7d5fe ? p->a123_pid_Ki_fill : (t_f4b065 ? p->a123_pid_Ki_eng : (t_645425 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_f8997e ? (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t_c41788 ? p->a123_pid_Kd_low : (t_b7d5fe ? p->a123_pid_Kd_fill : (t_f4b065 ? p->a123_pid_Kd_eng : (t_645425 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5501,8 +5470,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*((d->a123_pid_e - pre->a123_pid_e_f)*(d->a123_pid_kd*p->a123_pid_N_d) + (p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e + (d->a123_pid_kp*d->a123_pid_e + pre->a123_pid_integ)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5521,11 +5490,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1589 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1559 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1565 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t_44546d = p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e;
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_e < 0.0) && (d->a123_pid_u_pid < p->a123_pid_u_lo)) || ((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0))) ? pre->a123_pid_integ : fmin(fmax(t_44546d + pre->a123_pid_integ, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5550,20 +5519,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3172 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1870 = t - p->a34_pid_t_start;
-        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3175 = ((double)(w->a34_row < 0.5));
-        const double t1872 = ((double)(t1870 < p->a34_pid_t_eng));
-        const double t1875 = ((double)(t1870 < p->a34_pid_t_high));
-        const double t1878 = ((double)(t1870 < p->a34_pid_t_rel));
-        const double t3176 = ((double)(w->a34_row < 1.5));
-        const double t3177 = ((double)(w->a34_row < 2.5));
-        const double t3178 = ((double)(w->a34_row < 3.5));
-        const double t3179 = ((double)(w->a34_row < 4.5));
-        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((w->a34_row < 0.5) ? ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_1033a3 = ((double)(w->a34_row < 0.5));
+        const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
+        const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
+        const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
+        const double t_deee09 = ((double)(w->a34_row < 1.5));
+        const double t_a0f28b = ((double)(w->a34_row < 2.5));
+        const double t_60759c = ((double)(w->a34_row < 3.5));
+        const double t_911a04 = ((double)(w->a34_row < 4.5));
+        double v3 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t_deee09 ? p->a34_pid_Ki_low : (t_a0f28b ? p->a34_pid_Ki_fill : (t_60759c ? p->a34_pid_Ki_eng : (t_911a04 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t_deee09 ? p->a34_pid_Kd_low : (t_a0f28b ? p->a34_pid_Kd_fill : (t_60759c ? p->a34_pid_Kd_eng : (t_911a04 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5599,8 +5568,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*((d->a34_pid_e - pre->a34_pid_e_f)*(d->a34_pid_kd*p->a34_pid_N_d) + (d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5619,11 +5588,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1959 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1929 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1935 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_e < 0.0) && (d->a34_pid_u_pid < p->a34_pid_u_lo)) || ((d->a34_pid_e > 0.0) && (d->a34_pid_u_pid > p->a34_pid_u_hi))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_N_d*p->a34_pid_Ts) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5648,20 +5617,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3197 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t2239 = t - p->a24_pid_t_start;
-        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3200 = ((double)(w->a24_row < 0.5));
-        const double t2241 = ((double)(t2239 < p->a24_pid_t_eng));
-        const double t2244 = ((double)(t2239 < p->a24_pid_t_high));
-        const double t2247 = ((double)(t2239 < p->a24_pid_t_rel));
-        const double t3201 = ((double)(w->a24_row < 1.5));
-        const double t3202 = ((double)(w->a24_row < 2.5));
-        const double t3203 = ((double)(w->a24_row < 3.5));
-        const double t3204 = ((double)(w->a24_row < 4.5));
-        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((w->a24_row < 0.5) ? ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c1b77c = ((double)(w->a24_row < 0.5));
+        const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
+        const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
+        const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
+        const double t_dd7ee2 = ((double)(w->a24_row < 1.5));
+        const double t_91528c = ((double)(w->a24_row < 2.5));
+        const double t_68b13f = ((double)(w->a24_row < 3.5));
+        const double t_098483 = ((double)(w->a24_row < 4.5));
+        double v3 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t_dd7ee2 ? p->a24_pid_Ki_low : (t_91528c ? p->a24_pid_Ki_fill : (t_68b13f ? p->a24_pid_Ki_eng : (t_098483 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t_dd7ee2 ? p->a24_pid_Kd_low : (t_91528c ? p->a24_pid_Kd_fill : (t_68b13f ? p->a24_pid_Kd_eng : (t_098483 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5697,8 +5666,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(p->a24_pid_N_d*d->a24_pid_kd*(d->a24_pid_e - pre->a24_pid_e_f) + (pre->a24_pid_integ + d->a24_pid_e*d->a24_pid_kp + d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki)));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5717,11 +5686,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t2328 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2298 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t2304 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t_b72119 = d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_e > 0.0) && (d->a24_pid_u_pid > p->a24_pid_u_hi)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_b72119, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + p->a24_pid_Ts*p->a24_pid_N_d*t_c5c4e5 : pre->a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5745,10 +5714,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
-        const double t2386 = t - d->ctl_t_ph;
-        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2386 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2386 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2386 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2386 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((t_4ff675 >= p->ctl_t_inertia_max) || (fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min))) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5761,32 +5730,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:208 */
-        const double t2378 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2378 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
-        const double t2440 = ((double)(t2378 && (d->ctl_nxt > 0.5)));
-        const double t2441 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2440 ? (t2441 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
-        double v3 = (t2440 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
-        const double t2444 = (t2441 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2440 ? ((t2444 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2444 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2444 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2452 = ((t2444 < 1.5) ? 1.0 : 0.0);
-        const double t2466 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2454 = ((t2444 < 3.5) ? 1.0 : 0.0);
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2456 = ((t2444 > 2.5) ? 1.0 : 0.0);
-        const double t2474 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2462 = (((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2440 ? t2464*(1.0 - t2452) + 2.0*t2466*(1.0 - t2454) + 3.0*t2468*(1.0 - t2456) + 4.0*t2474*(1.0 - t2462) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2384 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
-        const double t2390 = ((double)(d->ctl_ph < 2.5));
-        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        const double t2414 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)));
-        double v7 = ((t2390 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2414 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
-        const double t2394 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2394 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = (((d->ctl_nxt > 0.5) && t_93dd48) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t_ebc67a = ((double)((d->ctl_nxt > 0.5) && t_93dd48));
+        const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t_ebc67a ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t_ebc67a ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_ebc67a ? ((t_034eec < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_034eec < 3.5) ? 1.0 : 0.0)) + 3.0*((t_034eec > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_c429bc = ((t_034eec < 1.5) ? 1.0 : 0.0);
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_2efb15 = ((t_034eec < 3.5) ? 1.0 : 0.0);
+        const double t_2146c5 = (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_a65cb1 = (((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_ebc67a ? (1.0 - t_63d0b0)*(3.0*t_65bc77) + ((1.0 - t_c429bc)*t_878805 + 2.0*t_c81a8b*(1.0 - t_2efb15)) + 4.0*t_2146c5*(1.0 - t_a65cb1) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_4af4c4 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)));
+        double v7 = ((((d->ctl_nxt < 3.5) && (d->ctl_nxt > 2.5)) && t_ac06b8) ? t_4af4c4 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:217 */
         double v10 = d->ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->ctl_t_ph != v0) {
@@ -5860,43 +5829,43 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
-        const double t2378 = ((double)(d->ctl_ph < 0.5));
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        const double t2390 = ((double)(d->ctl_ph < 2.5));
-        const double t2386 = t - d->ctl_t_ph;
-        const double t2532 = ((double)(d->ctl_k_on < 1.5));
-        const double t2400 = ((double)(d->ctl_g_to < 1.5));
-        const double t2534 = ((double)(d->ctl_k_on < 2.5));
-        const double t2409 = ((double)(d->ctl_g_to < 3.5));
-        const double t2536 = ((double)(d->ctl_k_on < 3.5));
-        const double t2403 = ((double)(d->ctl_g_to < 2.5));
-        const double t2401 = p->ctl_R1/p->ctl_S1;
-        const double t2548 = p->ctl_S1 + p->ctl_R1;
-        const double t2405 = p->ctl_S2 + p->ctl_R2;
-        const double t2406 = p->ctl_S1*t2405;
-        const double t2560 = (((t2532 ? (t2400 ? 1.0 : 0.0) : (t2534 ? (t2409 ? 1.0 : 0.0) : (t2536 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2403 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2532 ? t2401 : (t2534 ? (t2403 ? 1.0 : p->ctl_S1/t2548) : (t2536 ? (t2409 ? p->ctl_R1/t2548 : 1.0) : (t2403 ? p->ctl_R1*p->ctl_S2/t2406 : p->ctl_S2/t2405)))));
-        const double t2575 = p->ctl_A*(p->ctl_mu*(t2532 ? p->ctl_nr1 : (t2534 ? p->ctl_nr2 : (t2536 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2394 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2378 ? p->ctl_p_release : (t2384 ? p->ctl_p_fill : (t2390 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2386/p->ctl_t_torque, 1.0)*t2560))/t2575) : (t2394 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2560*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2575 + q->ctl_p_full*(fmax(t2386 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2386/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:222 */
-        const double t2617 = ((double)(d->ctl_k_off < 1.5));
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2618 = ((double)(d->ctl_k_off < 2.5));
-        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2466 = (t2465 ? 1.0 : 0.0);
-        const double t2619 = ((double)(d->ctl_k_off < 3.5));
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2549 = p->ctl_S1/t2548;
-        const double t2551 = p->ctl_R1/t2548;
-        const double t2554 = p->ctl_R1*p->ctl_S2/t2406;
-        const double t2555 = p->ctl_S2/t2405;
-        const double t2630 = (((t2617 ? t2464 : (t2618 ? t2466 : (t2619 ? t2468 : t2474))) < 0.5) ? 0.0 : (t2617 ? t2401 : (t2618 ? (t2470 ? 1.0 : t2549) : (t2619 ? (t2465 ? t2551 : 1.0) : (t2470 ? t2554 : t2555)))));
-        const double t2609 = ((double)(d->ctl_s_up > 0.5));
-        const double t2637 = p->ctl_A*(p->ctl_mu*(t2617 ? p->ctl_nr1 : (t2618 ? p->ctl_nr2 : (t2619 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2531 = fmin(t2386/p->ctl_t_torque, 1.0);
-        const double t2579 = fabs(d->ctl_T0);
-        double v1 = (t2378 ? p->ctl_p_release : (t2384 ? d->ctl_p_off0 + fmin(t2386/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2630*(t2609 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2637) - d->ctl_p_off0) : (t2390 ? p->ctl_p_touch + fabs(t2630*(1.0 - t2531)*(t2609 ? t2579 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2637 : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_087780 = ((double)(d->ctl_g_to < 3.5));
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
+        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_bded1f = p->ctl_R1 + p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_13dc83 = t_c02ae8*p->ctl_S1;
+        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_bded1f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_bded1f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_13dc83 : p->ctl_S2/t_c02ae8)))));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675/p->ctl_t_torque, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
+        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
+        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
+        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
+        const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
+        const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
+        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5914,31 +5883,31 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
-        const double t2532 = ((double)(d->ctl_k_on < 1.5));
-        const double t2659 = ((double)(d->ctl_ph > 0.5));
-        const double t2617 = ((double)(d->ctl_k_off < 1.5));
-        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2532 && (d->ctl_k_on > 0.5)) && t2659) ? d->ctl_p_on : ((t2659 && (t2617 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2464*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:240 */
-        const double t2534 = ((double)(d->ctl_k_on < 2.5));
-        const double t2618 = ((double)(d->ctl_k_off < 2.5));
-        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2466 = (t2465 ? 1.0 : 0.0);
-        const double t2664 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2659 && (t2534 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2659 && (t2618 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2466*t2664));  /* models/lib/shift.spool:242 */
-        const double t2536 = ((double)(d->ctl_k_on < 3.5));
-        const double t2619 = ((double)(d->ctl_k_off < 3.5));
-        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2659 && (t2536 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2659 && (t2619 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2468*t2664));  /* models/lib/shift.spool:244 */
-        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2659 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2659 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2474*t2664));  /* models/lib/shift.spool:246 */
-        const double t2384 = ((double)(d->ctl_ph < 1.5));
-        double v4 = ((t2659 && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t2384 ? 2.0 : 3.0) : ((t2659 && (fabs(1.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2464));  /* models/lib/shift.spool:248 */
-        const double t2705 = (t2384 ? 2.0 : 3.0);
-        double v5 = ((t2659 && (fabs(2.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2466));  /* models/lib/shift.spool:249 */
-        const double t2497 = 3.0*t2468;
-        double v6 = ((t2659 && (fabs(3.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2497));  /* models/lib/shift.spool:250 */
-        double v7 = ((t2659 && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2474));  /* models/lib/shift.spool:251 */
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_c9610a = ((double)(d->ctl_ph > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + (q->ctl_p_full - p->ctl_p_release)*t_878805));  /* models/lib/shift.spool:240 */
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        double v1 = (((t_37e07f && (d->ctl_k_on > 1.5)) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 1.5) && t_66a5f7) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_c81a8b));  /* models/lib/shift.spool:242 */
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : (((t_b089e8 && (d->ctl_k_off > 2.5)) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_65bc77));  /* models/lib/shift.spool:244 */
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = (((d->ctl_k_on > 3.5) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_2146c5));  /* models/lib/shift.spool:246 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v4 = ((t_c9610a && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t_aab9c6 ? 2.0 : 3.0) : (((fabs(1.0 - d->ctl_k_off) < 0.5) && t_c9610a) ? 5.0 : 1.0 + 3.0*t_878805));  /* models/lib/shift.spool:248 */
+        const double t_4ad627 = (t_aab9c6 ? 2.0 : 3.0);
+        double v5 = (((fabs(2.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_c81a8b));  /* models/lib/shift.spool:249 */
+        const double t_2bf22c = 3.0*t_65bc77;
+        double v6 = (((fabs(3.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_2bf22c));  /* models/lib/shift.spool:250 */
+        double v7 = ((t_c9610a && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t_4ad627 : ((t_c9610a && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_2146c5));  /* models/lib/shift.spool:251 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5993,9 +5962,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2754 = w->drv_v_ref - w->drv_v;
-        const double t2759 = p->drv_Kp*t2754 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2759) < 1.0) ? d->drv_integ + 0.01*t2754 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -6013,8 +5982,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2784 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2784 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2784 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -6026,7 +5995,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_30 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:42 */
-        double v0 = ((d->sch_g != d->sch_cmd) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
+        double v0 = ((d->sch_cmd != d->sch_g) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
         double v1 = d->sch_cmd;  /* models/lib/shift.spool:44 */
         if (d->sch_t_last != v0) {
             d->sch_t_last = v0;
@@ -6057,6 +6026,10 @@ int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_i
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = (((((((d->c1r_locked + d->c1r_dir) + (d->c1r_t_locked + d->c1r_t_released)) + ((d->c1r_n_lock + d->c1r_n_release) + (d->c123_locked + d->c123_dir))) + (((d->c123_t_locked + d->c123_t_released) + (d->c123_n_lock + d->c123_n_release)) + ((d->c34_locked + d->c34_dir) + (d->c34_t_locked + d->c34_t_released)))) + ((((d->c34_n_lock + d->c34_n_release) + (d->c24_locked + d->c24_dir)) + ((d->c24_t_locked + d->c24_t_released) + (d->c24_n_lock + d->c24_n_release))) + (((d->a1r_pid_ref_ok + d->a1r_pid_e) + (d->a1r_pid_kp + d->a1r_pid_ki)) + ((d->a1r_pid_kd + d->a1r_pid_p_cmd) + (d->a1r_pid_u_pid + d->a1r_pid_integ))))) + (((((d->a1r_pid_e_f + d->a1r_pid_u_cmd) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((d->a34_pid_ref_ok + d->a34_pid_e) + (d->a34_pid_kp + d->a34_pid_ki)))) + ((((d->a34_pid_kd + d->a34_pid_p_cmd) + (d->a34_pid_u_pid + d->a34_pid_integ)) + ((d->a34_pid_e_f + d->a34_pid_u_cmd) + (d->a24_pid_ref_ok + d->a24_pid_e))) + (((d->a24_pid_kp + d->a24_pid_ki) + (d->a24_pid_kd + d->a24_pid_p_cmd)) + ((d->a24_pid_u_pid + d->a24_pid_integ) + (d->a24_pid_e_f + d->a24_pid_u_cmd)))))) + (((((d->ctl_ph + d->ctl_nxt) + (d->ctl_g_cur + d->ctl_g_to)) + ((d->ctl_t_ph + d->ctl_T0) + (d->ctl_dw + d->ctl_p_on))) + (((d->ctl_p_off + d->ctl_p_off0) + (d->ctl_p_on3 + d->ctl_s_up)) + ((d->ctl_k_on + d->ctl_k_off) + (d->ctl_r1 + d->ctl_r2)))) + ((((d->ctl_r3 + d->ctl_r4) + (d->ctl_q1 + d->ctl_q2)) + ((d->ctl_q3 + d->ctl_q4) + (d->drv_integ + d->drv_u))) + ((d->sch_cmd + d->sch_g) + d->sch_t_last))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 
@@ -6136,2487 +6109,1736 @@ void AT4_outputs_eval(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     y->E_kin = w->E_kin;
 }
 
-static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
-    const AT4_params *p, const AT4_derived *q, AT4_vars *w)
+int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
+    const AT4_params *p, const AT4_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    AT4_vars wv, *w = &wv;
+    double sw[367];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_6b13e7 = q->q_95*t_7127f6;
+    const double t_2eec73 = 1.0 + (t_6b13e7*t_6b13e7);
     const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
-    const double t_339825 = t_7127f6*q->q_91;
-    const double t_c23570 = 1.0 + x->a123_piston_v*q->q_92;
-    const double t_9b4b33 = (d->rel_0 ? t_eefa7d*(1.0 + (t_339825*t_339825)) : 0.0)*(d->rel_70 ? t_c23570 : 0.0);
-    w->c123_F = t_9b4b33;  /* models/lib/clutch.spool:98 */
+    const double t_9f59bb = (d->rel_0 ? t_2eec73*t_eefa7d : 0.0);
+    const double t_4a1e7c = 1.0 + q->q_96*x->a123_piston_v;
+    const double t_4aa3d2 = (d->rel_70 ? t_4a1e7c : 0.0);
+    const double t_00641e = t_9f59bb*t_4aa3d2;
+    w->c123_F = t_00641e;  /* models/lib/clutch.spool:98 */
+    const double ds_3_0 = t_4aa3d2*(d->rel_0 ? t_2eec73*p->a123_piston_k_pack + 2.0*t_6b13e7*q->q_95*t_eefa7d : 0.0);  /* d c123.F / d a123.piston.x */
+    const double ds_3_1 = t_9f59bb*(d->rel_70 ? q->q_96 : 0.0);  /* d c123.F / d a123.piston.v */
+    sw[0] = ds_3_0;
+    sw[1] = ds_3_1;
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double ds_4_0 = 1.0;  /* d turbine.b.w / d turbine.w */
+    sw[2] = ds_4_0;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_5_0 = 1.0;  /* d sun1.a.w / d sun1.w */
+    sw[3] = ds_5_0;
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_6_0 = 1.0;  /* d c123.w_rel / d turbine.b.w */
+    const double ds_6_1 = -1.0;  /* d c123.w_rel / d sun1.a.w */
+    sw[4] = ds_6_0*sw[2];
+    sw[5] = ds_6_1*sw[3];
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_176875 = w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R;
-    w->out_a_w = t_176875*q->q_93;  /* models/lib/driveline.spool:41 */
+    const double ds_7_0 = 1.0;  /* d ring1.a.w / d ring1.w */
+    sw[6] = ds_7_0;
+    const double t_b1c50e = w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w;
+    w->out_a_w = t_b1c50e*q->q_97;  /* models/lib/driveline.spool:41 */
+    const double ds_8_0 = p->p1_S*q->q_97;  /* d out.a.w / d sun1.a.w */
+    const double ds_8_1 = p->p1_R*q->q_97;  /* d out.a.w / d ring1.a.w */
+    sw[7] = ds_8_0*sw[3];
+    sw[8] = ds_8_1*sw[6];
     const double t_651b0c = w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R;
-    w->sun2_a_w = t_651b0c*q->q_94;  /* models/lib/driveline.spool:41 */
+    w->sun2_a_w = t_651b0c*q->q_98;  /* models/lib/driveline.spool:41 */
+    const double ds_9_0 = q->q_32*q->q_98;  /* d sun2.a.w / d ring1.a.w */
+    const double ds_9_1 = -p->p2_R*q->q_98;  /* d sun2.a.w / d out.a.w */
+    sw[9] = ds_9_1*sw[7];
+    sw[10] = ds_9_0*sw[6] + ds_9_1*sw[8];
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_11_0 = 1.0;  /* d c24.w_rel / d sun2.a.w */
+    sw[11] = ds_11_0*sw[9];
+    sw[12] = ds_11_0*sw[10];
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_91a12c = t_0f5474*q->q_99;
+    const double t_f58b1f = 1.0 + (t_91a12c*t_91a12c);
     const double t_023156 = p->a24_piston_k_pack*t_0f5474;
-    const double t_71cc76 = t_0f5474*q->q_95;
-    const double t_672a97 = 1.0 + x->a24_piston_v*q->q_96;
-    w->c24_F = (d->rel_3 ? t_023156*(1.0 + (t_71cc76*t_71cc76)) : 0.0)*(d->rel_71 ? t_672a97 : 0.0);  /* models/lib/clutch.spool:98 */
-    w->fd_b_w = w->out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
-    w->veh_v = w->fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
-    w->veh_RR = q->q_29*tanh(w->veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
+    const double t_ba7fb8 = (d->rel_3 ? t_f58b1f*t_023156 : 0.0);
+    const double t_beaefb = 1.0 + x->a24_piston_v*q->q_100;
+    const double t_f77f56 = (d->rel_71 ? t_beaefb : 0.0);
+    w->c24_F = t_ba7fb8*t_f77f56;  /* models/lib/clutch.spool:98 */
+    const double ds_12_0 = (d->rel_3 ? 2.0*t_91a12c*q->q_99*t_023156 + p->a24_piston_k_pack*t_f58b1f : 0.0)*t_f77f56;  /* d c24.F / d a24.piston.x */
+    const double ds_12_1 = t_ba7fb8*(d->rel_71 ? q->q_100 : 0.0);  /* d c24.F / d a24.piston.v */
+    sw[13] = ds_12_0;
+    sw[14] = ds_12_1;
+    w->fd_b_w = w->out_a_w*q->q_101;  /* models/lib/driveline.spool:29 */
+    const double ds_14_0 = q->q_101;  /* d fd.b.w / d out.a.w */
+    sw[15] = ds_14_0*sw[7];
+    sw[16] = ds_14_0*sw[8];
+    w->veh_v = w->fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_15_0 = q->q_102;  /* d veh.v / d fd.b.w */
+    sw[17] = ds_15_0*sw[15];
+    sw[18] = ds_15_0*sw[16];
+    const double t_d49c85 = tanh(w->veh_v*q->q_103);
+    w->veh_RR = t_d49c85*q->q_29;  /* models/lib/powertrain.spool:105 */
+    const double t_e1ddd9 = (1.0 - (t_d49c85*t_d49c85))*q->q_103;
+    const double ds_16_0 = t_e1ddd9*q->q_29;  /* d veh.RR / d veh.v */
+    sw[19] = ds_16_0*sw[17];
+    sw[20] = ds_16_0*sw[18];
+    const double t_7375fc = q->q_30*w->veh_v;
     const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t_4ab35c = w->veh_v*q->q_30;
-    const double t_ee9275 = t_6c8827*t_4ab35c;
-    w->veh_WR = 0.5*t_ee9275;  /* models/lib/powertrain.spool:106 */
+    const double t_23be19 = t_7375fc*t_6c8827;
+    w->veh_WR = 0.5*t_23be19;  /* models/lib/powertrain.spool:106 */
+    const double t_3a6318 = t_7375fc*(d->rel_2 ? -1.0 : 1.0) + q->q_30*t_6c8827;
+    const double ds_17_0 = 0.5*t_3a6318;  /* d veh.WR / d veh.v */
+    sw[21] = ds_17_0*sw[17];
+    sw[22] = ds_17_0*sw[18];
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
     w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
-    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-    const double t_d85b64 = tanh(w->veh_v*q->q_99);
-    w->veh_F_b = t_71c184*t_d85b64;  /* models/lib/powertrain.spool:108 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    w->veh_F_b = t_d49c85*t_88cd78;  /* models/lib/powertrain.spool:108 */
+    const double ds_20_0 = t_e1ddd9*t_88cd78;  /* d veh.F_b / d veh.v */
+    sw[23] = ds_20_0*sw[17];
+    sw[24] = ds_20_0*sw[18];
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double ds_21_0 = 1.0;  /* d veh.F_R / d veh.F_b */
+    const double ds_21_1 = 1.0;  /* d veh.F_R / d veh.RR */
+    const double ds_21_2 = 1.0;  /* d veh.F_R / d veh.WR */
+    sw[25] = ds_21_0*sw[23] + ds_21_1*sw[19] + ds_21_2*sw[21];
+    sw[26] = ds_21_0*sw[24] + ds_21_1*sw[20] + ds_21_2*sw[22];
+    const double t_615423 = 1.0 + q->q_105*x->a1r_piston_v;
+    const double t_3377f6 = (d->rel_72 ? t_615423 : 0.0);
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
-    const double t_129b06 = t_f857d9*q->q_100;
-    const double t_b8aad1 = 1.0 + x->a1r_piston_v*q->q_101;
-    const double t_9d33e0 = (d->rel_5 ? t_d28da7*(1.0 + (t_129b06*t_129b06)) : 0.0)*(d->rel_72 ? t_b8aad1 : 0.0);
-    w->c1r_F = t_9d33e0;  /* models/lib/clutch.spool:98 */
+    const double t_2ae8f5 = t_f857d9*q->q_104;
+    const double t_45282f = 1.0 + (t_2ae8f5*t_2ae8f5);
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    const double t_cda562 = (d->rel_5 ? t_45282f*t_130aaf : 0.0);
+    const double t_72110d = t_3377f6*t_cda562;
+    w->c1r_F = t_72110d;  /* models/lib/clutch.spool:98 */
+    const double ds_24_0 = t_3377f6*(d->rel_5 ? 2.0*t_2ae8f5*q->q_104*t_130aaf + t_45282f*p->a1r_piston_k_pack : 0.0);  /* d c1r.F / d a1r.piston.x */
+    const double ds_24_1 = (d->rel_72 ? q->q_105 : 0.0)*t_cda562;  /* d c1r.F / d a1r.piston.v */
+    sw[27] = ds_24_0;
+    sw[28] = ds_24_1;
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_25_0 = 1.0;  /* d c1r.w_rel / d ring1.a.w */
+    sw[29] = ds_25_0*sw[6];
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_18da06 = t_2bb1a0*q->q_106;
+    const double t_c0c415 = 1.0 + (t_18da06*t_18da06);
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-    const double t_1bdaa7 = t_2bb1a0*q->q_102;
-    const double t_90a563 = 1.0 + x->a34_piston_v*q->q_103;
-    const double t_bfc6c2 = (d->rel_7 ? t_f21531*(1.0 + (t_1bdaa7*t_1bdaa7)) : 0.0)*(d->rel_73 ? t_90a563 : 0.0);
-    w->c34_F = t_bfc6c2;  /* models/lib/clutch.spool:98 */
+    const double t_777499 = (d->rel_7 ? t_c0c415*t_f21531 : 0.0);
+    const double t_859690 = 1.0 + x->a34_piston_v*q->q_107;
+    const double t_5fd86e = (d->rel_73 ? t_859690 : 0.0);
+    const double t_d79ce2 = t_777499*t_5fd86e;
+    w->c34_F = t_d79ce2;  /* models/lib/clutch.spool:98 */
+    const double ds_26_0 = t_5fd86e*(d->rel_7 ? t_c0c415*p->a34_piston_k_pack + q->q_106*(2.0*t_18da06)*t_f21531 : 0.0);  /* d c34.F / d a34.piston.x */
+    const double ds_26_1 = t_777499*(d->rel_73 ? q->q_107 : 0.0);  /* d c34.F / d a34.piston.v */
+    sw[30] = ds_26_0;
+    sw[31] = ds_26_1;
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_27_0 = 1.0;  /* d c34.w_rel / d turbine.b.w */
+    const double ds_27_1 = -1.0;  /* d c34.w_rel / d ring1.a.w */
+    sw[32] = ds_27_0*sw[2];
+    sw[33] = ds_27_1*sw[6];
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
+    const double ds_29_0 = 1.0;  /* d tc.turbine.w / d turbine.w */
+    sw[34] = ds_29_0;
     const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_83d46a = 1.0/t_78c263;
+    const double ds_30_0 = t_83d46a;  /* d tc.sr / d tc.turbine.w */
+    sw[35] = ds_30_0*sw[34];
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_1dc3bc = t_a3de1b*q->q_104;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (t_1dc3bc*t_1dc3bc)*(3.0 - t_a3de1b*q->q_105)));  /* models/lib/powertrain.spool:73 */
+    const double t_de145f = t_a3de1b*q->q_108;
+    const double t_968c37 = (t_de145f*t_de145f);
+    const double t_1b8544 = 3.0 - t_a3de1b*q->q_109;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_968c37*t_1b8544));  /* models/lib/powertrain.spool:73 */
+    const double ds_31_0 = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_de145f*q->q_108*t_1b8544 + t_968c37*(-q->q_109)));  /* d tc.lam / d tc.sr */
+    sw[36] = ds_31_0*sw[35];
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
     const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
     const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
     const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
-    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c34.s c24.s der(sun1.a.w) der(out.w) */
-        double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_sun1_a_w = wk->nw_der_sun1_a_w;  /* warm start: the last solution */
-        w->der_out_w = wk->nw_der_out_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-            const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-            const double t_474010 = exp(t_2c5269*q->q_110);
-            const double t_e9fa39 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010)))));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-            const double t_518ce2 = exp(t_bad736*q->q_111);
-            const double t_046295 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2))));
-            const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-            const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-            const double t_da0864 = (t_e4b1b8 ? -(q->q_109*(-(t_e9fa39 + (t_e4b1b8 ? 0.0 : t_046295)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_112 : 0.0))/t_e7352b : t_046295);
-            const double t_bc49f6 = p->sun1_J*w->der_sun1_a_w - t_da0864;
-            const double t_cc4efb = q->q_108*(p->p1_R*(-t_bc49f6));
-            const double t_320c9b = p->out_J*w->der_out_w - q->q_97*(q->q_98*(-(w->veh_F_R + p->veh_M*(q->q_98*(w->der_out_w*q->q_97))))) - (t_cc4efb - t_bc49f6);
-            const double t_967dbb = q->q_113*(p->p2_S*(-t_320c9b));
-            const double t_1ea189 = q->q_106*(-((t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32))))) + (t_cc4efb - t_e9fa39 - (t_967dbb - t_320c9b))));
-            r[0] = t_1ea189 - (t_4a7a45 ? -w->c1r_w_rel*q->q_114 : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = q->q_109*(-(t_e9fa39 + t_da0864) - w->tc_turbine_tau) - t_1ea189 - (t_8c5ebf ? -w->c34_w_rel*q->q_115 : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_fbb924 = (t_678b62 ? -w->c24_w_rel*q->q_116 : w->c24_s);
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
-            const double t_df017a = exp(t_691ee6*q->q_117);
-            r[2] = -(t_967dbb + p->sun2_J*t_fbb924) - (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - q->q_36*t_df017a)))));  /* models/lib/clutch_wet.spool:49 */
-            r[3] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + p->p1_R*t_1ea189);  /* models/lib/driveline.spool:41 */
-            r[4] = q->q_32*t_1ea189 - (w->der_out_w*p->p2_R + p->p2_S*t_fbb924);  /* models/lib/driveline.spool:41 */
-            const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-            const double t_4e3993 = d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107)))))));
-            const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-            const double t_a3bcfe = d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110)))))));
-            const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-            const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-            const double t_7a3b35 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111)))))));
-            const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-            const double t_261696 = q->q_109*(-(t_1e8c93 + t_0b12e7));
-            const double t_f93483 = (t_e4b1b8 ? -t_261696/t_e7352b : t_7a3b35);
-            const double t_a04cb8 = q->q_108*(p->p1_R*t_f93483);
-            const double t_d51522 = t_a04cb8 - t_1e8c93;
-            const double t_1b1f3d = t_f93483 + t_a04cb8;
-            const double t_3f8db3 = q->q_113*(p->p2_S*t_1b1f3d);
-            const double t_697138 = t_d51522 - (t_1b1f3d + t_3f8db3);
-            const double t_797683 = q->q_106*(-((t_4a7a45 ? 1.0 : t_4e3993) + t_697138));
-            const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
-            J[0] = t_797683 - t_68c952;
-            const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-            const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-            const double t_3830b0 = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b : t_7a3b35);
-            const double t_89e298 = q->q_108*(p->p1_R*t_3830b0);
-            const double t_e922e5 = t_3830b0 + t_89e298;
-            const double t_3f2aac = q->q_113*(p->p2_S*t_e922e5);
-            const double t_ed4a71 = q->q_106*(-(t_c2ebe5 + (t_89e298 - t_4c3906 - (t_e922e5 + t_3f2aac))));
-            J[1] = t_ed4a71;
-            const double t_daeb41 = q->q_106*(-(t_697138 + t_c2ebe5));
-            J[2] = t_daeb41;
-            const double t_c63088 = (t_e4b1b8 ? -(t_261696 - 1.0)/t_e7352b : t_7a3b35);
-            const double t_57a09c = p->sun1_J - t_c63088;
-            const double t_d65ec9 = q->q_108*(p->p1_R*(-t_57a09c));
-            const double t_457ab8 = t_d65ec9 - t_57a09c;
-            const double t_15f7eb = q->q_113*(p->p2_S*t_457ab8);
-            const double t_f34bf8 = q->q_106*(-(t_c2ebe5 + (t_d65ec9 - t_1e8c93 - (t_457ab8 + t_15f7eb))));
-            J[3] = t_f34bf8;
-            const double t_a58b47 = q->q_42 - t_1b1f3d;
-            const double t_13093f = q->q_113*(p->p2_S*(-t_a58b47));
-            const double t_60bba2 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (t_13093f - t_a58b47))));
-            J[4] = t_60bba2;
-            const double t_b8898b = q->q_109*(-(t_1e8c93 + t_f93483));
-            J[5] = t_b8898b - t_797683;
-            const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
-            J[6] = q->q_109*(-(t_4c3906 + t_3830b0)) - t_ed4a71 - t_2421d7;
-            J[7] = t_b8898b - t_daeb41;
-            J[8] = q->q_109*(-(t_1e8c93 + t_c63088)) - t_f34bf8;
-            J[9] = t_b8898b - t_60bba2;
-            const double t_3f3974 = -(d->rel_13 ? -0.0 : 0.0);
-            const double t_bdf4e4 = d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117)))))));
-            const double t_91d56e = (t_678b62 ? 0.0 : t_bdf4e4);
-            J[10] = -t_3f8db3 - t_91d56e;
-            J[11] = -t_3f2aac - t_91d56e;
-            const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-            J[12] = -(p->sun2_J*t_66c1f9 + t_3f8db3) - (t_678b62 ? 1.0 : t_bdf4e4);
-            J[13] = -t_15f7eb - t_91d56e;
-            J[14] = -t_13093f - t_91d56e;
-            J[15] = -(p->p1_R*t_797683);
-            J[16] = -(p->p1_R*t_ed4a71);
-            J[17] = -(p->p1_R*t_daeb41);
-            J[18] = -(p->p1_S + p->p1_R*t_f34bf8);
-            J[19] = q->q_27 - p->p1_R*t_60bba2;
-            J[20] = q->q_32*t_797683;
-            J[21] = q->q_32*t_ed4a71;
-            J[22] = q->q_32*t_daeb41 - p->p2_S*t_66c1f9;
-            J[23] = q->q_32*t_f34bf8;
-            J[24] = q->q_32*t_60bba2 - p->p2_R;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
-            w->c1r_s -= dz[0];
-            w->c34_s -= dz[1];
-            w->c24_s -= dz[2];
-            w->der_sun1_a_w -= dz[3];
-            w->der_out_w -= dz[4];
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    const double t_0a2da6 = -(t_69be45 - t_b73681);
+    const double ds_32_0 = t_0a2da6;  /* d tc.turbine.tau / d tc.lam */
+    const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+    const double t_5c5f80 = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + t_9aa4d0);
+    const double ds_32_1 = t_5c5f80;  /* d tc.turbine.tau / d tc.turbine.w */
+    sw[37] = ds_32_0*sw[36] + ds_32_1*sw[34];
+    {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: c1r.s c34.s c24.s der(sun1.a.w) der(out.w) */
+        double r[60], J[25], dz[60];
+        w->c1r_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_sun1_a_w = 0.0;
+        w->der_out_w = 0.0;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
+        const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
+        const double t_f67458 = p->c1r_n*(p->c1r_mu_1 - t_7c7a6c*q->q_37)*p->c1r_R_mean;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_5f6272 = (t_4a7a45 ? w->c1r_s : t_f67458*t_617f1a*d->c1r_dir);
+        const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
+        const double t_703cfc = exp(t_2c5269*q->q_114);
+        const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
+        const double t_9d6036 = (t_8c5ebf ? w->c34_s : t_d12b4e*t_ab9a17*d->c34_dir);
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
+        const double t_cad16a = exp(t_bad736*q->q_115);
+        const double t_e940f4 = (p->c123_mu_1 - t_cad16a*q->q_41)*p->c123_n*p->c123_R_mean;
+        const double t_f657b7 = t_77b9f5*t_e940f4*d->c123_dir;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
+        const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
+        const double t_33dd97 = -(q->q_113*(-(t_9d6036 + (t_e4b1b8 ? 0.0 : t_f657b7)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+        const double t_c8000a = (t_e4b1b8 ? t_33dd97 : t_f657b7);
+        const double t_d81af9 = t_2974e8 - t_c8000a;
+        const double t_c38fd9 = q->q_112*(p->p1_R*(-t_d81af9));
+        const double t_d35064 = p->out_J*w->der_out_w;
+        const double t_cd1428 = q->q_101*w->der_out_w;
+        const double t_9009c5 = t_d35064 - -(t_cd1428*q->q_102*p->veh_M + w->veh_F_R)*q->q_102*q->q_101 - (t_c38fd9 - t_d81af9);
+        const double t_47d539 = -t_9009c5*p->p2_S*q->q_117;
+        const double t_2384c7 = -(t_5f6272 + (t_c38fd9 - t_9d6036 - (t_47d539 - t_9009c5)))*q->q_110;
+        r[0] = t_2384c7 - (t_4a7a45 ? q->q_118*(-w->c1r_w_rel) : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+        r[12] = q->q_113*(-(t_9d6036 + t_c8000a) - w->tc_turbine_tau) - t_2384c7 - (t_8c5ebf ? -w->c34_w_rel*q->q_119 : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_e3a494 = (t_678b62 ? -w->c24_w_rel*q->q_120 : w->c24_s);
+        const double t_ea2c99 = t_e3a494*p->sun2_J;
+        const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
+        const double t_973a09 = exp(t_691ee6*q->q_121);
+        const double t_7053b5 = (p->c24_mu_1 - q->q_36*t_973a09)*p->c24_n*p->c24_R_mean;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        r[24] = -(t_47d539 + t_ea2c99) - (t_678b62 ? w->c24_s : d->c24_dir*(t_7053b5*t_c409d5));  /* models/lib/clutch_wet.spool:49 */
+        r[36] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + p->p1_R*t_2384c7);  /* models/lib/driveline.spool:41 */
+        r[48] = q->q_32*t_2384c7 - (w->der_out_w*p->p2_R + t_e3a494*p->p2_S);  /* models/lib/driveline.spool:41 */
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        const double t_4fd65b = (t_4a7a45 ? 0.0 : t_f67458*t_a5e48d*d->c1r_dir);
+        const double t_c01386 = -t_4fd65b;
+        const double t_bc9fcd = t_c01386*q->q_110;
+        const double ds_34_0 = t_bc9fcd;  /* d r0 / d c1r.F */
+        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
+        const double t_53ec19 = -t_24fd05;
+        const double t_a5292b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_n*(-(q->q_37*(q->q_111*t_53ec19*t_7c7a6c)))*p->c1r_R_mean)));
+        const double t_e8b2f5 = -t_a5292b;
+        const double t_e7e32a = q->q_110*t_e8b2f5;
+        const double ds_34_1 = t_e7e32a - (t_4a7a45 ? -q->q_118 : 0.0);  /* d r0 / d c1r.w_rel */
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
+        const double t_9b21a2 = -t_32340d;
+        const double t_6da06b = -(t_9b21a2*q->q_113)/t_5397ff;
+        const double t_8d7df0 = (t_e4b1b8 ? t_6da06b : 0.0);
+        const double t_dd1fca = t_8d7df0*p->p1_R*q->q_112;
+        const double t_2488cb = t_8d7df0 + t_dd1fca;
+        const double t_b3dfd7 = t_2488cb*p->p2_S*q->q_117;
+        const double t_824d76 = -(t_dd1fca - t_32340d - (t_b3dfd7 + t_2488cb))*q->q_110;
+        const double ds_34_2 = t_824d76;  /* d r0 / d c34.F */
+        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
+        const double t_a33e20 = -t_005aad;
+        const double t_2e9061 = (t_8c5ebf ? 0.0 : d->c34_dir*(-(q->q_38*(q->q_114*t_a33e20*t_703cfc))*p->c34_n*p->c34_R_mean*t_d12b4e));
+        const double t_361503 = -t_2e9061;
+        const double t_04c08a = -(t_361503*q->q_113)/t_5397ff;
+        const double t_2e6757 = (t_e4b1b8 ? t_04c08a : 0.0);
+        const double t_3b07f2 = q->q_112*(t_2e6757*p->p1_R);
+        const double t_a59ca2 = t_2e6757 + t_3b07f2;
+        const double t_c95461 = t_a59ca2*p->p2_S*q->q_117;
+        const double t_e29150 = -(t_3b07f2 - t_2e9061 - (t_c95461 + t_a59ca2))*q->q_110;
+        const double ds_34_3 = t_e29150;  /* d r0 / d c34.w_rel */
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        const double t_4a95f8 = t_e940f4*t_ab134c*d->c123_dir;
+        const double t_d9138f = (t_e4b1b8 ? 0.0 : t_4a95f8);
+        const double t_d86ab5 = -t_d9138f;
+        const double t_593e7d = -(q->q_113*t_d86ab5)/t_5397ff;
+        const double t_8e5e8d = (t_e4b1b8 ? t_593e7d : t_4a95f8);
+        const double t_5fc47c = q->q_112*(t_8e5e8d*p->p1_R);
+        const double t_c151a5 = t_5fc47c + t_8e5e8d;
+        const double t_a93c4b = p->p2_S*t_c151a5*q->q_117;
+        const double t_294c78 = -(t_5fc47c - (t_a93c4b + t_c151a5))*q->q_110;
+        const double ds_34_4 = t_294c78;  /* d r0 / d c123.F */
+        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
+        const double t_75614a = -t_9d4ef5;
+        const double t_b01128 = p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))*t_77b9f5*d->c123_dir;
+        const double t_274610 = (t_e4b1b8 ? 0.0 : t_b01128);
+        const double t_cd9364 = -t_274610;
+        const double t_f5d947 = -(t_cd9364*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+        const double t_1cb9f2 = (t_e4b1b8 ? t_f5d947 : t_b01128);
+        const double t_3f4065 = t_1cb9f2*p->p1_R*q->q_112;
+        const double t_5e7802 = t_1cb9f2 + t_3f4065;
+        const double t_66e844 = q->q_117*(t_5e7802*p->p2_S);
+        const double t_1aa17c = q->q_110*(-(t_3f4065 - (t_66e844 + t_5e7802)));
+        const double ds_34_5 = t_1aa17c;  /* d r0 / d c123.w_rel */
+        const double t_3b9375 = q->q_113/t_5397ff;
+        const double t_f2293d = (t_e4b1b8 ? t_3b9375 : 0.0);
+        const double t_edf79b = t_f2293d*p->p1_R*q->q_112;
+        const double t_72f91c = t_f2293d + t_edf79b;
+        const double t_8e4760 = t_72f91c*p->p2_S*q->q_117;
+        const double t_8c6514 = -(t_edf79b - (t_8e4760 + t_72f91c))*q->q_110;
+        const double ds_34_6 = t_8c6514;  /* d r0 / d tc.turbine.tau */
+        const double t_44552b = -q->q_102*q->q_101;
+        const double t_25e414 = q->q_117*(t_44552b*p->p2_S);
+        const double t_83eb06 = q->q_110*(t_44552b + t_25e414);
+        const double ds_34_7 = t_83eb06;  /* d r0 / d veh.F_R */
+        const double ds_34_8 = -(t_8d7df0 + t_32340d)*q->q_113 - t_824d76;  /* d r1 / d c34.F */
+        const double ds_34_9 = -(t_2e6757 + t_2e9061)*q->q_113 - t_e29150 - (t_8c5ebf ? -q->q_119 : 0.0);  /* d r1 / d c34.w_rel */
+        const double ds_34_10 = -t_8e5e8d*q->q_113 - t_294c78;  /* d r1 / d c123.F */
+        const double ds_34_11 = -t_1cb9f2*q->q_113 - t_1aa17c;  /* d r1 / d c123.w_rel */
+        const double ds_34_12 = (-t_f2293d - 1.0)*q->q_113 - t_8c6514;  /* d r1 / d tc.turbine.tau */
+        const double ds_34_13 = -t_bc9fcd;  /* d r1 / d c1r.F */
+        const double ds_34_14 = -t_e7e32a;  /* d r1 / d c1r.w_rel */
+        const double ds_34_15 = -t_83eb06;  /* d r1 / d veh.F_R */
+        const double ds_34_16 = -t_25e414;  /* d r2 / d veh.F_R */
+        const double ds_34_17 = -t_b3dfd7;  /* d r2 / d c34.F */
+        const double ds_34_18 = -t_c95461;  /* d r2 / d c34.w_rel */
+        const double ds_34_19 = -t_a93c4b;  /* d r2 / d c123.F */
+        const double ds_34_20 = -t_66e844;  /* d r2 / d c123.w_rel */
+        const double ds_34_21 = -t_8e4760;  /* d r2 / d tc.turbine.tau */
+        const double t_ed43f3 = (t_678b62 ? -q->q_120 : 0.0);
+        const double t_f4eac2 = -(p->sun2_J*t_ed43f3);
+        const double t_8bf133 = (d->rel_13 ? -1.0 : 1.0);
+        const double t_606fe8 = -t_8bf133;
+        const double ds_34_22 = t_f4eac2 - (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_121*t_606fe8*t_973a09*q->q_36))*p->c24_R_mean*t_c409d5));  /* d r2 / d c24.w_rel */
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        const double ds_34_23 = -(t_678b62 ? 0.0 : d->c24_dir*(t_91ae6d*t_7053b5));  /* d r2 / d c24.F */
+        const double ds_34_24 = -(t_bc9fcd*p->p1_R);  /* d r3 / d c1r.F */
+        const double ds_34_25 = -(t_e7e32a*p->p1_R);  /* d r3 / d c1r.w_rel */
+        const double ds_34_26 = -(t_824d76*p->p1_R);  /* d r3 / d c34.F */
+        const double ds_34_27 = -(p->p1_R*t_e29150);  /* d r3 / d c34.w_rel */
+        const double ds_34_28 = -(t_294c78*p->p1_R);  /* d r3 / d c123.F */
+        const double ds_34_29 = -(t_1aa17c*p->p1_R);  /* d r3 / d c123.w_rel */
+        const double ds_34_30 = -(t_8c6514*p->p1_R);  /* d r3 / d tc.turbine.tau */
+        const double ds_34_31 = -(p->p1_R*t_83eb06);  /* d r3 / d veh.F_R */
+        const double ds_34_32 = q->q_32*t_bc9fcd;  /* d r4 / d c1r.F */
+        const double ds_34_33 = q->q_32*t_e7e32a;  /* d r4 / d c1r.w_rel */
+        const double ds_34_34 = t_824d76*q->q_32;  /* d r4 / d c34.F */
+        const double ds_34_35 = q->q_32*t_e29150;  /* d r4 / d c34.w_rel */
+        const double ds_34_36 = q->q_32*t_294c78;  /* d r4 / d c123.F */
+        const double ds_34_37 = q->q_32*t_1aa17c;  /* d r4 / d c123.w_rel */
+        const double ds_34_38 = t_8c6514*q->q_32;  /* d r4 / d tc.turbine.tau */
+        const double ds_34_39 = q->q_32*t_83eb06;  /* d r4 / d veh.F_R */
+        const double ds_34_40 = -(t_ed43f3*p->p2_S);  /* d r4 / d c24.w_rel */
+        r[1] = -ds_34_3*sw[32] - ds_34_5*sw[4] - ds_34_6*sw[37];
+        r[2] = -ds_34_5*sw[5] - ds_34_7*sw[25];
+        r[3] = -ds_34_1*sw[29] - ds_34_3*sw[33] - ds_34_7*sw[26];
+        r[4] = -ds_34_0*sw[27];
+        r[5] = -ds_34_0*sw[28];
+        r[6] = -ds_34_4*sw[0];
+        r[7] = -ds_34_4*sw[1];
+        r[8] = -ds_34_2*sw[30];
+        r[9] = -ds_34_2*sw[31];
+        r[10] = 0.0;
+        r[11] = 0.0;
+        r[13] = -ds_34_9*sw[32] - ds_34_11*sw[4] - ds_34_12*sw[37];
+        r[14] = -ds_34_11*sw[5] - ds_34_15*sw[25];
+        r[15] = -ds_34_9*sw[33] - ds_34_14*sw[29] - ds_34_15*sw[26];
+        r[16] = -ds_34_13*sw[27];
+        r[17] = -ds_34_13*sw[28];
+        r[18] = -ds_34_10*sw[0];
+        r[19] = -ds_34_10*sw[1];
+        r[20] = -ds_34_8*sw[30];
+        r[21] = -ds_34_8*sw[31];
+        r[22] = 0.0;
+        r[23] = 0.0;
+        r[25] = -ds_34_18*sw[32] - ds_34_20*sw[4] - ds_34_21*sw[37];
+        r[26] = -ds_34_16*sw[25] - ds_34_20*sw[5] - ds_34_22*sw[11];
+        r[27] = -ds_34_16*sw[26] - ds_34_18*sw[33] - ds_34_22*sw[12];
+        r[28] = 0.0;
+        r[29] = 0.0;
+        r[30] = -ds_34_19*sw[0];
+        r[31] = -ds_34_19*sw[1];
+        r[32] = -ds_34_17*sw[30];
+        r[33] = -ds_34_17*sw[31];
+        r[34] = -ds_34_23*sw[13];
+        r[35] = -ds_34_23*sw[14];
+        r[37] = -ds_34_27*sw[32] - ds_34_29*sw[4] - ds_34_30*sw[37];
+        r[38] = -ds_34_29*sw[5] - ds_34_31*sw[25];
+        r[39] = -ds_34_25*sw[29] - ds_34_27*sw[33] - ds_34_31*sw[26];
+        r[40] = -ds_34_24*sw[27];
+        r[41] = -ds_34_24*sw[28];
+        r[42] = -ds_34_28*sw[0];
+        r[43] = -ds_34_28*sw[1];
+        r[44] = -ds_34_26*sw[30];
+        r[45] = -ds_34_26*sw[31];
+        r[46] = 0.0;
+        r[47] = 0.0;
+        r[49] = -ds_34_35*sw[32] - ds_34_37*sw[4] - ds_34_38*sw[37];
+        r[50] = -ds_34_37*sw[5] - ds_34_39*sw[25] - ds_34_40*sw[11];
+        r[51] = -ds_34_33*sw[29] - ds_34_35*sw[33] - ds_34_39*sw[26] - ds_34_40*sw[12];
+        r[52] = -ds_34_32*sw[27];
+        r[53] = -ds_34_32*sw[28];
+        r[54] = -ds_34_36*sw[0];
+        r[55] = -ds_34_36*sw[1];
+        r[56] = -ds_34_34*sw[30];
+        r[57] = -ds_34_34*sw[31];
+        r[58] = 0.0;
+        r[59] = 0.0;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        const double t_904808 = t_a5a118*q->q_110;
+        const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_904808 - t_68c952;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        const double t_8e8729 = -(t_6a6955*q->q_113)/t_5397ff;
+        const double t_6ae60b = (t_e4b1b8 ? t_8e8729 : 0.0);
+        const double t_5768b8 = t_6ae60b*p->p1_R*q->q_112;
+        const double t_fc1140 = t_6ae60b + t_5768b8;
+        const double t_d301b4 = t_fc1140*p->p2_S*q->q_117;
+        const double t_11c195 = -(t_5768b8 - t_68697b - (t_fc1140 + t_d301b4))*q->q_110;
+        J[1] = t_11c195;
+        J[2] = 0.0;
+        const double t_a591bf = 1.0/t_5397ff;
+        const double t_c59796 = (t_e4b1b8 ? t_a591bf : 0.0);
+        const double t_394ff5 = p->sun1_J - t_c59796;
+        const double t_c130ad = p->p1_R*(-t_394ff5)*q->q_112;
+        const double t_04cb47 = t_c130ad - t_394ff5;
+        const double t_dfa918 = t_04cb47*p->p2_S*q->q_117;
+        const double t_c8eec2 = -(t_c130ad - (t_04cb47 + t_dfa918))*q->q_110;
+        J[3] = t_c8eec2;
+        J[4] = q->q_122;
+        J[5] = -t_904808;
+        const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
+        J[6] = -(t_6ae60b + t_68697b)*q->q_113 - t_11c195 - t_2421d7;
+        J[7] = 0.0;
+        J[8] = q->q_113*(-t_c59796) - t_c8eec2;
+        J[9] = q->q_123;
+        J[10] = -0.0;
+        J[11] = -t_d301b4;
+        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
+        const double t_b976a1 = -(p->sun2_J*t_66c1f9);
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        J[12] = t_b976a1 - t_668325;
+        J[13] = -t_dfa918;
+        J[14] = q->q_124;
+        J[15] = -(t_904808*p->p1_R);
+        J[16] = -(t_11c195*p->p1_R);
+        J[17] = 0.0;
+        J[18] = -(t_c8eec2*p->p1_R + p->p1_S);
+        J[19] = q->q_125;
+        J[20] = t_904808*q->q_32;
+        J[21] = t_11c195*q->q_32;
+        J[22] = -(t_66c1f9*p->p2_S);
+        J[23] = q->q_32*t_c8eec2;
+        J[24] = q->q_126;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[1]; r[1] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[2]; r[2] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[3]; r[3] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[4]; r[4] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[5]; r[5] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[6]; r[6] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[7]; r[7] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[8]; r[8] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[9]; r[9] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[10]; r[10] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[11]; r[11] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[12] -= l * r[0];
+        r[13] -= l * r[1];
+        r[14] -= l * r[2];
+        r[15] -= l * r[3];
+        r[16] -= l * r[4];
+        r[17] -= l * r[5];
+        r[18] -= l * r[6];
+        r[19] -= l * r[7];
+        r[20] -= l * r[8];
+        r[21] -= l * r[9];
+        r[22] -= l * r[10];
+        r[23] -= l * r[11];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[24] -= l * r[0];
+        r[25] -= l * r[1];
+        r[26] -= l * r[2];
+        r[27] -= l * r[3];
+        r[28] -= l * r[4];
+        r[29] -= l * r[5];
+        r[30] -= l * r[6];
+        r[31] -= l * r[7];
+        r[32] -= l * r[8];
+        r[33] -= l * r[9];
+        r[34] -= l * r[10];
+        r[35] -= l * r[11];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[36] -= l * r[0];
+        r[37] -= l * r[1];
+        r[38] -= l * r[2];
+        r[39] -= l * r[3];
+        r[40] -= l * r[4];
+        r[41] -= l * r[5];
+        r[42] -= l * r[6];
+        r[43] -= l * r[7];
+        r[44] -= l * r[8];
+        r[45] -= l * r[9];
+        r[46] -= l * r[10];
+        r[47] -= l * r[11];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[48] -= l * r[0];
+        r[49] -= l * r[1];
+        r[50] -= l * r[2];
+        r[51] -= l * r[3];
+        r[52] -= l * r[4];
+        r[53] -= l * r[5];
+        r[54] -= l * r[6];
+        r[55] -= l * r[7];
+        r[56] -= l * r[8];
+        r[57] -= l * r[9];
+        r[58] -= l * r[10];
+        r[59] -= l * r[11];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[12]; r[12] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[13]; r[13] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[14]; r[14] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[15]; r[15] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[16]; r[16] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[17]; r[17] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[18]; r[18] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[19]; r[19] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[20]; r[20] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[21]; r[21] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[22]; r[22] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[23]; r[23] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[24] -= l * r[12];
+        r[25] -= l * r[13];
+        r[26] -= l * r[14];
+        r[27] -= l * r[15];
+        r[28] -= l * r[16];
+        r[29] -= l * r[17];
+        r[30] -= l * r[18];
+        r[31] -= l * r[19];
+        r[32] -= l * r[20];
+        r[33] -= l * r[21];
+        r[34] -= l * r[22];
+        r[35] -= l * r[23];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[36] -= l * r[12];
+        r[37] -= l * r[13];
+        r[38] -= l * r[14];
+        r[39] -= l * r[15];
+        r[40] -= l * r[16];
+        r[41] -= l * r[17];
+        r[42] -= l * r[18];
+        r[43] -= l * r[19];
+        r[44] -= l * r[20];
+        r[45] -= l * r[21];
+        r[46] -= l * r[22];
+        r[47] -= l * r[23];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[48] -= l * r[12];
+        r[49] -= l * r[13];
+        r[50] -= l * r[14];
+        r[51] -= l * r[15];
+        r[52] -= l * r[16];
+        r[53] -= l * r[17];
+        r[54] -= l * r[18];
+        r[55] -= l * r[19];
+        r[56] -= l * r[20];
+        r[57] -= l * r[21];
+        r[58] -= l * r[22];
+        r[59] -= l * r[23];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[24]; r[24] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[25]; r[25] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[26]; r[26] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[27]; r[27] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[28]; r[28] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[29]; r[29] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[30]; r[30] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[31]; r[31] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[32]; r[32] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[33]; r[33] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[34]; r[34] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[35]; r[35] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[36] -= l * r[24];
+        r[37] -= l * r[25];
+        r[38] -= l * r[26];
+        r[39] -= l * r[27];
+        r[40] -= l * r[28];
+        r[41] -= l * r[29];
+        r[42] -= l * r[30];
+        r[43] -= l * r[31];
+        r[44] -= l * r[32];
+        r[45] -= l * r[33];
+        r[46] -= l * r[34];
+        r[47] -= l * r[35];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[48] -= l * r[24];
+        r[49] -= l * r[25];
+        r[50] -= l * r[26];
+        r[51] -= l * r[27];
+        r[52] -= l * r[28];
+        r[53] -= l * r[29];
+        r[54] -= l * r[30];
+        r[55] -= l * r[31];
+        r[56] -= l * r[32];
+        r[57] -= l * r[33];
+        r[58] -= l * r[34];
+        r[59] -= l * r[35];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[36]; r[36] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[37]; r[37] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[38]; r[38] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[39]; r[39] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[40]; r[40] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[41]; r[41] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[42]; r[42] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[43]; r[43] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[44]; r[44] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[45]; r[45] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[46]; r[46] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[47]; r[47] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[48] -= l * r[36];
+        r[49] -= l * r[37];
+        r[50] -= l * r[38];
+        r[51] -= l * r[39];
+        r[52] -= l * r[40];
+        r[53] -= l * r[41];
+        r[54] -= l * r[42];
+        r[55] -= l * r[43];
+        r[56] -= l * r[44];
+        r[57] -= l * r[45];
+        r[58] -= l * r[46];
+        r[59] -= l * r[47];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[48] = (r[48]) * qd[4];
+        dz[49] = (r[49]) * qd[4];
+        dz[50] = (r[50]) * qd[4];
+        dz[51] = (r[51]) * qd[4];
+        dz[52] = (r[52]) * qd[4];
+        dz[53] = (r[53]) * qd[4];
+        dz[54] = (r[54]) * qd[4];
+        dz[55] = (r[55]) * qd[4];
+        dz[56] = (r[56]) * qd[4];
+        dz[57] = (r[57]) * qd[4];
+        dz[58] = (r[58]) * qd[4];
+        dz[59] = (r[59]) * qd[4];
+        dz[36] = (r[36] - J[19] * dz[48]) * qd[3];
+        dz[37] = (r[37] - J[19] * dz[49]) * qd[3];
+        dz[38] = (r[38] - J[19] * dz[50]) * qd[3];
+        dz[39] = (r[39] - J[19] * dz[51]) * qd[3];
+        dz[40] = (r[40] - J[19] * dz[52]) * qd[3];
+        dz[41] = (r[41] - J[19] * dz[53]) * qd[3];
+        dz[42] = (r[42] - J[19] * dz[54]) * qd[3];
+        dz[43] = (r[43] - J[19] * dz[55]) * qd[3];
+        dz[44] = (r[44] - J[19] * dz[56]) * qd[3];
+        dz[45] = (r[45] - J[19] * dz[57]) * qd[3];
+        dz[46] = (r[46] - J[19] * dz[58]) * qd[3];
+        dz[47] = (r[47] - J[19] * dz[59]) * qd[3];
+        dz[24] = (r[24] - J[13] * dz[36] - J[14] * dz[48]) * qd[2];
+        dz[25] = (r[25] - J[13] * dz[37] - J[14] * dz[49]) * qd[2];
+        dz[26] = (r[26] - J[13] * dz[38] - J[14] * dz[50]) * qd[2];
+        dz[27] = (r[27] - J[13] * dz[39] - J[14] * dz[51]) * qd[2];
+        dz[28] = (r[28] - J[13] * dz[40] - J[14] * dz[52]) * qd[2];
+        dz[29] = (r[29] - J[13] * dz[41] - J[14] * dz[53]) * qd[2];
+        dz[30] = (r[30] - J[13] * dz[42] - J[14] * dz[54]) * qd[2];
+        dz[31] = (r[31] - J[13] * dz[43] - J[14] * dz[55]) * qd[2];
+        dz[32] = (r[32] - J[13] * dz[44] - J[14] * dz[56]) * qd[2];
+        dz[33] = (r[33] - J[13] * dz[45] - J[14] * dz[57]) * qd[2];
+        dz[34] = (r[34] - J[13] * dz[46] - J[14] * dz[58]) * qd[2];
+        dz[35] = (r[35] - J[13] * dz[47] - J[14] * dz[59]) * qd[2];
+        dz[12] = (r[12] - J[7] * dz[24] - J[8] * dz[36] - J[9] * dz[48]) * qd[1];
+        dz[13] = (r[13] - J[7] * dz[25] - J[8] * dz[37] - J[9] * dz[49]) * qd[1];
+        dz[14] = (r[14] - J[7] * dz[26] - J[8] * dz[38] - J[9] * dz[50]) * qd[1];
+        dz[15] = (r[15] - J[7] * dz[27] - J[8] * dz[39] - J[9] * dz[51]) * qd[1];
+        dz[16] = (r[16] - J[7] * dz[28] - J[8] * dz[40] - J[9] * dz[52]) * qd[1];
+        dz[17] = (r[17] - J[7] * dz[29] - J[8] * dz[41] - J[9] * dz[53]) * qd[1];
+        dz[18] = (r[18] - J[7] * dz[30] - J[8] * dz[42] - J[9] * dz[54]) * qd[1];
+        dz[19] = (r[19] - J[7] * dz[31] - J[8] * dz[43] - J[9] * dz[55]) * qd[1];
+        dz[20] = (r[20] - J[7] * dz[32] - J[8] * dz[44] - J[9] * dz[56]) * qd[1];
+        dz[21] = (r[21] - J[7] * dz[33] - J[8] * dz[45] - J[9] * dz[57]) * qd[1];
+        dz[22] = (r[22] - J[7] * dz[34] - J[8] * dz[46] - J[9] * dz[58]) * qd[1];
+        dz[23] = (r[23] - J[7] * dz[35] - J[8] * dz[47] - J[9] * dz[59]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[12] - J[2] * dz[24] - J[3] * dz[36] - J[4] * dz[48]) * qd[0];
+        dz[1] = (r[1] - J[1] * dz[13] - J[2] * dz[25] - J[3] * dz[37] - J[4] * dz[49]) * qd[0];
+        dz[2] = (r[2] - J[1] * dz[14] - J[2] * dz[26] - J[3] * dz[38] - J[4] * dz[50]) * qd[0];
+        dz[3] = (r[3] - J[1] * dz[15] - J[2] * dz[27] - J[3] * dz[39] - J[4] * dz[51]) * qd[0];
+        dz[4] = (r[4] - J[1] * dz[16] - J[2] * dz[28] - J[3] * dz[40] - J[4] * dz[52]) * qd[0];
+        dz[5] = (r[5] - J[1] * dz[17] - J[2] * dz[29] - J[3] * dz[41] - J[4] * dz[53]) * qd[0];
+        dz[6] = (r[6] - J[1] * dz[18] - J[2] * dz[30] - J[3] * dz[42] - J[4] * dz[54]) * qd[0];
+        dz[7] = (r[7] - J[1] * dz[19] - J[2] * dz[31] - J[3] * dz[43] - J[4] * dz[55]) * qd[0];
+        dz[8] = (r[8] - J[1] * dz[20] - J[2] * dz[32] - J[3] * dz[44] - J[4] * dz[56]) * qd[0];
+        dz[9] = (r[9] - J[1] * dz[21] - J[2] * dz[33] - J[3] * dz[45] - J[4] * dz[57]) * qd[0];
+        dz[10] = (r[10] - J[1] * dz[22] - J[2] * dz[34] - J[3] * dz[46] - J[4] * dz[58]) * qd[0];
+        dz[11] = (r[11] - J[1] * dz[23] - J[2] * dz[35] - J[3] * dz[47] - J[4] * dz[59]) * qd[0];
         }
-        if (w->c1r_s - w->c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        w->c1r_s = -dz[0];
+        w->c34_s = -dz[12];
+        w->c24_s = -dz[24];
+        w->der_sun1_a_w = -dz[36];
+        w->der_out_w = -dz[48];
+        sw[38] = dz[1];  /* d c1r.s / d turbine.w */
+        sw[39] = dz[2];  /* d c1r.s / d sun1.w */
+        sw[40] = dz[3];  /* d c1r.s / d ring1.w */
+        sw[41] = dz[4];  /* d c1r.s / d a1r.piston.x */
+        sw[42] = dz[5];  /* d c1r.s / d a1r.piston.v */
+        sw[43] = dz[6];  /* d c1r.s / d a123.piston.x */
+        sw[44] = dz[7];  /* d c1r.s / d a123.piston.v */
+        sw[45] = dz[8];  /* d c1r.s / d a34.piston.x */
+        sw[46] = dz[9];  /* d c1r.s / d a34.piston.v */
+        sw[47] = dz[10];  /* d c1r.s / d a24.piston.x */
+        sw[48] = dz[11];  /* d c1r.s / d a24.piston.v */
+        sw[49] = dz[13];  /* d c34.s / d turbine.w */
+        sw[50] = dz[14];  /* d c34.s / d sun1.w */
+        sw[51] = dz[15];  /* d c34.s / d ring1.w */
+        sw[52] = dz[16];  /* d c34.s / d a1r.piston.x */
+        sw[53] = dz[17];  /* d c34.s / d a1r.piston.v */
+        sw[54] = dz[18];  /* d c34.s / d a123.piston.x */
+        sw[55] = dz[19];  /* d c34.s / d a123.piston.v */
+        sw[56] = dz[20];  /* d c34.s / d a34.piston.x */
+        sw[57] = dz[21];  /* d c34.s / d a34.piston.v */
+        sw[58] = dz[22];  /* d c34.s / d a24.piston.x */
+        sw[59] = dz[23];  /* d c34.s / d a24.piston.v */
+        sw[60] = dz[25];  /* d c24.s / d turbine.w */
+        sw[61] = dz[26];  /* d c24.s / d sun1.w */
+        sw[62] = dz[27];  /* d c24.s / d ring1.w */
+        sw[63] = dz[28];  /* d c24.s / d a1r.piston.x */
+        sw[64] = dz[29];  /* d c24.s / d a1r.piston.v */
+        sw[65] = dz[30];  /* d c24.s / d a123.piston.x */
+        sw[66] = dz[31];  /* d c24.s / d a123.piston.v */
+        sw[67] = dz[32];  /* d c24.s / d a34.piston.x */
+        sw[68] = dz[33];  /* d c24.s / d a34.piston.v */
+        sw[69] = dz[34];  /* d c24.s / d a24.piston.x */
+        sw[70] = dz[35];  /* d c24.s / d a24.piston.v */
+        sw[71] = dz[37];  /* d der(sun1.a.w) / d turbine.w */
+        sw[72] = dz[38];  /* d der(sun1.a.w) / d sun1.w */
+        sw[73] = dz[39];  /* d der(sun1.a.w) / d ring1.w */
+        sw[74] = dz[40];  /* d der(sun1.a.w) / d a1r.piston.x */
+        sw[75] = dz[41];  /* d der(sun1.a.w) / d a1r.piston.v */
+        sw[76] = dz[42];  /* d der(sun1.a.w) / d a123.piston.x */
+        sw[77] = dz[43];  /* d der(sun1.a.w) / d a123.piston.v */
+        sw[78] = dz[44];  /* d der(sun1.a.w) / d a34.piston.x */
+        sw[79] = dz[45];  /* d der(sun1.a.w) / d a34.piston.v */
+        sw[80] = dz[46];  /* d der(sun1.a.w) / d a24.piston.x */
+        sw[81] = dz[47];  /* d der(sun1.a.w) / d a24.piston.v */
+        sw[82] = dz[49];  /* d der(out.w) / d turbine.w */
+        sw[83] = dz[50];  /* d der(out.w) / d sun1.w */
+        sw[84] = dz[51];  /* d der(out.w) / d ring1.w */
+        sw[85] = dz[52];  /* d der(out.w) / d a1r.piston.x */
+        sw[86] = dz[53];  /* d der(out.w) / d a1r.piston.v */
+        sw[87] = dz[54];  /* d der(out.w) / d a123.piston.x */
+        sw[88] = dz[55];  /* d der(out.w) / d a123.piston.v */
+        sw[89] = dz[56];  /* d der(out.w) / d a34.piston.x */
+        sw[90] = dz[57];  /* d der(out.w) / d a34.piston.v */
+        sw[91] = dz[58];  /* d der(out.w) / d a24.piston.x */
+        sw[92] = dz[59];  /* d der(out.w) / d a24.piston.v */
+        if (w->c1r_s - w->c1r_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c1r_s = w->c1r_s;
-        if (w->c34_s - w->c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->c34_s - w->c34_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c34_s = w->c34_s;
-        if (w->c24_s - w->c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->c24_s - w->c24_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c24_s = w->c24_s;
-        if (w->der_sun1_a_w - w->der_sun1_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_sun1_a_w - w->der_sun1_a_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_sun1_a_w = w->der_sun1_a_w;
-        if (w->der_out_w - w->der_out_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_out_w - w->der_out_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_out_w = w->der_out_w;
     }
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
     const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-    const double t_474010 = exp(t_2c5269*q->q_110);
-    const double t_e9fa39 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010)))));
+    const double t_703cfc = exp(t_2c5269*q->q_114);
+    const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
+    const double t_9d6036 = (t_8c5ebf ? w->c34_s : t_d12b4e*t_ab9a17*d->c34_dir);
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
     const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-    const double t_518ce2 = exp(t_bad736*q->q_111);
-    const double t_046295 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2))));
+    const double t_cad16a = exp(t_bad736*q->q_115);
+    const double t_e940f4 = (p->c123_mu_1 - t_cad16a*q->q_41)*p->c123_n*p->c123_R_mean;
+    const double t_f657b7 = t_77b9f5*t_e940f4*d->c123_dir;
+    const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+    const double t_60b1b6 = -t_0c7a03;
     const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-    const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-    const double t_732c6f = -(q->q_109*(-(t_e9fa39 + (t_e4b1b8 ? 0.0 : t_046295)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_112 : 0.0))/t_e7352b;
-    w->c123_s = t_732c6f;  /* models/lib/clutch_wet.spool:48 */
-    const double t_44c293 = w->der_out_w*q->q_97;
-    w->der_fd_b_w = t_44c293;  /* models/lib/driveline.spool:29 */
-    w->der_veh_v = w->der_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
+    const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
+    const double t_33dd97 = -(q->q_113*(-(t_9d6036 + (t_e4b1b8 ? 0.0 : t_f657b7)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+    w->c123_s = t_33dd97;  /* models/lib/clutch_wet.spool:48 */
+    const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+    const double t_6a6955 = -t_68697b;
+    const double t_8e8729 = -(t_6a6955*q->q_113)/t_5397ff;
+    const double ds_35_0 = t_8e8729;  /* d c123.s / d c34.s */
+    const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+    const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
+    const double t_9b21a2 = -t_32340d;
+    const double t_6da06b = -(t_9b21a2*q->q_113)/t_5397ff;
+    const double ds_35_1 = t_6da06b;  /* d c123.s / d c34.F */
+    const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
+    const double t_a33e20 = -t_005aad;
+    const double t_2e9061 = (t_8c5ebf ? 0.0 : d->c34_dir*(-(q->q_38*(q->q_114*t_a33e20*t_703cfc))*p->c34_n*p->c34_R_mean*t_d12b4e));
+    const double t_361503 = -t_2e9061;
+    const double t_04c08a = -(t_361503*q->q_113)/t_5397ff;
+    const double ds_35_2 = t_04c08a;  /* d c123.s / d c34.w_rel */
+    const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+    const double t_4a95f8 = t_e940f4*t_ab134c*d->c123_dir;
+    const double t_d9138f = (t_e4b1b8 ? 0.0 : t_4a95f8);
+    const double t_d86ab5 = -t_d9138f;
+    const double t_593e7d = -(q->q_113*t_d86ab5)/t_5397ff;
+    const double ds_35_3 = t_593e7d;  /* d c123.s / d c123.F */
+    const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
+    const double t_75614a = -t_9d4ef5;
+    const double t_b01128 = p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))*t_77b9f5*d->c123_dir;
+    const double t_274610 = (t_e4b1b8 ? 0.0 : t_b01128);
+    const double t_cd9364 = -t_274610;
+    const double t_f5d947 = -(t_cd9364*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+    const double ds_35_4 = t_f5d947;  /* d c123.s / d c123.w_rel */
+    const double t_3b9375 = q->q_113/t_5397ff;
+    const double ds_35_5 = t_3b9375;  /* d c123.s / d tc.turbine.tau */
+    const double t_a591bf = 1.0/t_5397ff;
+    const double ds_35_6 = t_a591bf;  /* d c123.s / d der(sun1.a.w) */
+    sw[93] = ds_35_0*sw[49] + ds_35_2*sw[32] + ds_35_4*sw[4] + ds_35_5*sw[37] + ds_35_6*sw[71];
+    sw[94] = ds_35_0*sw[50] + ds_35_4*sw[5] + ds_35_6*sw[72];
+    sw[95] = ds_35_0*sw[51] + ds_35_2*sw[33] + ds_35_6*sw[73];
+    sw[96] = ds_35_0*sw[52] + ds_35_6*sw[74];
+    sw[97] = ds_35_0*sw[53] + ds_35_6*sw[75];
+    sw[98] = ds_35_0*sw[54] + ds_35_3*sw[0] + ds_35_6*sw[76];
+    sw[99] = ds_35_0*sw[55] + ds_35_3*sw[1] + ds_35_6*sw[77];
+    sw[100] = ds_35_0*sw[56] + ds_35_1*sw[30] + ds_35_6*sw[78];
+    sw[101] = ds_35_0*sw[57] + ds_35_1*sw[31] + ds_35_6*sw[79];
+    sw[102] = ds_35_0*sw[58] + ds_35_6*sw[80];
+    sw[103] = ds_35_0*sw[59] + ds_35_6*sw[81];
+    const double t_cd1428 = q->q_101*w->der_out_w;
+    w->der_fd_b_w = t_cd1428;  /* models/lib/driveline.spool:29 */
+    const double ds_36_0 = q->q_101;  /* d der(fd.b.w) / d der(out.w) */
+    sw[104] = ds_36_0*sw[82];
+    sw[105] = ds_36_0*sw[83];
+    sw[106] = ds_36_0*sw[84];
+    sw[107] = ds_36_0*sw[85];
+    sw[108] = ds_36_0*sw[86];
+    sw[109] = ds_36_0*sw[87];
+    sw[110] = ds_36_0*sw[88];
+    sw[111] = ds_36_0*sw[89];
+    sw[112] = ds_36_0*sw[90];
+    sw[113] = ds_36_0*sw[91];
+    sw[114] = ds_36_0*sw[92];
+    w->der_veh_v = w->der_fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_37_0 = q->q_102;  /* d der(veh.v) / d der(fd.b.w) */
+    sw[115] = ds_37_0*sw[104];
+    sw[116] = ds_37_0*sw[105];
+    sw[117] = ds_37_0*sw[106];
+    sw[118] = ds_37_0*sw[107];
+    sw[119] = ds_37_0*sw[108];
+    sw[120] = ds_37_0*sw[109];
+    sw[121] = ds_37_0*sw[110];
+    sw[122] = ds_37_0*sw[111];
+    sw[123] = ds_37_0*sw[112];
+    sw[124] = ds_37_0*sw[113];
+    sw[125] = ds_37_0*sw[114];
     const double t_d35064 = p->out_J*w->der_out_w;
-    const double t_840b49 = -(w->veh_F_R + p->veh_M*w->der_veh_v);
+    const double t_0a8115 = -(w->der_veh_v*p->veh_M + w->veh_F_R);
     const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
-    const double t_2804e8 = t_2974e8 - (t_e4b1b8 ? w->c123_s : t_046295);
-    w->p2_ring_tau = -(t_d35064 - q->q_97*(t_840b49*q->q_98) - (q->q_108*(p->p1_R*(-t_2804e8)) - t_2804e8));  /* models/at4.spool:83 */
+    const double t_3552a1 = (t_e4b1b8 ? w->c123_s : t_f657b7);
+    const double t_364b9b = t_2974e8 - t_3552a1;
+    const double t_75a4e2 = q->q_112*(-t_364b9b*p->p1_R);
+    w->p2_ring_tau = -(t_d35064 - t_0a8115*q->q_102*q->q_101 - (t_75a4e2 - t_364b9b));  /* models/at4.spool:83 */
+    const double ds_38_0 = -p->out_J;  /* d p2.ring.tau / d der(out.w) */
+    const double t_44552b = -q->q_102*q->q_101;
+    const double ds_38_1 = t_44552b;  /* d p2.ring.tau / d veh.F_R */
+    const double ds_38_2 = -p->veh_M*q->q_102*q->q_101;  /* d p2.ring.tau / d der(veh.v) */
+    const double t_9d264e = p->p1_R*(-p->sun1_J)*q->q_112;
+    const double ds_38_3 = t_9d264e - p->sun1_J;  /* d p2.ring.tau / d der(sun1.a.w) */
+    const double t_e3bfd9 = t_0c7a03*p->p1_R*q->q_112;
+    const double ds_38_4 = t_e3bfd9 + t_0c7a03;  /* d p2.ring.tau / d c123.s */
+    const double t_077d30 = t_d9138f*p->p1_R*q->q_112;
+    const double ds_38_5 = t_d9138f + t_077d30;  /* d p2.ring.tau / d c123.F */
+    const double t_9bf920 = q->q_112*(t_274610*p->p1_R);
+    const double ds_38_6 = t_9bf920 + t_274610;  /* d p2.ring.tau / d c123.w_rel */
+    sw[126] = ds_38_0*sw[82] + ds_38_2*sw[115] + ds_38_3*sw[71] + ds_38_4*sw[93] + ds_38_6*sw[4];
+    sw[127] = ds_38_0*sw[83] + ds_38_1*sw[25] + ds_38_2*sw[116] + ds_38_3*sw[72] + ds_38_4*sw[94] + ds_38_6*sw[5];
+    sw[128] = ds_38_0*sw[84] + ds_38_1*sw[26] + ds_38_2*sw[117] + ds_38_3*sw[73] + ds_38_4*sw[95];
+    sw[129] = ds_38_0*sw[85] + ds_38_2*sw[118] + ds_38_3*sw[74] + ds_38_4*sw[96];
+    sw[130] = ds_38_0*sw[86] + ds_38_2*sw[119] + ds_38_3*sw[75] + ds_38_4*sw[97];
+    sw[131] = ds_38_0*sw[87] + ds_38_2*sw[120] + ds_38_3*sw[76] + ds_38_4*sw[98] + ds_38_5*sw[0];
+    sw[132] = ds_38_0*sw[88] + ds_38_2*sw[121] + ds_38_3*sw[77] + ds_38_4*sw[99] + ds_38_5*sw[1];
+    sw[133] = ds_38_0*sw[89] + ds_38_2*sw[122] + ds_38_3*sw[78] + ds_38_4*sw[100];
+    sw[134] = ds_38_0*sw[90] + ds_38_2*sw[123] + ds_38_3*sw[79] + ds_38_4*sw[101];
+    sw[135] = ds_38_0*sw[91] + ds_38_2*sw[124] + ds_38_3*sw[80] + ds_38_4*sw[102];
+    sw[136] = ds_38_0*sw[92] + ds_38_2*sw[125] + ds_38_3*sw[81] + ds_38_4*sw[103];
+    const double t_fc9bff = w->p2_ring_tau*p->p2_S;
+    const double t_6670ef = q->q_117*t_fc9bff;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_fbb924 = (t_678b62 ? -w->c24_w_rel*q->q_116 : w->c24_s);
-    const double t_8bdaf3 = p->sun2_J*t_fbb924;
-    const double t_3b35ff = p->p2_S*w->p2_ring_tau;
-    w->c24_a_tau = -(t_8bdaf3 + t_3b35ff*q->q_113);  /* models/at4.spool:81 */
+    const double t_e3a494 = (t_678b62 ? -w->c24_w_rel*q->q_120 : w->c24_s);
+    const double t_ea2c99 = t_e3a494*p->sun2_J;
+    w->c24_a_tau = -(t_6670ef + t_ea2c99);  /* models/at4.spool:81 */
+    const double t_ed43f3 = (t_678b62 ? -q->q_120 : 0.0);
+    const double t_f4eac2 = -(p->sun2_J*t_ed43f3);
+    const double ds_39_0 = t_f4eac2;  /* d c24.a.tau / d c24.w_rel */
+    const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
+    const double t_b976a1 = -(p->sun2_J*t_66c1f9);
+    const double ds_39_1 = t_b976a1;  /* d c24.a.tau / d c24.s */
+    const double t_4b695f = q->q_117*p->p2_S;
+    const double ds_39_2 = -t_4b695f;  /* d c24.a.tau / d p2.ring.tau */
+    sw[137] = ds_39_1*sw[60] + ds_39_2*sw[126];
+    sw[138] = ds_39_0*sw[11] + ds_39_1*sw[61] + ds_39_2*sw[127];
+    sw[139] = ds_39_0*sw[12] + ds_39_1*sw[62] + ds_39_2*sw[128];
+    sw[140] = ds_39_1*sw[63] + ds_39_2*sw[129];
+    sw[141] = ds_39_1*sw[64] + ds_39_2*sw[130];
+    sw[142] = ds_39_1*sw[65] + ds_39_2*sw[131];
+    sw[143] = ds_39_1*sw[66] + ds_39_2*sw[132];
+    sw[144] = ds_39_1*sw[67] + ds_39_2*sw[133];
+    sw[145] = ds_39_1*sw[68] + ds_39_2*sw[134];
+    sw[146] = ds_39_1*sw[69] + ds_39_2*sw[135];
+    sw[147] = ds_39_1*sw[70] + ds_39_2*sw[136];
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
     const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-    const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-    const double t_91efdc = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32)))));
-    const double t_156c89 = q->q_108*(p->p1_R*(-t_2804e8));
-    const double t_972a43 = t_3b35ff*q->q_113;
-    w->ring1_a_tau = -(t_91efdc + (t_156c89 - t_e9fa39 - (w->p2_ring_tau + t_972a43)));  /* models/at4.spool:80 */
-    const double t_db58a3 = (t_e4b1b8 ? w->c123_s : t_046295);
-    w->turbine_b_tau = -(t_e9fa39 + t_db58a3);  /* models/at4.spool:78 */
-    w->der_ring1_w = w->ring1_a_tau*q->q_106;  /* models/lib/driveline.spool:21 */
+    const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
+    const double t_f67458 = p->c1r_n*(p->c1r_mu_1 - t_7c7a6c*q->q_37)*p->c1r_R_mean;
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_5f6272 = (t_4a7a45 ? w->c1r_s : t_f67458*t_617f1a*d->c1r_dir);
+    w->ring1_a_tau = -(t_5f6272 + (t_75a4e2 - t_9d6036 - (w->p2_ring_tau + t_6670ef)));  /* models/at4.spool:80 */
+    const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+    const double t_a5a118 = -t_be97be;
+    const double ds_40_0 = t_a5a118;  /* d ring1.a.tau / d c1r.s */
+    const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+    const double t_4fd65b = (t_4a7a45 ? 0.0 : t_f67458*t_a5e48d*d->c1r_dir);
+    const double t_c01386 = -t_4fd65b;
+    const double ds_40_1 = t_c01386;  /* d ring1.a.tau / d c1r.F */
+    const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
+    const double t_53ec19 = -t_24fd05;
+    const double t_a5292b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_n*(-(q->q_37*(q->q_111*t_53ec19*t_7c7a6c)))*p->c1r_R_mean)));
+    const double t_e8b2f5 = -t_a5292b;
+    const double ds_40_2 = t_e8b2f5;  /* d ring1.a.tau / d c1r.w_rel */
+    const double ds_40_3 = -t_9d264e;  /* d ring1.a.tau / d der(sun1.a.w) */
+    const double ds_40_4 = -t_e3bfd9;  /* d ring1.a.tau / d c123.s */
+    const double ds_40_5 = -t_077d30;  /* d ring1.a.tau / d c123.F */
+    const double ds_40_6 = -t_9bf920;  /* d ring1.a.tau / d c123.w_rel */
+    const double ds_40_7 = t_68697b;  /* d ring1.a.tau / d c34.s */
+    const double ds_40_8 = t_32340d;  /* d ring1.a.tau / d c34.F */
+    const double ds_40_9 = t_2e9061;  /* d ring1.a.tau / d c34.w_rel */
+    const double ds_40_10 = 1.0 + t_4b695f;  /* d ring1.a.tau / d p2.ring.tau */
+    sw[148] = ds_40_0*sw[38] + ds_40_3*sw[71] + ds_40_4*sw[93] + ds_40_6*sw[4] + ds_40_7*sw[49] + ds_40_9*sw[32] + ds_40_10*sw[126];
+    sw[149] = ds_40_0*sw[39] + ds_40_3*sw[72] + ds_40_4*sw[94] + ds_40_6*sw[5] + ds_40_7*sw[50] + ds_40_10*sw[127];
+    sw[150] = ds_40_0*sw[40] + ds_40_2*sw[29] + ds_40_3*sw[73] + ds_40_4*sw[95] + ds_40_7*sw[51] + ds_40_9*sw[33] + ds_40_10*sw[128];
+    sw[151] = ds_40_0*sw[41] + ds_40_1*sw[27] + ds_40_3*sw[74] + ds_40_4*sw[96] + ds_40_7*sw[52] + ds_40_10*sw[129];
+    sw[152] = ds_40_0*sw[42] + ds_40_1*sw[28] + ds_40_3*sw[75] + ds_40_4*sw[97] + ds_40_7*sw[53] + ds_40_10*sw[130];
+    sw[153] = ds_40_0*sw[43] + ds_40_3*sw[76] + ds_40_4*sw[98] + ds_40_5*sw[0] + ds_40_7*sw[54] + ds_40_10*sw[131];
+    sw[154] = ds_40_0*sw[44] + ds_40_3*sw[77] + ds_40_4*sw[99] + ds_40_5*sw[1] + ds_40_7*sw[55] + ds_40_10*sw[132];
+    sw[155] = ds_40_0*sw[45] + ds_40_3*sw[78] + ds_40_4*sw[100] + ds_40_7*sw[56] + ds_40_8*sw[30] + ds_40_10*sw[133];
+    sw[156] = ds_40_0*sw[46] + ds_40_3*sw[79] + ds_40_4*sw[101] + ds_40_7*sw[57] + ds_40_8*sw[31] + ds_40_10*sw[134];
+    sw[157] = ds_40_0*sw[47] + ds_40_3*sw[80] + ds_40_4*sw[102] + ds_40_7*sw[58] + ds_40_10*sw[135];
+    sw[158] = ds_40_0*sw[48] + ds_40_3*sw[81] + ds_40_4*sw[103] + ds_40_7*sw[59] + ds_40_10*sw[136];
+    w->turbine_b_tau = -(t_3552a1 + t_9d6036);  /* models/at4.spool:78 */
+    const double ds_42_0 = t_6a6955;  /* d turbine.b.tau / d c34.s */
+    const double ds_42_1 = t_9b21a2;  /* d turbine.b.tau / d c34.F */
+    const double ds_42_2 = t_361503;  /* d turbine.b.tau / d c34.w_rel */
+    const double ds_42_3 = t_60b1b6;  /* d turbine.b.tau / d c123.s */
+    const double ds_42_4 = t_d86ab5;  /* d turbine.b.tau / d c123.F */
+    const double ds_42_5 = t_cd9364;  /* d turbine.b.tau / d c123.w_rel */
+    sw[159] = ds_42_0*sw[49] + ds_42_2*sw[32] + ds_42_3*sw[93] + ds_42_5*sw[4];
+    sw[160] = ds_42_0*sw[50] + ds_42_3*sw[94] + ds_42_5*sw[5];
+    sw[161] = ds_42_0*sw[51] + ds_42_2*sw[33] + ds_42_3*sw[95];
+    sw[162] = ds_42_0*sw[52] + ds_42_3*sw[96];
+    sw[163] = ds_42_0*sw[53] + ds_42_3*sw[97];
+    sw[164] = ds_42_0*sw[54] + ds_42_3*sw[98] + ds_42_4*sw[0];
+    sw[165] = ds_42_0*sw[55] + ds_42_3*sw[99] + ds_42_4*sw[1];
+    sw[166] = ds_42_0*sw[56] + ds_42_1*sw[30] + ds_42_3*sw[100];
+    sw[167] = ds_42_0*sw[57] + ds_42_1*sw[31] + ds_42_3*sw[101];
+    sw[168] = ds_42_0*sw[58] + ds_42_3*sw[102];
+    sw[169] = ds_42_0*sw[59] + ds_42_3*sw[103];
+    w->der_ring1_w = w->ring1_a_tau*q->q_110;  /* models/lib/driveline.spool:21 */
+    const double ds_50_0 = q->q_110;  /* d der(ring1.w) / d ring1.a.tau */
+    sw[170] = ds_50_0*sw[148];
+    sw[171] = ds_50_0*sw[149];
+    sw[172] = ds_50_0*sw[150];
+    sw[173] = ds_50_0*sw[151];
+    sw[174] = ds_50_0*sw[152];
+    sw[175] = ds_50_0*sw[153];
+    sw[176] = ds_50_0*sw[154];
+    sw[177] = ds_50_0*sw[155];
+    sw[178] = ds_50_0*sw[156];
+    sw[179] = ds_50_0*sw[157];
+    sw[180] = ds_50_0*sw[158];
     const double t_11247b = w->turbine_b_tau - w->tc_turbine_tau;
-    w->der_turbine_w = t_11247b*q->q_109;  /* models/lib/driveline.spool:21 */
+    w->der_turbine_w = t_11247b*q->q_113;  /* models/lib/driveline.spool:21 */
+    const double ds_51_0 = q->q_113;  /* d der(turbine.w) / d turbine.b.tau */
+    const double ds_51_1 = -q->q_113;  /* d der(turbine.w) / d tc.turbine.tau */
+    sw[181] = ds_51_0*sw[159] + ds_51_1*sw[37];
+    sw[182] = ds_51_0*sw[160];
+    sw[183] = ds_51_0*sw[161];
+    sw[184] = ds_51_0*sw[162];
+    sw[185] = ds_51_0*sw[163];
+    sw[186] = ds_51_0*sw[164];
+    sw[187] = ds_51_0*sw[165];
+    sw[188] = ds_51_0*sw[166];
+    sw[189] = ds_51_0*sw[167];
+    sw[190] = ds_51_0*sw[168];
+    sw[191] = ds_51_0*sw[169];
     w->der_sun1_w = w->der_sun1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c34_a_tau = t_e9fa39;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t_db58a3;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t_91efdc;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_58_0 = 1.0;  /* d der(sun1.w) / d der(sun1.a.w) */
+    sw[192] = ds_58_0*sw[71];
+    sw[193] = ds_58_0*sw[72];
+    sw[194] = ds_58_0*sw[73];
+    sw[195] = ds_58_0*sw[74];
+    sw[196] = ds_58_0*sw[75];
+    sw[197] = ds_58_0*sw[76];
+    sw[198] = ds_58_0*sw[77];
+    sw[199] = ds_58_0*sw[78];
+    sw[200] = ds_58_0*sw[79];
+    sw[201] = ds_58_0*sw[80];
+    sw[202] = ds_58_0*sw[81];
+    w->c34_a_tau = t_9d6036;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_60_0 = t_68697b;  /* d c34.a.tau / d c34.s */
+    const double ds_60_1 = t_32340d;  /* d c34.a.tau / d c34.F */
+    const double ds_60_2 = t_2e9061;  /* d c34.a.tau / d c34.w_rel */
+    sw[203] = ds_60_0*sw[49] + ds_60_2*sw[32];
+    sw[204] = ds_60_0*sw[50];
+    sw[205] = ds_60_0*sw[51] + ds_60_2*sw[33];
+    sw[206] = ds_60_0*sw[52];
+    sw[207] = ds_60_0*sw[53];
+    sw[208] = ds_60_0*sw[54];
+    sw[209] = ds_60_0*sw[55];
+    sw[210] = ds_60_0*sw[56] + ds_60_1*sw[30];
+    sw[211] = ds_60_0*sw[57] + ds_60_1*sw[31];
+    sw[212] = ds_60_0*sw[58];
+    sw[213] = ds_60_0*sw[59];
+    w->c123_a_tau = t_3552a1;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_61_0 = t_0c7a03;  /* d c123.a.tau / d c123.s */
+    const double ds_61_1 = t_d9138f;  /* d c123.a.tau / d c123.F */
+    const double ds_61_2 = t_274610;  /* d c123.a.tau / d c123.w_rel */
+    sw[214] = ds_61_0*sw[93] + ds_61_2*sw[4];
+    sw[215] = ds_61_0*sw[94] + ds_61_2*sw[5];
+    sw[216] = ds_61_0*sw[95];
+    sw[217] = ds_61_0*sw[96];
+    sw[218] = ds_61_0*sw[97];
+    sw[219] = ds_61_0*sw[98] + ds_61_1*sw[0];
+    sw[220] = ds_61_0*sw[99] + ds_61_1*sw[1];
+    sw[221] = ds_61_0*sw[100];
+    sw[222] = ds_61_0*sw[101];
+    sw[223] = ds_61_0*sw[102];
+    sw[224] = ds_61_0*sw[103];
+    w->c1r_a_tau = t_5f6272;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_62_0 = t_be97be;  /* d c1r.a.tau / d c1r.s */
+    const double ds_62_1 = t_4fd65b;  /* d c1r.a.tau / d c1r.F */
+    const double ds_62_2 = t_a5292b;  /* d c1r.a.tau / d c1r.w_rel */
+    sw[225] = ds_62_0*sw[38];
+    sw[226] = ds_62_0*sw[39];
+    sw[227] = ds_62_0*sw[40] + ds_62_2*sw[29];
+    sw[228] = ds_62_0*sw[41] + ds_62_1*sw[27];
+    sw[229] = ds_62_0*sw[42] + ds_62_1*sw[28];
+    sw[230] = ds_62_0*sw[43];
+    sw[231] = ds_62_0*sw[44];
+    sw[232] = ds_62_0*sw[45];
+    sw[233] = ds_62_0*sw[46];
+    sw[234] = ds_62_0*sw[47];
+    sw[235] = ds_62_0*sw[48];
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
+    const double ds_77_0 = 1.0;  /* d a123.w_drum / d turbine.w */
+    sw[236] = ds_77_0;
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
+    const double ds_78_0 = 1.0;  /* d a34.w_drum / d turbine.w */
+    sw[237] = ds_78_0;
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_6d9476 = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);
     w->eng_T_max = t_6d9476;  /* models/lib/powertrain.spool:33 */
     const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
-    const double t_52c422 = p->eng_T_idle + w->eng_throttle*t_2b8926;
-    w->eng_T_e = t_52c422;  /* models/lib/powertrain.spool:35 */
-    const double t_24ea29 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
-    w->eng_T_f = t_24ea29;  /* models/lib/powertrain.spool:36 */
+    const double t_94b609 = p->eng_T_idle + t_2b8926*w->eng_throttle;
+    w->eng_T_e = t_94b609;  /* models/lib/powertrain.spool:35 */
+    const double t_e86041 = p->eng_c_f0 + x->eng_w*p->eng_c_f1;
+    w->eng_T_f = t_e86041;  /* models/lib/powertrain.spool:36 */
     const double t_ed9359 = w->eng_T_e - w->eng_T_f;
-    const double t_9f49dd = x->eng_w*t_ed9359;
-    w->der_W_eng = t_9f49dd;  /* models/at4.spool:120 */
-    const double t_dc4b0c = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;
-    w->der_W_cl = t_dc4b0c;  /* models/at4.spool:121 */
+    const double t_5ef65d = t_ed9359*x->eng_w;
+    w->der_W_eng = t_5ef65d;  /* models/at4.spool:120 */
+    const double t_b81f97 = w->c24_w_rel*w->c24_a_tau + (w->c34_a_tau*w->c34_w_rel + (w->c123_w_rel*w->c123_a_tau + w->c1r_a_tau*w->c1r_w_rel));
+    w->der_W_cl = t_b81f97;  /* models/at4.spool:121 */
+    const double ds_88_0 = w->c1r_a_tau;  /* d der(W_cl) / d c1r.w_rel */
+    const double ds_88_1 = w->c1r_w_rel;  /* d der(W_cl) / d c1r.a.tau */
+    const double ds_88_2 = w->c123_a_tau;  /* d der(W_cl) / d c123.w_rel */
+    const double ds_88_3 = w->c123_w_rel;  /* d der(W_cl) / d c123.a.tau */
+    const double ds_88_4 = w->c34_a_tau;  /* d der(W_cl) / d c34.w_rel */
+    const double ds_88_5 = w->c34_w_rel;  /* d der(W_cl) / d c34.a.tau */
+    const double ds_88_6 = w->c24_a_tau;  /* d der(W_cl) / d c24.w_rel */
+    const double ds_88_7 = w->c24_w_rel;  /* d der(W_cl) / d c24.a.tau */
+    sw[238] = ds_88_1*sw[225] + ds_88_2*sw[4] + ds_88_3*sw[214] + ds_88_4*sw[32] + ds_88_5*sw[203] + ds_88_7*sw[137];
+    sw[239] = ds_88_1*sw[226] + ds_88_2*sw[5] + ds_88_3*sw[215] + ds_88_5*sw[204] + ds_88_6*sw[11] + ds_88_7*sw[138];
+    sw[240] = ds_88_0*sw[29] + ds_88_1*sw[227] + ds_88_3*sw[216] + ds_88_4*sw[33] + ds_88_5*sw[205] + ds_88_6*sw[12] + ds_88_7*sw[139];
+    sw[241] = ds_88_1*sw[228] + ds_88_3*sw[217] + ds_88_5*sw[206] + ds_88_7*sw[140];
+    sw[242] = ds_88_1*sw[229] + ds_88_3*sw[218] + ds_88_5*sw[207] + ds_88_7*sw[141];
+    sw[243] = ds_88_1*sw[230] + ds_88_3*sw[219] + ds_88_5*sw[208] + ds_88_7*sw[142];
+    sw[244] = ds_88_1*sw[231] + ds_88_3*sw[220] + ds_88_5*sw[209] + ds_88_7*sw[143];
+    sw[245] = ds_88_1*sw[232] + ds_88_3*sw[221] + ds_88_5*sw[210] + ds_88_7*sw[144];
+    sw[246] = ds_88_1*sw[233] + ds_88_3*sw[222] + ds_88_5*sw[211] + ds_88_7*sw[145];
+    sw[247] = ds_88_1*sw[234] + ds_88_3*sw[223] + ds_88_5*sw[212] + ds_88_7*sw[146];
+    sw[248] = ds_88_1*sw[235] + ds_88_3*sw[224] + ds_88_5*sw[213] + ds_88_7*sw[147];
     const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-    const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-    const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-    const double t_d70739 = w->eng_flange_w*t_8b7bce + w->tc_turbine_w*t_0e0d4a + w->tc_turbine_w*t_72431e;
-    const double t_470e3d = -(t_3c8796*t_d70739 + t_5b9013);
-    w->eng_flange_tau = t_470e3d;  /* models/lib/powertrain.spool:74 */
-    const double t_e6246d = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);
-    w->der_W_tc = t_e6246d;  /* models/at4.spool:122 */
+    const double t_604166 = p->tc_b_p*w->eng_flange_w;
+    const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+    const double t_baf61c = w->eng_flange_w*t_8b7bce + t_604166*w->tc_turbine_w + w->tc_turbine_w*t_299df2;
+    const double t_61ce73 = -(t_32cec2 + t_baf61c*t_3c8796);
+    w->eng_flange_tau = t_61ce73;  /* models/lib/powertrain.spool:74 */
+    const double t_e8c57f = w->eng_flange_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*w->tc_turbine_w;
+    w->der_W_tc = t_e8c57f;  /* models/at4.spool:122 */
     const double t_808cd1 = w->veh_v*w->veh_F_R;
     w->der_W_rd = t_808cd1;  /* models/at4.spool:123 */
     const double t_73663f = t_ed9359 + w->eng_flange_tau;
-    w->der_eng_w = t_73663f*q->q_118;  /* models/lib/powertrain.spool:38 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    w->der_eng_w = q->q_127*t_73663f;  /* models/lib/powertrain.spool:38 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t_b87627 = w->line_pump_dP*q->line_pump_K1 + q->q_49;
-    w->line_pump_Q_lk = t_b87627;  /* models/lib/hydraulics.spool:96 */
+    const double t_74167e = q->q_53 + w->line_pump_dP*q->line_pump_K1;
+    w->line_pump_Q_lk = t_74167e;  /* models/lib/hydraulics.spool:96 */
     const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
     const double t_b7b32b = -t_81c81a;
     w->line_pump_out_q = t_b7b32b;  /* models/lib/hydraulics.spool:97 */
     const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
-    const double t_f4ca8c = (d->rel_20 ? p->line_relief_G*t_188723 : 0.0);
-    w->line_relief_a_q = t_f4ca8c;  /* models/lib/hydraulics.spool:111 */
+    const double t_350782 = (d->rel_20 ? t_188723*p->line_relief_G : 0.0);
+    w->line_relief_a_q = t_350782;  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_109_0 = 1.0;  /* d a1r.head.piston.p / d a1r.piston.P */
+    sw[249] = ds_109_0;
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_110_0 = 1.0;  /* d a1r.p / d a1r.head.piston.p */
+    sw[250] = ds_110_0*sw[249];
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-    const double t_ae7ad8 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-    const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-    const double t_6d3dba = q->a1r_prv_d - t_f908ef;
-    const double t_346aa6 = p->a1r_prv_Cd*(t_ae7ad8*t_6d3dba)*q->q_52;
-    const double t_a71560 = t_6849a3*t_346aa6;
-    const double t_b83103 = sqrt(t_6849a3*t_6849a3 + q->q_53);
-    const double t_1044c7 = sqrt(t_b83103);
-    const double t_48e94b = (d->rel_21 ? t_a71560/t_1044c7 : 0.0);
-    w->a1r_supply_q = t_48e94b;  /* models/lib/hydraulics.spool:166 */
-    const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
-    const double t_41551e = p->a123_head_A*(w->a123_w_drum*t_d868cd);
-    w->a123_P_c = 0.07957747154594767*t_41551e;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_1c9cca = q->q_54*(3.14159265358979*x->a1r_prv_L);
+    const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+    const double t_49c0a7 = q->a1r_prv_d - t_beb727;
+    const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
+    const double t_00d58f = t_6849a3*t_fb7568;
+    const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+    const double t_529f57 = sqrt(t_1cd3e1);
+    const double t_f69368 = (d->rel_21 ? t_00d58f/t_529f57 : 0.0);
+    w->a1r_supply_q = t_f69368;  /* models/lib/hydraulics.spool:166 */
+    const double t_7a26d2 = q->q_55*q->q_54;
+    const double t_ad6b31 = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-t_7a26d2) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+    const double ds_111_0 = t_ad6b31;  /* d a1r.supply.q / d a1r.prv.L */
+    const double t_48173c = 2.0*t_1cd3e1;
+    const double t_4818a3 = 2.0*t_529f57;
+    const double t_a1ed9d = (t_529f57*t_529f57);
+    const double t_3d5f83 = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
+    const double ds_111_1 = t_3d5f83;  /* d a1r.supply.q / d a1r.p */
+    sw[251] = ds_111_0;
+    sw[252] = ds_111_1*sw[250];
+    const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+    const double t_c9c8a0 = p->a123_head_A*(w->a123_w_drum*t_57b3ad);
+    w->a123_P_c = 0.07957747154594767*t_c9c8a0;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_537de7 = p->a123_head_A*(t_57b3ad + t_57b3ad);
+    const double ds_112_0 = 0.07957747154594767*t_537de7;  /* d a123.P_c / d a123.w_drum */
+    sw[253] = ds_112_0*sw[236];
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_113_0 = 1.0;  /* d a123.head.piston.p / d a123.piston.P */
+    sw[254] = ds_113_0;
     const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
     w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_114_0 = 1.0;  /* d a123.p / d a123.head.piston.p */
+    const double ds_114_1 = -1.0;  /* d a123.p / d a123.P_c */
+    sw[255] = ds_114_1*sw[253];
+    sw[256] = ds_114_0*sw[254];
+    const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
+    const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+    const double t_7ba3c9 = q->a123_prv_d - t_b5f798;
+    const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
-    const double t_e8d4fd = 3.14159265358979*x->a123_prv_L*q->q_54;
-    const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-    const double t_801bf0 = q->a123_prv_d - t_346112;
-    const double t_8cd3d6 = p->a123_prv_Cd*(t_e8d4fd*t_801bf0)*q->q_56;
-    const double t_630fd4 = t_a60720*t_8cd3d6;
-    const double t_4bcf67 = sqrt(t_a60720*t_a60720 + q->q_57);
-    const double t_90a3ed = sqrt(t_4bcf67);
-    const double t_270c46 = (d->rel_22 ? t_630fd4/t_90a3ed : 0.0);
-    w->a123_supply_q = t_270c46;  /* models/lib/hydraulics.spool:166 */
+    const double t_550152 = t_bf865f*t_a60720;
+    const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
+    const double t_58d4fd = sqrt(t_cc772f);
+    const double t_37ecef = (d->rel_22 ? t_550152/t_58d4fd : 0.0);
+    w->a123_supply_q = t_37ecef;  /* models/lib/hydraulics.spool:166 */
+    const double t_15ffbf = q->q_59*q->q_58;
+    const double t_18157d = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-t_15ffbf)))*t_a60720/t_58d4fd : 0.0);
+    const double ds_115_0 = t_18157d;  /* d a123.supply.q / d a123.prv.L */
+    const double t_89d422 = 2.0*t_cc772f;
+    const double t_2ac648 = 2.0*t_58d4fd;
+    const double t_c47196 = (t_58d4fd*t_58d4fd);
+    const double t_aa2d95 = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
+    const double ds_115_1 = t_aa2d95;  /* d a123.supply.q / d a123.p */
+    sw[257] = ds_115_1*sw[255];
+    sw[258] = ds_115_0;
+    sw[259] = ds_115_1*sw[256];
     const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
-    const double t_6a1a54 = p->a34_head_A*(w->a34_w_drum*t_57e526);
-    w->a34_P_c = 0.07957747154594767*t_6a1a54;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_bded2c = t_57e526*w->a34_w_drum*p->a34_head_A;
+    w->a34_P_c = 0.07957747154594767*t_bded2c;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_3b2ab5 = p->a34_head_A*(t_57e526 + t_57e526);
+    const double ds_116_0 = 0.07957747154594767*t_3b2ab5;  /* d a34.P_c / d a34.w_drum */
+    sw[260] = ds_116_0*sw[237];
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_117_0 = 1.0;  /* d a34.head.piston.p / d a34.piston.P */
+    sw[261] = ds_117_0;
     const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
     w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_118_0 = 1.0;  /* d a34.p / d a34.head.piston.p */
+    const double ds_118_1 = -1.0;  /* d a34.p / d a34.P_c */
+    sw[262] = ds_118_1*sw[260];
+    sw[263] = ds_118_0*sw[261];
+    const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
+    const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+    const double t_8cfedf = q->a34_prv_d - t_8cf75c;
+    const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-    const double t_39e3f7 = 3.14159265358979*x->a34_prv_L*q->q_58;
-    const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-    const double t_8269ac = q->a34_prv_d - t_d19dc0;
-    const double t_289c18 = p->a34_prv_Cd*(t_39e3f7*t_8269ac)*q->q_60;
-    const double t_d50ccb = t_a6dcb0*t_289c18;
-    const double t_74cbce = sqrt(t_a6dcb0*t_a6dcb0 + q->q_61);
-    const double t_9f5084 = sqrt(t_74cbce);
-    const double t_e68be0 = (d->rel_23 ? t_d50ccb/t_9f5084 : 0.0);
-    w->a34_supply_q = t_e68be0;  /* models/lib/hydraulics.spool:166 */
+    const double t_2f044d = t_042d76*t_a6dcb0;
+    const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
+    const double t_f46bd9 = sqrt(t_7f0b14);
+    const double t_20a74b = (d->rel_23 ? t_2f044d/t_f46bd9 : 0.0);
+    w->a34_supply_q = t_20a74b;  /* models/lib/hydraulics.spool:166 */
+    const double t_a95cf1 = q->q_62*q->q_63;
+    const double t_737026 = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-t_a95cf1))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+    const double ds_119_0 = t_737026;  /* d a34.supply.q / d a34.prv.L */
+    const double t_7d6186 = 2.0*t_7f0b14;
+    const double t_cc347c = 2.0*t_f46bd9;
+    const double t_6e759a = (t_f46bd9*t_f46bd9);
+    const double t_38b56e = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
+    const double ds_119_1 = t_38b56e;  /* d a34.supply.q / d a34.p */
+    sw[264] = ds_119_1*sw[262];
+    sw[265] = ds_119_0;
+    sw[266] = ds_119_1*sw[263];
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_121_0 = 1.0;  /* d a24.head.piston.p / d a24.piston.P */
+    sw[267] = ds_121_0;
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_122_0 = 1.0;  /* d a24.p / d a24.head.piston.p */
+    sw[268] = ds_122_0*sw[267];
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-    const double t_b7967b = 3.14159265358979*x->a24_prv_L*q->q_62;
-    const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-    const double t_0c777b = q->a24_prv_d - t_ac5b24;
-    const double t_047026 = p->a24_prv_Cd*(t_b7967b*t_0c777b)*q->q_64;
-    const double t_b7c923 = t_39bcd8*t_047026;
-    const double t_975ae6 = sqrt(t_39bcd8*t_39bcd8 + q->q_65);
-    const double t_787782 = sqrt(t_975ae6);
-    const double t_83a1b2 = (d->rel_24 ? t_b7c923/t_787782 : 0.0);
-    w->a24_supply_q = t_83a1b2;  /* models/lib/hydraulics.spool:166 */
-    const double t_adaf20 = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));
-    w->line_out_q = t_adaf20;  /* models/at4.spool:92 */
+    const double t_a6cbc8 = q->q_66*(3.14159265358979*x->a24_prv_L);
+    const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+    const double t_e9754d = q->a24_prv_d - t_81f094;
+    const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
+    const double t_dc9dbf = t_39bcd8*t_832156;
+    const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
+    const double t_df8ec6 = sqrt(t_82b692);
+    const double t_f89338 = (d->rel_24 ? t_dc9dbf/t_df8ec6 : 0.0);
+    w->a24_supply_q = t_f89338;  /* models/lib/hydraulics.spool:166 */
+    const double t_d381b8 = q->q_66*q->q_67;
+    const double t_50c663 = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-t_d381b8) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+    const double ds_123_0 = t_50c663;  /* d a24.supply.q / d a24.prv.L */
+    const double t_0cd691 = 2.0*t_82b692;
+    const double t_2a51f4 = 2.0*t_df8ec6;
+    const double t_df7aaa = (t_df8ec6*t_df8ec6);
+    const double t_c16f5b = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
+    const double ds_123_1 = t_c16f5b;  /* d a24.supply.q / d a24.p */
+    sw[269] = ds_123_0;
+    sw[270] = ds_123_1*sw[268];
+    const double t_eb9378 = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);
+    w->line_out_q = t_eb9378;  /* models/at4.spool:92 */
     const double t_01f040 = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);
     w->line_pipe_a_q = t_01f040;  /* models/lib/clutch_actuator.spool:95 */
-    const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-    const double t_3558c4 = pow(p->line_pipe_pa/t_9713a2, q->q_66);
-    const double t_d67af5 = p->line_pipe_R*t_3558c4;
-    const double t_11647d = p->line_pipe_beta0*(1.0 + t_d67af5);
-    const double t_2713bc = p->line_pipe_beta0*t_d67af5;
-    const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
-    const double t_2b6af6 = 1.0 + t_2713bc/t_5f9496;
-    const double t_85e1ca = t_11647d/t_2b6af6;
-    w->der_line_pipe_p = w->line_pipe_a_q*(t_85e1ca*q->q_119);  /* models/lib/hydraulics.spool:50 */
+    const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+    const double t_4aab7e = pow(p->line_pipe_pa/t_9252ae, q->q_70);
+    const double t_257057 = p->line_pipe_R*t_4aab7e;
+    const double t_475fd6 = (1.0 + t_257057)*p->line_pipe_beta0;
+    const double t_e25bee = p->line_pipe_beta0*t_257057;
+    const double t_ba8a19 = t_9252ae*p->line_pipe_gamma;
+    const double t_e69748 = 1.0 + t_e25bee/t_ba8a19;
+    const double t_2f6d77 = t_475fd6/t_e69748;
+    w->der_line_pipe_p = t_2f6d77*q->q_128*w->line_pipe_a_q;  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_c1d939 = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);
-    w->a1r_prv_F = t_c1d939;  /* models/lib/hydraulics.spool:157 */
+    const double t_9a9aa6 = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);
+    w->a1r_prv_F = t_9a9aa6;  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_129_0 = 1.0;  /* d der(a1r.prv.L) / d a1r.prv.v */
+    sw[271] = ds_129_0;
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-    const double t_08959e = t_e14143*q->q_68;
-    const double t_d20e07 = x->a1r_prv_v*q->q_120;
-    const double t_09a70f = 1.0 + t_d20e07;
-    const double t_210bf1 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-    const double t_31d406 = 1.0 - t_d20e07;
-    w->a1r_prv_F_stop = (d->rel_25 ? t_08959e*(d->rel_74 ? t_09a70f : 0.0) : (d->rel_27 ? t_210bf1*(d->rel_75 ? t_31d406 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_9e5499 = w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A);
-    w->der_a1r_prv_v = t_9e5499*q->q_121;  /* models/lib/hydraulics.spool:159 */
-    const double t_4fbe77 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-    const double t_fe566b = q->a1r_prv_d + t_f908ef;
-    const double t_658c80 = q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_fe566b));
-    const double t_f8bc94 = w->a1r_p*t_658c80;
-    const double t_b41b4a = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-    const double t_823548 = sqrt(t_b41b4a);
-    const double t_8a57b7 = -(d->rel_29 ? t_f8bc94/t_823548 : 0.0);
-    w->a1r_tank_q = t_8a57b7;  /* models/lib/hydraulics.spool:168 */
+    const double t_16bc29 = t_e14143*q->q_72;
+    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
+    const double t_47540d = 1.0 + t_fb1e9f;
+    const double t_ca61c1 = (d->rel_74 ? t_47540d : 0.0);
+    const double t_245ca0 = 1.0 - t_fb1e9f;
+    const double t_d19799 = (d->rel_75 ? t_245ca0 : 0.0);
+    const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
+    w->a1r_prv_F_stop = (d->rel_25 ? t_16bc29*t_ca61c1 : (d->rel_27 ? t_d19799*t_5d437a : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_130_0 = (d->rel_25 ? q->q_72*t_ca61c1 : (d->rel_27 ? q->q_72*t_d19799 : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.L */
+    const double ds_130_1 = (d->rel_25 ? t_16bc29*(d->rel_74 ? q->q_129 : 0.0) : (d->rel_27 ? (d->rel_75 ? -q->q_129 : 0.0)*t_5d437a : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.v */
+    sw[272] = ds_130_0;
+    sw[273] = ds_130_1;
+    const double t_af9e07 = w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop;
+    w->der_a1r_prv_v = q->q_130*t_af9e07;  /* models/lib/hydraulics.spool:159 */
+    const double ds_131_0 = q->q_130;  /* d der(a1r.prv.v) / d a1r.prv.F_stop */
+    const double ds_131_1 = -p->a1r_prv_K*q->q_130;  /* d der(a1r.prv.v) / d a1r.prv.L */
+    const double ds_131_2 = q->q_130*(-p->a1r_prv_D);  /* d der(a1r.prv.v) / d a1r.prv.v */
+    const double ds_131_3 = q->q_130*(-p->a1r_prv_A);  /* d der(a1r.prv.v) / d a1r.p */
+    sw[274] = ds_131_0*sw[272] + ds_131_1;
+    sw[275] = ds_131_0*sw[273] + ds_131_2;
+    sw[276] = ds_131_3*sw[250];
+    const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
+    const double t_e0b88e = t_beb727 + q->a1r_prv_d;
+    const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
+    const double t_bbae7c = w->a1r_p*t_bdad61;
+    const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+    const double t_672192 = sqrt(t_03d0a0);
+    const double t_fe8b6a = -(d->rel_29 ? t_bbae7c/t_672192 : 0.0);
+    w->a1r_tank_q = t_fe8b6a;  /* models/lib/hydraulics.spool:168 */
+    const double t_69ef4d = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+    const double ds_132_0 = t_69ef4d;  /* d a1r.tank.q / d a1r.prv.L */
+    const double t_3662ce = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+    const double ds_132_1 = t_3662ce;  /* d a1r.tank.q / d a1r.p */
+    sw[277] = ds_132_0;
+    sw[278] = ds_132_1*sw[250];
     const double t_f52bfd = -w->a1r_tank_q - w->a1r_supply_q;
     w->a1r_prv_work_q = t_f52bfd;  /* models/lib/hydraulics.spool:171 */
+    const double ds_133_0 = -1.0;  /* d a1r.prv.work.q / d a1r.tank.q */
+    const double ds_133_1 = -1.0;  /* d a1r.prv.work.q / d a1r.supply.q */
+    sw[279] = ds_133_0*sw[277] + ds_133_1*sw[251];
+    sw[280] = ds_133_0*sw[278] + ds_133_1*sw[252];
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t_a74c89 = (d->rel_30 ? t_de6b70 : 0.0);
-    w->a1r_piston_Pf = t_a74c89;  /* models/lib/clutch.spool:94 */
+    const double ds_134_0 = 1.0;  /* d der(a1r.piston.x) / d a1r.piston.v */
+    sw[281] = ds_134_0;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_cd19ae = (d->rel_30 ? t_575c74 : 0.0);
+    w->a1r_piston_Pf = t_cd19ae;  /* models/lib/clutch.spool:94 */
+    const double t_8d6d98 = (d->rel_30 ? 1.0 : 0.0);
+    const double ds_135_0 = t_8d6d98;  /* d a1r.piston.Pf / d a1r.piston.P */
+    sw[282] = ds_135_0;
+    const double t_603c7a = tanh(q->q_132*x->a1r_piston_v);
     const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t_dcc295 = t_390a5a + p->a1r_piston_c_m;
-    const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
-    const double t_5d4a51 = x->a1r_piston_v*q->q_122;
-    w->a1r_piston_F_drag = (t_dcc295 + t_151365*exp(-(t_5d4a51*t_5d4a51)))*tanh(x->a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:95 */
-    const double t_b6ce7b = x->a1r_piston_x*q->q_70;
-    const double t_5535e8 = 1.0 - x->a1r_piston_v*q->q_124;
-    w->a1r_piston_F_seat = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? t_5535e8 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_5b4247 = w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F);
-    w->der_a1r_piston_v = t_5b4247*q->q_125;  /* models/lib/clutch.spool:89 */
-    const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-    const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t_3fcd52 = pow(p->a1r_piston_pa/t_c2dd11, q->q_71);
-    const double t_1b12db = p->a1r_piston_R*t_3fcd52;
-    const double t_0c2894 = p->a1r_piston_beta0*(1.0 + t_1b12db);
-    const double t_48f653 = p->a1r_piston_beta0*t_1b12db;
-    const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
-    const double t_04efc7 = 1.0 + t_48f653/t_087ca1;
-    const double t_c5f83d = t_0c2894/t_04efc7;
-    w->der_a1r_piston_P = t_19dc13*(t_c5f83d*q->q_126);  /* models/lib/clutch.spool:100 */
+    const double t_b9f1f1 = p->a1r_piston_c_m + t_390a5a;
+    const double t_c2f068 = q->q_131*x->a1r_piston_v;
+    const double t_ffb746 = exp(-(t_c2f068*t_c2f068));
+    const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
+    const double t_06b5f7 = t_b9f1f1 + t_ffb746*t_b6ce1d;
+    w->a1r_piston_F_drag = t_603c7a*t_06b5f7;  /* models/lib/clutch.spool:95 */
+    const double t_e5e92a = p->a1r_piston_k_s - p->a1r_piston_k_m;
+    const double ds_136_0 = t_603c7a*(t_ffb746*t_e5e92a + p->a1r_piston_k_m);  /* d a1r.piston.F_drag / d a1r.piston.Pf */
+    const double ds_136_1 = q->q_132*(1.0 - (t_603c7a*t_603c7a))*t_06b5f7 + t_603c7a*(-(q->q_131*(2.0*t_c2f068))*t_ffb746*t_b6ce1d);  /* d a1r.piston.F_drag / d a1r.piston.v */
+    sw[283] = ds_136_1;
+    sw[284] = ds_136_0*sw[282];
+    const double t_46a170 = 1.0 - q->q_133*x->a1r_piston_v;
+    const double t_22eb82 = (d->rel_76 ? t_46a170 : 0.0);
+    const double t_a94826 = x->a1r_piston_x*q->q_74;
+    w->a1r_piston_F_seat = (d->rel_31 ? t_22eb82*t_a94826 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_137_0 = (d->rel_31 ? q->q_74*t_22eb82 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.x */
+    const double ds_137_1 = (d->rel_31 ? (d->rel_76 ? -q->q_133 : 0.0)*t_a94826 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.v */
+    sw[285] = ds_137_0;
+    sw[286] = ds_137_1;
+    const double t_9735ba = t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat;
+    w->der_a1r_piston_v = q->q_134*t_9735ba;  /* models/lib/clutch.spool:89 */
+    const double ds_138_0 = q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.F_seat */
+    const double ds_138_1 = q->q_134*p->a1r_piston_A;  /* d der(a1r.piston.v) / d a1r.piston.P */
+    const double ds_138_2 = q->q_134*(-p->a1r_piston_K);  /* d der(a1r.piston.v) / d a1r.piston.x */
+    const double ds_138_3 = q->q_134*(-p->a1r_piston_D);  /* d der(a1r.piston.v) / d a1r.piston.v */
+    const double ds_138_4 = -q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.F_drag */
+    const double ds_138_5 = -q->q_134;  /* d der(a1r.piston.v) / d c1r.F */
+    sw[287] = ds_138_0*sw[285] + ds_138_2 + ds_138_5*sw[27];
+    sw[288] = ds_138_0*sw[286] + ds_138_3 + ds_138_4*sw[283] + ds_138_5*sw[28];
+    sw[289] = ds_138_1 + ds_138_4*sw[284];
+    const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+    const double t_27faed = pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+    const double t_461ea6 = p->a1r_piston_R*t_27faed;
+    const double t_7487e8 = p->a1r_piston_beta0*(1.0 + t_461ea6);
+    const double t_41f686 = p->a1r_piston_beta0*t_461ea6;
+    const double t_a9b183 = p->a1r_piston_gamma*t_ff2455;
+    const double t_33646f = 1.0 + t_41f686/t_a9b183;
+    const double t_d24c4e = t_7487e8/t_33646f;
+    const double t_74afa0 = q->q_135*t_d24c4e;
+    const double t_3626b8 = -w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v;
+    w->der_a1r_piston_P = t_74afa0*t_3626b8;  /* models/lib/clutch.spool:100 */
+    const double ds_139_0 = -t_74afa0;  /* d der(a1r.piston.P) / d a1r.prv.work.q */
+    const double ds_139_1 = t_74afa0*(-p->a1r_piston_A);  /* d der(a1r.piston.P) / d a1r.piston.v */
+    const double t_7cad2f = p->a1r_piston_beta0*(-(1.0/t_ff2455*(q->q_75*t_27faed))*p->a1r_piston_R);
+    const double t_f1d88e = t_7cad2f/t_33646f - (t_7cad2f/t_a9b183 - p->a1r_piston_gamma*t_41f686/(t_a9b183*t_a9b183))*t_7487e8/(t_33646f*t_33646f);
+    const double ds_139_2 = t_f1d88e*q->q_135*t_3626b8;  /* d der(a1r.piston.P) / d a1r.piston.P */
+    sw[290] = ds_139_0*sw[279];
+    sw[291] = ds_139_1;
+    sw[292] = ds_139_0*sw[280] + ds_139_2;
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_3bd0ce = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);
-    w->a123_prv_F = t_3bd0ce;  /* models/lib/hydraulics.spool:157 */
+    const double t_4f6c52 = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);
+    w->a123_prv_F = t_4f6c52;  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_143_0 = 1.0;  /* d der(a123.prv.L) / d a123.prv.v */
+    sw[293] = ds_143_0;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-    const double t_d9e75d = t_c23ebe*q->q_74;
-    const double t_a7bb6e = x->a123_prv_v*q->q_127;
-    const double t_266cf7 = 1.0 + t_a7bb6e;
-    const double t_29f2da = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-    const double t_9acd5e = 1.0 - t_a7bb6e;
-    w->a123_prv_F_stop = (d->rel_33 ? t_d9e75d*(d->rel_77 ? t_266cf7 : 0.0) : (d->rel_35 ? t_29f2da*(d->rel_78 ? t_9acd5e : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_05f0b5 = w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A);
-    w->der_a123_prv_v = t_05f0b5*q->q_128;  /* models/lib/hydraulics.spool:159 */
-    const double t_79c148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-    const double t_119b85 = q->a123_prv_d + t_346112;
-    const double t_773989 = q->q_56*(p->a123_prv_Cd*(t_79c148*t_119b85));
-    const double t_c3bfbe = w->a123_p*t_773989;
-    const double t_243ea7 = sqrt(w->a123_p*w->a123_p + q->q_57);
-    const double t_5968ac = sqrt(t_243ea7);
-    const double t_fd7ce8 = -(d->rel_37 ? t_c3bfbe/t_5968ac : 0.0);
-    w->a123_tank_q = t_fd7ce8;  /* models/lib/hydraulics.spool:168 */
+    const double t_af8433 = t_c23ebe*q->q_78;
+    const double t_008b00 = q->q_136*x->a123_prv_v;
+    const double t_28f155 = 1.0 + t_008b00;
+    const double t_01c24b = (d->rel_77 ? t_28f155 : 0.0);
+    const double t_e52ea0 = 1.0 - t_008b00;
+    const double t_51296c = (d->rel_78 ? t_e52ea0 : 0.0);
+    const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+    w->a123_prv_F_stop = (d->rel_33 ? t_af8433*t_01c24b : (d->rel_35 ? t_51296c*t_e16560 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_144_0 = (d->rel_33 ? t_01c24b*q->q_78 : (d->rel_35 ? t_51296c*q->q_78 : 0.0));  /* d a123.prv.F_stop / d a123.prv.L */
+    const double ds_144_1 = (d->rel_33 ? t_af8433*(d->rel_77 ? q->q_136 : 0.0) : (d->rel_35 ? t_e16560*(d->rel_78 ? -q->q_136 : 0.0) : 0.0));  /* d a123.prv.F_stop / d a123.prv.v */
+    sw[294] = ds_144_0;
+    sw[295] = ds_144_1;
+    const double t_9de443 = w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop;
+    w->der_a123_prv_v = q->q_137*t_9de443;  /* models/lib/hydraulics.spool:159 */
+    const double ds_145_0 = q->q_137;  /* d der(a123.prv.v) / d a123.prv.F_stop */
+    const double ds_145_1 = q->q_137*(-p->a123_prv_K);  /* d der(a123.prv.v) / d a123.prv.L */
+    const double ds_145_2 = q->q_137*(-p->a123_prv_D);  /* d der(a123.prv.v) / d a123.prv.v */
+    const double ds_145_3 = q->q_137*(-p->a123_prv_A);  /* d der(a123.prv.v) / d a123.p */
+    sw[296] = ds_145_3*sw[255];
+    sw[297] = ds_145_0*sw[294] + ds_145_1;
+    sw[298] = ds_145_0*sw[295] + ds_145_2;
+    sw[299] = ds_145_3*sw[256];
+    const double t_7bd370 = t_b5f798 + q->a123_prv_d;
+    const double t_8667ea = q->q_58*(-3.14159265358979*x->a123_prv_L);
+    const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
+    const double t_6f8a40 = t_0cd90b*w->a123_p;
+    const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
+    const double t_3e7cc4 = sqrt(t_d1ee7b);
+    const double t_64b336 = -(d->rel_37 ? t_6f8a40/t_3e7cc4 : 0.0);
+    w->a123_tank_q = t_64b336;  /* models/lib/hydraulics.spool:168 */
+    const double t_3ca25a = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+    const double ds_146_0 = t_3ca25a;  /* d a123.tank.q / d a123.prv.L */
+    const double t_3114af = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
+    const double ds_146_1 = t_3114af;  /* d a123.tank.q / d a123.p */
+    sw[300] = ds_146_1*sw[255];
+    sw[301] = ds_146_0;
+    sw[302] = ds_146_1*sw[256];
     const double t_bdccaa = -w->a123_tank_q - w->a123_supply_q;
     w->a123_prv_work_q = t_bdccaa;  /* models/lib/hydraulics.spool:171 */
+    const double ds_147_0 = -1.0;  /* d a123.prv.work.q / d a123.tank.q */
+    const double ds_147_1 = -1.0;  /* d a123.prv.work.q / d a123.supply.q */
+    sw[303] = ds_147_0*sw[300] + ds_147_1*sw[257];
+    sw[304] = ds_147_0*sw[301] + ds_147_1*sw[258];
+    sw[305] = ds_147_0*sw[302] + ds_147_1*sw[259];
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
-    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t_0a8bdf = (d->rel_38 ? t_657391 : 0.0);
-    w->a123_piston_Pf = t_0a8bdf;  /* models/lib/clutch.spool:94 */
+    const double ds_148_0 = 1.0;  /* d der(a123.piston.x) / d a123.piston.v */
+    sw[306] = ds_148_0;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_1f6a0c = (d->rel_38 ? t_40be71 : 0.0);
+    w->a123_piston_Pf = t_1f6a0c;  /* models/lib/clutch.spool:94 */
+    const double t_b2b191 = (d->rel_38 ? 1.0 : 0.0);
+    const double ds_149_0 = t_b2b191;  /* d a123.piston.Pf / d a123.piston.P */
+    sw[307] = ds_149_0;
+    const double t_e5acfb = tanh(q->q_139*x->a123_piston_v);
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_687a5a = t_174f7b + p->a123_piston_c_m;
+    const double t_db2d41 = q->q_138*x->a123_piston_v;
+    const double t_150a97 = exp(-(t_db2d41*t_db2d41));
     const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
-    const double t_951974 = x->a123_piston_v*q->q_129;
-    w->a123_piston_F_drag = (t_687a5a + t_e3711b*exp(-(t_951974*t_951974)))*tanh(x->a123_piston_v*q->q_130);  /* models/lib/clutch.spool:95 */
-    const double t_8cd8c9 = x->a123_piston_x*q->q_76;
-    const double t_49bec1 = 1.0 - x->a123_piston_v*q->q_131;
-    w->a123_piston_F_seat = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? t_49bec1 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_92f37a = w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F);
-    w->der_a123_piston_v = t_92f37a*q->q_132;  /* models/lib/clutch.spool:89 */
-    const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-    const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-    const double t_ebd064 = pow(p->a123_piston_pa/t_2c3b49, q->q_77);
-    const double t_d6254f = p->a123_piston_R*t_ebd064;
-    const double t_a3a39e = p->a123_piston_beta0*(1.0 + t_d6254f);
-    const double t_6d72c4 = p->a123_piston_beta0*t_d6254f;
-    const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
-    const double t_6fcec1 = 1.0 + t_6d72c4/t_0dc195;
-    const double t_f32f98 = t_a3a39e/t_6fcec1;
-    w->der_a123_piston_P = t_19a4da*(t_f32f98*q->q_133);  /* models/lib/clutch.spool:100 */
+    const double t_13df82 = t_687a5a + t_150a97*t_e3711b;
+    w->a123_piston_F_drag = t_e5acfb*t_13df82;  /* models/lib/clutch.spool:95 */
+    const double t_0b6e5d = p->a123_piston_k_s - p->a123_piston_k_m;
+    const double ds_150_0 = (t_150a97*t_0b6e5d + p->a123_piston_k_m)*t_e5acfb;  /* d a123.piston.F_drag / d a123.piston.Pf */
+    const double ds_150_1 = -(q->q_138*(2.0*t_db2d41))*t_150a97*t_e3711b*t_e5acfb + q->q_139*(1.0 - (t_e5acfb*t_e5acfb))*t_13df82;  /* d a123.piston.F_drag / d a123.piston.v */
+    sw[308] = ds_150_1;
+    sw[309] = ds_150_0*sw[307];
+    const double t_9adbdc = q->q_80*x->a123_piston_x;
+    const double t_a7fd19 = 1.0 - q->q_140*x->a123_piston_v;
+    const double t_0e9d08 = (d->rel_79 ? t_a7fd19 : 0.0);
+    w->a123_piston_F_seat = (d->rel_39 ? t_9adbdc*t_0e9d08 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_151_0 = (d->rel_39 ? q->q_80*t_0e9d08 : 0.0);  /* d a123.piston.F_seat / d a123.piston.x */
+    const double ds_151_1 = (d->rel_39 ? (d->rel_79 ? -q->q_140 : 0.0)*t_9adbdc : 0.0);  /* d a123.piston.F_seat / d a123.piston.v */
+    sw[310] = ds_151_0;
+    sw[311] = ds_151_1;
+    const double t_33a9e3 = p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat;
+    w->der_a123_piston_v = q->q_141*t_33a9e3;  /* models/lib/clutch.spool:89 */
+    const double ds_152_0 = q->q_141;  /* d der(a123.piston.v) / d a123.piston.F_seat */
+    const double ds_152_1 = p->a123_piston_A*q->q_141;  /* d der(a123.piston.v) / d a123.piston.P */
+    const double ds_152_2 = q->q_141*(-p->a123_piston_K);  /* d der(a123.piston.v) / d a123.piston.x */
+    const double ds_152_3 = q->q_141*(-p->a123_piston_D);  /* d der(a123.piston.v) / d a123.piston.v */
+    const double ds_152_4 = -q->q_141;  /* d der(a123.piston.v) / d a123.piston.F_drag */
+    const double ds_152_5 = -q->q_141;  /* d der(a123.piston.v) / d c123.F */
+    sw[312] = ds_152_0*sw[310] + ds_152_2 + ds_152_5*sw[0];
+    sw[313] = ds_152_0*sw[311] + ds_152_3 + ds_152_4*sw[308] + ds_152_5*sw[1];
+    sw[314] = ds_152_1 + ds_152_4*sw[309];
+    const double t_c18757 = -w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v;
+    const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+    const double t_2ec2d0 = pow(p->a123_piston_pa/t_e363b1, q->q_81);
+    const double t_3c9cab = p->a123_piston_R*t_2ec2d0;
+    const double t_a668ec = p->a123_piston_beta0*(1.0 + t_3c9cab);
+    const double t_1c3450 = p->a123_piston_beta0*t_3c9cab;
+    const double t_4aced0 = t_e363b1*p->a123_piston_gamma;
+    const double t_a13e9d = 1.0 + t_1c3450/t_4aced0;
+    const double t_61397c = t_a668ec/t_a13e9d;
+    const double t_a020a1 = t_61397c*q->q_142;
+    w->der_a123_piston_P = t_c18757*t_a020a1;  /* models/lib/clutch.spool:100 */
+    const double ds_153_0 = -t_a020a1;  /* d der(a123.piston.P) / d a123.prv.work.q */
+    const double ds_153_1 = -p->a123_piston_A*t_a020a1;  /* d der(a123.piston.P) / d a123.piston.v */
+    const double t_8f69f1 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_e363b1*(q->q_81*t_2ec2d0))));
+    const double t_d49aad = t_8f69f1/t_a13e9d - (t_8f69f1/t_4aced0 - p->a123_piston_gamma*t_1c3450/(t_4aced0*t_4aced0))*t_a668ec/(t_a13e9d*t_a13e9d);
+    const double ds_153_2 = t_c18757*(q->q_142*t_d49aad);  /* d der(a123.piston.P) / d a123.piston.P */
+    sw[315] = ds_153_0*sw[303];
+    sw[316] = ds_153_0*sw[304];
+    sw[317] = ds_153_1;
+    sw[318] = ds_153_0*sw[305] + ds_153_2;
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_5f1d76 = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);
-    w->a34_prv_F = t_5f1d76;  /* models/lib/hydraulics.spool:157 */
+    const double t_cf4c94 = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);
+    w->a34_prv_F = t_cf4c94;  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_157_0 = 1.0;  /* d der(a34.prv.L) / d a34.prv.v */
+    sw[319] = ds_157_0;
+    const double t_939db6 = q->q_143*x->a34_prv_v;
+    const double t_1cd160 = 1.0 + t_939db6;
+    const double t_8947cf = (d->rel_80 ? t_1cd160 : 0.0);
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-    const double t_54b83e = t_130894*q->q_80;
-    const double t_1b1886 = x->a34_prv_v*q->q_134;
-    const double t_e8f4a4 = 1.0 + t_1b1886;
-    const double t_7468c8 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-    const double t_09fb81 = 1.0 - t_1b1886;
-    w->a34_prv_F_stop = (d->rel_41 ? t_54b83e*(d->rel_80 ? t_e8f4a4 : 0.0) : (d->rel_43 ? t_7468c8*(d->rel_81 ? t_09fb81 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_687a5c = w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A);
-    w->der_a34_prv_v = t_687a5c*q->q_135;  /* models/lib/hydraulics.spool:159 */
-    const double t_e6cc44 = -3.14159265358979*x->a34_prv_L*q->q_58;
-    const double t_540cf9 = q->a34_prv_d + t_d19dc0;
-    const double t_22a12a = q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_540cf9));
-    const double t_0e967e = w->a34_p*t_22a12a;
-    const double t_f5169a = sqrt(w->a34_p*w->a34_p + q->q_61);
-    const double t_f857df = sqrt(t_f5169a);
-    const double t_a8b870 = -(d->rel_45 ? t_0e967e/t_f857df : 0.0);
-    w->a34_tank_q = t_a8b870;  /* models/lib/hydraulics.spool:168 */
+    const double t_63bd74 = t_130894*q->q_84;
+    const double t_ac4ae1 = 1.0 - t_939db6;
+    const double t_e96d1a = (d->rel_81 ? t_ac4ae1 : 0.0);
+    const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
+    w->a34_prv_F_stop = (d->rel_41 ? t_8947cf*t_63bd74 : (d->rel_43 ? t_e96d1a*t_396e4e : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_158_0 = (d->rel_41 ? q->q_84*t_8947cf : (d->rel_43 ? q->q_84*t_e96d1a : 0.0));  /* d a34.prv.F_stop / d a34.prv.L */
+    const double ds_158_1 = (d->rel_41 ? t_63bd74*(d->rel_80 ? q->q_143 : 0.0) : (d->rel_43 ? (d->rel_81 ? -q->q_143 : 0.0)*t_396e4e : 0.0));  /* d a34.prv.F_stop / d a34.prv.v */
+    sw[320] = ds_158_0;
+    sw[321] = ds_158_1;
+    const double t_7ae4aa = w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop;
+    w->der_a34_prv_v = q->q_144*t_7ae4aa;  /* models/lib/hydraulics.spool:159 */
+    const double ds_159_0 = q->q_144;  /* d der(a34.prv.v) / d a34.prv.F_stop */
+    const double ds_159_1 = -p->a34_prv_K*q->q_144;  /* d der(a34.prv.v) / d a34.prv.L */
+    const double ds_159_2 = -p->a34_prv_D*q->q_144;  /* d der(a34.prv.v) / d a34.prv.v */
+    const double ds_159_3 = -p->a34_prv_A*q->q_144;  /* d der(a34.prv.v) / d a34.p */
+    sw[322] = ds_159_3*sw[262];
+    sw[323] = ds_159_0*sw[320] + ds_159_1;
+    sw[324] = ds_159_0*sw[321] + ds_159_2;
+    sw[325] = ds_159_3*sw[263];
+    const double t_f79e86 = q->a34_prv_d + t_8cf75c;
+    const double t_8faf92 = q->q_62*(-3.14159265358979*x->a34_prv_L);
+    const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
+    const double t_869fb0 = t_abfc04*w->a34_p;
+    const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
+    const double t_709487 = sqrt(t_6d008a);
+    const double t_b4ff94 = -(d->rel_45 ? t_869fb0/t_709487 : 0.0);
+    w->a34_tank_q = t_b4ff94;  /* models/lib/hydraulics.spool:168 */
+    const double t_5bf4bb = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+    const double ds_160_0 = t_5bf4bb;  /* d a34.tank.q / d a34.prv.L */
+    const double t_d3ced2 = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
+    const double ds_160_1 = t_d3ced2;  /* d a34.tank.q / d a34.p */
+    sw[326] = ds_160_1*sw[262];
+    sw[327] = ds_160_0;
+    sw[328] = ds_160_1*sw[263];
     const double t_b407e7 = -w->a34_tank_q - w->a34_supply_q;
     w->a34_prv_work_q = t_b407e7;  /* models/lib/hydraulics.spool:171 */
+    const double ds_161_0 = -1.0;  /* d a34.prv.work.q / d a34.tank.q */
+    const double ds_161_1 = -1.0;  /* d a34.prv.work.q / d a34.supply.q */
+    sw[329] = ds_161_0*sw[326] + ds_161_1*sw[264];
+    sw[330] = ds_161_0*sw[327] + ds_161_1*sw[265];
+    sw[331] = ds_161_0*sw[328] + ds_161_1*sw[266];
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
+    const double ds_162_0 = 1.0;  /* d der(a34.piston.x) / d a34.piston.v */
+    sw[332] = ds_162_0;
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     const double t_5d50df = (d->rel_46 ? t_d21364 : 0.0);
     w->a34_piston_Pf = t_5d50df;  /* models/lib/clutch.spool:94 */
+    const double t_5d99f9 = (d->rel_46 ? 1.0 : 0.0);
+    const double ds_163_0 = t_5d99f9;  /* d a34.piston.Pf / d a34.piston.P */
+    sw[333] = ds_163_0;
+    const double t_1a8a25 = tanh(x->a34_piston_v*q->q_146);
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t_4ea57a = t_d32e82 + p->a34_piston_c_m;
-    const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
-    const double t_8c3850 = x->a34_piston_v*q->q_136;
-    w->a34_piston_F_drag = (t_4ea57a + t_078e91*exp(-(t_8c3850*t_8c3850)))*tanh(x->a34_piston_v*q->q_137);  /* models/lib/clutch.spool:95 */
-    const double t_617839 = x->a34_piston_x*q->q_82;
-    const double t_228579 = 1.0 - x->a34_piston_v*q->q_138;
-    w->a34_piston_F_seat = (d->rel_47 ? t_617839*(d->rel_82 ? t_228579 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_3cbf1e = w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F);
-    w->der_a34_piston_v = t_3cbf1e*q->q_139;  /* models/lib/clutch.spool:89 */
-    const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+    const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+    const double t_e593e0 = x->a34_piston_v*q->q_145;
+    const double t_3d4233 = exp(-(t_e593e0*t_e593e0));
+    const double t_498992 = p->a34_piston_c_m + t_d32e82;
+    const double t_d103b9 = t_225952*t_3d4233 + t_498992;
+    w->a34_piston_F_drag = t_1a8a25*t_d103b9;  /* models/lib/clutch.spool:95 */
+    const double t_1105d5 = p->a34_piston_k_s - p->a34_piston_k_m;
+    const double ds_164_0 = t_1a8a25*(t_3d4233*t_1105d5 + p->a34_piston_k_m);  /* d a34.piston.F_drag / d a34.piston.Pf */
+    const double ds_164_1 = t_1a8a25*(t_225952*(-(q->q_145*(2.0*t_e593e0))*t_3d4233)) + t_d103b9*(q->q_146*(1.0 - (t_1a8a25*t_1a8a25)));  /* d a34.piston.F_drag / d a34.piston.v */
+    sw[334] = ds_164_1;
+    sw[335] = ds_164_0*sw[333];
+    const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+    const double t_ca6d7c = 1.0 - x->a34_piston_v*q->q_147;
+    const double t_026514 = (d->rel_82 ? t_ca6d7c : 0.0);
+    w->a34_piston_F_seat = (d->rel_47 ? t_bf5fd2*t_026514 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_165_0 = (d->rel_47 ? q->q_86*t_026514 : 0.0);  /* d a34.piston.F_seat / d a34.piston.x */
+    const double ds_165_1 = (d->rel_47 ? t_bf5fd2*(d->rel_82 ? -q->q_147 : 0.0) : 0.0);  /* d a34.piston.F_seat / d a34.piston.v */
+    sw[336] = ds_165_0;
+    sw[337] = ds_165_1;
+    const double t_de14e1 = w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F);
+    w->der_a34_piston_v = q->q_148*t_de14e1;  /* models/lib/clutch.spool:89 */
+    const double ds_166_0 = q->q_148;  /* d der(a34.piston.v) / d a34.piston.F_seat */
+    const double ds_166_1 = q->q_148*p->a34_piston_A;  /* d der(a34.piston.v) / d a34.piston.P */
+    const double ds_166_2 = q->q_148*(-p->a34_piston_K);  /* d der(a34.piston.v) / d a34.piston.x */
+    const double ds_166_3 = q->q_148*(-p->a34_piston_D);  /* d der(a34.piston.v) / d a34.piston.v */
+    const double ds_166_4 = -q->q_148;  /* d der(a34.piston.v) / d a34.piston.F_drag */
+    const double ds_166_5 = -q->q_148;  /* d der(a34.piston.v) / d c34.F */
+    sw[338] = ds_166_0*sw[336] + ds_166_2 + ds_166_5*sw[30];
+    sw[339] = ds_166_0*sw[337] + ds_166_3 + ds_166_4*sw[334] + ds_166_5*sw[31];
+    sw[340] = ds_166_1 + ds_166_4*sw[335];
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
-    const double t_a523e1 = pow(p->a34_piston_pa/t_7a73bb, q->q_83);
-    const double t_2cb98d = p->a34_piston_R*t_a523e1;
-    const double t_7eef7b = p->a34_piston_beta0*(1.0 + t_2cb98d);
-    const double t_884d1e = p->a34_piston_beta0*t_2cb98d;
+    const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    const double t_070a6c = p->a34_piston_R*t_bf0aa7;
+    const double t_ac67e3 = (1.0 + t_070a6c)*p->a34_piston_beta0;
+    const double t_99b7b0 = t_070a6c*p->a34_piston_beta0;
     const double t_19292d = p->a34_piston_gamma*t_7a73bb;
-    const double t_76715c = 1.0 + t_884d1e/t_19292d;
-    const double t_2fd067 = t_7eef7b/t_76715c;
-    w->der_a34_piston_P = t_63879d*(t_2fd067*q->q_140);  /* models/lib/clutch.spool:100 */
+    const double t_a27ce8 = 1.0 + t_99b7b0/t_19292d;
+    const double t_2b8600 = t_ac67e3/t_a27ce8;
+    const double t_e0956e = q->q_149*t_2b8600;
+    const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+    w->der_a34_piston_P = t_e0956e*t_63879d;  /* models/lib/clutch.spool:100 */
+    const double ds_167_0 = -t_e0956e;  /* d der(a34.piston.P) / d a34.prv.work.q */
+    const double ds_167_1 = t_e0956e*(-p->a34_piston_A);  /* d der(a34.piston.P) / d a34.piston.v */
+    const double t_b73552 = p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7)))*p->a34_piston_beta0;
+    const double t_a6d0f5 = t_b73552/t_a27ce8 - t_ac67e3*(t_b73552/t_19292d - p->a34_piston_gamma*t_99b7b0/(t_19292d*t_19292d))/(t_a27ce8*t_a27ce8);
+    const double ds_167_2 = t_63879d*(t_a6d0f5*q->q_149);  /* d der(a34.piston.P) / d a34.piston.P */
+    sw[341] = ds_167_0*sw[329];
+    sw[342] = ds_167_0*sw[330];
+    sw[343] = ds_167_1;
+    sw[344] = ds_167_0*sw[331] + ds_167_2;
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_f5d07f = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);
-    w->a24_prv_F = t_f5d07f;  /* models/lib/hydraulics.spool:157 */
+    const double t_3d8367 = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;
+    w->a24_prv_F = t_3d8367;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_171_0 = 1.0;  /* d der(a24.prv.L) / d a24.prv.v */
+    sw[345] = ds_171_0;
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-    const double t_ceee00 = t_9cbb6b*q->q_86;
-    const double t_a45f9e = x->a24_prv_v*q->q_141;
-    const double t_b3cbc5 = 1.0 + t_a45f9e;
-    const double t_7b22a4 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-    const double t_ee65e4 = 1.0 - t_a45f9e;
-    w->a24_prv_F_stop = (d->rel_49 ? t_ceee00*(d->rel_83 ? t_b3cbc5 : 0.0) : (d->rel_51 ? t_7b22a4*(d->rel_84 ? t_ee65e4 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_1b9aa6 = w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A);
-    w->der_a24_prv_v = t_1b9aa6*q->q_142;  /* models/lib/hydraulics.spool:159 */
-    const double t_e4bc47 = -3.14159265358979*x->a24_prv_L*q->q_62;
-    const double t_886fd6 = q->a24_prv_d + t_ac5b24;
-    const double t_a642d3 = q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_886fd6));
-    const double t_7973f4 = w->a24_p*t_a642d3;
-    const double t_8986e5 = sqrt(w->a24_p*w->a24_p + q->q_65);
-    const double t_6b08ff = sqrt(t_8986e5);
-    const double t_1b80cc = -(d->rel_53 ? t_7973f4/t_6b08ff : 0.0);
-    w->a24_tank_q = t_1b80cc;  /* models/lib/hydraulics.spool:168 */
+    const double t_7e19cf = t_9cbb6b*q->q_90;
+    const double t_e409f0 = x->a24_prv_v*q->q_150;
+    const double t_3e72d1 = 1.0 + t_e409f0;
+    const double t_a901ee = (d->rel_83 ? t_3e72d1 : 0.0);
+    const double t_c41c3c = 1.0 - t_e409f0;
+    const double t_ccf292 = (d->rel_84 ? t_c41c3c : 0.0);
+    const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+    w->a24_prv_F_stop = (d->rel_49 ? t_7e19cf*t_a901ee : (d->rel_51 ? t_ccf292*t_e0dc23 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_172_0 = (d->rel_49 ? q->q_90*t_a901ee : (d->rel_51 ? t_ccf292*q->q_90 : 0.0));  /* d a24.prv.F_stop / d a24.prv.L */
+    const double ds_172_1 = (d->rel_49 ? (d->rel_83 ? q->q_150 : 0.0)*t_7e19cf : (d->rel_51 ? (d->rel_84 ? -q->q_150 : 0.0)*t_e0dc23 : 0.0));  /* d a24.prv.F_stop / d a24.prv.v */
+    sw[346] = ds_172_0;
+    sw[347] = ds_172_1;
+    const double t_378e97 = w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop;
+    w->der_a24_prv_v = q->q_151*t_378e97;  /* models/lib/hydraulics.spool:159 */
+    const double ds_173_0 = q->q_151;  /* d der(a24.prv.v) / d a24.prv.F_stop */
+    const double ds_173_1 = q->q_151*(-p->a24_prv_K);  /* d der(a24.prv.v) / d a24.prv.L */
+    const double ds_173_2 = q->q_151*(-p->a24_prv_D);  /* d der(a24.prv.v) / d a24.prv.v */
+    const double ds_173_3 = q->q_151*(-p->a24_prv_A);  /* d der(a24.prv.v) / d a24.p */
+    sw[348] = ds_173_0*sw[346] + ds_173_1;
+    sw[349] = ds_173_0*sw[347] + ds_173_2;
+    sw[350] = ds_173_3*sw[268];
+    const double t_ff334c = t_81f094 + q->a24_prv_d;
+    const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
+    const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
+    const double t_64e7fb = t_6fcfbb*w->a24_p;
+    const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
+    const double t_741cfa = sqrt(t_f852ee);
+    const double t_3fba95 = -(d->rel_53 ? t_64e7fb/t_741cfa : 0.0);
+    w->a24_tank_q = t_3fba95;  /* models/lib/hydraulics.spool:168 */
+    const double t_676fa6 = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+    const double ds_174_0 = t_676fa6;  /* d a24.tank.q / d a24.prv.L */
+    const double t_0575f5 = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
+    const double ds_174_1 = t_0575f5;  /* d a24.tank.q / d a24.p */
+    sw[351] = ds_174_0;
+    sw[352] = ds_174_1*sw[268];
     const double t_f04146 = -w->a24_tank_q - w->a24_supply_q;
     w->a24_prv_work_q = t_f04146;  /* models/lib/hydraulics.spool:171 */
+    const double ds_175_0 = -1.0;  /* d a24.prv.work.q / d a24.tank.q */
+    const double ds_175_1 = -1.0;  /* d a24.prv.work.q / d a24.supply.q */
+    sw[353] = ds_175_0*sw[351] + ds_175_1*sw[269];
+    sw[354] = ds_175_0*sw[352] + ds_175_1*sw[270];
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
+    const double ds_176_0 = 1.0;  /* d der(a24.piston.x) / d a24.piston.v */
+    sw[355] = ds_176_0;
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     const double t_5167e6 = (d->rel_54 ? t_dde85c : 0.0);
     w->a24_piston_Pf = t_5167e6;  /* models/lib/clutch.spool:94 */
+    const double t_671122 = (d->rel_54 ? 1.0 : 0.0);
+    const double ds_177_0 = t_671122;  /* d a24.piston.Pf / d a24.piston.P */
+    sw[356] = ds_177_0;
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t_0d4226 = t_bac41f + p->a24_piston_c_m;
     const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
-    const double t_0bba1f = x->a24_piston_v*q->q_143;
-    w->a24_piston_F_drag = (t_0d4226 + t_579302*exp(-(t_0bba1f*t_0bba1f)))*tanh(x->a24_piston_v*q->q_144);  /* models/lib/clutch.spool:95 */
-    const double t_bbdbcb = x->a24_piston_x*q->q_88;
-    const double t_34cae1 = 1.0 - x->a24_piston_v*q->q_145;
-    w->a24_piston_F_seat = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? t_34cae1 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_71780c = w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F);
-    w->der_a24_piston_v = t_71780c*q->q_146;  /* models/lib/clutch.spool:89 */
+    const double t_9f6151 = q->q_152*x->a24_piston_v;
+    const double t_96338d = exp(-(t_9f6151*t_9f6151));
+    const double t_5f5332 = t_0d4226 + t_579302*t_96338d;
+    const double t_7f4b05 = tanh(q->q_153*x->a24_piston_v);
+    w->a24_piston_F_drag = t_5f5332*t_7f4b05;  /* models/lib/clutch.spool:95 */
+    const double t_9e9f5a = p->a24_piston_k_s - p->a24_piston_k_m;
+    const double ds_178_0 = t_7f4b05*(t_9e9f5a*t_96338d + p->a24_piston_k_m);  /* d a24.piston.F_drag / d a24.piston.Pf */
+    const double ds_178_1 = (1.0 - (t_7f4b05*t_7f4b05))*q->q_153*t_5f5332 + t_7f4b05*(t_579302*(-(q->q_152*(2.0*t_9f6151))*t_96338d));  /* d a24.piston.F_drag / d a24.piston.v */
+    sw[357] = ds_178_1;
+    sw[358] = ds_178_0*sw[356];
+    const double t_de0f66 = 1.0 - q->q_154*x->a24_piston_v;
+    const double t_bed958 = (d->rel_85 ? t_de0f66 : 0.0);
+    const double t_a65020 = x->a24_piston_x*q->q_92;
+    w->a24_piston_F_seat = (d->rel_55 ? t_bed958*t_a65020 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_179_0 = (d->rel_55 ? t_bed958*q->q_92 : 0.0);  /* d a24.piston.F_seat / d a24.piston.x */
+    const double ds_179_1 = (d->rel_55 ? (d->rel_85 ? -q->q_154 : 0.0)*t_a65020 : 0.0);  /* d a24.piston.F_seat / d a24.piston.v */
+    sw[359] = ds_179_0;
+    sw[360] = ds_179_1;
+    const double t_4eb766 = t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat;
+    w->der_a24_piston_v = q->q_155*t_4eb766;  /* models/lib/clutch.spool:89 */
+    const double ds_180_0 = q->q_155;  /* d der(a24.piston.v) / d a24.piston.F_seat */
+    const double ds_180_1 = q->q_155*p->a24_piston_A;  /* d der(a24.piston.v) / d a24.piston.P */
+    const double ds_180_2 = q->q_155*(-p->a24_piston_K);  /* d der(a24.piston.v) / d a24.piston.x */
+    const double ds_180_3 = q->q_155*(-p->a24_piston_D);  /* d der(a24.piston.v) / d a24.piston.v */
+    const double ds_180_4 = -q->q_155;  /* d der(a24.piston.v) / d a24.piston.F_drag */
+    const double ds_180_5 = -q->q_155;  /* d der(a24.piston.v) / d c24.F */
+    sw[361] = ds_180_0*sw[359] + ds_180_2 + ds_180_5*sw[13];
+    sw[362] = ds_180_0*sw[360] + ds_180_3 + ds_180_4*sw[357] + ds_180_5*sw[14];
+    sw[363] = ds_180_1 + ds_180_4*sw[358];
     const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-    const double t_3c851e = pow(p->a24_piston_pa/t_fe4a45, q->q_89);
-    const double t_92e0f3 = p->a24_piston_R*t_3c851e;
-    const double t_bb9d08 = p->a24_piston_beta0*(1.0 + t_92e0f3);
-    const double t_2b272e = p->a24_piston_beta0*t_92e0f3;
+    const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+    const double t_0f52fd = t_8a6e56*p->a24_piston_R;
+    const double t_150572 = (1.0 + t_0f52fd)*p->a24_piston_beta0;
+    const double t_8b195e = t_0f52fd*p->a24_piston_beta0;
     const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
-    const double t_1c9d51 = 1.0 + t_2b272e/t_84a5e2;
-    const double t_fc92a0 = t_bb9d08/t_1c9d51;
-    w->der_a24_piston_P = t_e26e8c*(t_fc92a0*q->q_147);  /* models/lib/clutch.spool:100 */
-}
-
-int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
-    const AT4_params *p, const AT4_derived *q)
-{
-    AT4_vars wv, *w = &wv;
-    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
-    AT4_rt_solve(t, x, d, wk, u, p, q, w);
+    const double t_94532c = 1.0 + t_8b195e/t_84a5e2;
+    const double t_a84204 = t_150572/t_94532c;
+    const double t_bc1cf1 = q->q_156*t_a84204;
+    w->der_a24_piston_P = t_e26e8c*t_bc1cf1;  /* models/lib/clutch.spool:100 */
+    const double ds_181_0 = -t_bc1cf1;  /* d der(a24.piston.P) / d a24.prv.work.q */
+    const double ds_181_1 = -p->a24_piston_A*t_bc1cf1;  /* d der(a24.piston.P) / d a24.piston.v */
+    const double t_84a783 = -(t_8a6e56*q->q_93*(1.0/t_fe4a45))*p->a24_piston_R*p->a24_piston_beta0;
+    const double t_e5b25e = t_84a783/t_94532c - t_150572*(t_84a783/t_84a5e2 - p->a24_piston_gamma*t_8b195e/(t_84a5e2*t_84a5e2))/(t_94532c*t_94532c);
+    const double ds_181_2 = t_e26e8c*(q->q_156*t_e5b25e);  /* d der(a24.piston.P) / d a24.piston.P */
+    sw[364] = ds_181_0*sw[353];
+    sw[365] = ds_181_1;
+    sw[366] = ds_181_0*sw[354] + ds_181_2;
     {   /* linearly implicit Euler, block 0: turbine.w sun1.w ring1.w a1r.prv.L a1r.prv.v a1r.piston.x a1r.piston.v a1r.piston.P a123.prv.L a123.prv.v a123.piston.x a123.piston.v a123.piston.P a34.prv.L a34.prv.v a34.piston.x a34.piston.v a34.piston.P a24.prv.L a24.prv.v a24.piston.x a24.piston.v a24.piston.P W_cl */
-    double sx[576], sw[2616];
-    int col, i, c, m;
-    for (i = 0; i < 576; i++)
-        sx[i] = i / 24 == i % 24;
-    {
-        double part[6];
-        const double t_c23570 = 1.0 + x->a123_piston_v*q->q_92;
-        const double t_1679a3 = (d->rel_70 ? t_c23570 : 0.0);
-        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
-        const double t_339825 = t_7127f6*q->q_91;
-        const double t_854e3c = 1.0 + (t_339825*t_339825);
-        part[0] = t_1679a3*(d->rel_0 ? t_eefa7d*(q->q_91*(2.0*t_339825)) + p->a123_piston_k_pack*t_854e3c : 0.0);
-        const double t_e8a67e = (d->rel_0 ? t_eefa7d*t_854e3c : 0.0);
-        part[1] = t_e8a67e*(d->rel_70 ? q->q_92 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[24 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[48 + col] = 0
-                + part[0] * sx[24 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[72 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[48 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[96 + col] = 0
-                + part[0] * sx[48 + col];
-    }
-    {
-        double part[5];
-        part[0] = p->p1_S*q->q_93;
-        part[1] = p->p1_R*q->q_93;
-        for (col = 0; col < 24; col++)
-            sw[120 + col] = 0
-                + part[0] * sw[48 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[5];
-        part[0] = q->q_32*q->q_94;
-        part[1] = -p->p2_R*q->q_94;
-        for (col = 0; col < 24; col++)
-            sw[144 + col] = 0
-                + part[0] * sw[96 + col]
-                + part[1] * sw[120 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[168 + col] = 0
-                + part[0] * sw[144 + col];
-    }
-    {
-        double part[6];
-        const double t_672a97 = 1.0 + x->a24_piston_v*q->q_96;
-        const double t_802601 = (d->rel_71 ? t_672a97 : 0.0);
-        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
-        const double t_71cc76 = t_0f5474*q->q_95;
-        const double t_7c0dd5 = 1.0 + (t_71cc76*t_71cc76);
-        part[0] = t_802601*(d->rel_3 ? t_023156*(q->q_95*(2.0*t_71cc76)) + p->a24_piston_k_pack*t_7c0dd5 : 0.0);
-        const double t_cd1eb6 = (d->rel_3 ? t_023156*t_7c0dd5 : 0.0);
-        part[1] = t_cd1eb6*(d->rel_71 ? q->q_96 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[192 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[216 + col] = 0
-                + part[0] * sw[120 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[240 + col] = 0
-                + part[0] * sw[216 + col];
-    }
-    {
-        double part[3];
-        const double t_d85b64 = tanh(w->veh_v*q->q_99);
-        part[0] = q->q_29*(q->q_99*(1.0 - (t_d85b64*t_d85b64)));
-        for (col = 0; col < 24; col++)
-            sw[264 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[2];
-        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t_4ab35c = w->veh_v*q->q_30;
-        const double t_f0cee7 = t_6c8827*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_4ab35c;
-        part[0] = 0.5*t_f0cee7;
-        for (col = 0; col < 24; col++)
-            sw[288 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-        const double t_d85b64 = tanh(w->veh_v*q->q_99);
-        const double t_642090 = q->q_99*(1.0 - (t_d85b64*t_d85b64));
-        part[0] = t_71c184*t_642090;
-        for (col = 0; col < 24; col++)
-            sw[312 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        part[0] = 1.0;
-        part[1] = 1.0;
-        part[2] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[336 + col] = 0
-                + part[0] * sw[312 + col]
-                + part[1] * sw[264 + col]
-                + part[2] * sw[288 + col];
-    }
-    {
-        double part[6];
-        const double t_b8aad1 = 1.0 + x->a1r_piston_v*q->q_101;
-        const double t_5e1dfa = (d->rel_72 ? t_b8aad1 : 0.0);
-        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
-        const double t_129b06 = t_f857d9*q->q_100;
-        const double t_1ffa04 = 1.0 + (t_129b06*t_129b06);
-        part[0] = t_5e1dfa*(d->rel_5 ? t_d28da7*(q->q_100*(2.0*t_129b06)) + p->a1r_piston_k_pack*t_1ffa04 : 0.0);
-        const double t_739a7b = (d->rel_5 ? t_d28da7*t_1ffa04 : 0.0);
-        part[1] = t_739a7b*(d->rel_72 ? q->q_101 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[360 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[384 + col] = 0
-                + part[0] * sw[96 + col];
-    }
-    {
-        double part[6];
-        const double t_90a563 = 1.0 + x->a34_piston_v*q->q_103;
-        const double t_2aba69 = (d->rel_73 ? t_90a563 : 0.0);
-        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-        const double t_1bdaa7 = t_2bb1a0*q->q_102;
-        const double t_4255b5 = 1.0 + (t_1bdaa7*t_1bdaa7);
-        part[0] = t_2aba69*(d->rel_7 ? t_f21531*(q->q_102*(2.0*t_1bdaa7)) + p->a34_piston_k_pack*t_4255b5 : 0.0);
-        const double t_48692f = (d->rel_7 ? t_f21531*t_4255b5 : 0.0);
-        part[1] = t_48692f*(d->rel_73 ? q->q_103 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[408 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[432 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[456 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        const double t_83d46a = 1.0/t_78c263;
-        part[0] = t_83d46a;
-        for (col = 0; col < 24; col++)
-            sw[480 + col] = 0
-                + part[0] * sw[456 + col];
-    }
-    {
-        double part[7];
-        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t_1dc3bc = t_a3de1b*q->q_104;
-        const double t_2954ce = (t_1dc3bc*t_1dc3bc);
-        const double t_bb6a01 = 3.0 - t_a3de1b*q->q_105;
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_2954ce*(-q->q_105) + t_bb6a01*(q->q_104*(2.0*t_1dc3bc))));
-        for (col = 0; col < 24; col++)
-            sw[504 + col] = 0
-                + part[0] * sw[480 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-        const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-        const double t_78466e = -(t_941187 - t_fe53b2);
-        part[0] = t_78466e;
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_c0f729 = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + t_487cee);
-        part[1] = t_c0f729;
-        for (col = 0; col < 24; col++)
-            sw[528 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double r[120], J[25], dz[120];
-        for (col = 0; col < 24; col++)
-            r[0 * 24 + col] = 0;
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_a3bcfe = d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110)))))));
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_7a3b35 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111)))))));
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_261696 = q->q_109*(-(t_1e8c93 + t_0b12e7));
-        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-        const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-        const double t_f93483 = (t_e4b1b8 ? -t_261696/t_e7352b : t_7a3b35);
-        const double t_a04cb8 = q->q_108*(p->p1_R*t_f93483);
-        const double t_d51522 = t_a04cb8 - t_1e8c93;
-        const double t_1b1f3d = t_f93483 + t_a04cb8;
-        const double t_3f8db3 = q->q_113*(p->p2_S*t_1b1f3d);
-        const double t_697138 = t_d51522 - (t_1b1f3d + t_3f8db3);
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        {
-            const double pr = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        {
-            const double pr = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107)))))))))) - (t_4a7a45 ? -q->q_114 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_6f2b5c = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_568a1a)))/t_e7352b : t_7a3b35);
-        const double t_b773bc = q->q_108*(p->p1_R*t_6f2b5c);
-        const double t_7aba9a = t_6f2b5c + t_b773bc;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_b773bc - t_568a1a - (t_7aba9a + q->q_113*(p->p2_S*t_7aba9a)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_0b974d = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_27e2fa)))/t_e7352b : t_7a3b35);
-        const double t_169467 = q->q_108*(p->p1_R*t_0b974d);
-        const double t_fe1d54 = t_0b974d + t_169467;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_169467 - t_27e2fa - (t_fe1d54 + q->q_113*(p->p2_S*t_fe1d54)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_0daf36 = (t_e4b1b8 ? -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_1572f3))))/t_e7352b : t_1572f3);
-        const double t_26078c = q->q_108*(p->p1_R*t_0daf36);
-        const double t_1b6992 = t_0daf36 + t_26078c;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_26078c - t_1e8c93 - (t_1b6992 + q->q_113*(p->p2_S*t_1b6992)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_80389d = (t_e4b1b8 ? -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_8ed230))) - (t_e4b1b8 ? -q->q_112 : 0.0))/t_e7352b : t_8ed230);
-        const double t_8c44fd = q->q_108*(p->p1_R*t_80389d);
-        const double t_a071f3 = t_80389d + t_8c44fd;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_8c44fd - t_1e8c93 - (t_a071f3 + q->q_113*(p->p2_S*t_a071f3)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_e20966 = -(t_1e8c93 + t_0b12e7);
-        const double t_817aa7 = (t_e4b1b8 ? -(q->q_109*(t_e20966 - 1.0))/t_e7352b : t_7a3b35);
-        const double t_3b6dc2 = q->q_108*(p->p1_R*t_817aa7);
-        const double t_dca9f4 = t_817aa7 + t_3b6dc2;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_3b6dc2 - t_1e8c93 - (t_dca9f4 + q->q_113*(p->p2_S*t_dca9f4)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_8bce36 = -(q->q_97*(-q->q_98)) - t_1b1f3d;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_d51522 - (q->q_113*(p->p2_S*(-t_8bce36)) - t_8bce36))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_797683 = q->q_106*(-((t_4a7a45 ? 1.0 : t_4e3993) + t_697138));
-        const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
-        const double t_e7c6c0 = t_797683 - t_68c952;
-        J[0] = t_e7c6c0;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_3830b0 = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b : t_7a3b35);
-        const double t_89e298 = q->q_108*(p->p1_R*t_3830b0);
-        const double t_e922e5 = t_3830b0 + t_89e298;
-        const double t_3f2aac = q->q_113*(p->p2_S*t_e922e5);
-        const double t_ed4a71 = q->q_106*(-(t_c2ebe5 + (t_89e298 - t_4c3906 - (t_e922e5 + t_3f2aac))));
-        J[1] = t_ed4a71;
-        const double t_daeb41 = q->q_106*(-(t_697138 + t_c2ebe5));
-        J[2] = t_daeb41;
-        const double t_c63088 = (t_e4b1b8 ? -(t_261696 - 1.0)/t_e7352b : t_7a3b35);
-        const double t_57a09c = p->sun1_J - t_c63088;
-        const double t_d65ec9 = q->q_108*(p->p1_R*(-t_57a09c));
-        const double t_457ab8 = t_d65ec9 - t_57a09c;
-        const double t_15f7eb = q->q_113*(p->p2_S*t_457ab8);
-        const double t_f34bf8 = q->q_106*(-(t_c2ebe5 + (t_d65ec9 - t_1e8c93 - (t_457ab8 + t_15f7eb))));
-        J[3] = t_f34bf8;
-        const double t_a58b47 = q->q_42 - t_1b1f3d;
-        const double t_13093f = q->q_113*(p->p2_S*(-t_a58b47));
-        const double t_60bba2 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (t_13093f - t_a58b47))));
-        J[4] = t_60bba2;
-        for (col = 0; col < 24; col++)
-            r[1 * 24 + col] = 0;
-        const double t_4a200d = q->q_106*(-(t_c2ebe5 + (t_b773bc - t_568a1a - (t_7aba9a + q->q_113*(p->p2_S*t_7aba9a)))));
-        {
-            const double pr = q->q_109*(-(t_568a1a + t_6f2b5c)) - t_4a200d;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_3d9ac9 = q->q_106*(-(t_c2ebe5 + (t_169467 - t_27e2fa - (t_fe1d54 + q->q_113*(p->p2_S*t_fe1d54)))));
-        {
-            const double pr = q->q_109*(-(t_27e2fa + t_0b974d)) - t_3d9ac9 - (t_8c5ebf ? -q->q_115 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_1339df = q->q_106*(-(t_c2ebe5 + (t_26078c - t_1e8c93 - (t_1b6992 + q->q_113*(p->p2_S*t_1b6992)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_0daf36)) - t_1339df;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_db770e = q->q_106*(-(t_c2ebe5 + (t_8c44fd - t_1e8c93 - (t_a071f3 + q->q_113*(p->p2_S*t_a071f3)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_80389d)) - t_db770e;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_23c86b = q->q_106*(-(t_c2ebe5 + (t_3b6dc2 - t_1e8c93 - (t_dca9f4 + q->q_113*(p->p2_S*t_dca9f4)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_817aa7) - 1.0) - t_23c86b;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_b8898b = q->q_109*(-(t_1e8c93 + t_f93483));
-        const double t_3f9a8a = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74))));
-        {
-            const double pr = t_b8898b - t_3f9a8a;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_3d7e80 = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))))));
-        {
-            const double pr = t_b8898b - t_3d7e80;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_bd5e57 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (q->q_113*(p->p2_S*(-t_8bce36)) - t_8bce36))));
-        {
-            const double pr = t_b8898b - t_bd5e57;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_bd3138 = t_b8898b - t_797683;
-        J[5] = t_bd3138;
-        const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
-        const double t_255ee8 = q->q_109*(-(t_4c3906 + t_3830b0)) - t_ed4a71 - t_2421d7;
-        J[6] = t_255ee8;
-        const double t_390043 = t_b8898b - t_daeb41;
-        J[7] = t_390043;
-        const double t_875531 = q->q_109*(-(t_1e8c93 + t_c63088)) - t_f34bf8;
-        J[8] = t_875531;
-        const double t_eb4701 = t_b8898b - t_60bba2;
-        J[9] = t_eb4701;
-        for (col = 0; col < 24; col++)
-            r[2 * 24 + col] = 0;
-        const double t_132f44 = q->q_113*(p->p2_S*(-t_8bce36));
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
-        const double t_df017a = exp(t_691ee6*q->q_117);
-        const double t_3f3974 = -(d->rel_13 ? -0.0 : 0.0);
-        const double t_bdf4e4 = d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117)))))));
-        const double t_91d56e = (t_678b62 ? 0.0 : t_bdf4e4);
-        {
-            const double pr = -t_132f44 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_fb5f2f = q->q_113*(p->p2_S*t_7aba9a);
-        {
-            const double pr = -t_fb5f2f - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_01f3b3 = q->q_113*(p->p2_S*t_fe1d54);
-        {
-            const double pr = -t_01f3b3 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_c9dd57 = q->q_113*(p->p2_S*t_1b6992);
-        {
-            const double pr = -t_c9dd57 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_505342 = q->q_113*(p->p2_S*t_a071f3);
-        {
-            const double pr = -t_505342 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_f152f4 = q->q_113*(p->p2_S*t_dca9f4);
-        {
-            const double pr = -t_f152f4 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_8bf133 = (d->rel_13 ? -1.0 : 1.0);
-        const double t_606fe8 = -t_8bf133;
-        {
-            const double pr = -(t_3f8db3 + p->sun2_J*(t_678b62 ? -q->q_116 : 0.0)) - (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_606fe8*q->q_117))))))));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_41d040 = -t_3f8db3;
-        const double t_cec83f = t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117))))));
-        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
-        const double t_9ec847 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - q->q_36*t_df017a));
-        {
-            const double pr = t_41d040 - (t_678b62 ? 0.0 : d->c24_dir*(t_cec83f + t_91ae6d*t_9ec847));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[192 + col];
-        }
-        const double t_eeb808 = t_41d040 - t_91d56e;
-        J[10] = t_eeb808;
-        const double t_113439 = -t_3f2aac - t_91d56e;
-        J[11] = t_113439;
-        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-        const double t_7adb40 = -(p->sun2_J*t_66c1f9 + t_3f8db3) - (t_678b62 ? 1.0 : t_bdf4e4);
-        J[12] = t_7adb40;
-        const double t_a6b491 = -t_15f7eb - t_91d56e;
-        J[13] = t_a6b491;
-        const double t_bdb5dc = -t_13093f - t_91d56e;
-        J[14] = t_bdb5dc;
-        for (col = 0; col < 24; col++)
-            r[3 * 24 + col] = 0;
-        {
-            const double pr = -(p->p1_R*t_3f9a8a);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_3d7e80);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_4a200d);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_3d9ac9);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_1339df);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_db770e);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_23c86b);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_bd5e57);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_d0ed01 = -(p->p1_R*t_797683);
-        J[15] = t_d0ed01;
-        const double t_80e867 = -(p->p1_R*t_ed4a71);
-        J[16] = t_80e867;
-        const double t_4d3446 = -(p->p1_R*t_daeb41);
-        J[17] = t_4d3446;
-        const double t_506a6e = -(p->p1_S + p->p1_R*t_f34bf8);
-        J[18] = t_506a6e;
-        const double t_2bd0ac = q->q_27 - p->p1_R*t_60bba2;
-        J[19] = t_2bd0ac;
-        for (col = 0; col < 24; col++)
-            r[4 * 24 + col] = 0;
-        {
-            const double pr = q->q_32*t_3f9a8a;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = q->q_32*t_3d7e80;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = q->q_32*t_4a200d;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = q->q_32*t_3d9ac9;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = q->q_32*t_1339df;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = q->q_32*t_db770e;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = q->q_32*t_23c86b;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = q->q_32*t_bd5e57;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_964152 = q->q_32*t_daeb41;
-        const double t_09ab38 = (t_678b62 ? -q->q_116 : 0.0);
-        {
-            const double pr = t_964152 - p->p2_S*t_09ab38;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_2f90ad = q->q_32*t_797683;
-        J[20] = t_2f90ad;
-        const double t_ae5cb6 = q->q_32*t_ed4a71;
-        J[21] = t_ae5cb6;
-        const double t_d28a99 = t_964152 - p->p2_S*t_66c1f9;
-        J[22] = t_d28a99;
-        const double t_a4a49a = q->q_32*t_f34bf8;
-        J[23] = t_a4a49a;
-        const double t_636854 = q->q_32*t_60bba2 - p->p2_R;
-        J[24] = t_636854;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 24; m++) {
-                    double tmp = r[c * 24 + m]; r[c * 24 + m] = r[piv * 24 + m]; r[piv * 24 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 24; m++)
-                        r[i * 24 + m] -= l * r[c * 24 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 24; c++) {
-                    double acc = r[i * 24 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 24 + c];
-                    dz[i * 24 + c] = acc / J[i * 5 + i];
-                }
-        for (col = 0; col < 24; col++)
-            sw[552 + col] = dz[0 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[576 + col] = dz[1 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[600 + col] = dz[2 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[624 + col] = dz[3 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[648 + col] = dz[4 * 24 + col];
-    }
-    {
-        double part[23];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-        const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-        const double t_3a8d19 = -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b;
-        part[0] = t_3a8d19;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_cc16c4 = -(q->q_109*(-(t_0b12e7 + t_568a1a)))/t_e7352b;
-        part[1] = t_cc16c4;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_e1bd11 = -(q->q_109*(-(t_0b12e7 + t_27e2fa)))/t_e7352b;
-        part[2] = t_e1bd11;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_457e08 = -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_1572f3))))/t_e7352b;
-        part[3] = t_457e08;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_39dc30 = -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_8ed230))) - (t_e4b1b8 ? -q->q_112 : 0.0))/t_e7352b;
-        part[4] = t_39dc30;
-        const double t_e20966 = -(t_1e8c93 + t_0b12e7);
-        const double t_7a1726 = -(q->q_109*(t_e20966 - 1.0))/t_e7352b;
-        part[5] = t_7a1726;
-        const double t_261696 = q->q_109*t_e20966;
-        const double t_38da4d = -(t_261696 - 1.0)/t_e7352b;
-        part[6] = t_38da4d;
-        for (col = 0; col < 24; col++)
-            sw[672 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[0 + col]
-                + part[4] * sw[72 + col]
-                + part[5] * sw[528 + col]
-                + part[6] * sw[624 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[696 + col] = 0
-                + part[0] * sw[648 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[720 + col] = 0
-                + part[0] * sw[696 + col];
-    }
-    {
-        double part[21];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        part[0] = -(p->out_J - (t_0b12e7 + q->q_108*(p->p1_R*t_0b12e7)));
-        const double t_a182e3 = -(q->q_97*(-q->q_98));
-        const double t_c60ddb = t_0b12e7 + q->q_108*(p->p1_R*t_0b12e7);
-        part[1] = -(t_a182e3 - t_c60ddb);
-        part[2] = -(-(q->q_97*(-p->veh_M*q->q_98)) - t_c60ddb);
-        const double t_e2df9d = p->sun1_J - t_0b12e7;
-        part[3] = q->q_108*(p->p1_R*(-t_e2df9d)) - t_e2df9d;
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[4] = t_0adb6e + q->q_108*(p->p1_R*t_0adb6e);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        part[5] = t_ecfc5f + q->q_108*(p->p1_R*t_ecfc5f);
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        part[6] = t_99b070 + q->q_108*(p->p1_R*t_99b070);
-        for (col = 0; col < 24; col++)
-            sw[744 + col] = 0
-                + part[0] * sw[648 + col]
-                + part[1] * sw[336 + col]
-                + part[2] * sw[720 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col];
-    }
-    {
-        double part[8];
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_09ab38 = (t_678b62 ? -q->q_116 : 0.0);
-        const double t_b339c2 = p->sun2_J*t_09ab38;
-        part[0] = -t_b339c2;
-        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-        const double t_6603c4 = p->sun2_J*t_66c1f9;
-        part[1] = -t_6603c4;
-        part[2] = -(p->p2_S*q->q_113);
-        for (col = 0; col < 24; col++)
-            sw[768 + col] = 0
-                + part[0] * sw[168 + col]
-                + part[1] * sw[600 + col]
-                + part[2] * sw[744 + col];
-    }
-    {
-        double part[37];
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_a13640 = (t_4a7a45 ? 1.0 : t_4e3993);
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_fe735e = q->q_108*(p->p1_R*t_0b12e7);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        part[0] = -(t_a13640 + (t_fe735e - t_1e8c93));
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        const double t_4f624b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74));
-        const double t_24f28d = t_fe735e - t_1e8c93;
-        part[1] = -(t_4f624b + t_24f28d);
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        const double t_6fa3de = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))));
-        part[2] = -(t_6fa3de + t_24f28d);
-        const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-        const double t_e2df9d = p->sun1_J - t_0b12e7;
-        const double t_1aa3c7 = q->q_108*(p->p1_R*(-t_e2df9d));
-        part[3] = -(t_c2ebe5 + (t_1aa3c7 - t_1e8c93));
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        const double t_b5474a = q->q_108*(p->p1_R*t_0adb6e);
-        part[4] = -(t_c2ebe5 + (t_b5474a - t_1e8c93));
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        const double t_acf66e = q->q_108*(p->p1_R*t_ecfc5f);
-        part[5] = -(t_c2ebe5 + (t_acf66e - t_1e8c93));
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        const double t_722023 = q->q_108*(p->p1_R*t_99b070);
-        part[6] = -(t_c2ebe5 + (t_722023 - t_1e8c93));
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        part[7] = -(t_c2ebe5 + (t_fe735e - t_4c3906));
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        part[8] = -(t_c2ebe5 + (t_fe735e - t_568a1a));
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        part[9] = -(t_c2ebe5 + (t_fe735e - t_27e2fa));
-        const double t_e6cc49 = p->p2_S*q->q_113;
-        part[10] = -(t_c2ebe5 + (t_24f28d - (1.0 + t_e6cc49)));
-        for (col = 0; col < 24; col++)
-            sw[792 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col]
-                + part[7] * sw[576 + col]
-                + part[8] * sw[408 + col]
-                + part[9] * sw[432 + col]
-                + part[10] * sw[744 + col];
-    }
-    {
-        double part[20];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_0313cf = -(t_0b12e7 + t_4c3906);
-        part[0] = t_0313cf;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_b7e171 = -(t_0b12e7 + t_568a1a);
-        part[1] = t_b7e171;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_7e1174 = -(t_0b12e7 + t_27e2fa);
-        part[2] = t_7e1174;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[3] = -(t_1e8c93 + t_0adb6e);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        const double t_ba4468 = -(t_1e8c93 + t_ecfc5f);
-        part[4] = t_ba4468;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        const double t_74591a = -(t_1e8c93 + t_99b070);
-        part[5] = t_74591a;
-        for (col = 0; col < 24; col++)
-            sw[816 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[672 + col]
-                + part[4] * sw[0 + col]
-                + part[5] * sw[72 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_106;
-        for (col = 0; col < 24; col++)
-            sw[840 + col] = 0
-                + part[0] * sw[792 + col];
-    }
-    {
-        double part[3];
-        part[0] = q->q_109;
-        part[1] = -q->q_109;
-        for (col = 0; col < 24; col++)
-            sw[864 + col] = 0
-                + part[0] * sw[816 + col]
-                + part[1] * sw[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[888 + col] = 0
-                + part[0] * sw[624 + col];
-    }
-    {
-        double part[10];
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        part[0] = t_4c3906;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        part[1] = t_568a1a;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        part[2] = t_27e2fa;
-        for (col = 0; col < 24; col++)
-            sw[912 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col];
-    }
-    {
-        double part[10];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[0] = t_0adb6e;
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        part[1] = t_ecfc5f;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        part[2] = t_99b070;
-        for (col = 0; col < 24; col++)
-            sw[936 + col] = 0
-                + part[0] * sw[672 + col]
-                + part[1] * sw[0 + col]
-                + part[2] * sw[72 + col];
-    }
-    {
-        double part[10];
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_a13640 = (t_4a7a45 ? 1.0 : t_4e3993);
-        part[0] = t_a13640;
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        const double t_4f624b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74));
-        part[1] = t_4f624b;
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        const double t_6fa3de = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))));
-        part[2] = t_6fa3de;
-        for (col = 0; col < 24; col++)
-            sw[960 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[984 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1008 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[8];
-        part[0] = w->c1r_a_tau;
-        part[1] = w->c1r_w_rel;
-        part[2] = w->c123_a_tau;
-        part[3] = w->c123_w_rel;
-        part[4] = w->c34_a_tau;
-        part[5] = w->c34_w_rel;
-        part[6] = w->c24_a_tau;
-        part[7] = w->c24_w_rel;
-        for (col = 0; col < 24; col++)
-            sw[1032 + col] = 0
-                + part[0] * sw[384 + col]
-                + part[1] * sw[960 + col]
-                + part[2] * sw[72 + col]
-                + part[3] * sw[936 + col]
-                + part[4] * sw[432 + col]
-                + part[5] * sw[912 + col]
-                + part[6] * sw[168 + col]
-                + part[7] * sw[768 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-        const double t_d70739 = w->eng_flange_w*t_8b7bce + w->tc_turbine_w*t_0e0d4a + w->tc_turbine_w*t_72431e;
-        const double t_7d928c = -(t_941187 - t_d70739);
-        part[0] = t_7d928c;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_486d9b = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
-        part[1] = t_486d9b;
-        for (col = 0; col < 24; col++)
-            sw[1056 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double part[4];
-        part[0] = -w->eng_flange_w;
-        part[1] = w->tc_turbine_tau;
-        part[2] = w->tc_turbine_w;
-        for (col = 0; col < 24; col++)
-            sw[1080 + col] = 0
-                + part[0] * sw[1056 + col]
-                + part[1] * sw[456 + col]
-                + part[2] * sw[528 + col];
-    }
-    {
-        double part[2];
-        part[0] = w->veh_F_R;
-        part[1] = w->veh_v;
-        for (col = 0; col < 24; col++)
-            sw[1104 + col] = 0
-                + part[0] * sw[240 + col]
-                + part[1] * sw[336 + col];
-    }
-    {
-        double part[4];
-        part[0] = q->q_118;
-        for (col = 0; col < 24; col++)
-            sw[1128 + col] = 0
-                + part[0] * sw[1056 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1152 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1176 + col] = 0
-                + part[0] * sw[1152 + col];
-    }
-    {
-        double part[9];
-        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-        const double t_ae7ad8 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t_6d3dba = q->a1r_prv_d - t_f908ef;
-        const double t_b83103 = sqrt(t_6849a3*t_6849a3 + q->q_53);
-        const double t_1044c7 = sqrt(t_b83103);
-        const double t_2ac66d = (d->rel_21 ? t_6849a3*(q->q_52*(p->a1r_prv_Cd*(t_ae7ad8*(-t_ed1932) + t_6d3dba*(3.14159265358979*q->q_50))))/t_1044c7 : 0.0);
-        part[0] = t_2ac66d;
-        const double t_346aa6 = p->a1r_prv_Cd*(t_ae7ad8*t_6d3dba)*q->q_52;
-        const double t_a71560 = t_6849a3*t_346aa6;
-        const double t_d37d14 = 2.0*t_b83103;
-        const double t_7601af = 2.0*t_1044c7;
-        const double t_e8e3a9 = (t_1044c7*t_1044c7);
-        const double t_e3c653 = (d->rel_21 ? -t_346aa6/t_1044c7 - t_a71560*((-t_6849a3 - t_6849a3)/t_d37d14/t_7601af)/t_e8e3a9 : 0.0);
-        part[1] = t_e3c653;
-        for (col = 0; col < 24; col++)
-            sw[1200 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[3];
-        const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
-        const double t_f449ea = p->a123_head_A*(t_d868cd + t_d868cd);
-        part[0] = 0.07957747154594767*t_f449ea;
-        for (col = 0; col < 24; col++)
-            sw[1224 + col] = 0
-                + part[0] * sw[984 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1248 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1272 + col] = 0
-                + part[0] * sw[1248 + col]
-                + part[1] * sw[1224 + col];
-    }
-    {
-        double part[9];
-        const double t_a60720 = w->line_pump_out_p - w->a123_p;
-        const double t_e8d4fd = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t_801bf0 = q->a123_prv_d - t_346112;
-        const double t_4bcf67 = sqrt(t_a60720*t_a60720 + q->q_57);
-        const double t_90a3ed = sqrt(t_4bcf67);
-        const double t_d646e3 = (d->rel_22 ? t_a60720*(q->q_56*(p->a123_prv_Cd*(t_e8d4fd*(-t_854d8a) + t_801bf0*(3.14159265358979*q->q_54))))/t_90a3ed : 0.0);
-        part[0] = t_d646e3;
-        const double t_8cd3d6 = p->a123_prv_Cd*(t_e8d4fd*t_801bf0)*q->q_56;
-        const double t_630fd4 = t_a60720*t_8cd3d6;
-        const double t_e44262 = 2.0*t_4bcf67;
-        const double t_3333ba = 2.0*t_90a3ed;
-        const double t_7e5698 = (t_90a3ed*t_90a3ed);
-        const double t_e47b58 = (d->rel_22 ? -t_8cd3d6/t_90a3ed - t_630fd4*((-t_a60720 - t_a60720)/t_e44262/t_3333ba)/t_7e5698 : 0.0);
-        part[1] = t_e47b58;
-        for (col = 0; col < 24; col++)
-            sw[1296 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[3];
-        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
-        const double t_3b2ab5 = p->a34_head_A*(t_57e526 + t_57e526);
-        part[0] = 0.07957747154594767*t_3b2ab5;
-        for (col = 0; col < 24; col++)
-            sw[1320 + col] = 0
-                + part[0] * sw[1008 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1344 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1368 + col] = 0
-                + part[0] * sw[1344 + col]
-                + part[1] * sw[1320 + col];
-    }
-    {
-        double part[9];
-        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-        const double t_39e3f7 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t_8269ac = q->a34_prv_d - t_d19dc0;
-        const double t_74cbce = sqrt(t_a6dcb0*t_a6dcb0 + q->q_61);
-        const double t_9f5084 = sqrt(t_74cbce);
-        const double t_05d109 = (d->rel_23 ? t_a6dcb0*(q->q_60*(p->a34_prv_Cd*(t_39e3f7*(-t_289797) + t_8269ac*(3.14159265358979*q->q_58))))/t_9f5084 : 0.0);
-        part[0] = t_05d109;
-        const double t_289c18 = p->a34_prv_Cd*(t_39e3f7*t_8269ac)*q->q_60;
-        const double t_d50ccb = t_a6dcb0*t_289c18;
-        const double t_82b1cb = 2.0*t_74cbce;
-        const double t_400197 = 2.0*t_9f5084;
-        const double t_ef0f01 = (t_9f5084*t_9f5084);
-        const double t_fe7d12 = (d->rel_23 ? -t_289c18/t_9f5084 - t_d50ccb*((-t_a6dcb0 - t_a6dcb0)/t_82b1cb/t_400197)/t_ef0f01 : 0.0);
-        part[1] = t_fe7d12;
-        for (col = 0; col < 24; col++)
-            sw[1392 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1416 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1440 + col] = 0
-                + part[0] * sw[1416 + col];
-    }
-    {
-        double part[9];
-        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-        const double t_b7967b = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t_0c777b = q->a24_prv_d - t_ac5b24;
-        const double t_975ae6 = sqrt(t_39bcd8*t_39bcd8 + q->q_65);
-        const double t_787782 = sqrt(t_975ae6);
-        const double t_a0fb71 = (d->rel_24 ? t_39bcd8*(q->q_64*(p->a24_prv_Cd*(t_b7967b*(-t_a95cf1) + t_0c777b*(3.14159265358979*q->q_62))))/t_787782 : 0.0);
-        part[0] = t_a0fb71;
-        const double t_047026 = p->a24_prv_Cd*(t_b7967b*t_0c777b)*q->q_64;
-        const double t_b7c923 = t_39bcd8*t_047026;
-        const double t_e0db79 = 2.0*t_975ae6;
-        const double t_7a82b2 = 2.0*t_787782;
-        const double t_b7d1e0 = (t_787782*t_787782);
-        const double t_34d478 = (d->rel_24 ? -t_047026/t_787782 - t_b7c923*((-t_39bcd8 - t_39bcd8)/t_e0db79/t_7a82b2)/t_b7d1e0 : 0.0);
-        part[1] = t_34d478;
-        for (col = 0; col < 24; col++)
-            sw[1464 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[4];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        part[2] = -1.0;
-        part[3] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1488 + col] = 0
-                + part[0] * sw[1464 + col]
-                + part[1] * sw[1392 + col]
-                + part[2] * sw[1200 + col]
-                + part[3] * sw[1296 + col];
-    }
-    {
-        double part[3];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1512 + col] = 0
-                + part[0] * sw[1488 + col];
-    }
-    {
-        double part[8];
-        const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-        const double t_3558c4 = pow(p->line_pipe_pa/t_9713a2, q->q_66);
-        const double t_d67af5 = p->line_pipe_R*t_3558c4;
-        const double t_11647d = p->line_pipe_beta0*(1.0 + t_d67af5);
-        const double t_2713bc = p->line_pipe_beta0*t_d67af5;
-        const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
-        const double t_2b6af6 = 1.0 + t_2713bc/t_5f9496;
-        const double t_85e1ca = t_11647d/t_2b6af6;
-        const double t_c258e9 = t_85e1ca*q->q_119;
-        part[0] = t_c258e9;
-        for (col = 0; col < 24; col++)
-            sw[1536 + col] = 0
-                + part[0] * sw[1512 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1560 + col] = 0
-                + part[0] * sx[96 + col];
-    }
-    {
-        double part[6];
-        const double t_d20e07 = x->a1r_prv_v*q->q_120;
-        const double t_09a70f = 1.0 + t_d20e07;
-        const double t_dc9fe9 = (d->rel_74 ? t_09a70f : 0.0);
-        const double t_31d406 = 1.0 - t_d20e07;
-        const double t_6ada68 = (d->rel_75 ? t_31d406 : 0.0);
-        part[0] = (d->rel_25 ? q->q_68*t_dc9fe9 : (d->rel_27 ? q->q_68*t_6ada68 : 0.0));
-        const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-        const double t_08959e = t_e14143*q->q_68;
-        const double t_210bf1 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t_08959e*(d->rel_74 ? q->q_120 : 0.0) : (d->rel_27 ? t_210bf1*(d->rel_75 ? -q->q_120 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1584 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sx[96 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_121;
-        part[1] = -p->a1r_prv_K*q->q_121;
-        part[2] = -p->a1r_prv_D*q->q_121;
-        part[3] = -p->a1r_prv_A*q->q_121;
-        for (col = 0; col < 24; col++)
-            sw[1608 + col] = 0
-                + part[0] * sw[1584 + col]
-                + part[1] * sx[72 + col]
-                + part[2] * sx[96 + col]
-                + part[3] * sw[1176 + col];
-    }
-    {
-        double part[8];
-        const double t_4fbe77 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t_fe566b = q->a1r_prv_d + t_f908ef;
-        const double t_b41b4a = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        const double t_823548 = sqrt(t_b41b4a);
-        const double t_f99e24 = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_ed1932 + t_fe566b*(-3.14159265358979*q->q_50))))/t_823548 : 0.0);
-        part[0] = t_f99e24;
-        const double t_658c80 = q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_fe566b));
-        const double t_f8bc94 = w->a1r_p*t_658c80;
-        const double t_f66d07 = -(d->rel_29 ? t_658c80/t_823548 - t_f8bc94*((w->a1r_p + w->a1r_p)/(2.0*t_b41b4a)/(2.0*t_823548))/(t_823548*t_823548) : 0.0);
-        part[1] = t_f66d07;
-        for (col = 0; col < 24; col++)
-            sw[1632 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1656 + col] = 0
-                + part[0] * sw[1632 + col]
-                + part[1] * sw[1200 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1680 + col] = 0
-                + part[0] * sx[144 + col];
-    }
-    {
-        double part[2];
-        const double t_ff3925 = (d->rel_30 ? 1.0 : 0.0);
-        part[0] = t_ff3925;
-        for (col = 0; col < 24; col++)
-            sw[1704 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[8];
-        const double t_8837d4 = tanh(x->a1r_piston_v*q->q_123);
-        const double t_e5e92a = p->a1r_piston_k_s - p->a1r_piston_k_m;
-        const double t_5d4a51 = x->a1r_piston_v*q->q_122;
-        const double t_160a4f = exp(-(t_5d4a51*t_5d4a51));
-        part[0] = t_8837d4*(p->a1r_piston_k_m + t_e5e92a*t_160a4f);
-        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t_dcc295 = t_390a5a + p->a1r_piston_c_m;
-        const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
-        const double t_c68089 = t_dcc295 + t_151365*t_160a4f;
-        part[1] = t_c68089*(q->q_123*(1.0 - (t_8837d4*t_8837d4))) + t_8837d4*(t_151365*(t_160a4f*(-(q->q_122*(2.0*t_5d4a51)))));
-        for (col = 0; col < 24; col++)
-            sw[1728 + col] = 0
-                + part[0] * sw[1704 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[4];
-        const double t_5535e8 = 1.0 - x->a1r_piston_v*q->q_124;
-        const double t_63fd03 = (d->rel_76 ? t_5535e8 : 0.0);
-        part[0] = (d->rel_31 ? q->q_70*t_63fd03 : 0.0);
-        const double t_b6ce7b = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? -q->q_124 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[1752 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_125;
-        part[1] = p->a1r_piston_A*q->q_125;
-        part[2] = -p->a1r_piston_K*q->q_125;
-        part[3] = -p->a1r_piston_D*q->q_125;
-        part[4] = -q->q_125;
-        part[5] = -q->q_125;
-        for (col = 0; col < 24; col++)
-            sw[1776 + col] = 0
-                + part[0] * sw[1752 + col]
-                + part[1] * sx[168 + col]
-                + part[2] * sx[120 + col]
-                + part[3] * sx[144 + col]
-                + part[4] * sw[1728 + col]
-                + part[5] * sw[360 + col];
-    }
-    {
-        double part[10];
-        const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t_3fcd52 = pow(p->a1r_piston_pa/t_c2dd11, q->q_71);
-        const double t_1b12db = p->a1r_piston_R*t_3fcd52;
-        const double t_0c2894 = p->a1r_piston_beta0*(1.0 + t_1b12db);
-        const double t_48f653 = p->a1r_piston_beta0*t_1b12db;
-        const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
-        const double t_04efc7 = 1.0 + t_48f653/t_087ca1;
-        const double t_c5f83d = t_0c2894/t_04efc7;
-        const double t_846839 = t_c5f83d*q->q_126;
-        part[0] = -t_846839;
-        part[1] = -p->a1r_piston_A*t_846839;
-        const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t_b20eda = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t_c2dd11*(q->q_71*t_3fcd52))));
-        const double t_7b0c25 = t_b20eda/t_04efc7 - t_0c2894*(t_b20eda/t_087ca1 - p->a1r_piston_gamma*t_48f653/(t_087ca1*t_087ca1))/(t_04efc7*t_04efc7);
-        part[2] = t_19dc13*(q->q_126*t_7b0c25);
-        for (col = 0; col < 24; col++)
-            sw[1800 + col] = 0
-                + part[0] * sw[1656 + col]
-                + part[1] * sx[144 + col]
-                + part[2] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1824 + col] = 0
-                + part[0] * sx[216 + col];
-    }
-    {
-        double part[6];
-        const double t_a7bb6e = x->a123_prv_v*q->q_127;
-        const double t_266cf7 = 1.0 + t_a7bb6e;
-        const double t_be197a = (d->rel_77 ? t_266cf7 : 0.0);
-        const double t_9acd5e = 1.0 - t_a7bb6e;
-        const double t_62fd48 = (d->rel_78 ? t_9acd5e : 0.0);
-        part[0] = (d->rel_33 ? q->q_74*t_be197a : (d->rel_35 ? q->q_74*t_62fd48 : 0.0));
-        const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-        const double t_d9e75d = t_c23ebe*q->q_74;
-        const double t_29f2da = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t_d9e75d*(d->rel_77 ? q->q_127 : 0.0) : (d->rel_35 ? t_29f2da*(d->rel_78 ? -q->q_127 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1848 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sx[216 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_128;
-        part[1] = -p->a123_prv_K*q->q_128;
-        part[2] = -p->a123_prv_D*q->q_128;
-        part[3] = -p->a123_prv_A*q->q_128;
-        for (col = 0; col < 24; col++)
-            sw[1872 + col] = 0
-                + part[0] * sw[1848 + col]
-                + part[1] * sx[192 + col]
-                + part[2] * sx[216 + col]
-                + part[3] * sw[1272 + col];
-    }
-    {
-        double part[8];
-        const double t_79c148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t_119b85 = q->a123_prv_d + t_346112;
-        const double t_243ea7 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        const double t_5968ac = sqrt(t_243ea7);
-        const double t_8806d0 = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t_79c148*t_854d8a + t_119b85*(-3.14159265358979*q->q_54))))/t_5968ac : 0.0);
-        part[0] = t_8806d0;
-        const double t_773989 = q->q_56*(p->a123_prv_Cd*(t_79c148*t_119b85));
-        const double t_c3bfbe = w->a123_p*t_773989;
-        const double t_b57652 = -(d->rel_37 ? t_773989/t_5968ac - t_c3bfbe*((w->a123_p + w->a123_p)/(2.0*t_243ea7)/(2.0*t_5968ac))/(t_5968ac*t_5968ac) : 0.0);
-        part[1] = t_b57652;
-        for (col = 0; col < 24; col++)
-            sw[1896 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1920 + col] = 0
-                + part[0] * sw[1896 + col]
-                + part[1] * sw[1296 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1944 + col] = 0
-                + part[0] * sx[264 + col];
-    }
-    {
-        double part[2];
-        const double t_264eff = (d->rel_38 ? 1.0 : 0.0);
-        part[0] = t_264eff;
-        for (col = 0; col < 24; col++)
-            sw[1968 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[8];
-        const double t_d4568f = tanh(x->a123_piston_v*q->q_130);
-        const double t_0b6e5d = p->a123_piston_k_s - p->a123_piston_k_m;
-        const double t_951974 = x->a123_piston_v*q->q_129;
-        const double t_d95358 = exp(-(t_951974*t_951974));
-        part[0] = t_d4568f*(p->a123_piston_k_m + t_0b6e5d*t_d95358);
-        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t_687a5a = t_174f7b + p->a123_piston_c_m;
-        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
-        const double t_f94269 = t_687a5a + t_e3711b*t_d95358;
-        part[1] = t_f94269*(q->q_130*(1.0 - (t_d4568f*t_d4568f))) + t_d4568f*(t_e3711b*(t_d95358*(-(q->q_129*(2.0*t_951974)))));
-        for (col = 0; col < 24; col++)
-            sw[1992 + col] = 0
-                + part[0] * sw[1968 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[4];
-        const double t_49bec1 = 1.0 - x->a123_piston_v*q->q_131;
-        const double t_abc160 = (d->rel_79 ? t_49bec1 : 0.0);
-        part[0] = (d->rel_39 ? q->q_76*t_abc160 : 0.0);
-        const double t_8cd8c9 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? -q->q_131 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2016 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_132;
-        part[1] = p->a123_piston_A*q->q_132;
-        part[2] = -p->a123_piston_K*q->q_132;
-        part[3] = -p->a123_piston_D*q->q_132;
-        part[4] = -q->q_132;
-        part[5] = -q->q_132;
-        for (col = 0; col < 24; col++)
-            sw[2040 + col] = 0
-                + part[0] * sw[2016 + col]
-                + part[1] * sx[288 + col]
-                + part[2] * sx[240 + col]
-                + part[3] * sx[264 + col]
-                + part[4] * sw[1992 + col]
-                + part[5] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-        const double t_ebd064 = pow(p->a123_piston_pa/t_2c3b49, q->q_77);
-        const double t_d6254f = p->a123_piston_R*t_ebd064;
-        const double t_a3a39e = p->a123_piston_beta0*(1.0 + t_d6254f);
-        const double t_6d72c4 = p->a123_piston_beta0*t_d6254f;
-        const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
-        const double t_6fcec1 = 1.0 + t_6d72c4/t_0dc195;
-        const double t_f32f98 = t_a3a39e/t_6fcec1;
-        const double t_878bb7 = t_f32f98*q->q_133;
-        part[0] = -t_878bb7;
-        part[1] = -p->a123_piston_A*t_878bb7;
-        const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t_f75e21 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_2c3b49*(q->q_77*t_ebd064))));
-        const double t_78e0a5 = t_f75e21/t_6fcec1 - t_a3a39e*(t_f75e21/t_0dc195 - p->a123_piston_gamma*t_6d72c4/(t_0dc195*t_0dc195))/(t_6fcec1*t_6fcec1);
-        part[2] = t_19a4da*(q->q_133*t_78e0a5);
-        for (col = 0; col < 24; col++)
-            sw[2064 + col] = 0
-                + part[0] * sw[1920 + col]
-                + part[1] * sx[264 + col]
-                + part[2] * sx[288 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2088 + col] = 0
-                + part[0] * sx[336 + col];
-    }
-    {
-        double part[6];
-        const double t_1b1886 = x->a34_prv_v*q->q_134;
-        const double t_e8f4a4 = 1.0 + t_1b1886;
-        const double t_a2cc6a = (d->rel_80 ? t_e8f4a4 : 0.0);
-        const double t_09fb81 = 1.0 - t_1b1886;
-        const double t_3aa230 = (d->rel_81 ? t_09fb81 : 0.0);
-        part[0] = (d->rel_41 ? q->q_80*t_a2cc6a : (d->rel_43 ? q->q_80*t_3aa230 : 0.0));
-        const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-        const double t_54b83e = t_130894*q->q_80;
-        const double t_7468c8 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t_54b83e*(d->rel_80 ? q->q_134 : 0.0) : (d->rel_43 ? t_7468c8*(d->rel_81 ? -q->q_134 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2112 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sx[336 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_135;
-        part[1] = -p->a34_prv_K*q->q_135;
-        part[2] = -p->a34_prv_D*q->q_135;
-        part[3] = -p->a34_prv_A*q->q_135;
-        for (col = 0; col < 24; col++)
-            sw[2136 + col] = 0
-                + part[0] * sw[2112 + col]
-                + part[1] * sx[312 + col]
-                + part[2] * sx[336 + col]
-                + part[3] * sw[1368 + col];
-    }
-    {
-        double part[8];
-        const double t_e6cc44 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t_540cf9 = q->a34_prv_d + t_d19dc0;
-        const double t_f5169a = sqrt(w->a34_p*w->a34_p + q->q_61);
-        const double t_f857df = sqrt(t_f5169a);
-        const double t_235ffe = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_289797 + t_540cf9*(-3.14159265358979*q->q_58))))/t_f857df : 0.0);
-        part[0] = t_235ffe;
-        const double t_22a12a = q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_540cf9));
-        const double t_0e967e = w->a34_p*t_22a12a;
-        const double t_0d3998 = -(d->rel_45 ? t_22a12a/t_f857df - t_0e967e*((w->a34_p + w->a34_p)/(2.0*t_f5169a)/(2.0*t_f857df))/(t_f857df*t_f857df) : 0.0);
-        part[1] = t_0d3998;
-        for (col = 0; col < 24; col++)
-            sw[2160 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2184 + col] = 0
-                + part[0] * sw[2160 + col]
-                + part[1] * sw[1392 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2208 + col] = 0
-                + part[0] * sx[384 + col];
-    }
-    {
-        double part[2];
-        const double t_5d99f9 = (d->rel_46 ? 1.0 : 0.0);
-        part[0] = t_5d99f9;
-        for (col = 0; col < 24; col++)
-            sw[2232 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[8];
-        const double t_ce04c8 = tanh(x->a34_piston_v*q->q_137);
-        const double t_1105d5 = p->a34_piston_k_s - p->a34_piston_k_m;
-        const double t_8c3850 = x->a34_piston_v*q->q_136;
-        const double t_cf55e4 = exp(-(t_8c3850*t_8c3850));
-        part[0] = t_ce04c8*(p->a34_piston_k_m + t_1105d5*t_cf55e4);
-        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t_4ea57a = t_d32e82 + p->a34_piston_c_m;
-        const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
-        const double t_c5edca = t_4ea57a + t_078e91*t_cf55e4;
-        part[1] = t_c5edca*(q->q_137*(1.0 - (t_ce04c8*t_ce04c8))) + t_ce04c8*(t_078e91*(t_cf55e4*(-(q->q_136*(2.0*t_8c3850)))));
-        for (col = 0; col < 24; col++)
-            sw[2256 + col] = 0
-                + part[0] * sw[2232 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[4];
-        const double t_228579 = 1.0 - x->a34_piston_v*q->q_138;
-        const double t_dd3520 = (d->rel_82 ? t_228579 : 0.0);
-        part[0] = (d->rel_47 ? q->q_82*t_dd3520 : 0.0);
-        const double t_617839 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t_617839*(d->rel_82 ? -q->q_138 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2280 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_139;
-        part[1] = p->a34_piston_A*q->q_139;
-        part[2] = -p->a34_piston_K*q->q_139;
-        part[3] = -p->a34_piston_D*q->q_139;
-        part[4] = -q->q_139;
-        part[5] = -q->q_139;
-        for (col = 0; col < 24; col++)
-            sw[2304 + col] = 0
-                + part[0] * sw[2280 + col]
-                + part[1] * sx[408 + col]
-                + part[2] * sx[360 + col]
-                + part[3] * sx[384 + col]
-                + part[4] * sw[2256 + col]
-                + part[5] * sw[408 + col];
-    }
-    {
-        double part[10];
-        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
-        const double t_a523e1 = pow(p->a34_piston_pa/t_7a73bb, q->q_83);
-        const double t_2cb98d = p->a34_piston_R*t_a523e1;
-        const double t_7eef7b = p->a34_piston_beta0*(1.0 + t_2cb98d);
-        const double t_884d1e = p->a34_piston_beta0*t_2cb98d;
-        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
-        const double t_76715c = 1.0 + t_884d1e/t_19292d;
-        const double t_2fd067 = t_7eef7b/t_76715c;
-        const double t_9a6f73 = t_2fd067*q->q_140;
-        part[0] = -t_9a6f73;
-        part[1] = -p->a34_piston_A*t_9a6f73;
-        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t_24e84a = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_83*t_a523e1))));
-        const double t_adc436 = t_24e84a/t_76715c - t_7eef7b*(t_24e84a/t_19292d - p->a34_piston_gamma*t_884d1e/(t_19292d*t_19292d))/(t_76715c*t_76715c);
-        part[2] = t_63879d*(q->q_140*t_adc436);
-        for (col = 0; col < 24; col++)
-            sw[2328 + col] = 0
-                + part[0] * sw[2184 + col]
-                + part[1] * sx[384 + col]
-                + part[2] * sx[408 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2352 + col] = 0
-                + part[0] * sx[456 + col];
-    }
-    {
-        double part[6];
-        const double t_a45f9e = x->a24_prv_v*q->q_141;
-        const double t_b3cbc5 = 1.0 + t_a45f9e;
-        const double t_084187 = (d->rel_83 ? t_b3cbc5 : 0.0);
-        const double t_ee65e4 = 1.0 - t_a45f9e;
-        const double t_c98c1d = (d->rel_84 ? t_ee65e4 : 0.0);
-        part[0] = (d->rel_49 ? q->q_86*t_084187 : (d->rel_51 ? q->q_86*t_c98c1d : 0.0));
-        const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-        const double t_ceee00 = t_9cbb6b*q->q_86;
-        const double t_7b22a4 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t_ceee00*(d->rel_83 ? q->q_141 : 0.0) : (d->rel_51 ? t_7b22a4*(d->rel_84 ? -q->q_141 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2376 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sx[456 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_142;
-        part[1] = -p->a24_prv_K*q->q_142;
-        part[2] = -p->a24_prv_D*q->q_142;
-        part[3] = -p->a24_prv_A*q->q_142;
-        for (col = 0; col < 24; col++)
-            sw[2400 + col] = 0
-                + part[0] * sw[2376 + col]
-                + part[1] * sx[432 + col]
-                + part[2] * sx[456 + col]
-                + part[3] * sw[1440 + col];
-    }
-    {
-        double part[8];
-        const double t_e4bc47 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t_886fd6 = q->a24_prv_d + t_ac5b24;
-        const double t_8986e5 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        const double t_6b08ff = sqrt(t_8986e5);
-        const double t_43e6e0 = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_a95cf1 + t_886fd6*(-3.14159265358979*q->q_62))))/t_6b08ff : 0.0);
-        part[0] = t_43e6e0;
-        const double t_a642d3 = q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_886fd6));
-        const double t_7973f4 = w->a24_p*t_a642d3;
-        const double t_df46ce = -(d->rel_53 ? t_a642d3/t_6b08ff - t_7973f4*((w->a24_p + w->a24_p)/(2.0*t_8986e5)/(2.0*t_6b08ff))/(t_6b08ff*t_6b08ff) : 0.0);
-        part[1] = t_df46ce;
-        for (col = 0; col < 24; col++)
-            sw[2424 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2448 + col] = 0
-                + part[0] * sw[2424 + col]
-                + part[1] * sw[1464 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2472 + col] = 0
-                + part[0] * sx[504 + col];
-    }
-    {
-        double part[2];
-        const double t_671122 = (d->rel_54 ? 1.0 : 0.0);
-        part[0] = t_671122;
-        for (col = 0; col < 24; col++)
-            sw[2496 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[8];
-        const double t_719ba2 = tanh(x->a24_piston_v*q->q_144);
-        const double t_9e9f5a = p->a24_piston_k_s - p->a24_piston_k_m;
-        const double t_0bba1f = x->a24_piston_v*q->q_143;
-        const double t_7bc835 = exp(-(t_0bba1f*t_0bba1f));
-        part[0] = t_719ba2*(p->a24_piston_k_m + t_9e9f5a*t_7bc835);
-        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t_0d4226 = t_bac41f + p->a24_piston_c_m;
-        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
-        const double t_cf7770 = t_0d4226 + t_579302*t_7bc835;
-        part[1] = t_cf7770*(q->q_144*(1.0 - (t_719ba2*t_719ba2))) + t_719ba2*(t_579302*(t_7bc835*(-(q->q_143*(2.0*t_0bba1f)))));
-        for (col = 0; col < 24; col++)
-            sw[2520 + col] = 0
-                + part[0] * sw[2496 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[4];
-        const double t_34cae1 = 1.0 - x->a24_piston_v*q->q_145;
-        const double t_c045a3 = (d->rel_85 ? t_34cae1 : 0.0);
-        part[0] = (d->rel_55 ? q->q_88*t_c045a3 : 0.0);
-        const double t_bbdbcb = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? -q->q_145 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2544 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_146;
-        part[1] = p->a24_piston_A*q->q_146;
-        part[2] = -p->a24_piston_K*q->q_146;
-        part[3] = -p->a24_piston_D*q->q_146;
-        part[4] = -q->q_146;
-        part[5] = -q->q_146;
-        for (col = 0; col < 24; col++)
-            sw[2568 + col] = 0
-                + part[0] * sw[2544 + col]
-                + part[1] * sx[528 + col]
-                + part[2] * sx[480 + col]
-                + part[3] * sx[504 + col]
-                + part[4] * sw[2520 + col]
-                + part[5] * sw[192 + col];
-    }
-    {
-        double part[10];
-        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-        const double t_3c851e = pow(p->a24_piston_pa/t_fe4a45, q->q_89);
-        const double t_92e0f3 = p->a24_piston_R*t_3c851e;
-        const double t_bb9d08 = p->a24_piston_beta0*(1.0 + t_92e0f3);
-        const double t_2b272e = p->a24_piston_beta0*t_92e0f3;
-        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
-        const double t_1c9d51 = 1.0 + t_2b272e/t_84a5e2;
-        const double t_fc92a0 = t_bb9d08/t_1c9d51;
-        const double t_e39748 = t_fc92a0*q->q_147;
-        part[0] = -t_e39748;
-        part[1] = -p->a24_piston_A*t_e39748;
-        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t_445303 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t_fe4a45*(q->q_89*t_3c851e))));
-        const double t_541d56 = t_445303/t_1c9d51 - t_bb9d08*(t_445303/t_84a5e2 - p->a24_piston_gamma*t_2b272e/(t_84a5e2*t_84a5e2))/(t_1c9d51*t_1c9d51);
-        part[2] = t_e26e8c*(q->q_147*t_541d56);
-        for (col = 0; col < 24; col++)
-            sw[2592 + col] = 0
-                + part[0] * sw[2448 + col]
-                + part[1] * sx[504 + col]
-                + part[2] * sx[528 + col];
-    }
-    {
     double r[24];
     double a_1_1;  /* d der(turbine.w) / d turbine.w */
     double a_1_2;  /* d der(turbine.w) / d sun1.w */
@@ -8716,225 +7938,127 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     double a_26_18;  /* d der(W_cl) / d a34.piston.v */
     double a_26_22;  /* d der(W_cl) / d a24.piston.x */
     double a_26_23;  /* d der(W_cl) / d a24.piston.v */
-    col = 0;
-    a_1_1 = 1.0 - AT4_STEP * sw[864 + col];
-    col = 1;
-    a_1_2 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 2;
-    a_1_3 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 5;
-    a_1_7 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 6;
-    a_1_8 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 10;
-    a_1_12 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 11;
-    a_1_13 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 15;
-    a_1_17 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 16;
-    a_1_18 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 20;
-    a_1_22 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 21;
-    a_1_23 = 0.0 - AT4_STEP * sw[864 + col];
+    a_1_1 = 1.0 - AT4_STEP * sw[181];
+    a_1_2 = 0.0 - AT4_STEP * sw[182];
+    a_1_3 = 0.0 - AT4_STEP * sw[183];
+    a_1_7 = 0.0 - AT4_STEP * sw[184];
+    a_1_8 = 0.0 - AT4_STEP * sw[185];
+    a_1_12 = 0.0 - AT4_STEP * sw[186];
+    a_1_13 = 0.0 - AT4_STEP * sw[187];
+    a_1_17 = 0.0 - AT4_STEP * sw[188];
+    a_1_18 = 0.0 - AT4_STEP * sw[189];
+    a_1_22 = 0.0 - AT4_STEP * sw[190];
+    a_1_23 = 0.0 - AT4_STEP * sw[191];
     r[0] = AT4_STEP * w->der_turbine_w;  /* models/lib/driveline.spool:21 */
-    col = 0;
-    a_2_1 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 1;
-    a_2_2 = 1.0 - AT4_STEP * sw[888 + col];
-    col = 2;
-    a_2_3 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 5;
-    a_2_7 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 6;
-    a_2_8 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 10;
-    a_2_12 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 11;
-    a_2_13 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 15;
-    a_2_17 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 16;
-    a_2_18 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 20;
-    a_2_22 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 21;
-    a_2_23 = 0.0 - AT4_STEP * sw[888 + col];
+    a_2_1 = 0.0 - AT4_STEP * sw[192];
+    a_2_2 = 1.0 - AT4_STEP * sw[193];
+    a_2_3 = 0.0 - AT4_STEP * sw[194];
+    a_2_7 = 0.0 - AT4_STEP * sw[195];
+    a_2_8 = 0.0 - AT4_STEP * sw[196];
+    a_2_12 = 0.0 - AT4_STEP * sw[197];
+    a_2_13 = 0.0 - AT4_STEP * sw[198];
+    a_2_17 = 0.0 - AT4_STEP * sw[199];
+    a_2_18 = 0.0 - AT4_STEP * sw[200];
+    a_2_22 = 0.0 - AT4_STEP * sw[201];
+    a_2_23 = 0.0 - AT4_STEP * sw[202];
     r[1] = AT4_STEP * w->der_sun1_w;  /* models/lib/driveline.spool:19 */
-    col = 0;
-    a_3_1 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 1;
-    a_3_2 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 2;
-    a_3_3 = 1.0 - AT4_STEP * sw[840 + col];
-    col = 5;
-    a_3_7 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 6;
-    a_3_8 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 10;
-    a_3_12 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 11;
-    a_3_13 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 15;
-    a_3_17 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 16;
-    a_3_18 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 20;
-    a_3_22 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 21;
-    a_3_23 = 0.0 - AT4_STEP * sw[840 + col];
+    a_3_1 = 0.0 - AT4_STEP * sw[170];
+    a_3_2 = 0.0 - AT4_STEP * sw[171];
+    a_3_3 = 1.0 - AT4_STEP * sw[172];
+    a_3_7 = 0.0 - AT4_STEP * sw[173];
+    a_3_8 = 0.0 - AT4_STEP * sw[174];
+    a_3_12 = 0.0 - AT4_STEP * sw[175];
+    a_3_13 = 0.0 - AT4_STEP * sw[176];
+    a_3_17 = 0.0 - AT4_STEP * sw[177];
+    a_3_18 = 0.0 - AT4_STEP * sw[178];
+    a_3_22 = 0.0 - AT4_STEP * sw[179];
+    a_3_23 = 0.0 - AT4_STEP * sw[180];
     r[2] = AT4_STEP * w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    col = 4;
-    a_5_6 = 0.0 - AT4_STEP * sw[1560 + col];
+    a_5_6 = 0.0 - AT4_STEP * sw[271];
     r[3] = AT4_STEP * w->der_a1r_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 3;
-    a_6_5 = 0.0 - AT4_STEP * sw[1608 + col];
-    col = 4;
-    a_6_6 = 1.0 - AT4_STEP * sw[1608 + col];
-    col = 7;
-    a_6_9 = 0.0 - AT4_STEP * sw[1608 + col];
+    a_6_5 = 0.0 - AT4_STEP * sw[274];
+    a_6_6 = 1.0 - AT4_STEP * sw[275];
+    a_6_9 = 0.0 - AT4_STEP * sw[276];
     r[4] = AT4_STEP * w->der_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 6;
-    a_7_8 = 0.0 - AT4_STEP * sw[1680 + col];
+    a_7_8 = 0.0 - AT4_STEP * sw[281];
     r[5] = AT4_STEP * w->der_a1r_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 5;
-    a_8_7 = 0.0 - AT4_STEP * sw[1776 + col];
-    col = 6;
-    a_8_8 = 1.0 - AT4_STEP * sw[1776 + col];
-    col = 7;
-    a_8_9 = 0.0 - AT4_STEP * sw[1776 + col];
+    a_8_7 = 0.0 - AT4_STEP * sw[287];
+    a_8_8 = 1.0 - AT4_STEP * sw[288];
+    a_8_9 = 0.0 - AT4_STEP * sw[289];
     r[6] = AT4_STEP * w->der_a1r_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 3;
-    a_9_5 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 4;
-    a_9_6 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 6;
-    a_9_8 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 7;
-    a_9_9 = 1.0 - AT4_STEP * sw[1800 + col];
+    a_9_5 = 0.0 - AT4_STEP * sw[290];
+    a_9_6 = 0.0;
+    a_9_8 = 0.0 - AT4_STEP * sw[291];
+    a_9_9 = 1.0 - AT4_STEP * sw[292];
     r[7] = AT4_STEP * w->der_a1r_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 9;
-    a_10_11 = 0.0 - AT4_STEP * sw[1824 + col];
+    a_10_11 = 0.0 - AT4_STEP * sw[293];
     r[8] = AT4_STEP * w->der_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_11_1 = 0.0 - AT4_STEP * sw[1872 + col];
-    col = 8;
-    a_11_10 = 0.0 - AT4_STEP * sw[1872 + col];
-    col = 9;
-    a_11_11 = 1.0 - AT4_STEP * sw[1872 + col];
-    col = 12;
-    a_11_14 = 0.0 - AT4_STEP * sw[1872 + col];
+    a_11_1 = 0.0 - AT4_STEP * sw[296];
+    a_11_10 = 0.0 - AT4_STEP * sw[297];
+    a_11_11 = 1.0 - AT4_STEP * sw[298];
+    a_11_14 = 0.0 - AT4_STEP * sw[299];
     r[9] = AT4_STEP * w->der_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 11;
-    a_12_13 = 0.0 - AT4_STEP * sw[1944 + col];
+    a_12_13 = 0.0 - AT4_STEP * sw[306];
     r[10] = AT4_STEP * w->der_a123_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 0;
-    a_13_1 = 0.0 - AT4_STEP * sw[2040 + col];
-    col = 10;
-    a_13_12 = 0.0 - AT4_STEP * sw[2040 + col];
-    col = 11;
-    a_13_13 = 1.0 - AT4_STEP * sw[2040 + col];
-    col = 12;
-    a_13_14 = 0.0 - AT4_STEP * sw[2040 + col];
+    a_13_1 = 0.0;
+    a_13_12 = 0.0 - AT4_STEP * sw[312];
+    a_13_13 = 1.0 - AT4_STEP * sw[313];
+    a_13_14 = 0.0 - AT4_STEP * sw[314];
     r[11] = AT4_STEP * w->der_a123_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 0;
-    a_14_1 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 8;
-    a_14_10 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 9;
-    a_14_11 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 11;
-    a_14_13 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 12;
-    a_14_14 = 1.0 - AT4_STEP * sw[2064 + col];
+    a_14_1 = 0.0 - AT4_STEP * sw[315];
+    a_14_10 = 0.0 - AT4_STEP * sw[316];
+    a_14_11 = 0.0;
+    a_14_13 = 0.0 - AT4_STEP * sw[317];
+    a_14_14 = 1.0 - AT4_STEP * sw[318];
     r[12] = AT4_STEP * w->der_a123_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 14;
-    a_15_16 = 0.0 - AT4_STEP * sw[2088 + col];
+    a_15_16 = 0.0 - AT4_STEP * sw[319];
     r[13] = AT4_STEP * w->der_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_16_1 = 0.0 - AT4_STEP * sw[2136 + col];
-    col = 13;
-    a_16_15 = 0.0 - AT4_STEP * sw[2136 + col];
-    col = 14;
-    a_16_16 = 1.0 - AT4_STEP * sw[2136 + col];
-    col = 17;
-    a_16_19 = 0.0 - AT4_STEP * sw[2136 + col];
+    a_16_1 = 0.0 - AT4_STEP * sw[322];
+    a_16_15 = 0.0 - AT4_STEP * sw[323];
+    a_16_16 = 1.0 - AT4_STEP * sw[324];
+    a_16_19 = 0.0 - AT4_STEP * sw[325];
     r[14] = AT4_STEP * w->der_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 16;
-    a_17_18 = 0.0 - AT4_STEP * sw[2208 + col];
+    a_17_18 = 0.0 - AT4_STEP * sw[332];
     r[15] = AT4_STEP * w->der_a34_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 0;
-    a_18_1 = 0.0 - AT4_STEP * sw[2304 + col];
-    col = 15;
-    a_18_17 = 0.0 - AT4_STEP * sw[2304 + col];
-    col = 16;
-    a_18_18 = 1.0 - AT4_STEP * sw[2304 + col];
-    col = 17;
-    a_18_19 = 0.0 - AT4_STEP * sw[2304 + col];
+    a_18_1 = 0.0;
+    a_18_17 = 0.0 - AT4_STEP * sw[338];
+    a_18_18 = 1.0 - AT4_STEP * sw[339];
+    a_18_19 = 0.0 - AT4_STEP * sw[340];
     r[16] = AT4_STEP * w->der_a34_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 0;
-    a_19_1 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 13;
-    a_19_15 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 14;
-    a_19_16 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 16;
-    a_19_18 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 17;
-    a_19_19 = 1.0 - AT4_STEP * sw[2328 + col];
+    a_19_1 = 0.0 - AT4_STEP * sw[341];
+    a_19_15 = 0.0 - AT4_STEP * sw[342];
+    a_19_16 = 0.0;
+    a_19_18 = 0.0 - AT4_STEP * sw[343];
+    a_19_19 = 1.0 - AT4_STEP * sw[344];
     r[17] = AT4_STEP * w->der_a34_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 19;
-    a_20_21 = 0.0 - AT4_STEP * sw[2352 + col];
+    a_20_21 = 0.0 - AT4_STEP * sw[345];
     r[18] = AT4_STEP * w->der_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 18;
-    a_21_20 = 0.0 - AT4_STEP * sw[2400 + col];
-    col = 19;
-    a_21_21 = 1.0 - AT4_STEP * sw[2400 + col];
-    col = 22;
-    a_21_24 = 0.0 - AT4_STEP * sw[2400 + col];
+    a_21_20 = 0.0 - AT4_STEP * sw[348];
+    a_21_21 = 1.0 - AT4_STEP * sw[349];
+    a_21_24 = 0.0 - AT4_STEP * sw[350];
     r[19] = AT4_STEP * w->der_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 21;
-    a_22_23 = 0.0 - AT4_STEP * sw[2472 + col];
+    a_22_23 = 0.0 - AT4_STEP * sw[355];
     r[20] = AT4_STEP * w->der_a24_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 20;
-    a_23_22 = 0.0 - AT4_STEP * sw[2568 + col];
-    col = 21;
-    a_23_23 = 1.0 - AT4_STEP * sw[2568 + col];
-    col = 22;
-    a_23_24 = 0.0 - AT4_STEP * sw[2568 + col];
+    a_23_22 = 0.0 - AT4_STEP * sw[361];
+    a_23_23 = 1.0 - AT4_STEP * sw[362];
+    a_23_24 = 0.0 - AT4_STEP * sw[363];
     r[21] = AT4_STEP * w->der_a24_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 18;
-    a_24_20 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 19;
-    a_24_21 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 21;
-    a_24_23 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 22;
-    a_24_24 = 1.0 - AT4_STEP * sw[2592 + col];
+    a_24_20 = 0.0 - AT4_STEP * sw[364];
+    a_24_21 = 0.0;
+    a_24_23 = 0.0 - AT4_STEP * sw[365];
+    a_24_24 = 1.0 - AT4_STEP * sw[366];
     r[22] = AT4_STEP * w->der_a24_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 0;
-    a_26_1 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 1;
-    a_26_2 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 2;
-    a_26_3 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 5;
-    a_26_7 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 6;
-    a_26_8 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 10;
-    a_26_12 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 11;
-    a_26_13 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 15;
-    a_26_17 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 16;
-    a_26_18 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 20;
-    a_26_22 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 21;
-    a_26_23 = 0.0 - AT4_STEP * sw[1032 + col];
+    a_26_1 = 0.0 - AT4_STEP * sw[238];
+    a_26_2 = 0.0 - AT4_STEP * sw[239];
+    a_26_3 = 0.0 - AT4_STEP * sw[240];
+    a_26_7 = 0.0 - AT4_STEP * sw[241];
+    a_26_8 = 0.0 - AT4_STEP * sw[242];
+    a_26_12 = 0.0 - AT4_STEP * sw[243];
+    a_26_13 = 0.0 - AT4_STEP * sw[244];
+    a_26_17 = 0.0 - AT4_STEP * sw[245];
+    a_26_18 = 0.0 - AT4_STEP * sw[246];
+    a_26_22 = 0.0 - AT4_STEP * sw[247];
+    a_26_23 = 0.0 - AT4_STEP * sw[248];
     r[23] = AT4_STEP * w->der_W_cl;  /* models/at4.spool:121 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
@@ -9144,8 +8268,6 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     dx[22] = r[22];
     dx[23] = r[23];
     }
-    (void)col;
-    }
     x->turbine_w += dx[0];
     x->sun1_w += dx[1];
     x->ring1_w += dx[2];
@@ -9175,8 +8297,8 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     x->W_eng += AT4_STEP * w->der_W_eng;  /* explicit Euler */
     x->W_tc += AT4_STEP * w->der_W_tc;  /* explicit Euler */
     x->W_rd += AT4_STEP * w->der_W_rd;  /* explicit Euler */
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((((u->v_ref + x->eng_w) + (x->turbine_w + x->sun1_w)) + ((x->ring1_w + d->c1r_locked) + (d->c1r_dir + d->c1r_t_locked))) + (((d->c1r_t_released + d->c1r_n_lock) + (d->c1r_n_release + d->c123_locked)) + ((d->c123_dir + d->c123_t_locked) + (d->c123_t_released + d->c123_n_lock)))) + ((((d->c123_n_release + d->c34_locked) + (d->c34_dir + d->c34_t_locked)) + ((d->c34_t_released + d->c34_n_lock) + (d->c34_n_release + d->c24_locked))) + (((d->c24_dir + d->c24_t_locked) + (d->c24_t_released + d->c24_n_lock)) + ((d->c24_n_release + x->line_pipe_p) + (x->a1r_prv_L + x->a1r_prv_v))))) + (((((x->a1r_piston_x + x->a1r_piston_v) + (x->a1r_piston_P + d->a1r_pid_ref_ok)) + ((d->a1r_pid_e + d->a1r_pid_kp) + (d->a1r_pid_ki + d->a1r_pid_kd))) + (((d->a1r_pid_p_cmd + d->a1r_pid_u_pid) + (d->a1r_pid_integ + d->a1r_pid_e_f)) + ((d->a1r_pid_u_cmd + x->a123_prv_L) + (x->a123_prv_v + x->a123_piston_x)))) + ((((x->a123_piston_v + x->a123_piston_P) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((x->a34_prv_L + x->a34_prv_v) + (x->a34_piston_x + x->a34_piston_v)))))) + ((((((x->a34_piston_P + d->a34_pid_ref_ok) + (d->a34_pid_e + d->a34_pid_kp)) + ((d->a34_pid_ki + d->a34_pid_kd) + (d->a34_pid_p_cmd + d->a34_pid_u_pid))) + (((d->a34_pid_integ + d->a34_pid_e_f) + (d->a34_pid_u_cmd + x->a24_prv_L)) + ((x->a24_prv_v + x->a24_piston_x) + (x->a24_piston_v + x->a24_piston_P)))) + ((((d->a24_pid_ref_ok + d->a24_pid_e) + (d->a24_pid_kp + d->a24_pid_ki)) + ((d->a24_pid_kd + d->a24_pid_p_cmd) + (d->a24_pid_u_pid + d->a24_pid_integ))) + (((d->a24_pid_e_f + d->a24_pid_u_cmd) + (d->ctl_ph + d->ctl_nxt)) + ((d->ctl_g_cur + d->ctl_g_to) + (d->ctl_t_ph + d->ctl_T0))))) + (((((d->ctl_dw + d->ctl_p_on) + (d->ctl_p_off + d->ctl_p_off0)) + ((d->ctl_p_on3 + d->ctl_s_up) + (d->ctl_k_on + d->ctl_k_off))) + (((d->ctl_r1 + d->ctl_r2) + (d->ctl_r3 + d->ctl_r4)) + ((d->ctl_q1 + d->ctl_q2) + (d->ctl_q3 + d->ctl_q4)))) + ((((d->drv_integ + d->drv_u) + (d->sch_cmd + d->sch_g)) + ((d->sch_t_last + x->W_eng) + (x->W_cl + x->W_tc))) + x->W_rd))));
+    {   /* status: the states and inputs all finite (one sum, one test) */
+        const double sum = (((((u->v_ref + x->eng_w) + (x->turbine_w + x->sun1_w)) + ((x->ring1_w + x->line_pipe_p) + (x->a1r_prv_L + x->a1r_prv_v))) + (((x->a1r_piston_x + x->a1r_piston_v) + (x->a1r_piston_P + x->a123_prv_L)) + ((x->a123_prv_v + x->a123_piston_x) + (x->a123_piston_v + x->a123_piston_P)))) + ((((x->a34_prv_L + x->a34_prv_v) + (x->a34_piston_x + x->a34_piston_v)) + ((x->a34_piston_P + x->a24_prv_L) + (x->a24_prv_v + x->a24_piston_x))) + (((x->a24_piston_v + x->a24_piston_P) + (x->W_eng + x->W_cl)) + (x->W_tc + x->W_rd))));
         return sum - sum != 0;
     }
 }

@@ -767,11 +767,11 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t768 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t768*t768));  /* models/lib/hydraulics.spool:84 */
+    const double t_e6b082 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t786 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t786*t786*t786));  /* models/lib/hydraulics.spool:88 */
+    const double t_e0f351 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = (1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351))*((p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)*(31.41592653589793*q->pt_line_pump_d_mg)/((p->pt_line_pump_d_d - p->pt_line_pump_d_s)*p->pt_line_pump_mu));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -791,134 +791,153 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:72 */
     q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:73 */
     q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:147 */
-    q->q_27 = p->pt_p1_S + p->pt_p1_R;
+    q->q_27 = p->pt_p1_R + p->pt_p1_S;
     q->q_28 = 1.0/p->pt_veh_r_r;
-    q->q_29 = p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g*cos(p->pt_veh_theta);
-    q->q_30 = p->pt_veh_rho_a*p->pt_veh_C_f*p->pt_veh_A_f;
-    q->q_31 = p->pt_veh_M*p->pt_veh_g*sin(p->pt_veh_theta);
+    q->q_29 = cos(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g);
+    q->q_30 = p->pt_veh_A_f*(p->pt_veh_rho_a*p->pt_veh_C_f);
+    q->q_31 = sin(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_g);
     q->q_32 = p->pt_p2_S + p->pt_p2_R;
     q->q_33 = p->pt_tc_sr_switch - p->pt_tc_sr_blend;
-    q->q_34 = p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    q->q_34 = p->pt_tc_sr_blend + p->pt_tc_sr_switch;
     q->q_35 = 2.0*p->pt_tc_sr_blend;
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
-    const double t363 = p->pt_p2_S + p->pt_p2_R;
-    const double t3680 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
-    q->q_40 = t363 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3680)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
+    const double t_0d0d54 = p->pt_p2_S + p->pt_p2_R;
+    const double t_05014e = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
+    q->q_40 = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3294 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3294))/t3294/p->pt_fd_r);
-    q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
-    q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
-    q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
-    q->q_46 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
-    q->q_47 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
-    q->q_48 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
-    q->q_49 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->pt_a1r_prv_theta);
-    q->q_51 = cos(p->pt_a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->pt_a1r_prv_rho);
-    q->q_53 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
-    q->q_54 = sin(p->pt_a123_prv_theta);
-    q->q_55 = cos(p->pt_a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->pt_a123_prv_rho);
-    q->q_57 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
-    q->q_58 = sin(p->pt_a34_prv_theta);
-    q->q_59 = cos(p->pt_a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->pt_a34_prv_rho);
-    q->q_61 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
-    q->q_62 = sin(p->pt_a24_prv_theta);
-    q->q_63 = cos(p->pt_a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->pt_a24_prv_rho);
-    q->q_65 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
-    q->q_66 = 1.0/p->pt_line_pipe_gamma;
-    q->q_67 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
-    q->q_68 = -p->pt_a1r_prv_k_stop;
-    q->q_69 = -p->pt_a1r_prv_L_max;
-    q->q_70 = -p->pt_a1r_piston_k_seat;
-    q->q_71 = 1.0/p->pt_a1r_piston_gamma;
-    q->q_72 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
-    q->q_73 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
-    q->q_74 = -p->pt_a123_prv_k_stop;
-    q->q_75 = -p->pt_a123_prv_L_max;
-    q->q_76 = -p->pt_a123_piston_k_seat;
-    q->q_77 = 1.0/p->pt_a123_piston_gamma;
-    q->q_78 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
-    q->q_79 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
-    q->q_80 = -p->pt_a34_prv_k_stop;
-    q->q_81 = -p->pt_a34_prv_L_max;
-    q->q_82 = -p->pt_a34_piston_k_seat;
-    q->q_83 = 1.0/p->pt_a34_piston_gamma;
-    q->q_84 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
-    q->q_85 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
-    q->q_86 = -p->pt_a24_prv_k_stop;
-    q->q_87 = -p->pt_a24_prv_L_max;
-    q->q_88 = -p->pt_a24_piston_k_seat;
-    q->q_89 = 1.0/p->pt_a24_piston_gamma;
-    q->q_90 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
-    q->q_91 = 1.0/p->pt_a123_piston_dx_ref;
-    q->q_92 = 1.0/p->pt_a123_piston_v_pack;
-    const double t344 = p->pt_p1_S + p->pt_p1_R;
-    q->q_93 = 1.0/t344;
-    q->q_94 = 1.0/p->pt_p2_S;
-    q->q_95 = 1.0/p->pt_a24_piston_dx_ref;
-    q->q_96 = 1.0/p->pt_a24_piston_v_pack;
-    const double t4037 = 1.0/p->pt_fd_r;
-    q->q_97 = t4037;
-    q->q_98 = 1.0/t3294;
-    q->q_99 = 1.0/p->pt_veh_v_eps;
-    q->q_100 = 1.0/p->pt_a1r_piston_dx_ref;
-    q->q_101 = 1.0/p->pt_a1r_piston_v_pack;
-    q->q_102 = 1.0/p->pt_a34_piston_dx_ref;
-    q->q_103 = 1.0/p->pt_a34_piston_v_pack;
-    const double t251 = 2.0*p->pt_tc_sr_blend;
-    q->q_104 = 1.0/t251;
-    q->q_105 = 1.0/p->pt_tc_sr_blend;
-    q->q_106 = 1.0/p->pt_ring1_J;
-    q->q_107 = 1.0/p->pt_c1r_w_mu;
-    q->q_108 = 1.0/p->pt_p1_S;
-    q->q_109 = 1.0/p->pt_turbine_J;
-    q->q_110 = 1.0/p->pt_c34_w_mu;
-    q->q_111 = 1.0/p->pt_c123_w_mu;
-    q->q_112 = 1.0/p->pt_c123_T_lock;
-    q->q_113 = 1.0/p->pt_p2_R;
-    q->q_114 = 1.0/p->pt_c1r_T_lock;
-    q->q_115 = 1.0/p->pt_c34_T_lock;
-    q->q_116 = 1.0/p->pt_c24_T_lock;
-    q->q_117 = 1.0/p->pt_c24_w_mu;
-    q->q_118 = 1.0/p->pt_eng_J;
-    q->q_119 = 1.0/p->pt_line_pipe_V;
-    q->q_120 = 1.0/p->pt_a1r_prv_v_stop;
-    q->q_121 = 1.0/p->pt_a1r_prv_M;
-    q->q_122 = 1.0/p->pt_a1r_piston_v_s;
-    q->q_123 = 1.0/p->pt_a1r_piston_v_eps;
-    q->q_124 = 1.0/p->pt_a1r_piston_v_seat;
-    q->q_125 = 1.0/p->pt_a1r_piston_M;
-    q->q_126 = 1.0/p->pt_a1r_piston_V;
-    q->q_127 = 1.0/p->pt_a123_prv_v_stop;
-    q->q_128 = 1.0/p->pt_a123_prv_M;
-    q->q_129 = 1.0/p->pt_a123_piston_v_s;
-    q->q_130 = 1.0/p->pt_a123_piston_v_eps;
-    q->q_131 = 1.0/p->pt_a123_piston_v_seat;
-    q->q_132 = 1.0/p->pt_a123_piston_M;
-    q->q_133 = 1.0/p->pt_a123_piston_V;
-    q->q_134 = 1.0/p->pt_a34_prv_v_stop;
-    q->q_135 = 1.0/p->pt_a34_prv_M;
-    q->q_136 = 1.0/p->pt_a34_piston_v_s;
-    q->q_137 = 1.0/p->pt_a34_piston_v_eps;
-    q->q_138 = 1.0/p->pt_a34_piston_v_seat;
-    q->q_139 = 1.0/p->pt_a34_piston_M;
-    q->q_140 = 1.0/p->pt_a34_piston_V;
-    q->q_141 = 1.0/p->pt_a24_prv_v_stop;
-    q->q_142 = 1.0/p->pt_a24_prv_M;
-    q->q_143 = 1.0/p->pt_a24_piston_v_s;
-    q->q_144 = 1.0/p->pt_a24_piston_v_eps;
-    q->q_145 = 1.0/p->pt_a24_piston_v_seat;
-    q->q_146 = 1.0/p->pt_a24_piston_M;
-    q->q_147 = 1.0/p->pt_a24_piston_V;
+    const double t_145968 = 1.0/p->pt_veh_r_r;
+    const double t_bd9c2d = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
+    q->q_42 = (-(p->pt_p2_S*(-(p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r))/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_3d6fa5 = p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r);
+    const double t_ae0dad = (-(p->pt_p2_S*(-t_3d6fa5/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_a470de = p->pt_ring1_J*t_ae0dad;
+    const double t_4286d4 = -(t_3d6fa5 - (p->pt_p1_S*(-t_a470de)/p->pt_p1_R - t_a470de))/t_05014e;
+    q->q_43 = -(-(p->pt_p1_S*(-(t_a470de - (p->pt_p2_S*t_4286d4/p->pt_p2_R + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J);
+    q->q_44 = -t_ae0dad;
+    const double t_56e16b = p->pt_p2_S*t_4286d4/p->pt_p2_R;
+    q->q_45 = -t_56e16b/p->pt_sun2_J;
+    const double t_8a3900 = p->pt_p1_R + p->pt_p1_S;
+    const double t_cf1da0 = -(p->pt_p1_S*(-(t_a470de - (t_56e16b + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J;
+    q->q_46 = t_8a3900 - (p->pt_p1_S*t_cf1da0 + p->pt_p1_R*t_ae0dad);
+    q->q_47 = ((double)(p->pt_gear_fixed > 0.5));
+    q->q_48 = p->pt_c1r_R_mean*(p->pt_c1r_n*q->pt_c1r_mu_s);
+    q->q_49 = p->pt_c123_n*q->pt_c123_mu_s*p->pt_c123_R_mean;
+    q->q_50 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
+    q->q_51 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
+    q->q_52 = p->pt_line_pump_N_p*(q->pt_line_pump_D/6.283185307179586);
+    q->q_53 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->pt_a1r_prv_theta);
+    q->q_55 = cos(p->pt_a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->pt_a1r_prv_rho);
+    q->q_57 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
+    q->q_58 = sin(p->pt_a123_prv_theta);
+    q->q_59 = cos(p->pt_a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->pt_a123_prv_rho);
+    q->q_61 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
+    q->q_62 = sin(p->pt_a34_prv_theta);
+    q->q_63 = cos(p->pt_a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->pt_a34_prv_rho);
+    q->q_65 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
+    q->q_66 = sin(p->pt_a24_prv_theta);
+    q->q_67 = cos(p->pt_a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->pt_a24_prv_rho);
+    q->q_69 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
+    q->q_70 = 1.0/p->pt_line_pipe_gamma;
+    q->q_71 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
+    q->q_72 = -p->pt_a1r_prv_k_stop;
+    q->q_73 = -p->pt_a1r_prv_L_max;
+    q->q_74 = -p->pt_a1r_piston_k_seat;
+    q->q_75 = 1.0/p->pt_a1r_piston_gamma;
+    q->q_76 = q->pt_a1r_piston_R_mean*(q->pt_a1r_piston_n*p->pt_a1r_piston_mu);
+    q->q_77 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
+    q->q_78 = -p->pt_a123_prv_k_stop;
+    q->q_79 = -p->pt_a123_prv_L_max;
+    q->q_80 = -p->pt_a123_piston_k_seat;
+    q->q_81 = 1.0/p->pt_a123_piston_gamma;
+    q->q_82 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
+    q->q_83 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
+    q->q_84 = -p->pt_a34_prv_k_stop;
+    q->q_85 = -p->pt_a34_prv_L_max;
+    q->q_86 = -p->pt_a34_piston_k_seat;
+    q->q_87 = 1.0/p->pt_a34_piston_gamma;
+    q->q_88 = p->pt_a34_piston_mu*q->pt_a34_piston_n*q->pt_a34_piston_R_mean;
+    q->q_89 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
+    q->q_90 = -p->pt_a24_prv_k_stop;
+    q->q_91 = -p->pt_a24_prv_L_max;
+    q->q_92 = -p->pt_a24_piston_k_seat;
+    q->q_93 = 1.0/p->pt_a24_piston_gamma;
+    q->q_94 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
+    q->q_95 = 1.0/p->pt_a123_piston_dx_ref;
+    q->q_96 = 1.0/p->pt_a123_piston_v_pack;
+    q->q_97 = 1.0/t_8a3900;
+    q->q_98 = 1.0/p->pt_p2_S;
+    q->q_99 = 1.0/p->pt_a24_piston_dx_ref;
+    q->q_100 = 1.0/p->pt_a24_piston_v_pack;
+    const double t_65e9e1 = 1.0/p->pt_fd_r;
+    q->q_101 = t_65e9e1;
+    q->q_102 = 1.0/t_145968;
+    q->q_103 = 1.0/p->pt_veh_v_eps;
+    q->q_104 = 1.0/p->pt_a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->pt_a1r_piston_v_pack;
+    q->q_106 = 1.0/p->pt_a34_piston_dx_ref;
+    q->q_107 = 1.0/p->pt_a34_piston_v_pack;
+    const double t_6cabe1 = 2.0*p->pt_tc_sr_blend;
+    q->q_108 = 1.0/t_6cabe1;
+    q->q_109 = 1.0/p->pt_tc_sr_blend;
+    q->q_110 = 1.0/p->pt_ring1_J;
+    q->q_111 = 1.0/p->pt_c1r_w_mu;
+    q->q_112 = 1.0/p->pt_p1_S;
+    q->q_113 = 1.0/p->pt_turbine_J;
+    q->q_114 = 1.0/p->pt_c34_w_mu;
+    q->q_115 = 1.0/p->pt_c123_w_mu;
+    q->q_116 = 1.0/p->pt_c123_T_lock;
+    q->q_117 = 1.0/p->pt_p2_R;
+    q->q_118 = 1.0/p->pt_c1r_T_lock;
+    q->q_119 = 1.0/p->pt_c34_T_lock;
+    q->q_120 = 1.0/p->pt_c24_T_lock;
+    q->q_121 = 1.0/p->pt_c24_w_mu;
+    const double t_7114c1 = -t_3d6fa5;
+    q->q_122 = (t_7114c1*p->pt_p2_S/p->pt_p2_R - t_3d6fa5)/p->pt_ring1_J;
+    const double t_fffc5a = (t_7114c1*p->pt_p2_S/p->pt_p2_R - t_3d6fa5)/p->pt_ring1_J;
+    q->q_123 = -t_fffc5a;
+    const double t_0a99dd = t_7114c1*p->pt_p2_S/p->pt_p2_R;
+    q->q_124 = -t_0a99dd;
+    q->q_125 = t_8a3900 - p->pt_p1_R*t_fffc5a;
+    q->q_126 = t_0d0d54*t_fffc5a - p->pt_p2_R;
+    q->q_127 = 1.0/p->pt_eng_J;
+    q->q_128 = 1.0/p->pt_line_pipe_V;
+    q->q_129 = 1.0/p->pt_a1r_prv_v_stop;
+    q->q_130 = 1.0/p->pt_a1r_prv_M;
+    q->q_131 = 1.0/p->pt_a1r_piston_v_s;
+    q->q_132 = 1.0/p->pt_a1r_piston_v_eps;
+    q->q_133 = 1.0/p->pt_a1r_piston_v_seat;
+    q->q_134 = 1.0/p->pt_a1r_piston_M;
+    q->q_135 = 1.0/p->pt_a1r_piston_V;
+    q->q_136 = 1.0/p->pt_a123_prv_v_stop;
+    q->q_137 = 1.0/p->pt_a123_prv_M;
+    q->q_138 = 1.0/p->pt_a123_piston_v_s;
+    q->q_139 = 1.0/p->pt_a123_piston_v_eps;
+    q->q_140 = 1.0/p->pt_a123_piston_v_seat;
+    q->q_141 = 1.0/p->pt_a123_piston_M;
+    q->q_142 = 1.0/p->pt_a123_piston_V;
+    q->q_143 = 1.0/p->pt_a34_prv_v_stop;
+    q->q_144 = 1.0/p->pt_a34_prv_M;
+    q->q_145 = 1.0/p->pt_a34_piston_v_s;
+    q->q_146 = 1.0/p->pt_a34_piston_v_eps;
+    q->q_147 = 1.0/p->pt_a34_piston_v_seat;
+    q->q_148 = 1.0/p->pt_a34_piston_M;
+    q->q_149 = 1.0/p->pt_a34_piston_V;
+    q->q_150 = 1.0/p->pt_a24_prv_v_stop;
+    q->q_151 = 1.0/p->pt_a24_prv_M;
+    q->q_152 = 1.0/p->pt_a24_piston_v_s;
+    q->q_153 = 1.0/p->pt_a24_piston_v_eps;
+    q->q_154 = 1.0/p->pt_a24_piston_v_seat;
+    q->q_155 = 1.0/p->pt_a24_piston_M;
+    q->q_156 = 1.0/p->pt_a24_piston_V;
 }
 
 void AT4FTP75_inputs_default(double t, const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_inputs *u)
@@ -932,185 +951,221 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    w->pt_out_a_w = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->pt_out_a_w = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->pt_veh_WR = w->pt_veh_v*q->q_30*(d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t407*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
-    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t_4901d7*(p->pt_veh_F_brake_max*w->pt_veh_brake);  /* models/lib/powertrain.spool:108 */
+    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    w->pt_sun2_a_w = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*(d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t6664 = t250/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t250/p->pt_tc_sr_blend)*(t6664*t6664)));  /* models/lib/powertrain.spool:73 */
-    w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a739d9/p->pt_tc_sr_blend)*(t_55648a*t_55648a)));  /* models/lib/powertrain.spool:73 */
+    w->pt_tc_turbine_tau = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*(1.0 - w->pt_tc_lam) + (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam);  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t687 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-            const double t6683 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
-            const double t612 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
-            const double t6700 = t6691 - t6699;
-            const double t6717 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t6683 - (p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t6717 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t536 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
-            const double t6730 = (-(t6699 + t6726) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6731 = p->pt_ring1_J*t6717;
-            const double t6734 = t6691 + (t6731 - t6699);
-            const double t6741 = -(t6683 - (p->pt_p1_S*(-t6734)/p->pt_p1_R - t6734))/q->q_39;
-            const double t6743 = p->pt_p2_S*t6741/p->pt_p2_R;
-            const double t6753 = -(p->pt_p1_S*(-(t6691 + (t6731 + (-t6699 - (t6741 + t6743)))))/p->pt_p1_R - t6726)/p->pt_sun1_J;
-            r[1] = t6730 - t6753 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6730 - t6717 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6676 + t6743)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6717 + p->pt_p1_S*t6753);  /* models/lib/driveline.spool:41 */
-            const double t6772 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t6773 = (t461 ? 1.0 : t6772);
-            const double t6779 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t6780 = (t612 ? 0.0 : t6779);
-            const double t6781 = t6773 - t6780;
-            const double t6794 = d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t6795 = (t687 ? 0.0 : t6794);
-            const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
-            J[0] = t6800 - (t461 ? 0.0 : 1.0);
-            const double t6802 = (t461 ? 0.0 : t6772);
-            const double t6803 = t6802 - t6780;
-            const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
-            const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
-            const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6815;
-            const double t6816 = (t612 ? 1.0 : t6779);
-            const double t6817 = t6802 - t6816;
-            const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6829;
-            const double t6830 = (t687 ? 1.0 : t6794);
-            const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6835;
-            const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6847;
-            const double t6853 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t6854 = (t536 ? 0.0 : t6853);
-            const double t6857 = -(t6780 + t6854)/p->pt_turbine_J;
-            const double t6858 = p->pt_ring1_J*t6800;
-            const double t6859 = -t6780;
-            const double t6861 = t6773 + (t6858 - t6780);
-            const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
-            const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
-            const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            J[5] = t6857 - t6878;
-            const double t6880 = (t536 ? 1.0 : t6853);
-            const double t6883 = -(t6780 + t6880)/p->pt_turbine_J;
-            const double t6884 = p->pt_ring1_J*t6815;
-            const double t6886 = t6802 + (t6884 - t6780);
-            const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
-            const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
-            const double t6903 = -(p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R - t6880)/p->pt_sun1_J;
-            J[6] = t6883 - t6903 - (t536 ? 0.0 : 1.0);
-            const double t6908 = -(t6816 + t6854)/p->pt_turbine_J;
-            const double t6909 = p->pt_ring1_J*t6829;
-            const double t6912 = t6802 + (t6909 - t6816);
-            const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
-            const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
-            const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            J[7] = t6908 - t6929;
-            const double t6931 = p->pt_ring1_J*t6835;
-            const double t6933 = t6802 + (t6931 - t6780);
-            const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
-            const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
-            const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            J[8] = t6857 - t6950;
-            const double t6952 = p->pt_ring1_J*t6847;
-            const double t6954 = t6802 + (t6952 - t6780);
-            const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
-            const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
-            const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            J[9] = t6857 - t6973;
-            J[10] = t6857 - t6800;
-            J[11] = t6883 - t6815;
-            J[12] = t6908 - t6829 - (t612 ? 0.0 : 1.0);
-            J[13] = t6857 - t6835;
-            J[14] = t6857 - t6847;
-            J[15] = -(t6795 + t6868)/p->pt_sun2_J;
-            J[16] = -(t6795 + t6893)/p->pt_sun2_J;
-            J[17] = -(t6795 + t6919)/p->pt_sun2_J;
-            J[18] = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-            J[19] = -(t6795 + t6963)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
-            J[21] = -(p->pt_p1_S*t6903 + p->pt_p1_R*t6815);
-            J[22] = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
-            J[23] = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
-            J[24] = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_2b76fb = w->der_pt_out_a_w*p->pt_out_J - (-(w->der_pt_out_a_w/p->pt_fd_r/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - (p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76))/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + w->der_pt_out_a_w*p->pt_p2_R)/q->q_40;
+            r[0] = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+            const double t_8308cf = (-(t_2ecf9b + t_5cf11c) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (-t_5cf11c - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            r[1] = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            J[0] = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[5] = -t_4e6c9b;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            J[6] = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            J[7] = t_a6ab03 - t_e5c17b;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            J[8] = -t_12372f;
+            J[9] = q->q_43;
+            J[10] = -t_8c8ebd;
+            J[11] = t_cdba5b;
+            J[12] = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[13] = -t_0e6fa0;
+            J[14] = q->q_44;
+            J[15] = -t_3fa220/p->pt_sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_4dd33e/p->pt_sun2_J;
+            J[18] = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[21] = -(p->pt_p1_S*t_64e4ef);
+            J[22] = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[23] = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -1128,174 +1183,170 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3847;  /* models/lib/driveline.spool:29 */
+    const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
-    const double t6700 = t6691 - t6699;
-    const double t6704 = p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700;
-    w->der_pt_ring1_a_w = (t3290 + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t6704)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t7020 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t7033 = t6691 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t6699);
-    w->pt_p2_ring_tau = -(t7020 - (p->pt_p1_S*(-t7033)/p->pt_p1_R - t7033))/q->q_39;  /* models/at4.spool:83 */
-    const double t3550 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t6732 = -t6699;
-    w->pt_p1_ring_tau = -(t6691 + (t3550 + (t6732 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t6726);  /* models/at4.spool:79 */
-    const double t6728 = -(t6699 + t6726);
-    w->pt_turbine_b_tau = t6728;  /* models/at4.spool:78 */
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+    const double t_a0ac76 = t_c03099 - t_5cf11c;
+    const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+    const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+    w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_2426ac = t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+    const double t_980adb = t_c03099 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_5cf11c);
+    w->pt_p2_ring_tau = -(t_2426ac - (-t_980adb*p->pt_p1_S/p->pt_p1_R - t_980adb))/q->q_39;  /* models/at4.spool:83 */
+    const double t_355ad4 = -t_5cf11c;
+    const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    w->pt_p1_ring_tau = -(t_c03099 + (t_355ad4 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_2ecf9b);  /* models/at4.spool:79 */
+    const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+    w->pt_turbine_b_tau = t_1e571d;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t6676;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t6699;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t6726;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t6691;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
-    w->pt_eng_T_e = p->pt_eng_T_idle + w->pt_eng_throttle*(w->pt_eng_T_max - p->pt_eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
+    w->pt_eng_T_e = p->pt_eng_T_idle + (w->pt_eng_T_max - p->pt_eng_T_idle)*w->pt_eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->pt_eng_T_f = p->pt_eng_c_f0 + x->pt_eng_w*p->pt_eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:120 */
-    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
-    const double t260 = 1.0 - w->pt_tc_lam;
-    const double t2959 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t260*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2959);  /* models/lib/powertrain.spool:74 */
+    w->der_pt_W_cl = w->pt_c34_w_rel*w->pt_c34_a_tau + (w->pt_c123_a_tau*w->pt_c123_w_rel + w->pt_c1r_w_rel*w->pt_c1r_a_tau) + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_2ef4bf = (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam;
+    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w)) + t_2ef4bf);  /* models/lib/powertrain.spool:74 */
     w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:122 */
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:123 */
-    const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t161 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3336*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3350*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3364*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3378*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (w->pt_eng_flange_tau + t_021bdc)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    w->pt_c123_cap = q->q_49*t_e21b5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    w->pt_c34_cap = q->q_50*t_07bc59;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    w->pt_c24_cap = q->q_51*t_5b2f84;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->pt_line_pump_Q_lk = q->q_53 + w->pt_line_pump_dP*q->pt_line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2995*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2995*t2995 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? q->q_56*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d - q->q_55*(q->q_54*x->pt_a1r_prv_L))*(q->q_54*(3.14159265358979*x->pt_a1r_prv_L))))*t_13edf5/sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t3024*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3024*t3024 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? (q->pt_a123_prv_d - q->q_59*(q->q_58*x->pt_a123_prv_L))*(q->q_58*(3.14159265358979*x->pt_a123_prv_L))*p->pt_a123_prv_Cd*q->q_60*t_c29fce/sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a34_P_c = w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho)*p->pt_a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t3053*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3053*t3053 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? q->q_64*(q->q_62*(3.14159265358979*x->pt_a34_prv_L)*(q->pt_a34_prv_d - q->q_63*(q->q_62*x->pt_a34_prv_L))*p->pt_a34_prv_Cd)*t_5a4cf4/sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t3082*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3082*t3082 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
-    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t7132 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t7132)/(1.0 + p->pt_line_pipe_beta0*t7132/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? q->q_68*(p->pt_a24_prv_Cd*(q->q_66*(3.14159265358979*x->pt_a24_prv_L)*(q->pt_a24_prv_d - q->q_67*(q->q_66*x->pt_a24_prv_L))))*t_d74171/sqrt(sqrt(q->q_69 + t_d74171*t_d74171)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a123_supply_q + w->pt_a1r_supply_q + w->pt_a34_supply_q));  /* models/at4.spool:92 */
+    w->pt_line_pipe_a_q = -(w->pt_line_relief_a_q + w->pt_line_pump_out_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
+    const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+    const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*((1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(q->q_71*w->pt_a1r_prv_u + p->pt_a1r_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t924 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t924 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t7066))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72*(d->rel_26 ? 1.0 + t_b6de64 : 0.0) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(p->pt_a1r_prv_L0 + x->pt_a1r_prv_L) - p->pt_a1r_prv_D*x->pt_a1r_prv_v - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d + t_13164c)*(q->q_54*(-3.14159265358979*x->pt_a1r_prv_L)))*q->q_56)/sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t7172 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t7172)/(1.0 + p->pt_a1r_piston_beta0*t7172/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a1r_piston_Pf = (d->rel_30 ? p->pt_a1r_piston_P_c + x->pt_a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+    const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps)*((p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)) + (t_4380ae + p->pt_a1r_piston_c_m));  /* models/lib/clutch.spool:95 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    w->der_pt_a1r_piston_v = (p->pt_a1r_piston_A*t_383d69 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - p->pt_a1r_piston_D*x->pt_a1r_piston_v - w->pt_a1r_piston_F_drag - w->pt_c1r_F + w->pt_a1r_piston_F_seat)/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v)*((1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:100 */
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1323 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1323 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t7083))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*(q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max)) : (d->rel_35 ? (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_73d738 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - (x->pt_a123_prv_L + p->pt_a123_prv_L0)*p->pt_a123_prv_K - x->pt_a123_prv_v*p->pt_a123_prv_D - p->pt_a123_prv_A*w->pt_a123_p))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+    w->pt_a123_tank_q = -(d->rel_37 ? q->q_60*(p->pt_a123_prv_Cd*(q->q_58*(-3.14159265358979*x->pt_a123_prv_L)*(t_cb4e3a + q->pt_a123_prv_d)))*w->pt_a123_p/sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t7214 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t7214)/(1.0 + p->pt_a123_piston_beta0*t7214/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a123_piston_Pf = (d->rel_38 ? p->pt_a123_piston_P_c + x->pt_a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+    const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = ((p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)) + (t_491af9 + p->pt_a123_piston_c_m))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? x->pt_a123_piston_x*q->q_80*(d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    w->der_pt_a123_piston_v = (p->pt_a123_piston_A*t_a267b4 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F + w->pt_a123_piston_F_seat)/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    w->der_pt_a123_piston_P = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V*(-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A);  /* models/lib/clutch.spool:100 */
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a34_prv_F = (p->pt_a34_prv_imin + q->q_83*w->pt_a34_prv_u)*p->pt_a34_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1693 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1693 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t7100))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*(q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max)) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a34_prv_v = (w->pt_a34_prv_F - p->pt_a34_prv_K*(p->pt_a34_prv_L0 + x->pt_a34_prv_L) - p->pt_a34_prv_D*x->pt_a34_prv_v - w->pt_a34_p*p->pt_a34_prv_A + w->pt_a34_prv_F_stop)/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*((t_d14e6e + q->pt_a34_prv_d)*(q->q_62*(-3.14159265358979*x->pt_a34_prv_L))*p->pt_a34_prv_Cd*q->q_64)/sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:88 */
     w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t7256 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t7256)/(1.0 + p->pt_a34_piston_beta0*t7256/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:100 */
+    const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = ((w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)) + (t_a0ff4a + p->pt_a34_piston_c_m))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(q->q_86*x->pt_a34_piston_x) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (t_3d7c21*p->pt_a34_piston_A - (x->pt_a34_piston_x + p->pt_a34_piston_x0)*p->pt_a34_piston_K - p->pt_a34_piston_D*x->pt_a34_piston_v - w->pt_a34_piston_F_drag - w->pt_c34_F + w->pt_a34_piston_F_seat)/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v)*(p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:100 */
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + q->q_89*w->pt_a24_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2062 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2062 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t7117))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90*(d->rel_50 ? 1.0 + t_8286df : 0.0) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - p->pt_a24_prv_D*x->pt_a24_prv_v - p->pt_a24_prv_A*w->pt_a24_p))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*((t_4b4626 + q->pt_a24_prv_d)*(q->q_66*(-3.14159265358979*x->pt_a24_prv_L)))))/sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
-    const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
-    const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t7298 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t7298)/(1.0 + p->pt_a24_piston_beta0*t7298/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? p->pt_a24_piston_P_c + x->pt_a24_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps)*((p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)) + (p->pt_a24_piston_c_m + t_2d6711));  /* models/lib/clutch.spool:95 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    w->der_pt_a24_piston_v = (p->pt_a24_piston_A*t_9a53bb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F + w->pt_a24_piston_F_seat)/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
+    const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+    const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+    w->der_pt_a24_piston_P = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V*(-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1313,23 +1364,22 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3590 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3590 + t6676);  /* models/at4.spool:81 */
-    const double t7018 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t7018;  /* models/lib/powertrain.spool:111 */
+    const double t_1cbcdb = w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
+    w->pt_sun2_a_tau = -(t_1cbcdb + t_c434f6);  /* models/at4.spool:81 */
+    const double t_7854b9 = -(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28;
+    w->pt_fd_b_tau = t_7854b9;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3595 = w->pt_p2_ring_tau + t3590;
-    w->pt_p2_carrier_tau = -t3595;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3590;  /* models/lib/driveline.spool:42 */
-    const double t3579 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3579);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3579;  /* models/lib/driveline.spool:42 */
-    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3546 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_550459 = t_1cbcdb + w->pt_p2_ring_tau;
+    w->pt_p2_carrier_tau = -t_550459;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t_1cbcdb;  /* models/lib/driveline.spool:42 */
+    const double t_ca649d = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(t_ca649d + w->pt_p1_ring_tau);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t_ca649d;  /* models/lib/driveline.spool:42 */
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+    w->pt_out_a_tau = t_89bfa7 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1341,7 +1391,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_out_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_tau = p->pt_ring1_J*w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:134 */
+    w->pt_T_in = w->pt_c34_a_tau + w->pt_c123_a_tau;  /* models/at4.spool:134 */
     w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
     w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:140 */
     w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:141 */
@@ -1351,13 +1401,13 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:153 */
     w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:154 */
     w->pt_sun2_w = w->pt_sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
+    w->pt_E_kin = (p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + (p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w)) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->pt_a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    w->pt_ctl_gear_cmd = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
+    w->pt_ctl_gear_cmd = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1365,26 +1415,26 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
     w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t808 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t808;  /* models/lib/hydraulics.spool:98 */
+    const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t_d8d206;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1079 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
-    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:101 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1461 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
-    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:101 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1831 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
-    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:101 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2200 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
-    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:101 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    w->pt_a1r_piston_T = q->q_76*t_675eb8;  /* models/lib/clutch.spool:101 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    w->pt_a123_piston_T = q->q_82*t_625c26;  /* models/lib/clutch.spool:101 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    w->pt_a34_piston_T = q->q_88*t_4dfffa;  /* models/lib/clutch.spool:101 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    w->pt_a24_piston_T = t_1cff85*q->q_94;  /* models/lib/clutch.spool:101 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1396,7 +1446,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
     w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
     w->pt_housing_flange_tau = -(-w->pt_c1r_a_tau - w->pt_c24_a_tau);  /* models/at4.spool:82 */
-    w->pt_line_tank_q = -(w->pt_a24_tank_q + (w->pt_a34_tank_q + (w->pt_a1r_tank_q + w->pt_a123_tank_q)));  /* models/at4.spool:93 */
+    w->pt_line_tank_q = -(w->pt_a123_tank_q + w->pt_a1r_tank_q + w->pt_a34_tank_q + w->pt_a24_tank_q);  /* models/at4.spool:93 */
     w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1406,464 +1456,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1454 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1454;
+    const double t_3d4848 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t_3d4848;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3418 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3418;
+    const double t_29ffe3 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t_29ffe3;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3331 = ((double)(w->pt_veh_v < 0.0));
-    c = t3331;
+    const double t_ae65e9 = ((double)(w->pt_veh_v < 0.0));
+    c = t_ae65e9;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2193 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2193;
+    const double t_b4407d = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t_b4407d;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3452 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3452;
+    const double t_3d19e6 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t_3d19e6;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1072 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1072;
+    const double t_cbc921 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t_cbc921;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3401 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3401;
+    const double t_b308df = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t_b308df;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1824 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1824;
+    const double t_66c681 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t_66c681;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3435 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3435;
+    const double t_83c376 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t_83c376;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3327 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3327;
+    const double t_407a79 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t_407a79;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6660 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t6660;
+    const double t_856bf3 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t_856bf3;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6662 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t6662;
+    const double t_94ce45 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t_94ce45;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3377 = ((double)(w->pt_c24_F > 0.0));
-    c = t3377;
+    const double t_3c2eb3 = ((double)(w->pt_c24_F > 0.0));
+    c = t_3c2eb3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t733;
+    const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t_09daf8;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3335 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3335;
+    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
+    c = t_bfa671;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t507;
+    const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t_bdea65;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3363 = ((double)(w->pt_c34_F > 0.0));
-    c = t3363;
+    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
+    c = t_b25abf;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t658;
+    const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t_13fa09;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3349 = ((double)(w->pt_c123_F > 0.0));
-    c = t3349;
+    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
+    c = t_9a7424;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t582;
+    const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t_6f656d;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4573 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4573;
+    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t_c787fb;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t938 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t938;
+    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t_5067a9;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1337 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1337;
+    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t_ae8feb;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1707 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1707;
+    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t_aff23d;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t2076 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t2076;
+    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t_0e5dc7;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t918 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t918;
+    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t_afd95d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3391 = ((double)(1.0 + t924 > 0.0));
-    c = t3391;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_711e11;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t7149 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t7149;
+    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
+    c = t_913ee2;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3394 = ((double)(1.0 - t924 > 0.0));
-    c = t3394;
+    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
+    c = t_b3f424;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t968 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t968;
+    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t_119c9f;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3399 = ((double)(t1030 > 0.0));
-    c = t3399;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    const double t_729cb9 = ((double)(t_383d69 > 0.0));
+    c = t_729cb9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1085 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1085;
+    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t_7dea85;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3404 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3404;
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t_aa84f0;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1317 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1317;
+    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t_729286;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3408 = ((double)(1.0 + t1323 > 0.0));
-    c = t3408;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_9bf9aa;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t7191 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t7191;
+    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
+    c = t_96d4cb;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3411 = ((double)(1.0 - t1323 > 0.0));
-    c = t3411;
+    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
+    c = t_cfb9f4;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1366 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1366;
+    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t_634c59;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3416 = ((double)(t1412 > 0.0));
-    c = t3416;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    const double t_be538e = ((double)(t_a267b4 > 0.0));
+    c = t_be538e;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1467 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1467;
+    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t_d14901;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3421 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3421;
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t_cc43fb;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1687 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1687;
+    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t_ec23d6;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3425 = ((double)(1.0 + t1693 > 0.0));
-    c = t3425;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_8a3cda;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t7233 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t7233;
+    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
+    c = t_a756f9;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3428 = ((double)(1.0 - t1693 > 0.0));
-    c = t3428;
+    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
+    c = t_8ce07e;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1736 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1736;
+    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t_2c0417;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3433 = ((double)(t1782 > 0.0));
-    c = t3433;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
+    c = t_7423cd;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1837 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1837;
+    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t_d74e35;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3438 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3438;
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t_09932a;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t2056 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t2056;
+    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t_bed6e6;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3442 = ((double)(1.0 + t2062 > 0.0));
-    c = t3442;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_ec1ef7;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7275 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t7275;
+    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
+    c = t_e468e3;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3445 = ((double)(1.0 - t2062 > 0.0));
-    c = t3445;
+    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
+    c = t_e4ef49;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2105 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2105;
+    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t_289b29;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3450 = ((double)(t2151 > 0.0));
-    c = t3450;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    const double t_8ba6e4 = ((double)(t_9a53bb > 0.0));
+    c = t_8ba6e4;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2206 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2206;
+    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t_bf1f9d;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3455 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3455;
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t_c9e21b;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1877,27 +1927,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3495 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3495;
+    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t_312e9f;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3497 = x->pt_turbine_w/(t3495 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3497 >= q->q_34));
+    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t_f5a94c >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1831 = (t1824 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
-    const double t3437 = t1831*(t3435 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3437 > 0.0));
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_ec98c6 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1911,11 +1961,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1461 = (t1454 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
-    const double t3420 = t1461*(t3418 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3420 > 0.0));
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_accfe8 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1929,11 +1979,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1079 = (t1072 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
-    const double t3403 = t1079*(t3401 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3403 > 0.0));
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    c = ((double)(t_6fc8a8 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1947,26 +1997,26 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2200 = (t2193 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
-    const double t3454 = t2200*(t3452 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3454 > 0.0));
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_f26410 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->pt_ring1_w*q->q_32 - p->pt_p2_R*((x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27))/p->pt_p2_S < 0.0));
+    c = ((double)((q->q_32*x->pt_ring1_w - p->pt_p2_R*((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27))/p->pt_p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t7349 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t7349/p->pt_fd_r/q->q_28 < 0.0));
+    const double t_c3040d = (p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27;
+    c = ((double)(t_c3040d/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1980,157 +2030,157 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[100] = 1;
     }
-    c = ((double)(1.0 + x->pt_a123_piston_v*q->q_92 > 0.0));
+    c = ((double)(1.0 + x->pt_a123_piston_v*q->q_96 > 0.0));
     if (d->rel_70 != c) {
         d->rel_70 = c;
         changed = 1;
         if (flip)
             flip[101] = 1;
     }
-    c = ((double)(1.0 + x->pt_a24_piston_v*q->q_96 > 0.0));
+    c = ((double)(1.0 + x->pt_a24_piston_v*q->q_100 > 0.0));
     if (d->rel_71 != c) {
         d->rel_71 = c;
         changed = 1;
         if (flip)
             flip[102] = 1;
     }
-    c = ((double)(1.0 + x->pt_a1r_piston_v*q->q_101 > 0.0));
+    c = ((double)(1.0 + x->pt_a1r_piston_v*q->q_105 > 0.0));
     if (d->rel_72 != c) {
         d->rel_72 = c;
         changed = 1;
         if (flip)
             flip[103] = 1;
     }
-    c = ((double)(1.0 + x->pt_a34_piston_v*q->q_103 > 0.0));
+    c = ((double)(1.0 + q->q_107*x->pt_a34_piston_v > 0.0));
     if (d->rel_73 != c) {
         d->rel_73 = c;
         changed = 1;
         if (flip)
             flip[104] = 1;
     }
-    c = ((double)(1.0 + x->pt_a1r_prv_v*q->q_120 > 0.0));
+    c = ((double)(1.0 + x->pt_a1r_prv_v*q->q_129 > 0.0));
     if (d->rel_74 != c) {
         d->rel_74 = c;
         changed = 1;
         if (flip)
             flip[105] = 1;
     }
-    const double t7929 = x->pt_a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7929 > 0.0));
+    const double t_0e5cdc = x->pt_a1r_prv_v*q->q_129;
+    c = ((double)(1.0 - t_0e5cdc > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
         if (flip)
             flip[106] = 1;
     }
-    c = ((double)(1.0 - x->pt_a1r_piston_v*q->q_124 > 0.0));
+    c = ((double)(1.0 - x->pt_a1r_piston_v*q->q_133 > 0.0));
     if (d->rel_76 != c) {
         d->rel_76 = c;
         changed = 1;
         if (flip)
             flip[107] = 1;
     }
-    c = ((double)(1.0 + x->pt_a123_prv_v*q->q_127 > 0.0));
+    c = ((double)(1.0 + x->pt_a123_prv_v*q->q_136 > 0.0));
     if (d->rel_77 != c) {
         d->rel_77 = c;
         changed = 1;
         if (flip)
             flip[108] = 1;
     }
-    const double t7968 = x->pt_a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7968 > 0.0));
+    const double t_5f929e = x->pt_a123_prv_v*q->q_136;
+    c = ((double)(1.0 - t_5f929e > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
         if (flip)
             flip[109] = 1;
     }
-    c = ((double)(1.0 - x->pt_a123_piston_v*q->q_131 > 0.0));
+    c = ((double)(1.0 - x->pt_a123_piston_v*q->q_140 > 0.0));
     if (d->rel_79 != c) {
         d->rel_79 = c;
         changed = 1;
         if (flip)
             flip[110] = 1;
     }
-    c = ((double)(1.0 + x->pt_a34_prv_v*q->q_134 > 0.0));
+    c = ((double)(1.0 + q->q_143*x->pt_a34_prv_v > 0.0));
     if (d->rel_80 != c) {
         d->rel_80 = c;
         changed = 1;
         if (flip)
             flip[111] = 1;
     }
-    const double t8007 = x->pt_a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t8007 > 0.0));
+    const double t_86f30e = q->q_143*x->pt_a34_prv_v;
+    c = ((double)(1.0 - t_86f30e > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
         if (flip)
             flip[112] = 1;
     }
-    c = ((double)(1.0 - x->pt_a34_piston_v*q->q_138 > 0.0));
+    c = ((double)(1.0 - q->q_147*x->pt_a34_piston_v > 0.0));
     if (d->rel_82 != c) {
         d->rel_82 = c;
         changed = 1;
         if (flip)
             flip[113] = 1;
     }
-    c = ((double)(1.0 + x->pt_a24_prv_v*q->q_141 > 0.0));
+    c = ((double)(1.0 + q->q_150*x->pt_a24_prv_v > 0.0));
     if (d->rel_83 != c) {
         d->rel_83 = c;
         changed = 1;
         if (flip)
             flip[114] = 1;
     }
-    const double t8046 = x->pt_a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t8046 > 0.0));
+    const double t_64c92a = q->q_150*x->pt_a24_prv_v;
+    c = ((double)(1.0 - t_64c92a > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
         if (flip)
             flip[115] = 1;
     }
-    c = ((double)(1.0 - x->pt_a24_piston_v*q->q_145 > 0.0));
+    c = ((double)(1.0 - q->q_154*x->pt_a24_piston_v > 0.0));
     if (d->rel_85 != c) {
         d->rel_85 = c;
         changed = 1;
         if (flip)
             flip[116] = 1;
     }
-    const double t1826 = p->pt_a34_piston_k_pack*t1825;
-    const double t7602 = t1825*q->q_102;
-    const double t7609 = 1.0 + x->pt_a34_piston_v*q->q_103;
-    const double t7610 = ((double)(t7609 > 0.0));
-    c = ((double)((t1824 ? t1826*(1.0 + (t7602*t7602)) : 0.0)*(t7610 ? t7609 : 0.0) > 0.0));
+    const double t_d7e990 = q->q_106*t_d074f7;
+    const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+    const double t_50fe57 = 1.0 + q->q_107*x->pt_a34_piston_v;
+    const double t_06c28d = ((double)(t_50fe57 > 0.0));
+    c = ((double)((t_66c681 ? (1.0 + (t_d7e990*t_d7e990))*t_160238 : 0.0)*(t_06c28d ? t_50fe57 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1456 = p->pt_a123_piston_k_pack*t1455;
-    const double t7550 = t1455*q->q_91;
-    const double t7557 = 1.0 + x->pt_a123_piston_v*q->q_92;
-    const double t7558 = ((double)(t7557 > 0.0));
-    c = ((double)((t1454 ? t1456*(1.0 + (t7550*t7550)) : 0.0)*(t7558 ? t7557 : 0.0) > 0.0));
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_50412a = t_0e4916*q->q_95;
+    const double t_87bcac = 1.0 + x->pt_a123_piston_v*q->q_96;
+    const double t_bdcb93 = ((double)(t_87bcac > 0.0));
+    c = ((double)((t_3d4848 ? t_c4e069*(1.0 + (t_50412a*t_50412a)) : 0.0)*(t_bdcb93 ? t_87bcac : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
-    const double t7590 = t1073*q->q_100;
-    const double t7597 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-    const double t7598 = ((double)(t7597 > 0.0));
-    c = ((double)((t1072 ? t1074*(1.0 + (t7590*t7590)) : 0.0)*(t7598 ? t7597 : 0.0) > 0.0));
+    const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+    const double t_9c32b6 = q->q_104*t_6e8f1f;
+    const double t_f1db90 = 1.0 + x->pt_a1r_piston_v*q->q_105;
+    const double t_6822cf = ((double)(t_f1db90 > 0.0));
+    c = ((double)((t_cbc921 ? t_1328d4*(1.0 + (t_9c32b6*t_9c32b6)) : 0.0)*(t_6822cf ? t_f1db90 : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3464 = x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3464*q->q_93)) < 0.0));
+    const double t_18bfc5 = p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w;
+    c = ((double)(q->q_101*(t_18bfc5*q->q_97)*q->q_102 < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -2399,22 +2449,22 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked <= 0.0) && (t >= p->pt_c1r_t_check + d->pt_c1r_t_released)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t461 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = ((((t >= p->pt_c1r_t_check + d->pt_c1r_t_locked) && t_6512d9) && (fabs(w->pt_c1r_a_tau) > 1.0 - d->pt_c1r_locked + w->pt_c1r_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t536 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t612 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t_924339 && (t >= d->pt_c123_t_locked + p->pt_c123_t_check)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_6 = (((t >= d->pt_c34_t_released + p->pt_c34_t_check) && (w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_7 = (((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = ((((t >= p->pt_c34_t_check + d->pt_c34_t_locked) && t_3ce48b) && (fabs(w->pt_c34_a_tau) > 1.0 - d->pt_c34_locked + w->pt_c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t687 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_10 = (((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((fabs(w->pt_c24_a_tau) > 1.0 - d->pt_c24_locked + w->pt_c24_cap) && (t_639b38 && (t >= d->pt_c24_t_locked + p->pt_c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2504,8 +2554,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4037 = 1.0/p->pt_fd_r;
-        part[0] = t4037;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2519,16 +2569,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3419 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1456 = p->pt_a123_piston_k_pack*t1455;
-        const double t4876 = 1.0/p->pt_a123_piston_dx_ref;
-        const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-        const double t1459 = 1.0 + (t1457*t1457);
-        part[0] = t3419*(d->rel_0 ? t1456*(t4876*(2.0*t1457)) + p->pt_a123_piston_k_pack*t1459 : 0.0);
-        const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
-        const double t4884 = 1.0/p->pt_a123_piston_v_pack;
-        part[1] = t1461*(d->rel_1 ? t4884 : 0.0);
+        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+        const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+        const double t_ce4d07 = 1.0/p->pt_a123_piston_dx_ref;
+        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+        const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        part[0] = (d->rel_0 ? t_7549eb*p->pt_a123_piston_k_pack + 2.0*t_dd9903*t_ce4d07*t_c4e069 : 0.0)*t_6e0233;
+        const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+        const double t_6f7951 = 1.0/p->pt_a123_piston_v_pack;
+        part[1] = t_625c26*(d->rel_1 ? t_6f7951 : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2552,18 +2602,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t4889 = 1.0/p->pt_veh_v_eps;
-        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = t4889*(1.0 - (t407*t407))*q->q_29;
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = t_e68ef5*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t6651 = w->pt_veh_v*q->q_30;
-        part[0] = (t3332*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6651)/2.0;
+        const double t_36859c = w->pt_veh_v*q->q_30;
+        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        part[0] = ((d->rel_2 ? -1.0 : 1.0)*t_36859c + q->q_30*t_fad9df)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2582,12 +2632,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t4889 = 1.0/p->pt_veh_v_eps;
-        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t4892 = t4889*(1.0 - (t407*t407));
-        part[0] = t425*t4892;
-        part[1] = t407*p->pt_veh_F_brake_max;
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t_03882b = t_e68ef5*(1.0 - (t_4901d7*t_4901d7));
+        const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+        part[0] = t_03882b*t_09ef97;
+        part[1] = p->pt_veh_F_brake_max*t_4901d7;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2608,16 +2658,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3453 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2195 = p->pt_a24_piston_k_pack*t2194;
-        const double t4904 = 1.0/p->pt_a24_piston_dx_ref;
-        const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-        const double t2198 = 1.0 + (t2196*t2196);
-        part[0] = t3453*(d->rel_3 ? t2195*(t4904*(2.0*t2196)) + p->pt_a24_piston_k_pack*t2198 : 0.0);
-        const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
-        const double t4912 = 1.0/p->pt_a24_piston_v_pack;
-        part[1] = t2200*(d->rel_4 ? t4912 : 0.0);
+        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+        const double t_325097 = 1.0/p->pt_a24_piston_dx_ref;
+        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+        const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+        const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        part[0] = (d->rel_3 ? 2.0*t_f3b357*t_325097*t_6c8bb3 + p->pt_a24_piston_k_pack*t_735322 : 0.0)*t_f66ba0;
+        const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+        const double t_6ebd42 = 1.0/p->pt_a24_piston_v_pack;
+        part[1] = t_1cff85*(d->rel_4 ? t_6ebd42 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2641,16 +2691,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3402 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1074 = p->pt_a1r_piston_k_pack*t1073;
-        const double t4921 = 1.0/p->pt_a1r_piston_dx_ref;
-        const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-        const double t1077 = 1.0 + (t1075*t1075);
-        part[0] = t3402*(d->rel_5 ? t1074*(t4921*(2.0*t1075)) + p->pt_a1r_piston_k_pack*t1077 : 0.0);
-        const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
-        const double t4929 = 1.0/p->pt_a1r_piston_v_pack;
-        part[1] = t1079*(d->rel_6 ? t4929 : 0.0);
+        const double t_34fc6f = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+        const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+        const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+        const double t_6f1caa = 1.0/p->pt_a1r_piston_dx_ref;
+        part[0] = t_34fc6f*(d->rel_5 ? t_c00a86*p->pt_a1r_piston_k_pack + t_1328d4*(2.0*t_c678ed*t_6f1caa) : 0.0);
+        const double t_cea03a = 1.0/p->pt_a1r_piston_v_pack;
+        const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+        part[1] = (d->rel_6 ? t_cea03a : 0.0)*t_675eb8;
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2665,16 +2715,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3436 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1826 = p->pt_a34_piston_k_pack*t1825;
-        const double t4935 = 1.0/p->pt_a34_piston_dx_ref;
-        const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-        const double t1829 = 1.0 + (t1827*t1827);
-        part[0] = t3436*(d->rel_7 ? t1826*(t4935*(2.0*t1827)) + p->pt_a34_piston_k_pack*t1829 : 0.0);
-        const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
-        const double t4943 = 1.0/p->pt_a34_piston_v_pack;
-        part[1] = t1831*(d->rel_8 ? t4943 : 0.0);
+        const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+        const double t_49bc54 = 1.0/p->pt_a34_piston_dx_ref;
+        const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+        const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+        part[0] = t_ead0d4*(d->rel_7 ? t_160238*(t_49bc54*(2.0*t_655116)) + t_a3b7e0*p->pt_a34_piston_k_pack : 0.0);
+        const double t_ae7c56 = 1.0/p->pt_a34_piston_v_pack;
+        const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+        part[1] = (d->rel_8 ? t_ae7c56 : 0.0)*t_4dfffa;
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2705,9 +2755,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3328;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3328*t3328));
+        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t_a8575f;
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->pt_tc_turbine_w/(t_a8575f*t_a8575f));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2715,30 +2765,30 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
-        const double t6664 = t250/q->q_35;
-        const double t4954 = 1.0/p->pt_tc_sr_blend;
-        const double t6665 = (t6664*t6664);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t256*(1.0/q->q_35*(2.0*t6664)) + (-t4954*t6665)));
+        const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+        const double t_55648a = t_a739d9/q->q_35;
+        const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+        const double t_af959a = 1.0/p->pt_tc_sr_blend;
+        const double t_b77e5a = (t_55648a*t_55648a);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_55648a*(1.0/q->q_35)*t_8cfbe8 + (-t_af959a*t_b77e5a)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2958 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2968 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2958 - t2968);
-        const double t260 = 1.0 - w->pt_tc_lam;
-        const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t260*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2961 + t2961)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951)));
-        const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t260*(t2963 + (t2966 + t2966)) + w->pt_tc_lam*(t2953 + (t2956 + t2956)));
+        const double t_379fed = p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w);
+        const double t_2049ba = p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w);
+        part[0] = -(t_379fed - t_2049ba);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_0d54b8 + t_0d54b8)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b)));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+        const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+        part[2] = -(w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f)) + t_373b2e*(t_77b8a6 + (t_37ba27 + t_37ba27)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2749,411 +2799,367 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6772 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t6802 = (t461 ? 0.0 : t6772);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6779 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t6780 = (t612 ? 0.0 : t6779);
-        const double t6803 = t6802 - t6780;
-        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
-        const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean;
         {
-            const double pr = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673)))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
         {
-            const double pr = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6794 = d->pt_c24_dir*t6793;
-        const double t6795 = (t687 ? 0.0 : t6794);
         {
-            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t8352 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688)) - t6780;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8373 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37)))))) - t6780;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t461 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8392 = t6802 - (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8413 = t6802 - (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
         {
-            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6773 = (t461 ? 1.0 : t6772);
-        const double t6781 = t6773 - t6780;
-        const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
-        const double t6801 = t6800 - (t461 ? 0.0 : 1.0);
-        J[0] = t6801;
-        const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
-        J[1] = t6815;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        const double t6817 = t6802 - t6816;
-        const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t6829;
-        const double t6830 = (t687 ? 1.0 : t6794);
-        const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
-        J[3] = t6835;
-        const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t6847;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_b076cd;
+        J[1] = 0.0;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t_472165;
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        J[3] = t_0e6fa0;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6853 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t6854 = (t536 ? 0.0 : t6853);
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        const double t8405 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8427 = p->pt_ring1_J*t8405;
-        const double t8429 = t6802 + (t8427 - t8391);
-        const double t8435 = (p->pt_p1_S*(-t8429)/p->pt_p1_R - t8429)/q->q_39;
+        const double t_9cc14e = -t_9645c6;
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_abdf15 = p->pt_ring1_J*t_40b863;
+        const double t_69c2ef = t_abdf15 - t_9645c6;
+        const double t_5041bf = (-t_69c2ef*p->pt_p1_S/p->pt_p1_R - t_69c2ef)/q->q_39;
         {
-            const double pr = -(t6854 + t8391)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6802 + (t8427 + (-t8391 - (t8435 + p->pt_p2_S*t8435/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = t_9cc14e/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_5041bf*p->pt_p2_S/p->pt_p2_R + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8426 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8453 = p->pt_ring1_J*t8426;
-        const double t8455 = t6802 + (t8453 - t8412);
-        const double t8461 = (p->pt_p1_S*(-t8455)/p->pt_p1_R - t8455)/q->q_39;
+        const double t_aa344c = -t_6eb54a;
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_4c6819 = p->pt_ring1_J*t_355877;
+        const double t_4edf16 = t_4c6819 - t_6eb54a;
+        const double t_728bce = (p->pt_p1_S*(-t_4edf16)/p->pt_p1_R - t_4edf16)/q->q_39;
         {
-            const double pr = -(t6854 + t8412)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6802 + (t8453 + (-t8412 - (t8461 + p->pt_p2_S*t8461/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = t_aa344c/p->pt_turbine_J - (-(-(t_aa344c - (t_728bce + t_728bce*p->pt_p2_S/p->pt_p2_R) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
-        const double t6884 = p->pt_ring1_J*t6815;
-        const double t6859 = -t6780;
-        const double t6886 = t6802 + (t6884 - t6780);
-        const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
-        const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
-        const double t6900 = p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_c81619 = (p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
         {
-            const double pr = -(t6780 + t8482)/p->pt_turbine_J - (-(t6900 - t8482)/p->pt_sun1_J);
+            const double pr = -t_245652/p->pt_turbine_J - t_245652/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
         {
-            const double pr = -(t6780 + t8497)/p->pt_turbine_J - (-(t6900 - t8497)/p->pt_sun1_J) - (t536 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_e3254b/p->pt_turbine_J - t_e3254b/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6856 = -(t6780 + t6854);
         {
-            const double pr = (t6856 - 1.0)/p->pt_turbine_J - (-(t6900 - t6854)/p->pt_sun1_J);
+            const double pr = -1.0/p->pt_turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6857 = t6856/p->pt_turbine_J;
-        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
-        const double t8365 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8512 = p->pt_ring1_J*t8365;
-        const double t8514 = t8351 + (t8512 - t6780);
-        const double t8520 = (p->pt_p1_S*(-t8514)/p->pt_p1_R - t8514)/q->q_39;
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_aa9408 = p->pt_ring1_J*t_ead9cc;
+        const double t_2e100b = t_2c9b25 + t_aa9408;
+        const double t_9eaa01 = (-t_2e100b*p->pt_p1_S/p->pt_p1_R - t_2e100b)/q->q_39;
         {
-            const double pr = t6857 - (-(p->pt_p1_S*(-(t8351 + (t8512 + (t6859 - (t8520 + p->pt_p2_S*t8520/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_aa9408 - (p->pt_p2_S*t_9eaa01/p->pt_p2_R + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8386 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8534 = p->pt_ring1_J*t8386;
-        const double t8536 = t8372 + (t8534 - t6780);
-        const double t8542 = (p->pt_p1_S*(-t8536)/p->pt_p1_R - t8536)/q->q_39;
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_de51e5 = p->pt_ring1_J*t_c23748;
+        const double t_44b3cf = t_14b7fb + t_de51e5;
+        const double t_885cc7 = (p->pt_p1_S*(-t_44b3cf)/p->pt_p1_R - t_44b3cf)/q->q_39;
         {
-            const double pr = t6857 - (-(p->pt_p1_S*(-(t8372 + (t8534 + (t6859 - (t8542 + p->pt_p2_S*t8542/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = -(-(-(t_de51e5 - (t_885cc7 + t_885cc7*p->pt_p2_S/p->pt_p2_R) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8322 = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673)))/p->pt_sun2_J)/q->q_40;
-        const double t8556 = p->pt_ring1_J*t8322;
-        const double t8558 = t6802 + (t8556 - t6780);
-        const double t8564 = (p->pt_p1_S*(-t8558)/p->pt_p1_R - t8558)/q->q_39;
+        const double t_94838b = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_6b7ca5 = t_94838b*p->pt_ring1_J;
+        const double t_b9f16e = (p->pt_p1_S*(-t_6b7ca5)/p->pt_p1_R - t_6b7ca5)/q->q_39;
         {
-            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8556 + (t6859 - (t8564 + p->pt_p2_S*t8564/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_6b7ca5 - (p->pt_p2_S*t_b9f16e/p->pt_p2_R + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8334 = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
-        const double t8578 = p->pt_ring1_J*t8334;
-        const double t8580 = t6802 + (t8578 - t6780);
-        const double t8586 = (p->pt_p1_S*(-t8580)/p->pt_p1_R - t8580)/q->q_39;
+        const double t_c6140d = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_f1118c = p->pt_ring1_J*t_c6140d;
+        const double t_8264ee = (p->pt_p1_S*(-t_f1118c)/p->pt_p1_R - t_f1118c)/q->q_39;
         {
-            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8578 + (t6859 - (t8586 + p->pt_p2_S*t8586/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_8264ee*p->pt_p2_S/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8347 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(t8337 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8600 = p->pt_ring1_J*t8347;
-        const double t8602 = t6802 + (t8600 - t6780);
-        const double t8609 = -(t8337 - (p->pt_p1_S*(-t8602)/p->pt_p1_R - t8602))/q->q_39;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_458cf4 = p->pt_ring1_J*t_7c3ed6;
+        const double t_18fc2d = -(-t_e3a737 - (p->pt_p1_S*(-t_458cf4)/p->pt_p1_R - t_458cf4))/q->q_39;
         {
-            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8600 + (t6859 - (t8609 + p->pt_p2_S*t8609/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
+            const double pr = -(-(-(t_458cf4 - (t_18fc2d + t_18fc2d*p->pt_p2_S/p->pt_p2_R))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6858 = p->pt_ring1_J*t6800;
-        const double t6861 = t6773 + (t6858 - t6780);
-        const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
-        const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
-        const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-        const double t6879 = t6857 - t6878;
-        J[5] = t6879;
-        const double t6880 = (t536 ? 1.0 : t6853);
-        const double t6883 = -(t6780 + t6880)/p->pt_turbine_J;
-        const double t6903 = -(t6900 - t6880)/p->pt_sun1_J;
-        const double t6905 = t6883 - t6903 - (t536 ? 0.0 : 1.0);
-        J[6] = t6905;
-        const double t6908 = -(t6816 + t6854)/p->pt_turbine_J;
-        const double t6909 = p->pt_ring1_J*t6829;
-        const double t6912 = t6802 + (t6909 - t6816);
-        const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
-        const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
-        const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-        const double t6930 = t6908 - t6929;
-        J[7] = t6930;
-        const double t6931 = p->pt_ring1_J*t6835;
-        const double t6933 = t6802 + (t6931 - t6780);
-        const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
-        const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
-        const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-        const double t6951 = t6857 - t6950;
-        J[8] = t6951;
-        const double t6952 = p->pt_ring1_J*t6847;
-        const double t6954 = t6802 + (t6952 - t6780);
-        const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
-        const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
-        const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-        const double t6974 = t6857 - t6973;
-        J[9] = t6974;
+        const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+        const double t_fd9395 = t_1e7a4a + t_2ebe96;
+        const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+        const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+        const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_fddd80 = -t_4e6c9b;
+        J[5] = t_fddd80;
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+        const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+        const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+        J[6] = t_f36dc4;
+        const double t_c5f6c3 = -t_c50277;
+        const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+        const double t_84d24a = p->pt_ring1_J*t_472165;
+        const double t_a30e74 = t_84d24a - t_c50277;
+        const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+        const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+        const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+        J[7] = t_8ef7a3;
+        const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+        const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+        const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_986bde = -t_12372f;
+        J[8] = t_986bde;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8451 = -(t6854 + t8391)/p->pt_turbine_J;
+        const double t_7a069a = t_9cc14e/p->pt_turbine_J;
         {
-            const double pr = t8451 - t8405;
+            const double pr = t_7a069a - t_40b863;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8477 = -(t6854 + t8412)/p->pt_turbine_J;
+        const double t_e3997a = t_aa344c/p->pt_turbine_J;
         {
-            const double pr = t8477 - t8426 - (t612 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_e3997a - t_355877 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8489 = -(t6780 + t8482)/p->pt_turbine_J;
+        const double t_a315a6 = -t_245652/p->pt_turbine_J;
         {
-            const double pr = t8489 - t6815;
+            const double pr = t_a315a6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8503 = -(t6780 + t8497)/p->pt_turbine_J;
+        const double t_b35867 = -t_e3254b/p->pt_turbine_J;
         {
-            const double pr = t8503 - t6815;
+            const double pr = t_b35867;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8510 = (t6856 - 1.0)/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
         {
-            const double pr = t8510 - t6815;
+            const double pr = t_867681;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6857 - t8322;
+            const double pr = -t_94838b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6857 - t8334;
+            const double pr = -t_c6140d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6857 - t8347;
+            const double pr = -t_7c3ed6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6857 - t8365;
+            const double pr = -t_ead9cc;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6857 - t8386;
+            const double pr = -t_c23748;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6975 = t6857 - t6800;
-        J[10] = t6975;
-        const double t6976 = t6883 - t6815;
-        J[11] = t6976;
-        const double t6978 = t6908 - t6829 - (t612 ? 0.0 : 1.0);
-        J[12] = t6978;
-        const double t6979 = t6857 - t6835;
-        J[13] = t6979;
-        const double t6980 = t6857 - t6847;
-        J[14] = t6980;
+        const double t_92e37b = -t_8c8ebd;
+        J[10] = t_92e37b;
+        J[11] = t_cdba5b;
+        const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+        J[12] = t_b784b9;
+        const double t_45acb8 = -t_0e6fa0;
+        J[13] = t_45acb8;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
-        const double t8566 = p->pt_p2_S*t8564/p->pt_p2_R;
+        const double t_c12b9e = p->pt_p2_S*t_b9f16e/p->pt_p2_R;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
         {
-            const double pr = -(t8316 + t8566)/p->pt_sun2_J;
+            const double pr = -(t_c12b9e + t_8f2880)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8588 = p->pt_p2_S*t8586/p->pt_p2_R;
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_9125db = t_8264ee*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t8329 + t8588)/p->pt_sun2_J - (t687 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_5c7190 + t_9125db)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8611 = p->pt_p2_S*t8609/p->pt_p2_R;
+        const double t_214d77 = t_18fc2d*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t6795 + t8611)/p->pt_sun2_J;
+            const double pr = -t_214d77/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8522 = p->pt_p2_S*t8520/p->pt_p2_R;
+        const double t_959d4a = p->pt_p2_S*t_9eaa01/p->pt_p2_R;
         {
-            const double pr = -(t6795 + t8522)/p->pt_sun2_J;
+            const double pr = -t_959d4a/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8544 = p->pt_p2_S*t8542/p->pt_p2_R;
+        const double t_92f9b0 = t_885cc7*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t6795 + t8544)/p->pt_sun2_J;
+            const double pr = -t_92f9b0/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8437 = p->pt_p2_S*t8435/p->pt_p2_R;
+        const double t_1af2c6 = t_5041bf*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t6795 + t8437)/p->pt_sun2_J;
+            const double pr = -t_1af2c6/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8463 = p->pt_p2_S*t8461/p->pt_p2_R;
+        const double t_77765c = t_728bce*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t6795 + t8463)/p->pt_sun2_J;
+            const double pr = -t_77765c/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6983 = -(t6795 + t6868)/p->pt_sun2_J;
-        J[15] = t6983;
-        const double t6986 = -(t6795 + t6893)/p->pt_sun2_J;
-        J[16] = t6986;
-        const double t6989 = -(t6795 + t6919)/p->pt_sun2_J;
-        J[17] = t6989;
-        const double t6993 = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-        J[18] = t6993;
-        const double t6996 = -(t6795 + t6963)/p->pt_sun2_J;
-        J[19] = t6996;
+        const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+        J[15] = t_7422cc;
+        J[16] = 0.0;
+        const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+        J[17] = t_9f8a59;
+        const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        J[18] = t_ec975f;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8576 = -(p->pt_p1_S*(-(t6802 + (t8556 + (t6859 - (t8564 + t8566)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_c55c79 = -(p->pt_p1_S*(-(t_6b7ca5 - (t_c12b9e + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8576 + p->pt_p1_R*t8322);
+            const double pr = -(p->pt_p1_S*t_c55c79 + t_94838b*p->pt_p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8598 = -(p->pt_p1_S*(-(t6802 + (t8578 + (t6859 - (t8586 + t8588)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_1c3867 = -(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_9125db)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8598 + p->pt_p1_R*t8334);
+            const double pr = -(p->pt_p1_R*t_c6140d + p->pt_p1_S*t_1c3867);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8621 = -(p->pt_p1_S*(-(t6802 + (t8600 + (t6859 - (t8609 + t8611)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_80c449 = -(-(t_458cf4 - (t_18fc2d + t_214d77))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8621 + p->pt_p1_R*t8347);
+            const double pr = -(t_80c449*p->pt_p1_S + p->pt_p1_R*t_7c3ed6);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8532 = -(p->pt_p1_S*(-(t8351 + (t8512 + (t6859 - (t8520 + t8522)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_94062e = -(p->pt_p1_S*(-(t_aa9408 - (t_959d4a + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8532 + p->pt_p1_R*t8365);
+            const double pr = -(p->pt_p1_R*t_ead9cc + p->pt_p1_S*t_94062e);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8554 = -(p->pt_p1_S*(-(t8372 + (t8534 + (t6859 - (t8542 + t8544)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_84b2bb = -(-(t_de51e5 - (t_885cc7 + t_92f9b0) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8554 + p->pt_p1_R*t8386);
+            const double pr = -(p->pt_p1_S*t_84b2bb + p->pt_p1_R*t_c23748);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8448 = -(p->pt_p1_S*(-(t6802 + (t8427 + (-t8391 - (t8435 + t8437)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_c85f3f = -(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_1af2c6 + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8448 + p->pt_p1_R*t8405);
+            const double pr = -(p->pt_p1_R*t_40b863 + p->pt_p1_S*t_c85f3f);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8474 = -(p->pt_p1_S*(-(t6802 + (t8453 + (-t8412 - (t8461 + t8463)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t_41acce = -(-(t_aa344c - (t_728bce + t_77765c) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8474 + p->pt_p1_R*t8426);
+            const double pr = -(p->pt_p1_R*t_355877 + p->pt_p1_S*t_41acce);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t7002 = p->pt_p1_R*t6815;
-        const double t8486 = -(t6900 - t8482)/p->pt_sun1_J;
+        const double t_dca458 = t_245652/p->pt_sun1_J;
         {
-            const double pr = -(t7002 + p->pt_p1_S*t8486);
+            const double pr = -(p->pt_p1_S*t_dca458);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8500 = -(t6900 - t8497)/p->pt_sun1_J;
+        const double t_906584 = t_e3254b/p->pt_sun1_J;
         {
-            const double pr = -(t7002 + p->pt_p1_S*t8500);
+            const double pr = -(t_906584*p->pt_p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t7000 = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
-        J[20] = t7000;
-        const double t7004 = -(p->pt_p1_S*t6903 + t7002);
-        J[21] = t7004;
-        const double t7008 = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
-        J[22] = t7008;
-        const double t7012 = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
-        J[23] = t7012;
-        const double t7016 = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
-        J[24] = t7016;
+        const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+        J[20] = t_7e4b93;
+        const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+        J[21] = t_d1b6ee;
+        const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+        J[22] = t_13bd6e;
+        const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+        J[23] = t_b598a6;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -3194,84 +3200,66 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4037 = 1.0/p->pt_fd_r;
-        part[0] = t4037;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8295 = 1.0/q->q_28;
-        part[0] = t8295;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6794 = d->pt_c24_dir*t6793;
-        const double t6795 = (t687 ? 0.0 : t6794);
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6772 = d->pt_c1r_dir*t6771;
-        const double t6802 = (t461 ? 0.0 : t6772);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6779 = d->pt_c34_dir*t6778;
-        const double t6780 = (t612 ? 0.0 : t6779);
-        const double t6803 = t6802 - t6780;
-        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(p->pt_out_J - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
-        const double t6830 = (t687 ? 1.0 : t6794);
-        const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
-        part[1] = t6835;
-        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
-        const double t8322 = p->pt_p2_S*(-(t6810 + t8316)/p->pt_sun2_J)/q->q_40;
-        part[2] = t8322;
-        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8334 = p->pt_p2_S*(-(t6810 + t8329)/p->pt_sun2_J)/q->q_40;
-        part[3] = t8334;
-        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8347 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(t8337 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t8347;
-        part[5] = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6773 = (t461 ? 1.0 : t6772);
-        const double t6781 = t6773 - t6780;
-        const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
-        part[6] = t6800;
-        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
-        const double t8352 = t8351 - t6780;
-        const double t8365 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t8365;
-        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8373 = t8372 - t6780;
-        const double t8386 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t8386;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        const double t6817 = t6802 - t6816;
-        const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t6829;
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        const double t8392 = t6802 - t8391;
-        const double t8405 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t8405;
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8413 = t6802 - t8412;
-        const double t8426 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t8426;
+        part[0] = (p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J) + p->pt_p2_R)/q->q_40;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        part[1] = t_0e6fa0;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        const double t_94838b = -t_8f2880/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[2] = t_94838b;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_c6140d = -t_5c7190/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[3] = t_c6140d;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[4] = t_7c3ed6;
+        part[5] = -(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[6] = t_8c8ebd;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[7] = t_ead9cc;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_c23748;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t_472165;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_40b863;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[11] = t_355877;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3289,55 +3277,41 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6772 = d->pt_c1r_dir*t6771;
-        const double t6802 = (t461 ? 0.0 : t6772);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6779 = d->pt_c34_dir*t6778;
-        const double t6780 = (t612 ? 0.0 : t6779);
-        const double t6803 = t6802 - t6780;
-        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
-        const double t8692 = -(p->pt_out_J - t6807)/q->q_39;
-        part[0] = t8692;
-        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8340 = -(t8337 - t6807)/q->q_39;
-        part[1] = t8340;
-        const double t8706 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6807)/q->q_39;
-        part[2] = t8706;
-        const double t6773 = (t461 ? 1.0 : t6772);
-        const double t6781 = t6773 - t6780;
-        const double t6786 = (p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39;
-        part[3] = t6786;
-        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
-        const double t8352 = t8351 - t6780;
-        const double t8358 = (p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39;
-        part[4] = t8358;
-        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8373 = t8372 - t6780;
-        const double t8379 = (p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39;
-        part[5] = t8379;
-        const double t8717 = t6802 + (p->pt_ring1_J - t6780);
-        part[6] = (p->pt_p1_S*(-t8717)/p->pt_p1_R - t8717)/q->q_39;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        const double t6817 = t6802 - t6816;
-        const double t6822 = (p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39;
-        part[7] = t6822;
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        const double t8392 = t6802 - t8391;
-        const double t8398 = (p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39;
-        part[8] = t8398;
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8413 = t6802 - t8412;
-        const double t8419 = (p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39;
-        part[9] = t8419;
+        const double t_8e18c5 = -p->pt_out_J/q->q_39;
+        part[0] = t_8e18c5;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_abab11 = t_e3a737/q->q_39;
+        part[1] = t_abab11;
+        const double t_8b5d31 = -p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39;
+        part[2] = t_8b5d31;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
+        part[3] = t_abfbd1;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_6ee0cf = (p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39;
+        part[4] = t_6ee0cf;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_3e9c8d = (p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39;
+        part[5] = t_3e9c8d;
+        const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
+        part[6] = t_a7b15e/q->q_39;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+        part[7] = t_0b0ae9;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_94112e = (p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39;
+        part[8] = t_94112e;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_3f8fe3 = (p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39;
+        part[9] = t_3f8fe3;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3353,50 +3327,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6772 = d->pt_c1r_dir*t6771;
-        const double t6773 = (t461 ? 1.0 : t6772);
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6779 = d->pt_c34_dir*t6778;
-        const double t6780 = (t612 ? 0.0 : t6779);
-        const double t6781 = t6773 - t6780;
-        const double t6782 = -t6781;
-        part[0] = t6782;
-        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
-        const double t8352 = t8351 - t6780;
-        const double t8353 = -t8352;
-        part[1] = t8353;
-        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8373 = t8372 - t6780;
-        const double t8374 = -t8373;
-        part[2] = t8374;
-        const double t6802 = (t461 ? 0.0 : t6772);
-        const double t8717 = t6802 + (p->pt_ring1_J - t6780);
-        const double t8718 = -t8717;
-        part[3] = t8718;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        const double t6817 = t6802 - t6816;
-        const double t6818 = -t6817;
-        part[4] = t6818;
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        const double t8392 = t6802 - t8391;
-        const double t8393 = -t8392;
-        part[5] = t8393;
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8413 = t6802 - t8412;
-        const double t8414 = -t8413;
-        part[6] = t8414;
-        const double t6859 = -t6780;
-        const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t6802 + (t6859 - t3669));
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        part[0] = t_16f405;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_7c1812 = -t_2c9b25;
+        part[1] = t_7c1812;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_b106e4 = -t_14b7fb;
+        part[2] = t_b106e4;
+        part[3] = -p->pt_ring1_J;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[4] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[5] = t_9645c6;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[6] = t_6eb54a;
+        const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = t_fa1799;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3410,20 +3366,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6853 = d->pt_c123_dir*t6852;
-        const double t6854 = (t536 ? 0.0 : t6853);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t6854);
-        const double t6880 = (t536 ? 1.0 : t6853);
-        part[1] = t6880;
-        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
-        part[2] = t8482;
-        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[3] = t8497;
+        part[0] = -(p->pt_p1_S/p->pt_p1_R);
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[1] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[2] = t_245652;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[3] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3433,38 +3386,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6779 = d->pt_c34_dir*t6778;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6853 = d->pt_c123_dir*t6852;
-        const double t6854 = (t536 ? 0.0 : t6853);
-        const double t6907 = -(t6816 + t6854);
-        part[0] = t6907;
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        const double t8450 = -(t6854 + t8391);
-        part[1] = t8450;
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8476 = -(t6854 + t8412);
-        part[2] = t8476;
-        const double t6780 = (t612 ? 0.0 : t6779);
-        const double t6880 = (t536 ? 1.0 : t6853);
-        const double t6882 = -(t6780 + t6880);
-        part[3] = t6882;
-        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
-        const double t8488 = -(t6780 + t8482);
-        part[4] = t8488;
-        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        const double t8502 = -(t6780 + t8497);
-        part[5] = t8502;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        part[0] = t_c5f6c3;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_9cc14e = -t_9645c6;
+        part[1] = t_9cc14e;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_aa344c = -t_6eb54a;
+        part[2] = t_aa344c;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        part[3] = t_a7ca7e;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        const double t_d9c6e5 = -t_245652;
+        part[4] = t_d9c6e5;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        const double t_679cd1 = -t_e3254b;
+        part[5] = t_679cd1;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3483,9 +3430,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t5428 = 1.0/p->pt_turbine_J;
-        part[0] = t5428;
-        part[1] = -1.0/p->pt_turbine_J;
+        const double t_e348bc = 1.0/p->pt_turbine_J;
+        part[0] = t_e348bc;
+        const double t_867681 = -1.0/p->pt_turbine_J;
+        part[1] = t_867681;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3500,18 +3448,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t687 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6794 = d->pt_c24_dir*t6793;
-        const double t6830 = (t687 ? 1.0 : t6794);
-        part[0] = t6830;
-        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
-        part[1] = t8316;
-        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        part[2] = t8329;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        part[0] = t_5a1892;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        part[1] = t_8f2880;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        part[2] = t_5c7190;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3520,18 +3466,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t612 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6779 = d->pt_c34_dir*t6778;
-        const double t6816 = (t612 ? 1.0 : t6779);
-        part[0] = t6816;
-        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
-        part[1] = t8391;
-        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        part[2] = t8412;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[0] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t_9645c6;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[2] = t_6eb54a;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3540,18 +3484,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t536 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6853 = d->pt_c123_dir*t6852;
-        const double t6880 = (t536 ? 1.0 : t6853);
-        part[0] = t6880;
-        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
-        part[1] = t8482;
-        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[2] = t8497;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[0] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[1] = t_245652;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[2] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3560,18 +3502,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6772 = d->pt_c1r_dir*t6771;
-        const double t6773 = (t461 ? 1.0 : t6772);
-        part[0] = t6773;
-        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
-        part[1] = t8351;
-        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        part[2] = t8372;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        part[0] = t_1e7a4a;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        part[1] = t_2c9b25;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        part[2] = t_14b7fb;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3607,8 +3547,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t208 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t208;
+        const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t_215cc9;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3624,8 +3564,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t161;
+        const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t_021bdc;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3657,20 +3597,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
-        const double t2949 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2958 - t2949);
-        const double t4975 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951));
-        const double t260 = 1.0 - w->pt_tc_lam;
-        const double t2942 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t4975 + t260*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2942 + t2942)));
-        const double t4983 = w->pt_tc_lam*(t2953 + (t2956 + t2956));
-        const double t2944 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2947 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t4983 + t260*(t2944 + (t2947 + t2947)));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+        const double t_ae3ae2 = w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w);
+        part[0] = -(t_379fed - t_ae3ae2);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
+        const double t_d5b49d = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b));
+        part[1] = -(t_373b2e*(t_a0bdda + t_a0bdda + w->pt_tc_turbine_w*p->pt_tc_b_p) + t_d5b49d);
+        const double t_c900ea = w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f));
+        const double t_c302d1 = p->pt_tc_c_p*w->pt_tc_turbine_w;
+        const double t_64ea20 = p->pt_tc_b_p*w->pt_eng_flange_w;
+        part[2] = -(t_c900ea + (t_c302d1 + t_c302d1 + t_64ea20)*t_373b2e);
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3701,10 +3641,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t5449 = 1.0/p->pt_eng_J;
-        part[0] = t5449;
+        const double t_2168ff = 1.0/p->pt_eng_J;
+        part[0] = t_2168ff;
         part[1] = -1.0/p->pt_eng_J;
-        part[2] = t5449;
+        part[2] = t_2168ff;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3713,32 +3653,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t5024 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t5024*q->q_44;
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_b3a704;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5113 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t5113*q->q_45;
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t_591df3*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5070 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t5070*q->q_46;
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_50*t_d00ac9;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4986 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4986*q->q_47;
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_c3ea54;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3802,20 +3742,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t7063 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t7067 = q->pt_a1r_prv_d - t7066;
-        const double t7076 = sqrt(sqrt(t2995*t2995 + q->q_53));
-        part[0] = (d->rel_21 ? t2995*(q->q_52*(p->pt_a1r_prv_Cd*(t7063*(-(q->q_50*q->q_51)) + t7067*(3.14159265358979*q->q_50))))/t7076 : 0.0);
-        const double t7071 = p->pt_a1r_prv_Cd*(t7063*t7067)*q->q_52;
-        const double t7072 = t2995*t7071;
-        const double t7075 = sqrt(t2995*t2995 + q->q_53);
-        part[1] = (d->rel_21 ? t7071/t7076 - t7072*((t2995 + t2995)/(2.0*t7075)/(2.0*t7076))/(t7076*t7076) : 0.0);
-        const double t8745 = 2.0*t7075;
-        const double t8746 = 2.0*t7076;
-        const double t8747 = (t7076*t7076);
-        part[2] = (d->rel_21 ? -t7071/t7076 - t7072*((-t2995 - t2995)/t8745/t8746)/t8747 : 0.0);
+        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t_74d6ce = q->q_54*(3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_726f82 = q->pt_a1r_prv_d - t_13164c;
+        const double t_2e8c67 = sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5));
+        part[0] = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
+        const double t_91afdf = q->q_56*(p->pt_a1r_prv_Cd*(t_726f82*t_74d6ce));
+        const double t_5c4438 = t_91afdf*t_13edf5;
+        const double t_2d5ba4 = sqrt(q->q_57 + t_13edf5*t_13edf5);
+        part[1] = (d->rel_21 ? t_91afdf/t_2e8c67 - t_5c4438*((t_13edf5 + t_13edf5)/(2.0*t_2d5ba4)/(2.0*t_2e8c67))/(t_2e8c67*t_2e8c67) : 0.0);
+        const double t_6a4254 = 2.0*t_2d5ba4;
+        const double t_b3934a = 2.0*t_2e8c67;
+        const double t_eb0458 = (t_2e8c67*t_2e8c67);
+        part[2] = (d->rel_21 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3824,8 +3764,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t3041 + t3041)/12.566370614359172;
+        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = (t_b3bf30 + t_b3bf30)*p->pt_a123_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3848,20 +3788,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t7080 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t7084 = q->pt_a123_prv_d - t7083;
-        const double t7093 = sqrt(sqrt(t3024*t3024 + q->q_57));
-        part[0] = (d->rel_22 ? t3024*(q->q_56*(p->pt_a123_prv_Cd*(t7080*(-(q->q_54*q->q_55)) + t7084*(3.14159265358979*q->q_54))))/t7093 : 0.0);
-        const double t7088 = p->pt_a123_prv_Cd*(t7080*t7084)*q->q_56;
-        const double t7089 = t3024*t7088;
-        const double t7092 = sqrt(t3024*t3024 + q->q_57);
-        part[1] = (d->rel_22 ? t7088/t7093 - t7089*((t3024 + t3024)/(2.0*t7092)/(2.0*t7093))/(t7093*t7093) : 0.0);
-        const double t8774 = 2.0*t7092;
-        const double t8775 = 2.0*t7093;
-        const double t8776 = (t7093*t7093);
-        part[2] = (d->rel_22 ? -t7088/t7093 - t7089*((-t3024 - t3024)/t8774/t8775)/t8776 : 0.0);
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_45f903 = q->pt_a123_prv_d - t_cb4e3a;
+        const double t_d2431d = q->q_58*(3.14159265358979*x->pt_a123_prv_L);
+        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t_b10ba2 = sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce));
+        part[0] = (d->rel_22 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-(q->q_59*q->q_58))))*t_c29fce/t_b10ba2 : 0.0);
+        const double t_59db7b = t_45f903*t_d2431d*p->pt_a123_prv_Cd*q->q_60;
+        const double t_6737ed = t_59db7b*t_c29fce;
+        const double t_0baf7d = sqrt(q->q_61 + t_c29fce*t_c29fce);
+        part[1] = (d->rel_22 ? t_59db7b/t_b10ba2 - t_6737ed*((t_c29fce + t_c29fce)/(2.0*t_0baf7d)/(2.0*t_b10ba2))/(t_b10ba2*t_b10ba2) : 0.0);
+        const double t_245aa1 = 2.0*t_0baf7d;
+        const double t_30765a = 2.0*t_b10ba2;
+        const double t_707330 = (t_b10ba2*t_b10ba2);
+        part[2] = (d->rel_22 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3870,8 +3810,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t3070 + t3070)/12.566370614359172;
+        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = (t_4b8f40 + t_4b8f40)*p->pt_a34_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3894,20 +3834,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t7097 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t7101 = q->pt_a34_prv_d - t7100;
-        const double t7110 = sqrt(sqrt(t3053*t3053 + q->q_61));
-        part[0] = (d->rel_23 ? t3053*(q->q_60*(p->pt_a34_prv_Cd*(t7097*(-(q->q_58*q->q_59)) + t7101*(3.14159265358979*q->q_58))))/t7110 : 0.0);
-        const double t7105 = p->pt_a34_prv_Cd*(t7097*t7101)*q->q_60;
-        const double t7106 = t3053*t7105;
-        const double t7109 = sqrt(t3053*t3053 + q->q_61);
-        part[1] = (d->rel_23 ? t7105/t7110 - t7106*((t3053 + t3053)/(2.0*t7109)/(2.0*t7110))/(t7110*t7110) : 0.0);
-        const double t8803 = 2.0*t7109;
-        const double t8804 = 2.0*t7110;
-        const double t8805 = (t7110*t7110);
-        part[2] = (d->rel_23 ? -t7105/t7110 - t7106*((-t3053 - t3053)/t8803/t8804)/t8805 : 0.0);
+        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_131b4f = q->pt_a34_prv_d - t_d14e6e;
+        const double t_7c0943 = q->q_62*(3.14159265358979*x->pt_a34_prv_L);
+        const double t_a7b323 = sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4));
+        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -(q->q_62*q->q_63)*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
+        const double t_de6138 = q->q_64*(t_7c0943*t_131b4f*p->pt_a34_prv_Cd);
+        const double t_863c79 = sqrt(q->q_65 + t_5a4cf4*t_5a4cf4);
+        const double t_47a820 = t_de6138*t_5a4cf4;
+        part[1] = (d->rel_23 ? t_de6138/t_a7b323 - (t_5a4cf4 + t_5a4cf4)/(2.0*t_863c79)/(2.0*t_a7b323)*t_47a820/(t_a7b323*t_a7b323) : 0.0);
+        const double t_ec2d00 = 2.0*t_863c79;
+        const double t_da033c = 2.0*t_a7b323;
+        const double t_dfa942 = (t_a7b323*t_a7b323);
+        part[2] = (d->rel_23 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3930,20 +3870,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t7114 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t7118 = q->pt_a24_prv_d - t7117;
-        const double t7127 = sqrt(sqrt(t3082*t3082 + q->q_65));
-        part[0] = (d->rel_24 ? t3082*(q->q_64*(p->pt_a24_prv_Cd*(t7114*(-(q->q_62*q->q_63)) + t7118*(3.14159265358979*q->q_62))))/t7127 : 0.0);
-        const double t7122 = p->pt_a24_prv_Cd*(t7114*t7118)*q->q_64;
-        const double t7123 = t3082*t7122;
-        const double t7126 = sqrt(t3082*t3082 + q->q_65);
-        part[1] = (d->rel_24 ? t7122/t7127 - t7123*((t3082 + t3082)/(2.0*t7126)/(2.0*t7127))/(t7127*t7127) : 0.0);
-        const double t8832 = 2.0*t7126;
-        const double t8833 = 2.0*t7127;
-        const double t8834 = (t7127*t7127);
-        part[2] = (d->rel_24 ? -t7122/t7127 - t7123*((-t3082 - t3082)/t8832/t8833)/t8834 : 0.0);
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_9993a4 = q->pt_a24_prv_d - t_4b4626;
+        const double t_c74b34 = q->q_66*(3.14159265358979*x->pt_a24_prv_L);
+        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t_0bef76 = sqrt(sqrt(q->q_69 + t_d74171*t_d74171));
+        part[0] = (d->rel_24 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-(q->q_66*q->q_67)))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
+        const double t_69f96f = q->q_68*(p->pt_a24_prv_Cd*(t_c74b34*t_9993a4));
+        const double t_030e9e = t_69f96f*t_d74171;
+        const double t_0c35de = sqrt(q->q_69 + t_d74171*t_d74171);
+        part[1] = (d->rel_24 ? t_69f96f/t_0bef76 - t_030e9e*((t_d74171 + t_d74171)/(2.0*t_0c35de)/(2.0*t_0bef76))/(t_0bef76*t_0bef76) : 0.0);
+        const double t_ff563d = 2.0*t_0c35de;
+        const double t_f1e4d4 = 2.0*t_0bef76;
+        const double t_e910da = (t_0bef76*t_0bef76);
+        part[2] = (d->rel_24 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3976,17 +3916,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t7132 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
-        const double t7139 = p->pt_line_pipe_beta0*(1.0 + t7132)/(1.0 + p->pt_line_pipe_beta0*t7132/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V;
-        part[0] = t7139;
-        const double t7131 = pow(p->pt_line_pipe_pa/t824, q->q_66);
-        const double t8857 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(1.0/t824*(q->q_66*t7131))));
-        const double t7135 = p->pt_line_pipe_beta0*t7132;
-        const double t832 = p->pt_line_pipe_gamma*t824;
-        const double t7137 = 1.0 + t7135/t832;
-        const double t7134 = p->pt_line_pipe_beta0*(1.0 + t7132);
-        part[1] = w->pt_line_pipe_a_q*((t8857/t7137 - t7134*(t8857/t832 - p->pt_line_pipe_gamma*t7135/(t832*t832))/(t7137*t7137))/p->pt_line_pipe_V);
+        const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+        const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+        const double t_784e4f = (1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V;
+        part[0] = t_784e4f;
+        const double t_372fb1 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70);
+        const double t_a08a23 = -(t_372fb1*q->q_70*(1.0/t_474cb1))*p->pt_line_pipe_R*p->pt_line_pipe_beta0;
+        const double t_216fbb = t_e71544*p->pt_line_pipe_beta0;
+        const double t_98b5f9 = t_474cb1*p->pt_line_pipe_gamma;
+        const double t_9e78ec = 1.0 + t_216fbb/t_98b5f9;
+        const double t_622aa3 = (1.0 + t_e71544)*p->pt_line_pipe_beta0;
+        part[1] = w->pt_line_pipe_a_q*((t_a08a23/t_9e78ec - (t_a08a23/t_98b5f9 - t_216fbb*p->pt_line_pipe_gamma/(t_98b5f9*t_98b5f9))*t_622aa3/(t_9e78ec*t_9e78ec))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -4000,7 +3940,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a1r_prv_Kf*q->q_67;
+        part[0] = p->pt_a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4147 + col] = 0
                 + part[0] * sw[4118 + col];
@@ -4014,14 +3954,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3392 = (d->rel_26 ? 1.0 + t924 : 0.0);
-        const double t3395 = (d->rel_28 ? 1.0 - t924 : 0.0);
-        part[0] = (d->rel_25 ? t3392*q->q_68 : (d->rel_27 ? t3395*q->q_68 : 0.0));
-        const double t5634 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t7146 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t7150 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5634 : 0.0)*t7146 : (d->rel_27 ? (d->rel_28 ? -t5634 : 0.0)*t7150 : 0.0));
+        const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t_93cb23 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
+        const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
+        part[0] = (d->rel_25 ? q->q_72*t_93cb23 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
+        const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
+        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
+        const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4029,9 +3969,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5643 = 1.0/p->pt_a1r_prv_M;
-        part[0] = t5643;
-        part[1] = t5643;
+        const double t_973e61 = 1.0/p->pt_a1r_prv_M;
+        part[0] = t_973e61;
+        part[1] = t_973e61;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -4045,16 +3985,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7154 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t8736 = q->q_50*q->q_51;
-        const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t7155 = q->pt_a1r_prv_d + t7066;
-        const double t7162 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t7154*t8736 + t7155*(-3.14159265358979*q->q_50))))/t7162 : 0.0);
-        const double t7158 = q->q_52*(p->pt_a1r_prv_Cd*(t7154*t7155));
-        const double t7159 = w->pt_a1r_p*t7158;
-        const double t7161 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t7158/t7162 - t7159*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t7161)/(2.0*t7162))/(t7162*t7162) : 0.0);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_21d780 = q->q_54*(-3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_dfa017 = q->pt_a1r_prv_d + t_13164c;
+        const double t_6c59c7 = sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
+        const double t_e67ce9 = p->pt_a1r_prv_Cd*(t_dfa017*t_21d780)*q->q_56;
+        const double t_5657c0 = sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p);
+        const double t_9424ec = w->pt_a1r_p*t_e67ce9;
+        part[1] = -(d->rel_29 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4085,16 +4025,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1067 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1062 = exp(-(t1059*t1059));
-        part[0] = t1067*(p->pt_a1r_piston_k_m + t1062*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1057 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m;
-        const double t1064 = t1049 + p->pt_a1r_piston_c_m + t1057*t1062;
-        const double t5682 = 1.0/p->pt_a1r_piston_v_eps;
-        const double t5685 = 1.0/p->pt_a1r_piston_v_s;
-        part[1] = t1064*((1.0 - (t1067*t1067))*t5682) + t1067*(t1057*(t1062*(-(t5685*(2.0*t1059)))));
+        const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t_5b5707 = exp(-(t_ccd4c1*t_ccd4c1));
+        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        part[0] = (p->pt_a1r_piston_k_m + (p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m)*t_5b5707)*t_942af6;
+        const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+        const double t_a7bd27 = p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m;
+        const double t_64814d = 1.0/p->pt_a1r_piston_v_s;
+        const double t_502ad0 = t_a7bd27*t_5b5707 + (t_4380ae + p->pt_a1r_piston_c_m);
+        const double t_968db5 = 1.0/p->pt_a1r_piston_v_eps;
+        part[1] = t_a7bd27*(-(t_64814d*(2.0*t_ccd4c1))*t_5b5707)*t_942af6 + t_502ad0*((1.0 - (t_942af6*t_942af6))*t_968db5);
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -4102,11 +4042,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3405 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3405*q->q_70 : 0.0);
-        const double t5696 = 1.0/p->pt_a1r_piston_v_seat;
-        const double t7167 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5696 : 0.0)*t7167 : 0.0);
+        const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? q->q_74*t_533d58 : 0.0);
+        const double t_e8ad51 = 1.0/p->pt_a1r_piston_v_seat;
+        const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -t_e8ad51 : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4114,14 +4054,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5702 = 1.0/p->pt_a1r_piston_M;
-        part[0] = t5702;
+        const double t_90cb9a = 1.0/p->pt_a1r_piston_M;
+        part[0] = t_90cb9a;
         part[1] = p->pt_a1r_piston_A/p->pt_a1r_piston_M;
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t5708 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t5708;
+        const double t_e43353 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t_e43353;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -4133,19 +4073,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t7172 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-        const double t7179 = p->pt_a1r_piston_beta0*(1.0 + t7172)/(1.0 + p->pt_a1r_piston_beta0*t7172/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V;
-        part[0] = -t7179;
-        part[1] = -p->pt_a1r_piston_A*t7179;
-        const double t3019 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t7171 = pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-        const double t8909 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t1100*(q->q_71*t7171))));
-        const double t7175 = p->pt_a1r_piston_beta0*t7172;
-        const double t1108 = p->pt_a1r_piston_gamma*t1100;
-        const double t7177 = 1.0 + t7175/t1108;
-        const double t7174 = p->pt_a1r_piston_beta0*(1.0 + t7172);
-        part[2] = t3019*((t8909/t7177 - t7174*(t8909/t1108 - p->pt_a1r_piston_gamma*t7175/(t1108*t1108))/(t7177*t7177))/p->pt_a1r_piston_V);
+        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_66ed74 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V;
+        part[0] = -t_66ed74;
+        part[1] = t_66ed74*(-p->pt_a1r_piston_A);
+        const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_3b34f0 = p->pt_a1r_piston_beta0*(-(t_e11dd6*q->q_75*(1.0/t_1168b3))*p->pt_a1r_piston_R);
+        const double t_4982ca = t_c745c5*p->pt_a1r_piston_beta0;
+        const double t_8120ce = t_1168b3*p->pt_a1r_piston_gamma;
+        const double t_e5a4f4 = 1.0 + t_4982ca/t_8120ce;
+        const double t_ed21c1 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0;
+        const double t_732c84 = -w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v;
+        part[2] = (t_3b34f0/t_e5a4f4 - t_ed21c1*(t_3b34f0/t_8120ce - p->pt_a1r_piston_gamma*t_4982ca/(t_8120ce*t_8120ce))/(t_e5a4f4*t_e5a4f4))/p->pt_a1r_piston_V*t_732c84;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -4160,7 +4100,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a123_prv_Kf*q->q_73;
+        part[0] = p->pt_a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4553 + col] = 0
                 + part[0] * sw[4524 + col];
@@ -4174,14 +4114,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3409 = (d->rel_34 ? 1.0 + t1323 : 0.0);
-        const double t3412 = (d->rel_36 ? 1.0 - t1323 : 0.0);
-        part[0] = (d->rel_33 ? t3409*q->q_74 : (d->rel_35 ? t3412*q->q_74 : 0.0));
-        const double t5742 = 1.0/p->pt_a123_prv_v_stop;
-        const double t7188 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t7192 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5742 : 0.0)*t7188 : (d->rel_35 ? (d->rel_36 ? -t5742 : 0.0)*t7192 : 0.0));
+        const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t_2cf3fa = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
+        const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
+        part[0] = (d->rel_33 ? t_2cf3fa*q->q_78 : (d->rel_35 ? q->q_78*t_deab42 : 0.0));
+        const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
+        const double t_e52e14 = q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max);
+        const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d915f3 : 0.0)*t_e52e14 : (d->rel_35 ? (d->rel_36 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4189,9 +4129,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5751 = 1.0/p->pt_a123_prv_M;
-        part[0] = t5751;
-        part[1] = t5751;
+        const double t_62c3aa = 1.0/p->pt_a123_prv_M;
+        part[0] = t_62c3aa;
+        part[1] = t_62c3aa;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -4205,16 +4145,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7196 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t8765 = q->q_54*q->q_55;
-        const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t7197 = q->pt_a123_prv_d + t7083;
-        const double t7204 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t7196*t8765 + t7197*(-3.14159265358979*q->q_54))))/t7204 : 0.0);
-        const double t7200 = q->q_56*(p->pt_a123_prv_Cd*(t7196*t7197));
-        const double t7201 = w->pt_a123_p*t7200;
-        const double t7203 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t7200/t7204 - t7201*((w->pt_a123_p + w->pt_a123_p)/(2.0*t7203)/(2.0*t7204))/(t7204*t7204) : 0.0);
+        const double t_a959a7 = q->q_58*(-3.14159265358979*x->pt_a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_c6b7f6 = t_cb4e3a + q->pt_a123_prv_d;
+        const double t_0fbd96 = sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p));
+        part[0] = -(d->rel_37 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
+        const double t_dfedd3 = q->q_60*(p->pt_a123_prv_Cd*(t_a959a7*t_c6b7f6));
+        const double t_2e535a = sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p);
+        const double t_2143b2 = t_dfedd3*w->pt_a123_p;
+        part[1] = -(d->rel_37 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4245,16 +4185,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1449 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1444 = exp(-(t1441*t1441));
-        part[0] = t1449*(p->pt_a123_piston_k_m + t1444*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1439 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m;
-        const double t1446 = t1431 + p->pt_a123_piston_c_m + t1439*t1444;
-        const double t5790 = 1.0/p->pt_a123_piston_v_eps;
-        const double t5793 = 1.0/p->pt_a123_piston_v_s;
-        part[1] = t1446*((1.0 - (t1449*t1449))*t5790) + t1449*(t1439*(t1444*(-(t5793*(2.0*t1441)))));
+        const double t_646b6c = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t_dedc61 = exp(-(t_415900*t_415900));
+        part[0] = t_646b6c*(p->pt_a123_piston_k_m + (p->pt_a123_piston_k_s - p->pt_a123_piston_k_m)*t_dedc61);
+        const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+        const double t_c8f5f3 = p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m;
+        const double t_a84ac4 = 1.0/p->pt_a123_piston_v_s;
+        const double t_392d89 = t_c8f5f3*t_dedc61 + (t_491af9 + p->pt_a123_piston_c_m);
+        const double t_ad61fe = 1.0/p->pt_a123_piston_v_eps;
+        part[1] = t_c8f5f3*(t_dedc61*(-(2.0*t_415900*t_a84ac4)))*t_646b6c + t_392d89*((1.0 - (t_646b6c*t_646b6c))*t_ad61fe);
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -4262,11 +4202,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3422 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3422*q->q_76 : 0.0);
-        const double t5804 = 1.0/p->pt_a123_piston_v_seat;
-        const double t7209 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5804 : 0.0)*t7209 : 0.0);
+        const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_a3ffdf : 0.0);
+        const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+        const double t_b570bd = 1.0/p->pt_a123_piston_v_seat;
+        part[1] = (d->rel_39 ? t_7941a0*(d->rel_40 ? -t_b570bd : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4274,14 +4214,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5810 = 1.0/p->pt_a123_piston_M;
-        part[0] = t5810;
+        const double t_aa4ba9 = 1.0/p->pt_a123_piston_M;
+        part[0] = t_aa4ba9;
         part[1] = p->pt_a123_piston_A/p->pt_a123_piston_M;
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t5816 = -1.0/p->pt_a123_piston_M;
-        part[5] = t5816;
+        const double t_da74b4 = -1.0/p->pt_a123_piston_M;
+        part[5] = t_da74b4;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4293,19 +4233,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t7214 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
-        const double t7221 = p->pt_a123_piston_beta0*(1.0 + t7214)/(1.0 + p->pt_a123_piston_beta0*t7214/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V;
-        part[0] = -t7221;
-        part[1] = -p->pt_a123_piston_A*t7221;
-        const double t3048 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t7213 = pow(p->pt_a123_piston_pa/t1482, q->q_77);
-        const double t8961 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t1482*(q->q_77*t7213))));
-        const double t7217 = p->pt_a123_piston_beta0*t7214;
-        const double t1490 = p->pt_a123_piston_gamma*t1482;
-        const double t7219 = 1.0 + t7217/t1490;
-        const double t7216 = p->pt_a123_piston_beta0*(1.0 + t7214);
-        part[2] = t3048*((t8961/t7219 - t7216*(t8961/t1490 - p->pt_a123_piston_gamma*t7217/(t1490*t1490))/(t7219*t7219))/p->pt_a123_piston_V);
+        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_a67b75 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V;
+        part[0] = -t_a67b75;
+        part[1] = t_a67b75*(-p->pt_a123_piston_A);
+        const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
+        const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
+        const double t_9043a6 = t_d846cc*p->pt_a123_piston_gamma;
+        const double t_b3c97b = 1.0 + t_739363/t_9043a6;
+        const double t_5bb5f0 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0;
+        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        part[2] = (t_90ba4d/t_b3c97b - t_5bb5f0*(t_90ba4d/t_9043a6 - t_739363*p->pt_a123_piston_gamma/(t_9043a6*t_9043a6))/(t_b3c97b*t_b3c97b))/p->pt_a123_piston_V*t_9264c4;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4320,7 +4260,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a34_prv_Kf*q->q_79;
+        part[0] = q->q_83*p->pt_a34_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[4959 + col] = 0
                 + part[0] * sw[4930 + col];
@@ -4334,14 +4274,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3426 = (d->rel_42 ? 1.0 + t1693 : 0.0);
-        const double t3429 = (d->rel_44 ? 1.0 - t1693 : 0.0);
-        part[0] = (d->rel_41 ? t3426*q->q_80 : (d->rel_43 ? t3429*q->q_80 : 0.0));
-        const double t5850 = 1.0/p->pt_a34_prv_v_stop;
-        const double t7230 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t7234 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5850 : 0.0)*t7230 : (d->rel_43 ? (d->rel_44 ? -t5850 : 0.0)*t7234 : 0.0));
+        const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t_6b357f = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
+        const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
+        part[0] = (d->rel_41 ? t_6b357f*q->q_84 : (d->rel_43 ? q->q_84*t_0fac3c : 0.0));
+        const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
+        const double t_dfcc5d = q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max);
+        const double t_689f1f = (p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_6b7d8c : 0.0)*t_dfcc5d : (d->rel_43 ? (d->rel_44 ? -t_6b7d8c : 0.0)*t_689f1f : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4349,9 +4289,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5859 = 1.0/p->pt_a34_prv_M;
-        part[0] = t5859;
-        part[1] = t5859;
+        const double t_41c6b7 = 1.0/p->pt_a34_prv_M;
+        part[0] = t_41c6b7;
+        part[1] = t_41c6b7;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4365,16 +4305,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7238 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t8794 = q->q_58*q->q_59;
-        const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t7239 = q->pt_a34_prv_d + t7100;
-        const double t7246 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t7238*t8794 + t7239*(-3.14159265358979*q->q_58))))/t7246 : 0.0);
-        const double t7242 = q->q_60*(p->pt_a34_prv_Cd*(t7238*t7239));
-        const double t7243 = w->pt_a34_p*t7242;
-        const double t7245 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t7242/t7246 - t7243*((w->pt_a34_p + w->pt_a34_p)/(2.0*t7245)/(2.0*t7246))/(t7246*t7246) : 0.0);
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_b3a71d = q->q_62*(-3.14159265358979*x->pt_a34_prv_L);
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_489486 = t_d14e6e + q->pt_a34_prv_d;
+        const double t_0e4e38 = sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
+        const double t_85d079 = t_489486*t_b3a71d*p->pt_a34_prv_Cd*q->q_64;
+        const double t_d5d977 = w->pt_a34_p*t_85d079;
+        const double t_118830 = sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p);
+        part[1] = -(d->rel_45 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4405,16 +4345,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1819 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1814 = exp(-(t1811*t1811));
-        part[0] = t1819*(p->pt_a34_piston_k_m + t1814*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1809 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m;
-        const double t1816 = t1801 + p->pt_a34_piston_c_m + t1809*t1814;
-        const double t5898 = 1.0/p->pt_a34_piston_v_eps;
-        const double t5901 = 1.0/p->pt_a34_piston_v_s;
-        part[1] = t1816*((1.0 - (t1819*t1819))*t5898) + t1819*(t1809*(t1814*(-(t5901*(2.0*t1811)))));
+        const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t_077cae = exp(-(t_06fdfb*t_06fdfb));
+        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        part[0] = (p->pt_a34_piston_k_m + (p->pt_a34_piston_k_s - p->pt_a34_piston_k_m)*t_077cae)*t_151b4e;
+        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
+        const double t_d5c849 = 1.0/p->pt_a34_piston_v_s;
+        const double t_4cbb68 = 1.0/p->pt_a34_piston_v_eps;
+        const double t_9e0d00 = t_9a6127*t_077cae + (t_a0ff4a + p->pt_a34_piston_c_m);
+        part[1] = t_151b4e*(t_9a6127*(-(2.0*t_06fdfb*t_d5c849)*t_077cae)) + t_4cbb68*(1.0 - (t_151b4e*t_151b4e))*t_9e0d00;
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4422,11 +4362,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3439 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3439*q->q_82 : 0.0);
-        const double t5912 = 1.0/p->pt_a34_piston_v_seat;
-        const double t7251 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5912 : 0.0)*t7251 : 0.0);
+        const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? q->q_86*t_680413 : 0.0);
+        const double t_918899 = 1.0/p->pt_a34_piston_v_seat;
+        const double t_89db8f = q->q_86*x->pt_a34_piston_x;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t_918899 : 0.0)*t_89db8f : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4434,14 +4374,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5918 = 1.0/p->pt_a34_piston_M;
-        part[0] = t5918;
+        const double t_1817b8 = 1.0/p->pt_a34_piston_M;
+        part[0] = t_1817b8;
         part[1] = p->pt_a34_piston_A/p->pt_a34_piston_M;
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t5924 = -1.0/p->pt_a34_piston_M;
-        part[5] = t5924;
+        const double t_882a35 = -1.0/p->pt_a34_piston_M;
+        part[5] = t_882a35;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4453,19 +4393,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t7256 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
-        const double t7263 = p->pt_a34_piston_beta0*(1.0 + t7256)/(1.0 + p->pt_a34_piston_beta0*t7256/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V;
-        part[0] = -t7263;
-        part[1] = -p->pt_a34_piston_A*t7263;
-        const double t3077 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t7255 = pow(p->pt_a34_piston_pa/t1852, q->q_83);
-        const double t9013 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t1852*(q->q_83*t7255))));
-        const double t7259 = p->pt_a34_piston_beta0*t7256;
-        const double t1860 = p->pt_a34_piston_gamma*t1852;
-        const double t7261 = 1.0 + t7259/t1860;
-        const double t7258 = p->pt_a34_piston_beta0*(1.0 + t7256);
-        part[2] = t3077*((t9013/t7261 - t7258*(t9013/t1860 - p->pt_a34_piston_gamma*t7259/(t1860*t1860))/(t7261*t7261))/p->pt_a34_piston_V);
+        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+        const double t_fd5262 = p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V;
+        part[0] = -t_fd5262;
+        part[1] = t_fd5262*(-p->pt_a34_piston_A);
+        const double t_81a4a3 = -w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v;
+        const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_139d5b = -(q->q_87*t_df21ed*(1.0/t_d05052))*p->pt_a34_piston_R*p->pt_a34_piston_beta0;
+        const double t_ea48db = t_4a0621*p->pt_a34_piston_beta0;
+        const double t_78b520 = t_d05052*p->pt_a34_piston_gamma;
+        const double t_43daf8 = 1.0 + t_ea48db/t_78b520;
+        const double t_749e48 = p->pt_a34_piston_beta0*(1.0 + t_4a0621);
+        part[2] = t_81a4a3*((t_139d5b/t_43daf8 - (t_139d5b/t_78b520 - t_ea48db*p->pt_a34_piston_gamma/(t_78b520*t_78b520))*t_749e48/(t_43daf8*t_43daf8))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4480,7 +4420,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a24_prv_Kf*q->q_85;
+        part[0] = p->pt_a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5365 + col] = 0
                 + part[0] * sw[5336 + col];
@@ -4494,14 +4434,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3443 = (d->rel_50 ? 1.0 + t2062 : 0.0);
-        const double t3446 = (d->rel_52 ? 1.0 - t2062 : 0.0);
-        part[0] = (d->rel_49 ? t3443*q->q_86 : (d->rel_51 ? t3446*q->q_86 : 0.0));
-        const double t5958 = 1.0/p->pt_a24_prv_v_stop;
-        const double t7272 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t7276 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5958 : 0.0)*t7272 : (d->rel_51 ? (d->rel_52 ? -t5958 : 0.0)*t7276 : 0.0));
+        const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t_9311d9 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
+        const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
+        part[0] = (d->rel_49 ? t_9311d9*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
+        const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
+        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
+        const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_51 ? (d->rel_52 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4509,9 +4449,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5967 = 1.0/p->pt_a24_prv_M;
-        part[0] = t5967;
-        part[1] = t5967;
+        const double t_951e54 = 1.0/p->pt_a24_prv_M;
+        part[0] = t_951e54;
+        part[1] = t_951e54;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4525,16 +4465,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7280 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t8823 = q->q_62*q->q_63;
-        const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t7281 = q->pt_a24_prv_d + t7117;
-        const double t7288 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t7280*t8823 + t7281*(-3.14159265358979*q->q_62))))/t7288 : 0.0);
-        const double t7284 = q->q_64*(p->pt_a24_prv_Cd*(t7280*t7281));
-        const double t7285 = w->pt_a24_p*t7284;
-        const double t7287 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7284/t7288 - t7285*((w->pt_a24_p + w->pt_a24_p)/(2.0*t7287)/(2.0*t7288))/(t7288*t7288) : 0.0);
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_107abd = t_4b4626 + q->pt_a24_prv_d;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_ec616e = q->q_66*(-3.14159265358979*x->pt_a24_prv_L);
+        const double t_3c074f = sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
+        const double t_7dd104 = q->q_68*(p->pt_a24_prv_Cd*(t_107abd*t_ec616e));
+        const double t_94c935 = w->pt_a24_p*t_7dd104;
+        const double t_3eecb3 = sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p);
+        part[1] = -(d->rel_53 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4565,16 +4505,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2188 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2183 = exp(-(t2180*t2180));
-        part[0] = t2188*(p->pt_a24_piston_k_m + t2183*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2178 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m;
-        const double t2185 = t2170 + p->pt_a24_piston_c_m + t2178*t2183;
-        const double t6006 = 1.0/p->pt_a24_piston_v_eps;
-        const double t6009 = 1.0/p->pt_a24_piston_v_s;
-        part[1] = t2185*((1.0 - (t2188*t2188))*t6006) + t2188*(t2178*(t2183*(-(t6009*(2.0*t2180)))));
+        const double t_c8739a = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
+        part[0] = t_c8739a*((p->pt_a24_piston_k_s - p->pt_a24_piston_k_m)*t_76ed11 + p->pt_a24_piston_k_m);
+        const double t_90f753 = 1.0/p->pt_a24_piston_v_s;
+        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t_792170 = p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m;
+        const double t_e86cba = t_792170*t_76ed11 + (p->pt_a24_piston_c_m + t_2d6711);
+        const double t_7f0684 = 1.0/p->pt_a24_piston_v_eps;
+        part[1] = t_c8739a*(-(2.0*t_97b3b4*t_90f753)*t_76ed11*t_792170) + t_e86cba*((1.0 - (t_c8739a*t_c8739a))*t_7f0684);
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4582,11 +4522,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3456 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3456*q->q_88 : 0.0);
-        const double t6020 = 1.0/p->pt_a24_piston_v_seat;
-        const double t7293 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t6020 : 0.0)*t7293 : 0.0);
+        const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
+        const double t_2cf64e = 1.0/p->pt_a24_piston_v_seat;
+        const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t_2cf64e : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4594,14 +4534,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t6026 = 1.0/p->pt_a24_piston_M;
-        part[0] = t6026;
+        const double t_009cae = 1.0/p->pt_a24_piston_M;
+        part[0] = t_009cae;
         part[1] = p->pt_a24_piston_A/p->pt_a24_piston_M;
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t6032 = -1.0/p->pt_a24_piston_M;
-        part[5] = t6032;
+        const double t_006aef = -1.0/p->pt_a24_piston_M;
+        part[5] = t_006aef;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4613,19 +4553,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t7298 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
-        const double t7305 = p->pt_a24_piston_beta0*(1.0 + t7298)/(1.0 + p->pt_a24_piston_beta0*t7298/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V;
-        part[0] = -t7305;
-        part[1] = -p->pt_a24_piston_A*t7305;
-        const double t3106 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t7297 = pow(p->pt_a24_piston_pa/t2221, q->q_89);
-        const double t9065 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t2221*(q->q_89*t7297))));
-        const double t7301 = p->pt_a24_piston_beta0*t7298;
-        const double t2229 = p->pt_a24_piston_gamma*t2221;
-        const double t7303 = 1.0 + t7301/t2229;
-        const double t7300 = p->pt_a24_piston_beta0*(1.0 + t7298);
-        part[2] = t3106*((t9065/t7303 - t7300*(t9065/t2229 - p->pt_a24_piston_gamma*t7301/(t2229*t2229))/(t7303*t7303))/p->pt_a24_piston_V);
+        const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+        const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_795025 = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V;
+        part[0] = -t_795025;
+        part[1] = t_795025*(-p->pt_a24_piston_A);
+        const double t_e6707b = pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_454493 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_37e19e*(t_e6707b*q->q_93))));
+        const double t_29832b = t_959fe3*p->pt_a24_piston_beta0;
+        const double t_bc6fe2 = t_37e19e*p->pt_a24_piston_gamma;
+        const double t_b94665 = 1.0 + t_29832b/t_bc6fe2;
+        const double t_eec9d4 = p->pt_a24_piston_beta0*(1.0 + t_959fe3);
+        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        part[2] = (t_454493/t_b94665 - t_eec9d4*(t_454493/t_bc6fe2 - p->pt_a24_piston_gamma*t_29832b/(t_bc6fe2*t_bc6fe2))/(t_b94665*t_b94665))/p->pt_a24_piston_V*t_840388;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4697,23 +4637,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1455;
-    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1464;
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t_0e4916;
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t_c680d5;
     g[2] = w->pt_veh_v;
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2194;
-    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2203;
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1073;
-    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1082;
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1825;
-    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1834;
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t_7283e3;
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t_222cfc;
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t_6e8f1f;
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t_f841e3;
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t_d074f7;
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t_44b367;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4725,400 +4665,429 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4574 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4574;
+    const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t_da04ed;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t921 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t921;
-    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t925 = 1.0 + t924;
-    g[26] = t925;
-    g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t932 = 1.0 - t924;
-    g[28] = t932;
+    const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t_aa250f;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_0dd9f3 = 1.0 + t_b6de64;
+    g[26] = t_0dd9f3;
+    g[27] = x->pt_a1r_prv_L - q->q_73;
+    const double t_f1ee42 = 1.0 - t_b6de64;
+    g[28] = t_f1ee42;
     g[29] = x->pt_a1r_prv_L;
-    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1030;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    g[30] = t_383d69;
     g[31] = x->pt_a1r_piston_x;
-    const double t1091 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1091;
-    const double t1320 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1320;
-    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1324 = 1.0 + t1323;
-    g[34] = t1324;
-    g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1331 = 1.0 - t1323;
-    g[36] = t1331;
+    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t_bf5ba0;
+    const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t_29f598;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_cfda72 = 1.0 + t_73d738;
+    g[34] = t_cfda72;
+    g[35] = x->pt_a123_prv_L - q->q_79;
+    const double t_2e803f = 1.0 - t_73d738;
+    g[36] = t_2e803f;
     g[37] = x->pt_a123_prv_L;
-    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1412;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    g[38] = t_a267b4;
     g[39] = x->pt_a123_piston_x;
-    const double t1473 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1473;
-    const double t1690 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1690;
-    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1694 = 1.0 + t1693;
-    g[42] = t1694;
-    g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1701 = 1.0 - t1693;
-    g[44] = t1701;
+    const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t_1000cc;
+    const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t_f512a4;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_a156f0 = 1.0 + t_c1328e;
+    g[42] = t_a156f0;
+    g[43] = x->pt_a34_prv_L - q->q_85;
+    const double t_7a592d = 1.0 - t_c1328e;
+    g[44] = t_7a592d;
     g[45] = x->pt_a34_prv_L;
-    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1782;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t_3d7c21;
     g[47] = x->pt_a34_piston_x;
-    const double t1843 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1843;
-    const double t2059 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t2059;
-    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t2063 = 1.0 + t2062;
-    g[50] = t2063;
-    g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t2070 = 1.0 - t2062;
-    g[52] = t2070;
+    const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t_965f90;
+    const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t_893bc4;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_1f9ed1 = 1.0 + t_8286df;
+    g[50] = t_1f9ed1;
+    g[51] = x->pt_a24_prv_L - q->q_91;
+    const double t_142b24 = 1.0 - t_8286df;
+    g[52] = t_142b24;
     g[53] = x->pt_a24_prv_L;
-    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2151;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    g[54] = t_9a53bb;
     g[55] = x->pt_a24_piston_x;
-    const double t2212 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2212;
-    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t487;
-    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t491;
+    const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t_342c1d;
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    g[57] = t_5b6a41;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    g[58] = t - t_1a7689;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t509;
-    const double t3118 = fabs(w->pt_c1r_a_tau);
-    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t3118 - t514;
-    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t562;
-    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t566;
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t_c6c35d;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    g[61] = t_b09e2a - t_573059;
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
+    g[62] = t_71d564;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t_bd1848;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t584;
-    const double t3123 = fabs(w->pt_c123_a_tau);
-    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t3123 - t589;
-    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t638;
-    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t642;
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
+    g[65] = t - t_85e5ea;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t_ca6499 - t_071df6;
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    g[67] = t_691996;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t_1b5e5b;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t660;
-    const double t3128 = fabs(w->pt_c34_a_tau);
-    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t3128 - t665;
-    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t713;
-    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t717;
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t_e73aba;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    g[71] = t_02965c - t_aa5868;
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t_979bd7;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t_7482ae;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t735;
-    const double t3133 = fabs(w->pt_c24_a_tau);
-    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t3133 - t740;
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    g[75] = t - t_21375d;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    g[76] = t_1eb98e - t_a0c174;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t37 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
-    w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6645 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t6645;  /* models/lib/driveline.spool:41 */
+    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
+    w->pt_out_a_w = t_2440df;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3467 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3467;  /* models/lib/driveline.spool:29 */
-    const double t6647 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t6647;  /* models/lib/powertrain.spool:110 */
-    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1456 = p->pt_a123_piston_k_pack*t1455;
-    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    const double t1459 = 1.0 + (t1457*t1457);
-    const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
-    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3419 = (d->rel_1 ? t1464 : 0.0);
-    const double t3420 = t1461*t3419;
-    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:98 */
+    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
+    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_6e0233 = (d->rel_1 ? t_c680d5 : 0.0);
+    const double t_accfe8 = t_625c26*t_6e0233;
+    w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2985 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2985;  /* models/lib/clutch_wet.spool:47 */
-    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t6649 = t407*q->q_29;
-    w->pt_veh_RR = t6649;  /* models/lib/powertrain.spool:105 */
-    const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t6651 = w->pt_veh_v*q->q_30;
-    const double t6653 = t3332*t6651/2.0;
-    w->pt_veh_WR = t6653;  /* models/lib/powertrain.spool:106 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_36859c = w->pt_veh_v*q->q_30;
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_8022e1 = t_36859c*t_fad9df/2.0;
+    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2788 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2788;  /* models/lib/powertrain.spool:140 */
-    const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t426 = t407*t425;
-    w->pt_veh_F_b = t426;  /* models/lib/powertrain.spool:108 */
-    const double t429 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t429;  /* models/lib/powertrain.spool:109 */
-    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2195 = p->pt_a24_piston_k_pack*t2194;
-    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    const double t2198 = 1.0 + (t2196*t2196);
-    const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
-    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3453 = (d->rel_4 ? t2203 : 0.0);
-    const double t3454 = t2200*t3453;
-    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:98 */
-    const double t6658 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t6658;  /* models/lib/driveline.spool:41 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+    const double t_991a4a = t_4901d7*t_09ef97;
+    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+    const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_f66ba0 = (d->rel_4 ? t_222cfc : 0.0);
+    const double t_f26410 = t_1cff85*t_f66ba0;
+    w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
-    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    const double t1077 = 1.0 + (t1075*t1075);
-    const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
-    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3402 = (d->rel_6 ? t1082 : 0.0);
-    const double t3403 = t1079*t3402;
-    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:98 */
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_34fc6f = (d->rel_6 ? t_f841e3 : 0.0);
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+    const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+    const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+    const double t_6fc8a8 = t_34fc6f*t_675eb8;
+    w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1826 = p->pt_a34_piston_k_pack*t1825;
-    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    const double t1829 = 1.0 + (t1827*t1827);
-    const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
-    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3436 = (d->rel_8 ? t1834 : 0.0);
-    const double t3437 = t1831*t3436;
-    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:98 */
-    const double t2986 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2986;  /* models/lib/clutch_wet.spool:47 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+    const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+    const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_ead0d4 = (d->rel_8 ? t_44b367 : 0.0);
+    const double t_ec98c6 = t_4dfffa*t_ead0d4;
+    w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3329 = w->pt_tc_turbine_w/t3328;
-    w->pt_tc_sr = t3329;  /* models/lib/powertrain.spool:72 */
-    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
-    const double t6664 = t250/q->q_35;
-    const double t6665 = (t6664*t6664);
-    const double t6668 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t256*t6665));
-    w->pt_tc_lam = t6668;  /* models/lib/powertrain.spool:73 */
-    const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
-    const double t2959 = w->pt_tc_lam*t2958;
-    const double t260 = 1.0 - w->pt_tc_lam;
-    const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2968 = w->pt_eng_flange_w*t2961 + w->pt_tc_turbine_w*t2963 + w->pt_tc_turbine_w*t2966;
-    const double t3511 = -(t2959 + t260*t2968);
-    w->pt_tc_turbine_tau = t3511;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
+    w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    const double t_b77e5a = (t_55648a*t_55648a);
+    const double t_fb3ce3 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_8cfbe8*t_b77e5a));
+    w->pt_tc_lam = t_fb3ce3;  /* models/lib/powertrain.spool:73 */
+    const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+    const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+    const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+    const double t_2049ba = t_37ba27*w->pt_tc_turbine_w + (t_77b8a6*w->pt_tc_turbine_w + t_0d54b8*w->pt_eng_flange_w);
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+    const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+    const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+    const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+    const double t_2ef4bf = t_379fed*w->pt_tc_lam;
+    const double t_d002df = -(t_2049ba*t_373b2e + t_2ef4bf);
+    w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t687 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-            const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t6673));
-            const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t6683 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3847/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-            const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t6688));
-            const double t612 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-            const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t6696));
-            const double t6700 = t6691 - t6699;
-            const double t6704 = p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700;
-            const double t6717 = (t3290 + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t6683 - t6704)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t6718 = t6717 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t6718;  /* models/lib/clutch_wet.spool:48 */
-            const double t536 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-            const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t6723));
-            const double t6728 = -(t6699 + t6726);
-            const double t6730 = (t6728 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6731 = p->pt_ring1_J*t6717;
-            const double t6732 = -t6699;
-            const double t6734 = t6691 + (t6731 - t6699);
-            const double t6741 = -(t6683 - (p->pt_p1_S*(-t6734)/p->pt_p1_R - t6734))/q->q_39;
-            const double t6743 = p->pt_p2_S*t6741/p->pt_p2_R;
-            const double t6753 = -(p->pt_p1_S*(-(t6691 + (t6731 + (t6732 - (t6741 + t6743)))))/p->pt_p1_R - t6726)/p->pt_sun1_J;
-            const double t6755 = t6730 - t6753 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t6755;  /* models/lib/clutch_wet.spool:48 */
-            const double t6757 = t6730 - t6717 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t6757;  /* models/lib/clutch_wet.spool:48 */
-            const double t6761 = -(t6676 + t6743)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t6761;  /* models/lib/clutch_wet.spool:48 */
-            const double t6766 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6717 + p->pt_p1_S*t6753);
-            r[4] = t6766;  /* models/lib/driveline.spool:41 */
-            const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t6772 = d->pt_c1r_dir*t6771;
-            const double t6773 = (t461 ? 1.0 : t6772);
-            const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t6779 = d->pt_c34_dir*t6778;
-            const double t6780 = (t612 ? 0.0 : t6779);
-            const double t6781 = t6773 - t6780;
-            const double t6782 = -t6781;
-            const double t6786 = (p->pt_p1_S*t6782/p->pt_p1_R - t6781)/q->q_39;
-            const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t6794 = d->pt_c24_dir*t6793;
-            const double t6795 = (t687 ? 0.0 : t6794);
-            const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*t6786/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
-            const double t6801 = t6800 - (t461 ? 0.0 : 1.0);
-            J[0] = t6801;
-            const double t6802 = (t461 ? 0.0 : t6772);
-            const double t6803 = t6802 - t6780;
-            const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
-            const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
-            const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6815;
-            const double t6816 = (t612 ? 1.0 : t6779);
-            const double t6817 = t6802 - t6816;
-            const double t6818 = -t6817;
-            const double t6822 = (p->pt_p1_S*t6818/p->pt_p1_R - t6817)/q->q_39;
-            const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*t6822/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6829;
-            const double t6830 = (t687 ? 1.0 : t6794);
-            const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6835;
-            const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6847;
-            const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t6853 = d->pt_c123_dir*t6852;
-            const double t6854 = (t536 ? 0.0 : t6853);
-            const double t6856 = -(t6780 + t6854);
-            const double t6857 = t6856/p->pt_turbine_J;
-            const double t6858 = p->pt_ring1_J*t6800;
-            const double t6859 = -t6780;
-            const double t6861 = t6773 + (t6858 - t6780);
-            const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
-            const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
-            const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            const double t6879 = t6857 - t6878;
-            J[5] = t6879;
-            const double t6880 = (t536 ? 1.0 : t6853);
-            const double t6882 = -(t6780 + t6880);
-            const double t6883 = t6882/p->pt_turbine_J;
-            const double t6884 = p->pt_ring1_J*t6815;
-            const double t6886 = t6802 + (t6884 - t6780);
-            const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
-            const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
-            const double t6900 = p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R;
-            const double t6903 = -(t6900 - t6880)/p->pt_sun1_J;
-            const double t6905 = t6883 - t6903 - (t536 ? 0.0 : 1.0);
-            J[6] = t6905;
-            const double t6907 = -(t6816 + t6854);
-            const double t6908 = t6907/p->pt_turbine_J;
-            const double t6909 = p->pt_ring1_J*t6829;
-            const double t6912 = t6802 + (t6909 - t6816);
-            const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
-            const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
-            const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            const double t6930 = t6908 - t6929;
-            J[7] = t6930;
-            const double t6931 = p->pt_ring1_J*t6835;
-            const double t6933 = t6802 + (t6931 - t6780);
-            const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
-            const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
-            const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            const double t6951 = t6857 - t6950;
-            J[8] = t6951;
-            const double t6952 = p->pt_ring1_J*t6847;
-            const double t6954 = t6802 + (t6952 - t6780);
-            const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
-            const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
-            const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
-            const double t6974 = t6857 - t6973;
-            J[9] = t6974;
-            const double t6975 = t6857 - t6800;
-            J[10] = t6975;
-            const double t6976 = t6883 - t6815;
-            J[11] = t6976;
-            const double t6978 = t6908 - t6829 - (t612 ? 0.0 : 1.0);
-            J[12] = t6978;
-            const double t6979 = t6857 - t6835;
-            J[13] = t6979;
-            const double t6980 = t6857 - t6847;
-            J[14] = t6980;
-            const double t6983 = -(t6795 + t6868)/p->pt_sun2_J;
-            J[15] = t6983;
-            const double t6986 = -(t6795 + t6893)/p->pt_sun2_J;
-            J[16] = t6986;
-            const double t6989 = -(t6795 + t6919)/p->pt_sun2_J;
-            J[17] = t6989;
-            const double t6993 = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
-            J[18] = t6993;
-            const double t6996 = -(t6795 + t6963)/p->pt_sun2_J;
-            J[19] = t6996;
-            const double t7000 = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
-            J[20] = t7000;
-            const double t7002 = p->pt_p1_R*t6815;
-            const double t7004 = -(p->pt_p1_S*t6903 + t7002);
-            J[21] = t7004;
-            const double t7008 = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
-            J[22] = t7008;
-            const double t7012 = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
-            J[23] = t7012;
-            const double t7016 = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
-            J[24] = t7016;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
+            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_355ad4 = -t_5cf11c;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
+            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
+            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
+            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_16f405 = -t_1e7a4a;
+            const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
+            const double t_8c8ebd = -(t_abfbd1*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_b076cd;
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_fddd80 = -t_4e6c9b;
+            J[5] = t_fddd80;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_a7ca7e = -t_cd5e52;
+            const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            J[6] = t_f36dc4;
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+            J[7] = t_8ef7a3;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_986bde = -t_12372f;
+            J[8] = t_986bde;
+            J[9] = q->q_43;
+            const double t_92e37b = -t_8c8ebd;
+            J[10] = t_92e37b;
+            J[11] = t_cdba5b;
+            const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_b784b9;
+            const double t_45acb8 = -t_0e6fa0;
+            J[13] = t_45acb8;
+            J[14] = q->q_44;
+            const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+            J[15] = t_7422cc;
+            J[16] = 0.0;
+            const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+            J[17] = t_9f8a59;
+            const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_ec975f;
+            J[19] = q->q_45;
+            const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[20] = t_7e4b93;
+            const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+            J[21] = t_d1b6ee;
+            const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[22] = t_13bd6e;
+            const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_b598a6;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -5136,64 +5105,64 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
-    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t6673));
-    w->pt_c24_a_tau = t6676;  /* models/lib/clutch_wet.spool:49 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
-    const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t6696));
-    w->pt_c34_a_tau = t6699;  /* models/lib/clutch_wet.spool:49 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
-    const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t6723));
-    w->pt_c123_a_tau = t6726;  /* models/lib/clutch_wet.spool:49 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
-    const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t6688));
-    w->pt_c1r_a_tau = t6691;  /* models/lib/clutch_wet.spool:49 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t7050 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t7050;  /* models/at4.spool:99 */
+    const double t_4bbf4a = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t_4bbf4a;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2785 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2785;  /* models/lib/powertrain.spool:139 */
-    const double t7052 = t3336*q->q_44;
-    w->pt_c1r_cap = t7052;  /* models/lib/clutch_wet.spool:46 */
-    const double t7054 = t3350*q->q_45;
-    w->pt_c123_cap = t7054;  /* models/lib/clutch_wet.spool:46 */
-    const double t7056 = t3364*q->q_46;
-    w->pt_c34_cap = t7056;  /* models/lib/clutch_wet.spool:46 */
-    const double t7058 = t3378*q->q_47;
-    w->pt_c24_cap = t7058;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
+    const double t_2fc9c9 = t_2021c2*q->q_48;
+    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
+    const double t_917086 = q->q_49*t_e21b5c;
+    w->pt_c123_cap = t_917086;  /* models/lib/clutch_wet.spool:46 */
+    const double t_18ccc2 = q->q_50*t_07bc59;
+    w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:46 */
+    const double t_ae7497 = q->q_51*t_5b2f84;
+    w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t3044 = p->pt_a123_head_A*(w->pt_a123_w_drum*t3041)/12.566370614359172;
-    w->pt_a123_P_c = t3044;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t_5fdc92 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30)/12.566370614359172;
+    w->pt_a123_P_c = t_5fdc92;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4594 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4594;  /* models/lib/clutch_actuator.spool:29 */
-    const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t3073 = p->pt_a34_head_A*(w->pt_a34_w_drum*t3070)/12.566370614359172;
-    w->pt_a34_P_c = t3073;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t_ec4012 = w->pt_a34_w_drum*t_4b8f40*p->pt_a34_head_A/12.566370614359172;
+    w->pt_a34_P_c = t_ec4012;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
-    const double t4610 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4610;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
@@ -5216,61 +5185,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t493 = ((double)((t487 <= 0.0) && (t >= t491)));
-    const double c0 = t493;  /* models/lib/clutch_wet.spool:62 */
-    const double t506 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t506;  /* models/lib/clutch_wet.spool:71 */
-    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t3118 = fabs(w->pt_c1r_a_tau);
-    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t3120 = ((double)((t461 && (t >= t509)) && (t3118 > t514)));
-    const double c2 = t3120;  /* models/lib/clutch_wet.spool:77 */
-    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t568 = ((double)((t562 <= 0.0) && (t >= t566)));
-    const double c3 = t568;  /* models/lib/clutch_wet.spool:62 */
-    const double t581 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t581;  /* models/lib/clutch_wet.spool:71 */
-    const double t536 = ((double)(d->pt_c123_locked > 0.5));
-    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t3123 = fabs(w->pt_c123_a_tau);
-    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t3125 = ((double)((t536 && (t >= t584)) && (t3123 > t589)));
-    const double c5 = t3125;  /* models/lib/clutch_wet.spool:77 */
-    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t644 = ((double)((t638 <= 0.0) && (t >= t642)));
-    const double c6 = t644;  /* models/lib/clutch_wet.spool:62 */
-    const double t657 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t657;  /* models/lib/clutch_wet.spool:71 */
-    const double t612 = ((double)(d->pt_c34_locked > 0.5));
-    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t3128 = fabs(w->pt_c34_a_tau);
-    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t3130 = ((double)((t612 && (t >= t660)) && (t3128 > t665)));
-    const double c8 = t3130;  /* models/lib/clutch_wet.spool:77 */
-    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t719 = ((double)((t713 <= 0.0) && (t >= t717)));
-    const double c9 = t719;  /* models/lib/clutch_wet.spool:62 */
-    const double t732 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t732;  /* models/lib/clutch_wet.spool:71 */
-    const double t687 = ((double)(d->pt_c24_locked > 0.5));
-    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t3133 = fabs(w->pt_c24_a_tau);
-    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t3135 = ((double)((t687 && (t >= t735)) && (t3133 > t740)));
-    const double c11 = t3135;  /* models/lib/clutch_wet.spool:77 */
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    const double t_e17676 = ((double)((t_5b6a41 <= 0.0) && (t >= t_1a7689)));
+    const double c0 = t_e17676;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    const double t_ca8963 = ((double)(((t >= t_c6c35d) && t_6512d9) && (t_b09e2a > t_573059)));
+    const double c2 = t_ca8963;  /* models/lib/clutch_wet.spool:77 */
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t_a0b432 = ((double)((t_71d564 <= 0.0) && (t >= t_bd1848)));
+    const double c3 = t_a0b432;  /* models/lib/clutch_wet.spool:62 */
+    const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t_bbcca2 = ((double)((t_924339 && (t >= t_85e5ea)) && (t_ca6499 > t_071df6)));
+    const double c5 = t_bbcca2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    const double t_41512c = ((double)((t >= t_1b5e5b) && (t_691996 <= 0.0)));
+    const double c6 = t_41512c;  /* models/lib/clutch_wet.spool:62 */
+    const double t_60c020 = ((double)((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)));
+    const double c7 = t_60c020;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    const double t_a28e49 = ((double)(((t >= t_e73aba) && t_3ce48b) && (t_02965c > t_aa5868)));
+    const double c8 = t_a28e49;  /* models/lib/clutch_wet.spool:77 */
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
+    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
+    const double t_95e763 = ((double)((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)));
+    const double c10 = t_95e763;  /* models/lib/clutch_wet.spool:71 */
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    const double t_9c7724 = ((double)((t_1eb98e > t_a0c174) && (t_639b38 && (t >= t_21375d))));
+    const double c11 = t_9c7724;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t495 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t495 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t495 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t495 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t495 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5300,9 +5269,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t508 = (t507 ? -1.0 : 1.0);
-        double v0 = t508;  /* models/lib/clutch_wet.spool:72 */
+        const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t_689440 = (t_bdea65 ? -1.0 : 1.0);
+        double v0 = t_689440;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5347,11 +5316,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t570 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t570 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t570 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t570 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t570 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fde9ac = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5381,9 +5350,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t583 = (t582 ? -1.0 : 1.0);
-        double v0 = t583;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t_6a9c4c = (t_6f656d ? -1.0 : 1.0);
+        double v0 = t_6a9c4c;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5428,11 +5397,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t646 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t646 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t646 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t646 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t646 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_2d13ee = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5462,9 +5431,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t659 = (t658 ? -1.0 : 1.0);
-        double v0 = t659;  /* models/lib/clutch_wet.spool:72 */
+        const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t_c3b242 = (t_13fa09 ? -1.0 : 1.0);
+        double v0 = t_c3b242;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5509,11 +5478,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t721 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t721 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t721 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t721 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t721 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_df0e80 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5543,9 +5512,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t734 = (t733 ? -1.0 : 1.0);
-        double v0 = t734;  /* models/lib/clutch_wet.spool:72 */
+        const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t_02d9f8 = (t_09daf8 ? -1.0 : 1.0);
+        double v0 = t_02d9f8;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5591,20 +5560,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3140 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1147 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3143 = ((double)(w->pt_a1r_row < 0.5));
-        const double t1149 = ((double)(t1147 < p->pt_a1r_pid_t_eng));
-        const double t1152 = ((double)(t1147 < p->pt_a1r_pid_t_high));
-        const double t1155 = ((double)(t1147 < p->pt_a1r_pid_t_rel));
-        const double t3144 = ((double)(w->pt_a1r_row < 1.5));
-        const double t3145 = ((double)(w->pt_a1r_row < 2.5));
-        const double t3146 = ((double)(w->pt_a1r_row < 3.5));
-        const double t3147 = ((double)(w->pt_a1r_row < 4.5));
-        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_86cd0a = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t_86cd0a - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_ac0a98 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t_ac0a98 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t_ac0a98 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t_ac0a98 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_0e38a5 = ((double)(w->pt_a1r_row < 0.5));
+        const double t_789ce9 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_eng));
+        const double t_09d309 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_high));
+        const double t_5155cc = ((double)(t_ac0a98 < p->pt_a1r_pid_t_rel));
+        const double t_925927 = ((double)(w->pt_a1r_row < 1.5));
+        const double t_3d429d = ((double)(w->pt_a1r_row < 2.5));
+        const double t_041e7a = ((double)(w->pt_a1r_row < 3.5));
+        const double t_f22afe = ((double)(w->pt_a1r_row < 4.5));
+        double v3 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Ki_fill : (t_09d309 ? p->pt_a1r_pid_Ki_eng : (t_5155cc ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t_925927 ? p->pt_a1r_pid_Ki_low : (t_3d429d ? p->pt_a1r_pid_Ki_fill : (t_041e7a ? p->pt_a1r_pid_Ki_eng : (t_f22afe ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Kd_fill : (t_09d309 ? p->pt_a1r_pid_Kd_eng : (t_5155cc ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t_925927 ? p->pt_a1r_pid_Kd_low : (t_3d429d ? p->pt_a1r_pid_Kd_fill : (t_041e7a ? p->pt_a1r_pid_Kd_eng : (t_f22afe ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5640,8 +5609,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + p->pt_a1r_pid_N_d*d->pt_a1r_pid_kd*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a1r_pid_A*d->pt_a1r_pid_p_cmd + p->pt_a1r_pid_K*p->pt_a1r_pid_L0)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5660,11 +5629,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1238 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1208 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1214 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_e > 0.0) && (d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi)) || ((d->pt_a1r_pid_e < 0.0) && (d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo))) ? pre->pt_a1r_pid_integ : fmin(fmax(t_4408d0 + pre->pt_a1r_pid_integ, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? p->pt_a1r_pid_N_d*p->pt_a1r_pid_Ts*t_0179f8 + pre->pt_a1r_pid_e_f : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5689,20 +5658,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3165 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1518 = t - p->pt_a123_pid_t_start;
-        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3168 = ((double)(w->pt_a123_row < 0.5));
-        const double t1520 = ((double)(t1518 < p->pt_a123_pid_t_eng));
-        const double t1523 = ((double)(t1518 < p->pt_a123_pid_t_high));
-        const double t1526 = ((double)(t1518 < p->pt_a123_pid_t_rel));
-        const double t3169 = ((double)(w->pt_a123_row < 1.5));
-        const double t3170 = ((double)(w->pt_a123_row < 2.5));
-        const double t3171 = ((double)(w->pt_a123_row < 3.5));
-        const double t3172 = ((double)(w->pt_a123_row < 4.5));
-        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_35d5c2 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t_35d5c2 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_a135e2 = t - p->pt_a123_pid_t_start;
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t_a135e2 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t_a135e2 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t_a135e2 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_4c9652 = ((double)(w->pt_a123_row < 0.5));
+        const double t_834d18 = ((double)(t_a135e2 < p->pt_a123_pid_t_eng));
+        const double t_0a0f12 = ((double)(t_a135e2 < p->pt_a123_pid_t_high));
+        const double t_625ed7 = ((double)(t_a135e2 < p->pt_a123_pid_t_rel));
+        const double t_8401d4 = ((double)(w->pt_a123_row < 1.5));
+        const double t_6f92d2 = ((double)(w->pt_a123_row < 2.5));
+        const double t_8122c9 = ((double)(w->pt_a123_row < 3.5));
+        const double t_d2c7d1 = ((double)(w->pt_a123_row < 4.5));
+        double v3 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Ki_fill : (t_0a0f12 ? p->pt_a123_pid_Ki_eng : (t_625ed7 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t_8401d4 ? p->pt_a123_pid_Ki_low : (t_6f92d2 ? p->pt_a123_pid_Ki_fill : (t_8122c9 ? p->pt_a123_pid_Ki_eng : (t_d2c7d1 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Kd_fill : (t_0a0f12 ? p->pt_a123_pid_Kd_eng : (t_625ed7 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t_8401d4 ? p->pt_a123_pid_Kd_low : (t_6f92d2 ? p->pt_a123_pid_Kd_fill : (t_8122c9 ? p->pt_a123_pid_Kd_eng : (t_d2c7d1 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5738,8 +5707,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e + (d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ) + (d->pt_a123_pid_e - pre->pt_a123_pid_e_f)*(p->pt_a123_pid_N_d*d->pt_a123_pid_kd));  /* models/lib/clutch.spool:221 */
+        double v1 = p->pt_a123_pid_umax*((p->pt_a123_pid_L0*p->pt_a123_pid_K + p->pt_a123_pid_A*d->pt_a123_pid_p_cmd)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5758,11 +5727,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1607 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1577 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1583 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t_a8d666 = p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e;
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0)) || ((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(t_a8d666 + pre->pt_a123_pid_integ, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_N_d*p->pt_a123_pid_Ts) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5787,20 +5756,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3190 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t1888 = t - p->pt_a34_pid_t_start;
-        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3193 = ((double)(w->pt_a34_row < 0.5));
-        const double t1890 = ((double)(t1888 < p->pt_a34_pid_t_eng));
-        const double t1893 = ((double)(t1888 < p->pt_a34_pid_t_high));
-        const double t1896 = ((double)(t1888 < p->pt_a34_pid_t_rel));
-        const double t3194 = ((double)(w->pt_a34_row < 1.5));
-        const double t3195 = ((double)(w->pt_a34_row < 2.5));
-        const double t3196 = ((double)(w->pt_a34_row < 3.5));
-        const double t3197 = ((double)(w->pt_a34_row < 4.5));
-        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_0828ab = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t_0828ab - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_dd271d = t - p->pt_a34_pid_t_start;
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t_dd271d < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t_dd271d < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t_dd271d < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_ea9cbd = ((double)(w->pt_a34_row < 0.5));
+        const double t_a77707 = ((double)(t_dd271d < p->pt_a34_pid_t_eng));
+        const double t_5de0d5 = ((double)(t_dd271d < p->pt_a34_pid_t_high));
+        const double t_f846ac = ((double)(t_dd271d < p->pt_a34_pid_t_rel));
+        const double t_2524af = ((double)(w->pt_a34_row < 1.5));
+        const double t_156145 = ((double)(w->pt_a34_row < 2.5));
+        const double t_4159f2 = ((double)(w->pt_a34_row < 3.5));
+        const double t_f7a1c6 = ((double)(w->pt_a34_row < 4.5));
+        double v3 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Ki_fill : (t_5de0d5 ? p->pt_a34_pid_Ki_eng : (t_f846ac ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t_2524af ? p->pt_a34_pid_Ki_low : (t_156145 ? p->pt_a34_pid_Ki_fill : (t_4159f2 ? p->pt_a34_pid_Ki_eng : (t_f7a1c6 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Kd_fill : (t_5de0d5 ? p->pt_a34_pid_Kd_eng : (t_f846ac ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t_2524af ? p->pt_a34_pid_Kd_low : (t_156145 ? p->pt_a34_pid_Kd_fill : (t_4159f2 ? p->pt_a34_pid_Kd_eng : (t_f7a1c6 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5836,8 +5805,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = 6894.757293168361*(p->pt_a34_pid_N_d*d->pt_a34_pid_kd*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f) + (d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + (pre->pt_a34_pid_integ + d->pt_a34_pid_kp*d->pt_a34_pid_e))) + d->pt_a34_pid_ref_ok;  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + p->pt_a34_pid_A*d->pt_a34_pid_p_cmd)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5856,11 +5825,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t1977 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1947 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t1953 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_e > 0.0) && (d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi)) || ((d->pt_a34_pid_e < 0.0) && (d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo))) ? pre->pt_a34_pid_integ : fmin(fmax(t_047291 + pre->pt_a34_pid_integ, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? t_bdd850*(p->pt_a34_pid_N_d*p->pt_a34_pid_Ts) + pre->pt_a34_pid_e_f : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5885,20 +5854,20 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
-        const double t3215 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t2257 = t - p->pt_a24_pid_t_start;
-        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
-        const double t3218 = ((double)(w->pt_a24_row < 0.5));
-        const double t2259 = ((double)(t2257 < p->pt_a24_pid_t_eng));
-        const double t2262 = ((double)(t2257 < p->pt_a24_pid_t_high));
-        const double t2265 = ((double)(t2257 < p->pt_a24_pid_t_rel));
-        const double t3219 = ((double)(w->pt_a24_row < 1.5));
-        const double t3220 = ((double)(w->pt_a24_row < 2.5));
-        const double t3221 = ((double)(w->pt_a24_row < 3.5));
-        const double t3222 = ((double)(w->pt_a24_row < 4.5));
-        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
-        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
+        const double t_6a4195 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t_6a4195 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t_600a1e = t - p->pt_a24_pid_t_start;
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t_600a1e < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t_600a1e < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t_600a1e < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_157196 = ((double)(w->pt_a24_row < 0.5));
+        const double t_adf22a = ((double)(t_600a1e < p->pt_a24_pid_t_eng));
+        const double t_a34ce5 = ((double)(t_600a1e < p->pt_a24_pid_t_high));
+        const double t_24e2ed = ((double)(t_600a1e < p->pt_a24_pid_t_rel));
+        const double t_24b950 = ((double)(w->pt_a24_row < 1.5));
+        const double t_3a6326 = ((double)(w->pt_a24_row < 2.5));
+        const double t_8f7cdd = ((double)(w->pt_a24_row < 3.5));
+        const double t_a5542d = ((double)(w->pt_a24_row < 4.5));
+        double v3 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Ki_fill : (t_a34ce5 ? p->pt_a24_pid_Ki_eng : (t_24e2ed ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t_24b950 ? p->pt_a24_pid_Ki_low : (t_3a6326 ? p->pt_a24_pid_Ki_fill : (t_8f7cdd ? p->pt_a24_pid_Ki_eng : (t_a5542d ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Kd_fill : (t_a34ce5 ? p->pt_a24_pid_Kd_eng : (t_24e2ed ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t_24b950 ? p->pt_a24_pid_Kd_low : (t_3a6326 ? p->pt_a24_pid_Kd_fill : (t_8f7cdd ? p->pt_a24_pid_Kd_eng : (t_a5542d ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5934,8 +5903,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e + (pre->pt_a24_pid_integ + d->pt_a24_pid_kp*d->pt_a24_pid_e) + (d->pt_a24_pid_e - pre->pt_a24_pid_e_f)*(d->pt_a24_pid_kd*p->pt_a24_pid_N_d));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a24_pid_A*d->pt_a24_pid_p_cmd + p->pt_a24_pid_K*p->pt_a24_pid_L0)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5954,11 +5923,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
         double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
-        const double t2346 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2316 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
-        const double t2322 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:234 */
+        const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t_2a943f = p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e;
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_e < 0.0) && (d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo)) || ((d->pt_a24_pid_e > 0.0) && (d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi))) ? pre->pt_a24_pid_integ : fmin(fmax(t_2a943f + pre->pt_a24_pid_integ, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t_86c92c ? pre->pt_a24_pid_e_f + t_49dbe3*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5982,10 +5951,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
-        const double t2404 = t - d->pt_ctl_t_ph;
-        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2404 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2404 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2404 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2404 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out) < fmax(fabs(w->pt_ctl_w_in)*p->pt_ctl_sync_tol, p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5998,32 +5967,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:208 */
-        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2396 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
-        const double t2458 = ((double)(t2396 && (d->pt_ctl_nxt > 0.5)));
-        const double t2459 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2458 ? (t2459 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
-        double v3 = (t2458 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
-        const double t2462 = (t2459 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2458 ? ((t2462 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2462 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2462 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2470 = ((t2462 < 1.5) ? 1.0 : 0.0);
-        const double t2484 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2472 = ((t2462 < 3.5) ? 1.0 : 0.0);
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2474 = ((t2462 > 2.5) ? 1.0 : 0.0);
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2480 = (((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2458 ? t2482*(1.0 - t2470) + 2.0*t2484*(1.0 - t2472) + 3.0*t2486*(1.0 - t2474) + 4.0*t2492*(1.0 - t2480) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2402 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
-        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2432 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)));
-        double v7 = ((t2408 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2432 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
-        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2412 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t_826158 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t_33f922 = ((double)(t_826158 && (d->pt_ctl_nxt > 0.5)));
+        const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t_615318 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? (1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_615318 < 3.5) ? 1.0 : 0.0)) + ((t_615318 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0))*(3.0*((t_615318 > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_9ea3a3 = ((t_615318 > 2.5) ? 1.0 : 0.0);
+        const double t_81e184 = ((t_615318 < 1.5) ? 1.0 : 0.0);
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_a9a9bf = ((t_615318 < 3.5) ? 1.0 : 0.0);
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_d8f93f = (((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_33f922 ? 3.0*t_8b9604*(1.0 - t_9ea3a3) + ((1.0 - t_81e184)*t_48f590 + 2.0*t_114a06*(1.0 - t_a9a9bf)) + 4.0*t_bc5c59*(1.0 - t_d8f93f) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_7417de = ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out;
+        double v7 = ((((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5)) && t_928aa8) ? t_7417de - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t_84486b && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
         double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:217 */
         double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->pt_ctl_t_ph != v0) {
@@ -6097,43 +6066,43 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
-        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2404 = t - d->pt_ctl_t_ph;
-        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2418 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2427 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2421 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2419 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2566 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2424 = p->pt_ctl_S1*t2423;
-        const double t2578 = (((t2550 ? (t2418 ? 1.0 : 0.0) : (t2552 ? (t2427 ? 1.0 : 0.0) : (t2554 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2421 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2550 ? t2419 : (t2552 ? (t2421 ? 1.0 : p->pt_ctl_S1/t2566) : (t2554 ? (t2427 ? p->pt_ctl_R1/t2566 : 1.0) : (t2421 ? p->pt_ctl_R1*p->pt_ctl_S2/t2424 : p->pt_ctl_S2/t2423)))));
-        const double t2593 = p->pt_ctl_A*(p->pt_ctl_mu*(t2550 ? p->pt_ctl_nr1 : (t2552 ? p->pt_ctl_nr2 : (t2554 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2396 ? p->pt_ctl_p_release : (t2402 ? p->pt_ctl_p_fill : (t2408 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2404/p->pt_ctl_t_torque, 1.0)*t2578))/t2593) : (t2412 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2578*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2593 + q->pt_ctl_p_full*(fmax(t2404 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2404/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:222 */
-        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2484 = (t2483 ? 1.0 : 0.0);
-        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2567 = p->pt_ctl_S1/t2566;
-        const double t2569 = p->pt_ctl_R1/t2566;
-        const double t2572 = p->pt_ctl_R1*p->pt_ctl_S2/t2424;
-        const double t2573 = p->pt_ctl_S2/t2423;
-        const double t2648 = (((t2635 ? t2482 : (t2636 ? t2484 : (t2637 ? t2486 : t2492))) < 0.5) ? 0.0 : (t2635 ? t2419 : (t2636 ? (t2488 ? 1.0 : t2567) : (t2637 ? (t2483 ? t2569 : 1.0) : (t2488 ? t2572 : t2573)))));
-        const double t2627 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2655 = p->pt_ctl_A*(p->pt_ctl_mu*(t2635 ? p->pt_ctl_nr1 : (t2636 ? p->pt_ctl_nr2 : (t2637 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2549 = fmin(t2404/p->pt_ctl_t_torque, 1.0);
-        const double t2597 = fabs(d->pt_ctl_T0);
-        double v1 = (t2396 ? p->pt_ctl_p_release : (t2402 ? d->pt_ctl_p_off0 + fmin(t2404/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2648*(t2627 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2655) - d->pt_ctl_p_off0) : (t2408 ? p->pt_ctl_p_touch + fabs(t2648*(1.0 - t2549)*(t2627 ? t2597 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2655 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_46b645 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_0c6d90 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_0acc55 = p->pt_ctl_R1 + p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_d7763a = p->pt_ctl_S1*t_64de5a;
+        const double t_4430fc = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->pt_ctl_g_to > 1.5) && t_aeb20f) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0acc55) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0acc55 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a : p->pt_ctl_S2/t_64de5a)))));
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_1171e1 = p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_A;
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_1171e1)) : fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_49ab66 = p->pt_ctl_S1/t_0acc55;
+        const double t_8c1aa2 = p->pt_ctl_R1/t_0acc55;
+        const double t_db2093 = p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a;
+        const double t_e02b85 = p->pt_ctl_S2/t_64de5a;
+        const double t_f0293f = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_49ab66) : (t_4114dc ? (t_200d84 ? t_8c1aa2 : 1.0) : (t_aafac3 ? t_db2093 : t_e02b85)))));
+        const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t_7aa4c0 = (t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_mu*p->pt_ctl_A;
+        const double t_7e2398 = fabs(d->pt_ctl_T0);
+        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? (fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_f0293f*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : fmax(-w->pt_tc_turbine_tau, 0.0)*p->pt_ctl_c_flare))/t_7aa4c0) - d->pt_ctl_p_off0)*fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0) + d->pt_ctl_p_off0 : (t_928aa8 ? p->pt_ctl_p_touch + fabs((t_0e2e63 ? t_7e2398 : fmax(d->pt_ctl_T0, 0.0)*p->pt_ctl_c_flare)*((1.0 - t_d714c1)*t_f0293f))/t_7aa4c0 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -6151,31 +6120,31 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
-        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2677 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2550 && (d->pt_ctl_k_on > 0.5)) && t2677) ? d->pt_ctl_p_on : ((t2677 && (t2635 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2482*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
-        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2484 = (t2483 ? 1.0 : 0.0);
-        const double t2682 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2677 && (t2552 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2677 && (t2636 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2484*t2682));  /* models/lib/shift.spool:242 */
-        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2677 && (t2554 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2677 && (t2637 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2486*t2682));  /* models/lib/shift.spool:244 */
-        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2677 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2677 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2492*t2682));  /* models/lib/shift.spool:246 */
-        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
-        double v4 = ((t2677 && (fabs(1.0 - d->pt_ctl_k_on) < 0.5)) ? (t2402 ? 2.0 : 3.0) : ((t2677 && (fabs(1.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2482));  /* models/lib/shift.spool:248 */
-        const double t2723 = (t2402 ? 2.0 : 3.0);
-        double v5 = ((t2677 && (fabs(2.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2484));  /* models/lib/shift.spool:249 */
-        const double t2515 = 3.0*t2486;
-        double v6 = ((t2677 && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2515));  /* models/lib/shift.spool:250 */
-        double v7 = ((t2677 && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2492));  /* models/lib/shift.spool:251 */
+        const double t_4a79ba = ((double)(d->pt_ctl_ph > 0.5));
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = ((t_4a79ba && ((d->pt_ctl_k_on > 0.5) && t_b0a142)) ? d->pt_ctl_p_on : (((t_d0ea49 && (d->pt_ctl_k_off > 0.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((((d->pt_ctl_k_on > 1.5) && t_91d12c) && t_4a79ba) ? d->pt_ctl_p_on : ((((d->pt_ctl_k_off > 1.5) && t_a1e3cb) && t_4a79ba) ? d->pt_ctl_p_off : t_114a06*t_0c83ca + p->pt_ctl_p_release));  /* models/lib/shift.spool:242 */
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((((d->pt_ctl_k_on > 2.5) && t_a9fa1f) && t_4a79ba) ? d->pt_ctl_p_on : (((t_4114dc && (d->pt_ctl_k_off > 2.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:244 */
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:246 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v4 = (((fabs(1.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? (t_807656 ? 2.0 : 3.0) : (((fabs(1.0 - d->pt_ctl_k_off) < 0.5) && t_4a79ba) ? 5.0 : 1.0 + 3.0*t_48f590));  /* models/lib/shift.spool:248 */
+        const double t_3a34b3 = (t_807656 ? 2.0 : 3.0);
+        double v5 = (((fabs(2.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? t_3a34b3 : ((t_4a79ba && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_114a06));  /* models/lib/shift.spool:249 */
+        const double t_e6450a = 3.0*t_8b9604;
+        double v6 = ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t_3a34b3 : ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_e6450a));  /* models/lib/shift.spool:250 */
+        double v7 = ((t_4a79ba && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t_3a34b3 : ((t_4a79ba && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_bc5c59));  /* models/lib/shift.spool:251 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -6229,10 +6198,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
-        double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3254 = w->pt_v_ref - w->pt_drv_v;
-        const double t3256 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3254;
-        double v1 = ((fabs(t3256) < 1.0) ? d->pt_drv_integ + 0.01*t3254 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        double v0 = (w->pt_v_ref - w->pt_drv_v)*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;  /* models/lib/powertrain.spool:136 */
+        const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
+        const double t_0e1851 = t_4b6ca7*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;
+        double v1 = ((fabs(t_0e1851) < 1.0) ? 0.01*t_4b6ca7 + d->pt_drv_integ : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -6250,8 +6219,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2802 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2802 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2802 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g < p->pt_sch_n_gears)) ? 1.0 + d->pt_sch_g : (((w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g > 1.0)) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;
@@ -6294,6 +6263,10 @@ int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_w
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = (((((((d->pt_c1r_locked + d->pt_c1r_dir) + (d->pt_c1r_t_locked + d->pt_c1r_t_released)) + ((d->pt_c1r_n_lock + d->pt_c1r_n_release) + (d->pt_c123_locked + d->pt_c123_dir))) + (((d->pt_c123_t_locked + d->pt_c123_t_released) + (d->pt_c123_n_lock + d->pt_c123_n_release)) + ((d->pt_c34_locked + d->pt_c34_dir) + (d->pt_c34_t_locked + d->pt_c34_t_released)))) + ((((d->pt_c34_n_lock + d->pt_c34_n_release) + (d->pt_c24_locked + d->pt_c24_dir)) + ((d->pt_c24_t_locked + d->pt_c24_t_released) + (d->pt_c24_n_lock + d->pt_c24_n_release))) + (((d->pt_a1r_pid_ref_ok + d->pt_a1r_pid_e) + (d->pt_a1r_pid_kp + d->pt_a1r_pid_ki)) + ((d->pt_a1r_pid_kd + d->pt_a1r_pid_p_cmd) + (d->pt_a1r_pid_u_pid + d->pt_a1r_pid_integ))))) + (((((d->pt_a1r_pid_e_f + d->pt_a1r_pid_u_cmd) + (d->pt_a123_pid_ref_ok + d->pt_a123_pid_e)) + ((d->pt_a123_pid_kp + d->pt_a123_pid_ki) + (d->pt_a123_pid_kd + d->pt_a123_pid_p_cmd))) + (((d->pt_a123_pid_u_pid + d->pt_a123_pid_integ) + (d->pt_a123_pid_e_f + d->pt_a123_pid_u_cmd)) + ((d->pt_a34_pid_ref_ok + d->pt_a34_pid_e) + (d->pt_a34_pid_kp + d->pt_a34_pid_ki)))) + ((((d->pt_a34_pid_kd + d->pt_a34_pid_p_cmd) + (d->pt_a34_pid_u_pid + d->pt_a34_pid_integ)) + ((d->pt_a34_pid_e_f + d->pt_a34_pid_u_cmd) + (d->pt_a24_pid_ref_ok + d->pt_a24_pid_e))) + (((d->pt_a24_pid_kp + d->pt_a24_pid_ki) + (d->pt_a24_pid_kd + d->pt_a24_pid_p_cmd)) + ((d->pt_a24_pid_u_pid + d->pt_a24_pid_integ) + (d->pt_a24_pid_e_f + d->pt_a24_pid_u_cmd)))))) + (((((d->pt_ctl_ph + d->pt_ctl_nxt) + (d->pt_ctl_g_cur + d->pt_ctl_g_to)) + ((d->pt_ctl_t_ph + d->pt_ctl_T0) + (d->pt_ctl_dw + d->pt_ctl_p_on))) + (((d->pt_ctl_p_off + d->pt_ctl_p_off0) + (d->pt_ctl_p_on3 + d->pt_ctl_s_up)) + ((d->pt_ctl_k_on + d->pt_ctl_k_off) + (d->pt_ctl_r1 + d->pt_ctl_r2)))) + ((((d->pt_ctl_r3 + d->pt_ctl_r4) + (d->pt_ctl_q1 + d->pt_ctl_q2)) + ((d->pt_ctl_q3 + d->pt_ctl_q4) + (d->pt_drv_integ + d->pt_drv_u))) + ((d->pt_sch_cmd + d->pt_sch_g) + d->pt_sch_t_last))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 
@@ -6358,308 +6331,1152 @@ void AT4FTP75_outputs_eval(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     y->shift_phase = w->pt_ctl_phase;
 }
 
-static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
-    const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
+int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
+    const AT4FTP75_params *p, const AT4FTP75_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    AT4FTP75_vars wv, *w = &wv;
+    double sw[367];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
-    const double t_b4545c = t_0e4916*q->q_91;
-    const double t_0da495 = 1.0 + x->pt_a123_piston_v*q->q_92;
-    const double t_6dc63b = (d->rel_0 ? t_c4e069*(1.0 + (t_b4545c*t_b4545c)) : 0.0)*(d->rel_70 ? t_0da495 : 0.0);
-    w->pt_c123_F = t_6dc63b;  /* models/lib/clutch.spool:98 */
+    const double t_50412a = t_0e4916*q->q_95;
+    const double t_1678f8 = 1.0 + (t_50412a*t_50412a);
+    const double t_383de8 = (d->rel_0 ? t_c4e069*t_1678f8 : 0.0);
+    const double t_87bcac = 1.0 + x->pt_a123_piston_v*q->q_96;
+    const double t_57776a = (d->rel_70 ? t_87bcac : 0.0);
+    const double t_f29085 = t_383de8*t_57776a;
+    w->pt_c123_F = t_f29085;  /* models/lib/clutch.spool:98 */
+    const double ds_3_0 = (d->rel_0 ? t_c4e069*(2.0*t_50412a*q->q_95) + p->pt_a123_piston_k_pack*t_1678f8 : 0.0)*t_57776a;  /* d pt.c123.F / d pt.a123.piston.x */
+    const double ds_3_1 = t_383de8*(d->rel_70 ? q->q_96 : 0.0);  /* d pt.c123.F / d pt.a123.piston.v */
+    sw[0] = ds_3_0;
+    sw[1] = ds_3_1;
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
+    const double ds_4_0 = 1.0;  /* d pt.turbine.b.w / d pt.turbine.w */
+    sw[2] = ds_4_0;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_5_0 = 1.0;  /* d pt.sun1.a.w / d pt.sun1.w */
+    sw[3] = ds_5_0;
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_6_0 = 1.0;  /* d pt.c123.w_rel / d pt.turbine.b.w */
+    const double ds_6_1 = -1.0;  /* d pt.c123.w_rel / d pt.sun1.a.w */
+    sw[4] = ds_6_0*sw[2];
+    sw[5] = ds_6_1*sw[3];
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_fa2cff = w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R;
-    w->pt_out_a_w = t_fa2cff*q->q_93;  /* models/lib/driveline.spool:41 */
-    const double t_4f7e27 = w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R;
-    w->pt_sun2_a_w = t_4f7e27*q->q_94;  /* models/lib/driveline.spool:41 */
+    const double ds_7_0 = 1.0;  /* d pt.ring1.a.w / d pt.ring1.w */
+    sw[6] = ds_7_0;
+    const double t_fa693c = p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w;
+    w->pt_out_a_w = t_fa693c*q->q_97;  /* models/lib/driveline.spool:41 */
+    const double ds_8_0 = p->pt_p1_S*q->q_97;  /* d pt.out.a.w / d pt.sun1.a.w */
+    const double ds_8_1 = p->pt_p1_R*q->q_97;  /* d pt.out.a.w / d pt.ring1.a.w */
+    sw[7] = ds_8_0*sw[3];
+    sw[8] = ds_8_1*sw[6];
+    const double t_70dd53 = q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w;
+    w->pt_sun2_a_w = t_70dd53*q->q_98;  /* models/lib/driveline.spool:41 */
+    const double ds_9_0 = q->q_32*q->q_98;  /* d pt.sun2.a.w / d pt.ring1.a.w */
+    const double ds_9_1 = -p->pt_p2_R*q->q_98;  /* d pt.sun2.a.w / d pt.out.a.w */
+    sw[9] = ds_9_1*sw[7];
+    sw[10] = ds_9_0*sw[6] + ds_9_1*sw[8];
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_11_0 = 1.0;  /* d pt.c24.w_rel / d pt.sun2.a.w */
+    sw[11] = ds_11_0*sw[9];
+    sw[12] = ds_11_0*sw[10];
+    const double t_01f714 = 1.0 + x->pt_a24_piston_v*q->q_100;
+    const double t_f77d61 = (d->rel_71 ? t_01f714 : 0.0);
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_50db58 = q->q_99*t_7283e3;
+    const double t_6e43ac = 1.0 + (t_50db58*t_50db58);
     const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
-    const double t_b5f35e = t_7283e3*q->q_95;
-    const double t_537096 = 1.0 + x->pt_a24_piston_v*q->q_96;
-    w->pt_c24_F = (d->rel_3 ? t_6c8bb3*(1.0 + (t_b5f35e*t_b5f35e)) : 0.0)*(d->rel_71 ? t_537096 : 0.0);  /* models/lib/clutch.spool:98 */
-    w->pt_fd_b_w = w->pt_out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
-    w->pt_veh_v = w->pt_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
-    w->pt_veh_RR = q->q_29*tanh(w->pt_veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
-    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_d9c0e2 = (d->rel_3 ? t_6e43ac*t_6c8bb3 : 0.0);
+    w->pt_c24_F = t_f77d61*t_d9c0e2;  /* models/lib/clutch.spool:98 */
+    const double ds_12_0 = t_f77d61*(d->rel_3 ? q->q_99*(2.0*t_50db58)*t_6c8bb3 + p->pt_a24_piston_k_pack*t_6e43ac : 0.0);  /* d pt.c24.F / d pt.a24.piston.x */
+    const double ds_12_1 = (d->rel_71 ? q->q_100 : 0.0)*t_d9c0e2;  /* d pt.c24.F / d pt.a24.piston.v */
+    sw[13] = ds_12_0;
+    sw[14] = ds_12_1;
+    w->pt_fd_b_w = q->q_101*w->pt_out_a_w;  /* models/lib/driveline.spool:29 */
+    const double ds_14_0 = q->q_101;  /* d pt.fd.b.w / d pt.out.a.w */
+    sw[15] = ds_14_0*sw[7];
+    sw[16] = ds_14_0*sw[8];
+    w->pt_veh_v = w->pt_fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_15_0 = q->q_102;  /* d pt.veh.v / d pt.fd.b.w */
+    sw[17] = ds_15_0*sw[15];
+    sw[18] = ds_15_0*sw[16];
+    const double t_397860 = tanh(w->pt_veh_v*q->q_103);
+    w->pt_veh_RR = t_397860*q->q_29;  /* models/lib/powertrain.spool:105 */
+    const double t_10ced9 = (1.0 - (t_397860*t_397860))*q->q_103;
+    const double ds_16_0 = q->q_29*t_10ced9;  /* d pt.veh.RR / d pt.veh.v */
+    sw[19] = ds_16_0*sw[17];
+    sw[20] = ds_16_0*sw[18];
     const double t_36859c = w->pt_veh_v*q->q_30;
-    const double t_cffbba = t_fad9df*t_36859c;
-    w->pt_veh_WR = 0.5*t_cffbba;  /* models/lib/powertrain.spool:106 */
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_e2f0aa = t_36859c*t_fad9df;
+    w->pt_veh_WR = 0.5*t_e2f0aa;  /* models/lib/powertrain.spool:106 */
+    const double t_162e40 = (d->rel_2 ? -1.0 : 1.0)*t_36859c + q->q_30*t_fad9df;
+    const double ds_17_0 = 0.5*t_162e40;  /* d pt.veh.WR / d pt.veh.v */
+    sw[21] = ds_17_0*sw[17];
+    sw[22] = ds_17_0*sw[18];
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
     w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
-    const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-    w->pt_veh_F_b = t_7e6403*t_4d3947;  /* models/lib/powertrain.spool:108 */
-    const double t_08e199 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t_08e199;  /* models/lib/powertrain.spool:109 */
+    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+    w->pt_veh_F_b = t_397860*t_09ef97;  /* models/lib/powertrain.spool:108 */
+    const double ds_20_0 = t_10ced9*t_09ef97;  /* d pt.veh.F_b / d pt.veh.v */
+    sw[23] = ds_20_0*sw[17];
+    sw[24] = ds_20_0*sw[18];
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
+    const double ds_21_0 = 1.0;  /* d pt.veh.F_R / d pt.veh.F_b */
+    const double ds_21_1 = 1.0;  /* d pt.veh.F_R / d pt.veh.RR */
+    const double ds_21_2 = 1.0;  /* d pt.veh.F_R / d pt.veh.WR */
+    sw[25] = ds_21_0*sw[23] + ds_21_1*sw[19] + ds_21_2*sw[21];
+    sw[26] = ds_21_0*sw[24] + ds_21_1*sw[20] + ds_21_2*sw[22];
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
-    const double t_6e7935 = t_6e8f1f*q->q_100;
-    const double t_7e07f8 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-    const double t_43c0eb = (d->rel_5 ? t_b3ede0*(1.0 + (t_6e7935*t_6e7935)) : 0.0)*(d->rel_72 ? t_7e07f8 : 0.0);
-    w->pt_c1r_F = t_43c0eb;  /* models/lib/clutch.spool:98 */
+    const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+    const double t_9c32b6 = q->q_104*t_6e8f1f;
+    const double t_10004d = 1.0 + (t_9c32b6*t_9c32b6);
+    const double t_16cf19 = (d->rel_5 ? t_1328d4*t_10004d : 0.0);
+    const double t_f1db90 = 1.0 + x->pt_a1r_piston_v*q->q_105;
+    const double t_64f487 = (d->rel_72 ? t_f1db90 : 0.0);
+    const double t_368f39 = t_16cf19*t_64f487;
+    w->pt_c1r_F = t_368f39;  /* models/lib/clutch.spool:98 */
+    const double ds_24_0 = t_64f487*(d->rel_5 ? t_1328d4*(2.0*t_9c32b6*q->q_104) + t_10004d*p->pt_a1r_piston_k_pack : 0.0);  /* d pt.c1r.F / d pt.a1r.piston.x */
+    const double ds_24_1 = t_16cf19*(d->rel_72 ? q->q_105 : 0.0);  /* d pt.c1r.F / d pt.a1r.piston.v */
+    sw[27] = ds_24_0;
+    sw[28] = ds_24_1;
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_25_0 = 1.0;  /* d pt.c1r.w_rel / d pt.ring1.a.w */
+    sw[29] = ds_25_0*sw[6];
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
-    const double t_05afdd = t_d074f7*q->q_102;
-    const double t_900865 = 1.0 + x->pt_a34_piston_v*q->q_103;
-    const double t_3cca2a = (d->rel_7 ? t_7964b4*(1.0 + (t_05afdd*t_05afdd)) : 0.0)*(d->rel_73 ? t_900865 : 0.0);
-    w->pt_c34_F = t_3cca2a;  /* models/lib/clutch.spool:98 */
+    const double t_d7e990 = q->q_106*t_d074f7;
+    const double t_737fd7 = 1.0 + (t_d7e990*t_d7e990);
+    const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+    const double t_ec1c45 = (d->rel_7 ? t_737fd7*t_160238 : 0.0);
+    const double t_50fe57 = 1.0 + q->q_107*x->pt_a34_piston_v;
+    const double t_25053e = (d->rel_73 ? t_50fe57 : 0.0);
+    const double t_b2439d = t_ec1c45*t_25053e;
+    w->pt_c34_F = t_b2439d;  /* models/lib/clutch.spool:98 */
+    const double ds_26_0 = (d->rel_7 ? t_737fd7*p->pt_a34_piston_k_pack + q->q_106*(2.0*t_d7e990)*t_160238 : 0.0)*t_25053e;  /* d pt.c34.F / d pt.a34.piston.x */
+    const double ds_26_1 = (d->rel_73 ? q->q_107 : 0.0)*t_ec1c45;  /* d pt.c34.F / d pt.a34.piston.v */
+    sw[30] = ds_26_0;
+    sw[31] = ds_26_1;
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_27_0 = 1.0;  /* d pt.c34.w_rel / d pt.turbine.b.w */
+    const double ds_27_1 = -1.0;  /* d pt.c34.w_rel / d pt.ring1.a.w */
+    sw[32] = ds_27_0*sw[2];
+    sw[33] = ds_27_1*sw[6];
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
+    const double ds_29_0 = 1.0;  /* d pt.tc.turbine.w / d pt.turbine.w */
+    sw[34] = ds_29_0;
     const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
     const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
     w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
-    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t_fc66a7 = t_410d09*q->q_104;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (t_fc66a7*t_fc66a7)*(3.0 - t_410d09*q->q_105)));  /* models/lib/powertrain.spool:73 */
-    const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-    const double t_e8968b = w->pt_tc_lam*t_f73908;
+    const double t_3f7422 = 1.0/t_a8575f;
+    const double ds_30_0 = t_3f7422;  /* d pt.tc.sr / d pt.tc.turbine.w */
+    sw[35] = ds_30_0*sw[34];
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_3dd71a = 3.0 - t_a739d9*q->q_109;
+    const double t_d266b9 = t_a739d9*q->q_108;
+    const double t_6af440 = (t_d266b9*t_d266b9);
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_3dd71a*t_6af440));  /* models/lib/powertrain.spool:73 */
+    const double ds_31_0 = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : -q->q_109*t_6af440 + q->q_108*(2.0*t_d266b9)*t_3dd71a));  /* d pt.tc.lam / d pt.tc.sr */
+    sw[36] = ds_31_0*sw[35];
+    const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+    const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+    const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+    const double t_2049ba = t_37ba27*w->pt_tc_turbine_w + (t_77b8a6*w->pt_tc_turbine_w + t_0d54b8*w->pt_eng_flange_w);
     const double t_373b2e = 1.0 - w->pt_tc_lam;
-    const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
-    const double t_64f972 = -(t_e8968b + t_373b2e*t_11486a);
-    w->pt_tc_turbine_tau = t_64f972;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c34.s pt.c24.s der(pt.sun1.a.w) der(pt.out.w) */
-        double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_sun1_a_w = wk->nw_der_pt_sun1_a_w;  /* warm start: the last solution */
-        w->der_pt_out_w = wk->nw_der_pt_out_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-            const double t_664e04 = exp(t_9ab22d*q->q_107);
-            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-            const double t_e5adb6 = exp(t_f8e485*q->q_110);
-            const double t_a9128f = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6)))));
-            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-            const double t_82bd6b = exp(t_89d213*q->q_111);
-            const double t_5f17f2 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b))));
-            const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-            const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-            const double t_f40095 = (t_924339 ? -(q->q_109*(-(t_a9128f + (t_924339 ? 0.0 : t_5f17f2)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_112 : 0.0))/t_d26b03 : t_5f17f2);
-            const double t_f3a2e3 = p->pt_sun1_J*w->der_pt_sun1_a_w - t_f40095;
-            const double t_1fb803 = q->q_108*(p->pt_p1_R*(-t_f3a2e3));
-            const double t_43cb7d = p->pt_out_J*w->der_pt_out_w - q->q_97*(q->q_98*(-(w->pt_veh_F_R + p->pt_veh_M*(q->q_98*(w->der_pt_out_w*q->q_97))))) - (t_1fb803 - t_f3a2e3);
-            const double t_758d2b = q->q_113*(p->pt_p2_S*(-t_43cb7d));
-            const double t_2f66b2 = q->q_106*(-((t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04))))) + (t_1fb803 - t_a9128f - (t_758d2b - t_43cb7d))));
-            r[0] = t_2f66b2 - (t_6512d9 ? -w->pt_c1r_w_rel*q->q_114 : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = q->q_109*(-(t_a9128f + t_f40095) - w->pt_tc_turbine_tau) - t_2f66b2 - (t_3ce48b ? -w->pt_c34_w_rel*q->q_115 : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_4b51a4 = (t_639b38 ? -w->pt_c24_w_rel*q->q_116 : w->pt_c24_s);
-            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
-            const double t_d72348 = exp(t_e1d273*q->q_117);
-            r[2] = -(t_758d2b + p->pt_sun2_J*t_4b51a4) - (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_d72348)))));  /* models/lib/clutch_wet.spool:49 */
-            r[3] = w->der_pt_out_w*q->q_27 - (p->pt_p1_S*w->der_pt_sun1_a_w + p->pt_p1_R*t_2f66b2);  /* models/lib/driveline.spool:41 */
-            r[4] = q->q_32*t_2f66b2 - (w->der_pt_out_w*p->pt_p2_R + p->pt_p2_S*t_4b51a4);  /* models/lib/driveline.spool:41 */
-            const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-            const double t_e55661 = d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107)))))));
-            const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-            const double t_837ea3 = d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110)))))));
-            const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-            const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-            const double t_9e6ff5 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111)))))));
-            const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-            const double t_478e36 = q->q_109*(-(t_61bbd0 + t_fa843d));
-            const double t_aec9a4 = (t_924339 ? -t_478e36/t_d26b03 : t_9e6ff5);
-            const double t_ed7d49 = q->q_108*(p->pt_p1_R*t_aec9a4);
-            const double t_dfb24b = t_ed7d49 - t_61bbd0;
-            const double t_65106b = t_aec9a4 + t_ed7d49;
-            const double t_893d46 = q->q_113*(p->pt_p2_S*t_65106b);
-            const double t_1c0e36 = t_dfb24b - (t_65106b + t_893d46);
-            const double t_790abc = q->q_106*(-((t_6512d9 ? 1.0 : t_e55661) + t_1c0e36));
-            const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
-            J[0] = t_790abc - t_b15aae;
-            const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-            const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-            const double t_820cdd = (t_924339 ? -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03 : t_9e6ff5);
-            const double t_36e7cb = q->q_108*(p->pt_p1_R*t_820cdd);
-            const double t_756edf = t_820cdd + t_36e7cb;
-            const double t_9e1dbd = q->q_113*(p->pt_p2_S*t_756edf);
-            const double t_e8a762 = q->q_106*(-(t_8fe729 + (t_36e7cb - t_964d91 - (t_756edf + t_9e1dbd))));
-            J[1] = t_e8a762;
-            const double t_c64b68 = q->q_106*(-(t_1c0e36 + t_8fe729));
-            J[2] = t_c64b68;
-            const double t_efdccf = (t_924339 ? -(t_478e36 - 1.0)/t_d26b03 : t_9e6ff5);
-            const double t_8c9836 = p->pt_sun1_J - t_efdccf;
-            const double t_5d6972 = q->q_108*(p->pt_p1_R*(-t_8c9836));
-            const double t_325959 = t_5d6972 - t_8c9836;
-            const double t_fb4688 = q->q_113*(p->pt_p2_S*t_325959);
-            const double t_ff3ef2 = q->q_106*(-(t_8fe729 + (t_5d6972 - t_61bbd0 - (t_325959 + t_fb4688))));
-            J[3] = t_ff3ef2;
-            const double t_d3e85f = q->q_42 - t_65106b;
-            const double t_28c89c = q->q_113*(p->pt_p2_S*(-t_d3e85f));
-            const double t_2fcb09 = q->q_106*(-(t_8fe729 + (t_dfb24b - (t_28c89c - t_d3e85f))));
-            J[4] = t_2fcb09;
-            const double t_a44786 = q->q_109*(-(t_61bbd0 + t_aec9a4));
-            J[5] = t_a44786 - t_790abc;
-            const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
-            J[6] = q->q_109*(-(t_964d91 + t_820cdd)) - t_e8a762 - t_661e93;
-            J[7] = t_a44786 - t_c64b68;
-            J[8] = q->q_109*(-(t_61bbd0 + t_efdccf)) - t_ff3ef2;
-            J[9] = t_a44786 - t_2fcb09;
-            const double t_6069a7 = -(d->rel_13 ? -0.0 : 0.0);
-            const double t_30a695 = d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117)))))));
-            const double t_cb2531 = (t_639b38 ? 0.0 : t_30a695);
-            J[10] = -t_893d46 - t_cb2531;
-            J[11] = -t_9e1dbd - t_cb2531;
-            const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-            J[12] = -(p->pt_sun2_J*t_8e6956 + t_893d46) - (t_639b38 ? 1.0 : t_30a695);
-            J[13] = -t_fb4688 - t_cb2531;
-            J[14] = -t_28c89c - t_cb2531;
-            J[15] = -(p->pt_p1_R*t_790abc);
-            J[16] = -(p->pt_p1_R*t_e8a762);
-            J[17] = -(p->pt_p1_R*t_c64b68);
-            J[18] = -(p->pt_p1_S + p->pt_p1_R*t_ff3ef2);
-            J[19] = q->q_27 - p->pt_p1_R*t_2fcb09;
-            J[20] = q->q_32*t_790abc;
-            J[21] = q->q_32*t_e8a762;
-            J[22] = q->q_32*t_c64b68 - p->pt_p2_S*t_8e6956;
-            J[23] = q->q_32*t_ff3ef2;
-            J[24] = q->q_32*t_2fcb09 - p->pt_p2_R;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
-            w->pt_c1r_s -= dz[0];
-            w->pt_c34_s -= dz[1];
-            w->pt_c24_s -= dz[2];
-            w->der_pt_sun1_a_w -= dz[3];
-            w->der_pt_out_w -= dz[4];
+    const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+    const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+    const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+    const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+    const double t_2ef4bf = t_379fed*w->pt_tc_lam;
+    const double t_d002df = -(t_2049ba*t_373b2e + t_2ef4bf);
+    w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    const double t_6ba582 = -(t_379fed - t_2049ba);
+    const double ds_32_0 = t_6ba582;  /* d pt.tc.turbine.tau / d pt.tc.lam */
+    const double t_c900ea = w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f));
+    const double t_fce5cd = -(t_c900ea + t_373b2e*(t_77b8a6 + (t_37ba27 + t_37ba27)));
+    const double ds_32_1 = t_fce5cd;  /* d pt.tc.turbine.tau / d pt.tc.turbine.w */
+    sw[37] = ds_32_0*sw[36] + ds_32_1*sw[34];
+    {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: pt.c1r.s pt.c34.s pt.c24.s der(pt.sun1.a.w) der(pt.out.w) */
+        double r[60], J[25], dz[60];
+        w->pt_c1r_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_sun1_a_w = 0.0;
+        w->der_pt_out_w = 0.0;
+        const double t_053dd4 = p->pt_sun1_J*w->der_pt_sun1_a_w;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
+        const double t_13353c = exp(t_f8e485*q->q_114);
+        const double t_297d9d = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_13353c)*p->pt_c34_n);
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_076d56 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_297d9d*t_07bc59));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
+        const double t_c7d1a1 = exp(t_89d213*q->q_115);
+        const double t_2fc526 = (p->pt_c123_mu_1 - t_c7d1a1*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_2c1b75 = t_e21b5c*t_2fc526*d->pt_c123_dir;
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
+        const double t_5bf321 = t_a7ca7e*q->q_113 - t_363a16;
+        const double t_77a096 = -((-(t_076d56 + (t_924339 ? 0.0 : t_2c1b75)) - w->pt_tc_turbine_tau)*q->q_113 - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_116 : 0.0))/t_5bf321;
+        const double t_4d7668 = (t_924339 ? t_77a096 : t_2c1b75);
+        const double t_1b4791 = t_053dd4 - t_4d7668;
+        const double t_f748df = q->q_112*(-t_1b4791*p->pt_p1_R);
+        const double t_092d97 = w->der_pt_out_w*p->pt_out_J;
+        const double t_4ebdc0 = w->der_pt_out_w*q->q_101;
+        const double t_58734c = t_092d97 - q->q_101*(q->q_102*(-(w->pt_veh_F_R + t_4ebdc0*q->q_102*p->pt_veh_M))) - (t_f748df - t_1b4791);
+        const double t_50ab3c = p->pt_p2_S*(-t_58734c)*q->q_117;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
+        const double t_7e5dee = exp(q->q_111*t_9ab22d);
+        const double t_df9c5f = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_7e5dee));
+        const double t_246215 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_df9c5f*d->pt_c1r_dir);
+        const double t_603682 = q->q_110*(-(t_f748df - t_076d56 - (t_50ab3c - t_58734c) + t_246215));
+        r[0] = t_603682 - (t_6512d9 ? q->q_118*(-w->pt_c1r_w_rel) : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+        r[12] = (-(t_4d7668 + t_076d56) - w->pt_tc_turbine_tau)*q->q_113 - t_603682 - (t_3ce48b ? q->q_119*(-w->pt_c34_w_rel) : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_daffbb = (t_639b38 ? -w->pt_c24_w_rel*q->q_120 : w->pt_c24_s);
+        const double t_bef327 = p->pt_sun2_J*t_daffbb;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
+        const double t_8ecb52 = exp(t_e1d273*q->q_121);
+        const double t_3440bd = (p->pt_c24_mu_1 - q->q_36*t_8ecb52)*p->pt_c24_n*p->pt_c24_R_mean;
+        r[24] = -(t_50ab3c + t_bef327) - (t_639b38 ? w->pt_c24_s : t_5b2f84*t_3440bd*d->pt_c24_dir);  /* models/lib/clutch_wet.spool:49 */
+        r[36] = w->der_pt_out_w*q->q_27 - (p->pt_p1_S*w->der_pt_sun1_a_w + p->pt_p1_R*t_603682);  /* models/lib/driveline.spool:41 */
+        r[48] = q->q_32*t_603682 - (p->pt_p2_S*t_daffbb + p->pt_p2_R*w->der_pt_out_w);  /* models/lib/driveline.spool:41 */
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        const double t_3649f7 = (t_6512d9 ? 0.0 : t_df9c5f*t_b3a704*d->pt_c1r_dir);
+        const double t_466a56 = -t_3649f7;
+        const double t_b1f77f = t_466a56*q->q_110;
+        const double ds_34_0 = t_b1f77f;  /* d r0 / d pt.c1r.F */
+        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
+        const double t_4d602d = -t_689440;
+        const double t_e708c1 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_111*t_4d602d*t_7e5dee*q->q_37))))*d->pt_c1r_dir);
+        const double t_b1ec1c = -t_e708c1;
+        const double t_a0f3fa = t_b1ec1c*q->q_110;
+        const double ds_34_1 = t_a0f3fa - (t_6512d9 ? -q->q_118 : 0.0);  /* d r0 / d pt.c1r.w_rel */
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        const double t_b7b962 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_297d9d*t_d00ac9));
+        const double t_48342a = -t_b7b962;
+        const double t_162f8f = -(t_48342a*q->q_113)/t_5bf321;
+        const double t_40641a = (t_924339 ? t_162f8f : 0.0);
+        const double t_473926 = q->q_112*(p->pt_p1_R*t_40641a);
+        const double t_e8f3dd = t_473926 + t_40641a;
+        const double t_f29124 = t_e8f3dd*p->pt_p2_S*q->q_117;
+        const double t_8f8e1f = -(t_473926 - t_b7b962 - (t_f29124 + t_e8f3dd))*q->q_110;
+        const double ds_34_2 = t_8f8e1f;  /* d r0 / d pt.c34.F */
+        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
+        const double t_52ddad = -t_c3b242;
+        const double t_88a3f4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_52ddad*q->q_114*t_13353c*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_bbca14 = -t_88a3f4;
+        const double t_fd9c7b = -(t_bbca14*q->q_113)/t_5bf321;
+        const double t_883e06 = (t_924339 ? t_fd9c7b : 0.0);
+        const double t_060042 = p->pt_p1_R*t_883e06*q->q_112;
+        const double t_d75db1 = t_060042 + t_883e06;
+        const double t_e64e2f = p->pt_p2_S*t_d75db1*q->q_117;
+        const double t_a15f28 = -(t_060042 - t_88a3f4 - (t_d75db1 + t_e64e2f))*q->q_110;
+        const double ds_34_3 = t_a15f28;  /* d r0 / d pt.c34.w_rel */
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        const double t_4188ad = t_591df3*t_2fc526*d->pt_c123_dir;
+        const double t_f5cf0c = (t_924339 ? 0.0 : t_4188ad);
+        const double t_9e31fe = -t_f5cf0c;
+        const double t_d9b2d2 = -(q->q_113*t_9e31fe)/t_5bf321;
+        const double t_9220f9 = (t_924339 ? t_d9b2d2 : t_4188ad);
+        const double t_486c81 = q->q_112*(p->pt_p1_R*t_9220f9);
+        const double t_a4e3db = t_9220f9 + t_486c81;
+        const double t_1bcf8b = q->q_117*(p->pt_p2_S*t_a4e3db);
+        const double t_30291e = q->q_110*(-(t_486c81 - (t_1bcf8b + t_a4e3db)));
+        const double ds_34_4 = t_30291e;  /* d r0 / d pt.c123.F */
+        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
+        const double t_8f75a6 = -t_6a9c4c;
+        const double t_69cfc7 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_c7d1a1*(t_8f75a6*q->q_115))))))*d->pt_c123_dir;
+        const double t_4af87b = (t_924339 ? 0.0 : t_69cfc7);
+        const double t_8e8e37 = -t_4af87b;
+        const double t_217987 = -(q->q_113*t_8e8e37 - (t_924339 ? -q->q_116 : 0.0))/t_5bf321;
+        const double t_60a24e = (t_924339 ? t_217987 : t_69cfc7);
+        const double t_4c8d9e = q->q_112*(p->pt_p1_R*t_60a24e);
+        const double t_0ff1ef = t_60a24e + t_4c8d9e;
+        const double t_290f3c = t_0ff1ef*p->pt_p2_S*q->q_117;
+        const double t_f0e8fc = -(t_4c8d9e - (t_0ff1ef + t_290f3c))*q->q_110;
+        const double ds_34_5 = t_f0e8fc;  /* d r0 / d pt.c123.w_rel */
+        const double t_bf2dde = q->q_113/t_5bf321;
+        const double t_d8465d = (t_924339 ? t_bf2dde : 0.0);
+        const double t_141ce3 = p->pt_p1_R*t_d8465d*q->q_112;
+        const double t_702843 = t_141ce3 + t_d8465d;
+        const double t_e3d058 = q->q_117*(p->pt_p2_S*t_702843);
+        const double t_14c7c2 = -(t_141ce3 - (t_e3d058 + t_702843))*q->q_110;
+        const double ds_34_6 = t_14c7c2;  /* d r0 / d pt.tc.turbine.tau */
+        const double t_44552b = -q->q_102*q->q_101;
+        const double t_b8e91b = p->pt_p2_S*t_44552b*q->q_117;
+        const double t_8e7ef0 = q->q_110*(t_44552b + t_b8e91b);
+        const double ds_34_7 = t_8e7ef0;  /* d r0 / d pt.veh.F_R */
+        const double ds_34_8 = -(t_40641a + t_b7b962)*q->q_113 - t_8f8e1f;  /* d r1 / d pt.c34.F */
+        const double ds_34_9 = q->q_113*(-(t_88a3f4 + t_883e06)) - t_a15f28 - (t_3ce48b ? -q->q_119 : 0.0);  /* d r1 / d pt.c34.w_rel */
+        const double ds_34_10 = -t_9220f9*q->q_113 - t_30291e;  /* d r1 / d pt.c123.F */
+        const double ds_34_11 = q->q_113*(-t_60a24e) - t_f0e8fc;  /* d r1 / d pt.c123.w_rel */
+        const double ds_34_12 = (-t_d8465d - 1.0)*q->q_113 - t_14c7c2;  /* d r1 / d pt.tc.turbine.tau */
+        const double ds_34_13 = -t_b1f77f;  /* d r1 / d pt.c1r.F */
+        const double ds_34_14 = -t_a0f3fa;  /* d r1 / d pt.c1r.w_rel */
+        const double ds_34_15 = -t_8e7ef0;  /* d r1 / d pt.veh.F_R */
+        const double ds_34_16 = -t_b8e91b;  /* d r2 / d pt.veh.F_R */
+        const double ds_34_17 = -t_f29124;  /* d r2 / d pt.c34.F */
+        const double ds_34_18 = -t_e64e2f;  /* d r2 / d pt.c34.w_rel */
+        const double ds_34_19 = -t_1bcf8b;  /* d r2 / d pt.c123.F */
+        const double ds_34_20 = -t_290f3c;  /* d r2 / d pt.c123.w_rel */
+        const double ds_34_21 = -t_e3d058;  /* d r2 / d pt.tc.turbine.tau */
+        const double t_9a9bc4 = (t_639b38 ? -q->q_120 : 0.0);
+        const double t_67212c = -(t_9a9bc4*p->pt_sun2_J);
+        const double t_02d9f8 = (d->rel_13 ? -1.0 : 1.0);
+        const double t_089d39 = -t_02d9f8;
+        const double ds_34_22 = t_67212c - (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_089d39*q->q_121*t_8ecb52))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);  /* d r2 / d pt.c24.w_rel */
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        const double ds_34_23 = -(t_639b38 ? 0.0 : t_3440bd*t_c3ea54*d->pt_c24_dir);  /* d r2 / d pt.c24.F */
+        const double ds_34_24 = -(t_b1f77f*p->pt_p1_R);  /* d r3 / d pt.c1r.F */
+        const double ds_34_25 = -(p->pt_p1_R*t_a0f3fa);  /* d r3 / d pt.c1r.w_rel */
+        const double ds_34_26 = -(p->pt_p1_R*t_8f8e1f);  /* d r3 / d pt.c34.F */
+        const double ds_34_27 = -(p->pt_p1_R*t_a15f28);  /* d r3 / d pt.c34.w_rel */
+        const double ds_34_28 = -(p->pt_p1_R*t_30291e);  /* d r3 / d pt.c123.F */
+        const double ds_34_29 = -(p->pt_p1_R*t_f0e8fc);  /* d r3 / d pt.c123.w_rel */
+        const double ds_34_30 = -(p->pt_p1_R*t_14c7c2);  /* d r3 / d pt.tc.turbine.tau */
+        const double ds_34_31 = -(t_8e7ef0*p->pt_p1_R);  /* d r3 / d pt.veh.F_R */
+        const double ds_34_32 = t_b1f77f*q->q_32;  /* d r4 / d pt.c1r.F */
+        const double ds_34_33 = q->q_32*t_a0f3fa;  /* d r4 / d pt.c1r.w_rel */
+        const double ds_34_34 = q->q_32*t_8f8e1f;  /* d r4 / d pt.c34.F */
+        const double ds_34_35 = q->q_32*t_a15f28;  /* d r4 / d pt.c34.w_rel */
+        const double ds_34_36 = q->q_32*t_30291e;  /* d r4 / d pt.c123.F */
+        const double ds_34_37 = q->q_32*t_f0e8fc;  /* d r4 / d pt.c123.w_rel */
+        const double ds_34_38 = q->q_32*t_14c7c2;  /* d r4 / d pt.tc.turbine.tau */
+        const double ds_34_39 = t_8e7ef0*q->q_32;  /* d r4 / d pt.veh.F_R */
+        const double ds_34_40 = -(t_9a9bc4*p->pt_p2_S);  /* d r4 / d pt.c24.w_rel */
+        r[1] = -ds_34_3*sw[32] - ds_34_5*sw[4] - ds_34_6*sw[37];
+        r[2] = -ds_34_5*sw[5] - ds_34_7*sw[25];
+        r[3] = -ds_34_1*sw[29] - ds_34_3*sw[33] - ds_34_7*sw[26];
+        r[4] = -ds_34_0*sw[27];
+        r[5] = -ds_34_0*sw[28];
+        r[6] = -ds_34_4*sw[0];
+        r[7] = -ds_34_4*sw[1];
+        r[8] = -ds_34_2*sw[30];
+        r[9] = -ds_34_2*sw[31];
+        r[10] = 0.0;
+        r[11] = 0.0;
+        r[13] = -ds_34_9*sw[32] - ds_34_11*sw[4] - ds_34_12*sw[37];
+        r[14] = -ds_34_11*sw[5] - ds_34_15*sw[25];
+        r[15] = -ds_34_9*sw[33] - ds_34_14*sw[29] - ds_34_15*sw[26];
+        r[16] = -ds_34_13*sw[27];
+        r[17] = -ds_34_13*sw[28];
+        r[18] = -ds_34_10*sw[0];
+        r[19] = -ds_34_10*sw[1];
+        r[20] = -ds_34_8*sw[30];
+        r[21] = -ds_34_8*sw[31];
+        r[22] = 0.0;
+        r[23] = 0.0;
+        r[25] = -ds_34_18*sw[32] - ds_34_20*sw[4] - ds_34_21*sw[37];
+        r[26] = -ds_34_16*sw[25] - ds_34_20*sw[5] - ds_34_22*sw[11];
+        r[27] = -ds_34_16*sw[26] - ds_34_18*sw[33] - ds_34_22*sw[12];
+        r[28] = 0.0;
+        r[29] = 0.0;
+        r[30] = -ds_34_19*sw[0];
+        r[31] = -ds_34_19*sw[1];
+        r[32] = -ds_34_17*sw[30];
+        r[33] = -ds_34_17*sw[31];
+        r[34] = -ds_34_23*sw[13];
+        r[35] = -ds_34_23*sw[14];
+        r[37] = -ds_34_27*sw[32] - ds_34_29*sw[4] - ds_34_30*sw[37];
+        r[38] = -ds_34_29*sw[5] - ds_34_31*sw[25];
+        r[39] = -ds_34_25*sw[29] - ds_34_27*sw[33] - ds_34_31*sw[26];
+        r[40] = -ds_34_24*sw[27];
+        r[41] = -ds_34_24*sw[28];
+        r[42] = -ds_34_28*sw[0];
+        r[43] = -ds_34_28*sw[1];
+        r[44] = -ds_34_26*sw[30];
+        r[45] = -ds_34_26*sw[31];
+        r[46] = 0.0;
+        r[47] = 0.0;
+        r[49] = -ds_34_35*sw[32] - ds_34_37*sw[4] - ds_34_38*sw[37];
+        r[50] = -ds_34_37*sw[5] - ds_34_39*sw[25] - ds_34_40*sw[11];
+        r[51] = -ds_34_33*sw[29] - ds_34_35*sw[33] - ds_34_39*sw[26] - ds_34_40*sw[12];
+        r[52] = -ds_34_32*sw[27];
+        r[53] = -ds_34_32*sw[28];
+        r[54] = -ds_34_36*sw[0];
+        r[55] = -ds_34_36*sw[1];
+        r[56] = -ds_34_34*sw[30];
+        r[57] = -ds_34_34*sw[31];
+        r[58] = 0.0;
+        r[59] = 0.0;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        const double t_1c1cda = t_16f405*q->q_110;
+        const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_1c1cda - t_b15aae;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        const double t_4a0560 = -(t_c5f6c3*q->q_113)/t_5bf321;
+        const double t_1ceb43 = (t_924339 ? t_4a0560 : 0.0);
+        const double t_ec1475 = q->q_112*(p->pt_p1_R*t_1ceb43);
+        const double t_b357f1 = t_ec1475 + t_1ceb43;
+        const double t_f4ae3b = p->pt_p2_S*t_b357f1*q->q_117;
+        const double t_976410 = -(t_ec1475 - t_c50277 - (t_f4ae3b + t_b357f1))*q->q_110;
+        J[1] = t_976410;
+        J[2] = 0.0;
+        const double t_856ae0 = 1.0/t_5bf321;
+        const double t_d628b9 = (t_924339 ? t_856ae0 : 0.0);
+        const double t_c7b9c8 = p->pt_sun1_J - t_d628b9;
+        const double t_7dcec7 = -t_c7b9c8*p->pt_p1_R*q->q_112;
+        const double t_577d76 = t_7dcec7 - t_c7b9c8;
+        const double t_5ab5bf = t_577d76*p->pt_p2_S*q->q_117;
+        const double t_cc1919 = -(t_7dcec7 - (t_577d76 + t_5ab5bf))*q->q_110;
+        J[3] = t_cc1919;
+        J[4] = q->q_122;
+        J[5] = -t_1c1cda;
+        const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
+        J[6] = -(t_1ceb43 + t_c50277)*q->q_113 - t_976410 - t_661e93;
+        J[7] = 0.0;
+        J[8] = -t_d628b9*q->q_113 - t_cc1919;
+        J[9] = q->q_123;
+        J[10] = -0.0;
+        J[11] = -t_f4ae3b;
+        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
+        const double t_a8f8ea = -(p->pt_sun2_J*t_8e6956);
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        J[12] = t_a8f8ea - t_5a1892;
+        J[13] = -t_5ab5bf;
+        J[14] = q->q_124;
+        J[15] = -(p->pt_p1_R*t_1c1cda);
+        J[16] = -(t_976410*p->pt_p1_R);
+        J[17] = 0.0;
+        J[18] = -(p->pt_p1_R*t_cc1919 + p->pt_p1_S);
+        J[19] = q->q_125;
+        J[20] = q->q_32*t_1c1cda;
+        J[21] = t_976410*q->q_32;
+        J[22] = -(t_8e6956*p->pt_p2_S);
+        J[23] = q->q_32*t_cc1919;
+        J[24] = q->q_126;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[1]; r[1] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[2]; r[2] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[3]; r[3] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[4]; r[4] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[5]; r[5] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[6]; r[6] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[7]; r[7] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[8]; r[8] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[9]; r[9] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[10]; r[10] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[11]; r[11] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[12] -= l * r[0];
+        r[13] -= l * r[1];
+        r[14] -= l * r[2];
+        r[15] -= l * r[3];
+        r[16] -= l * r[4];
+        r[17] -= l * r[5];
+        r[18] -= l * r[6];
+        r[19] -= l * r[7];
+        r[20] -= l * r[8];
+        r[21] -= l * r[9];
+        r[22] -= l * r[10];
+        r[23] -= l * r[11];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[24] -= l * r[0];
+        r[25] -= l * r[1];
+        r[26] -= l * r[2];
+        r[27] -= l * r[3];
+        r[28] -= l * r[4];
+        r[29] -= l * r[5];
+        r[30] -= l * r[6];
+        r[31] -= l * r[7];
+        r[32] -= l * r[8];
+        r[33] -= l * r[9];
+        r[34] -= l * r[10];
+        r[35] -= l * r[11];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[36] -= l * r[0];
+        r[37] -= l * r[1];
+        r[38] -= l * r[2];
+        r[39] -= l * r[3];
+        r[40] -= l * r[4];
+        r[41] -= l * r[5];
+        r[42] -= l * r[6];
+        r[43] -= l * r[7];
+        r[44] -= l * r[8];
+        r[45] -= l * r[9];
+        r[46] -= l * r[10];
+        r[47] -= l * r[11];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[48] -= l * r[0];
+        r[49] -= l * r[1];
+        r[50] -= l * r[2];
+        r[51] -= l * r[3];
+        r[52] -= l * r[4];
+        r[53] -= l * r[5];
+        r[54] -= l * r[6];
+        r[55] -= l * r[7];
+        r[56] -= l * r[8];
+        r[57] -= l * r[9];
+        r[58] -= l * r[10];
+        r[59] -= l * r[11];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[12]; r[12] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[13]; r[13] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[14]; r[14] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[15]; r[15] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[16]; r[16] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[17]; r[17] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[18]; r[18] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[19]; r[19] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[20]; r[20] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[21]; r[21] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[22]; r[22] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[23]; r[23] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[24] -= l * r[12];
+        r[25] -= l * r[13];
+        r[26] -= l * r[14];
+        r[27] -= l * r[15];
+        r[28] -= l * r[16];
+        r[29] -= l * r[17];
+        r[30] -= l * r[18];
+        r[31] -= l * r[19];
+        r[32] -= l * r[20];
+        r[33] -= l * r[21];
+        r[34] -= l * r[22];
+        r[35] -= l * r[23];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[36] -= l * r[12];
+        r[37] -= l * r[13];
+        r[38] -= l * r[14];
+        r[39] -= l * r[15];
+        r[40] -= l * r[16];
+        r[41] -= l * r[17];
+        r[42] -= l * r[18];
+        r[43] -= l * r[19];
+        r[44] -= l * r[20];
+        r[45] -= l * r[21];
+        r[46] -= l * r[22];
+        r[47] -= l * r[23];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[48] -= l * r[12];
+        r[49] -= l * r[13];
+        r[50] -= l * r[14];
+        r[51] -= l * r[15];
+        r[52] -= l * r[16];
+        r[53] -= l * r[17];
+        r[54] -= l * r[18];
+        r[55] -= l * r[19];
+        r[56] -= l * r[20];
+        r[57] -= l * r[21];
+        r[58] -= l * r[22];
+        r[59] -= l * r[23];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[24]; r[24] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[25]; r[25] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[26]; r[26] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[27]; r[27] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[28]; r[28] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[29]; r[29] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[30]; r[30] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[31]; r[31] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[32]; r[32] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[33]; r[33] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[34]; r[34] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[35]; r[35] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[36] -= l * r[24];
+        r[37] -= l * r[25];
+        r[38] -= l * r[26];
+        r[39] -= l * r[27];
+        r[40] -= l * r[28];
+        r[41] -= l * r[29];
+        r[42] -= l * r[30];
+        r[43] -= l * r[31];
+        r[44] -= l * r[32];
+        r[45] -= l * r[33];
+        r[46] -= l * r[34];
+        r[47] -= l * r[35];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[48] -= l * r[24];
+        r[49] -= l * r[25];
+        r[50] -= l * r[26];
+        r[51] -= l * r[27];
+        r[52] -= l * r[28];
+        r[53] -= l * r[29];
+        r[54] -= l * r[30];
+        r[55] -= l * r[31];
+        r[56] -= l * r[32];
+        r[57] -= l * r[33];
+        r[58] -= l * r[34];
+        r[59] -= l * r[35];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[36]; r[36] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[37]; r[37] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[38]; r[38] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[39]; r[39] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[40]; r[40] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[41]; r[41] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[42]; r[42] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[43]; r[43] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[44]; r[44] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[45]; r[45] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[46]; r[46] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[47]; r[47] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[48] -= l * r[36];
+        r[49] -= l * r[37];
+        r[50] -= l * r[38];
+        r[51] -= l * r[39];
+        r[52] -= l * r[40];
+        r[53] -= l * r[41];
+        r[54] -= l * r[42];
+        r[55] -= l * r[43];
+        r[56] -= l * r[44];
+        r[57] -= l * r[45];
+        r[58] -= l * r[46];
+        r[59] -= l * r[47];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[48] = (r[48]) * qd[4];
+        dz[49] = (r[49]) * qd[4];
+        dz[50] = (r[50]) * qd[4];
+        dz[51] = (r[51]) * qd[4];
+        dz[52] = (r[52]) * qd[4];
+        dz[53] = (r[53]) * qd[4];
+        dz[54] = (r[54]) * qd[4];
+        dz[55] = (r[55]) * qd[4];
+        dz[56] = (r[56]) * qd[4];
+        dz[57] = (r[57]) * qd[4];
+        dz[58] = (r[58]) * qd[4];
+        dz[59] = (r[59]) * qd[4];
+        dz[36] = (r[36] - J[19] * dz[48]) * qd[3];
+        dz[37] = (r[37] - J[19] * dz[49]) * qd[3];
+        dz[38] = (r[38] - J[19] * dz[50]) * qd[3];
+        dz[39] = (r[39] - J[19] * dz[51]) * qd[3];
+        dz[40] = (r[40] - J[19] * dz[52]) * qd[3];
+        dz[41] = (r[41] - J[19] * dz[53]) * qd[3];
+        dz[42] = (r[42] - J[19] * dz[54]) * qd[3];
+        dz[43] = (r[43] - J[19] * dz[55]) * qd[3];
+        dz[44] = (r[44] - J[19] * dz[56]) * qd[3];
+        dz[45] = (r[45] - J[19] * dz[57]) * qd[3];
+        dz[46] = (r[46] - J[19] * dz[58]) * qd[3];
+        dz[47] = (r[47] - J[19] * dz[59]) * qd[3];
+        dz[24] = (r[24] - J[13] * dz[36] - J[14] * dz[48]) * qd[2];
+        dz[25] = (r[25] - J[13] * dz[37] - J[14] * dz[49]) * qd[2];
+        dz[26] = (r[26] - J[13] * dz[38] - J[14] * dz[50]) * qd[2];
+        dz[27] = (r[27] - J[13] * dz[39] - J[14] * dz[51]) * qd[2];
+        dz[28] = (r[28] - J[13] * dz[40] - J[14] * dz[52]) * qd[2];
+        dz[29] = (r[29] - J[13] * dz[41] - J[14] * dz[53]) * qd[2];
+        dz[30] = (r[30] - J[13] * dz[42] - J[14] * dz[54]) * qd[2];
+        dz[31] = (r[31] - J[13] * dz[43] - J[14] * dz[55]) * qd[2];
+        dz[32] = (r[32] - J[13] * dz[44] - J[14] * dz[56]) * qd[2];
+        dz[33] = (r[33] - J[13] * dz[45] - J[14] * dz[57]) * qd[2];
+        dz[34] = (r[34] - J[13] * dz[46] - J[14] * dz[58]) * qd[2];
+        dz[35] = (r[35] - J[13] * dz[47] - J[14] * dz[59]) * qd[2];
+        dz[12] = (r[12] - J[7] * dz[24] - J[8] * dz[36] - J[9] * dz[48]) * qd[1];
+        dz[13] = (r[13] - J[7] * dz[25] - J[8] * dz[37] - J[9] * dz[49]) * qd[1];
+        dz[14] = (r[14] - J[7] * dz[26] - J[8] * dz[38] - J[9] * dz[50]) * qd[1];
+        dz[15] = (r[15] - J[7] * dz[27] - J[8] * dz[39] - J[9] * dz[51]) * qd[1];
+        dz[16] = (r[16] - J[7] * dz[28] - J[8] * dz[40] - J[9] * dz[52]) * qd[1];
+        dz[17] = (r[17] - J[7] * dz[29] - J[8] * dz[41] - J[9] * dz[53]) * qd[1];
+        dz[18] = (r[18] - J[7] * dz[30] - J[8] * dz[42] - J[9] * dz[54]) * qd[1];
+        dz[19] = (r[19] - J[7] * dz[31] - J[8] * dz[43] - J[9] * dz[55]) * qd[1];
+        dz[20] = (r[20] - J[7] * dz[32] - J[8] * dz[44] - J[9] * dz[56]) * qd[1];
+        dz[21] = (r[21] - J[7] * dz[33] - J[8] * dz[45] - J[9] * dz[57]) * qd[1];
+        dz[22] = (r[22] - J[7] * dz[34] - J[8] * dz[46] - J[9] * dz[58]) * qd[1];
+        dz[23] = (r[23] - J[7] * dz[35] - J[8] * dz[47] - J[9] * dz[59]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[12] - J[2] * dz[24] - J[3] * dz[36] - J[4] * dz[48]) * qd[0];
+        dz[1] = (r[1] - J[1] * dz[13] - J[2] * dz[25] - J[3] * dz[37] - J[4] * dz[49]) * qd[0];
+        dz[2] = (r[2] - J[1] * dz[14] - J[2] * dz[26] - J[3] * dz[38] - J[4] * dz[50]) * qd[0];
+        dz[3] = (r[3] - J[1] * dz[15] - J[2] * dz[27] - J[3] * dz[39] - J[4] * dz[51]) * qd[0];
+        dz[4] = (r[4] - J[1] * dz[16] - J[2] * dz[28] - J[3] * dz[40] - J[4] * dz[52]) * qd[0];
+        dz[5] = (r[5] - J[1] * dz[17] - J[2] * dz[29] - J[3] * dz[41] - J[4] * dz[53]) * qd[0];
+        dz[6] = (r[6] - J[1] * dz[18] - J[2] * dz[30] - J[3] * dz[42] - J[4] * dz[54]) * qd[0];
+        dz[7] = (r[7] - J[1] * dz[19] - J[2] * dz[31] - J[3] * dz[43] - J[4] * dz[55]) * qd[0];
+        dz[8] = (r[8] - J[1] * dz[20] - J[2] * dz[32] - J[3] * dz[44] - J[4] * dz[56]) * qd[0];
+        dz[9] = (r[9] - J[1] * dz[21] - J[2] * dz[33] - J[3] * dz[45] - J[4] * dz[57]) * qd[0];
+        dz[10] = (r[10] - J[1] * dz[22] - J[2] * dz[34] - J[3] * dz[46] - J[4] * dz[58]) * qd[0];
+        dz[11] = (r[11] - J[1] * dz[23] - J[2] * dz[35] - J[3] * dz[47] - J[4] * dz[59]) * qd[0];
         }
-        if (w->pt_c1r_s - w->pt_c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        w->pt_c1r_s = -dz[0];
+        w->pt_c34_s = -dz[12];
+        w->pt_c24_s = -dz[24];
+        w->der_pt_sun1_a_w = -dz[36];
+        w->der_pt_out_w = -dz[48];
+        sw[38] = dz[1];  /* d pt.c1r.s / d pt.turbine.w */
+        sw[39] = dz[2];  /* d pt.c1r.s / d pt.sun1.w */
+        sw[40] = dz[3];  /* d pt.c1r.s / d pt.ring1.w */
+        sw[41] = dz[4];  /* d pt.c1r.s / d pt.a1r.piston.x */
+        sw[42] = dz[5];  /* d pt.c1r.s / d pt.a1r.piston.v */
+        sw[43] = dz[6];  /* d pt.c1r.s / d pt.a123.piston.x */
+        sw[44] = dz[7];  /* d pt.c1r.s / d pt.a123.piston.v */
+        sw[45] = dz[8];  /* d pt.c1r.s / d pt.a34.piston.x */
+        sw[46] = dz[9];  /* d pt.c1r.s / d pt.a34.piston.v */
+        sw[47] = dz[10];  /* d pt.c1r.s / d pt.a24.piston.x */
+        sw[48] = dz[11];  /* d pt.c1r.s / d pt.a24.piston.v */
+        sw[49] = dz[13];  /* d pt.c34.s / d pt.turbine.w */
+        sw[50] = dz[14];  /* d pt.c34.s / d pt.sun1.w */
+        sw[51] = dz[15];  /* d pt.c34.s / d pt.ring1.w */
+        sw[52] = dz[16];  /* d pt.c34.s / d pt.a1r.piston.x */
+        sw[53] = dz[17];  /* d pt.c34.s / d pt.a1r.piston.v */
+        sw[54] = dz[18];  /* d pt.c34.s / d pt.a123.piston.x */
+        sw[55] = dz[19];  /* d pt.c34.s / d pt.a123.piston.v */
+        sw[56] = dz[20];  /* d pt.c34.s / d pt.a34.piston.x */
+        sw[57] = dz[21];  /* d pt.c34.s / d pt.a34.piston.v */
+        sw[58] = dz[22];  /* d pt.c34.s / d pt.a24.piston.x */
+        sw[59] = dz[23];  /* d pt.c34.s / d pt.a24.piston.v */
+        sw[60] = dz[25];  /* d pt.c24.s / d pt.turbine.w */
+        sw[61] = dz[26];  /* d pt.c24.s / d pt.sun1.w */
+        sw[62] = dz[27];  /* d pt.c24.s / d pt.ring1.w */
+        sw[63] = dz[28];  /* d pt.c24.s / d pt.a1r.piston.x */
+        sw[64] = dz[29];  /* d pt.c24.s / d pt.a1r.piston.v */
+        sw[65] = dz[30];  /* d pt.c24.s / d pt.a123.piston.x */
+        sw[66] = dz[31];  /* d pt.c24.s / d pt.a123.piston.v */
+        sw[67] = dz[32];  /* d pt.c24.s / d pt.a34.piston.x */
+        sw[68] = dz[33];  /* d pt.c24.s / d pt.a34.piston.v */
+        sw[69] = dz[34];  /* d pt.c24.s / d pt.a24.piston.x */
+        sw[70] = dz[35];  /* d pt.c24.s / d pt.a24.piston.v */
+        sw[71] = dz[37];  /* d der(pt.sun1.a.w) / d pt.turbine.w */
+        sw[72] = dz[38];  /* d der(pt.sun1.a.w) / d pt.sun1.w */
+        sw[73] = dz[39];  /* d der(pt.sun1.a.w) / d pt.ring1.w */
+        sw[74] = dz[40];  /* d der(pt.sun1.a.w) / d pt.a1r.piston.x */
+        sw[75] = dz[41];  /* d der(pt.sun1.a.w) / d pt.a1r.piston.v */
+        sw[76] = dz[42];  /* d der(pt.sun1.a.w) / d pt.a123.piston.x */
+        sw[77] = dz[43];  /* d der(pt.sun1.a.w) / d pt.a123.piston.v */
+        sw[78] = dz[44];  /* d der(pt.sun1.a.w) / d pt.a34.piston.x */
+        sw[79] = dz[45];  /* d der(pt.sun1.a.w) / d pt.a34.piston.v */
+        sw[80] = dz[46];  /* d der(pt.sun1.a.w) / d pt.a24.piston.x */
+        sw[81] = dz[47];  /* d der(pt.sun1.a.w) / d pt.a24.piston.v */
+        sw[82] = dz[49];  /* d der(pt.out.w) / d pt.turbine.w */
+        sw[83] = dz[50];  /* d der(pt.out.w) / d pt.sun1.w */
+        sw[84] = dz[51];  /* d der(pt.out.w) / d pt.ring1.w */
+        sw[85] = dz[52];  /* d der(pt.out.w) / d pt.a1r.piston.x */
+        sw[86] = dz[53];  /* d der(pt.out.w) / d pt.a1r.piston.v */
+        sw[87] = dz[54];  /* d der(pt.out.w) / d pt.a123.piston.x */
+        sw[88] = dz[55];  /* d der(pt.out.w) / d pt.a123.piston.v */
+        sw[89] = dz[56];  /* d der(pt.out.w) / d pt.a34.piston.x */
+        sw[90] = dz[57];  /* d der(pt.out.w) / d pt.a34.piston.v */
+        sw[91] = dz[58];  /* d der(pt.out.w) / d pt.a24.piston.x */
+        sw[92] = dz[59];  /* d der(pt.out.w) / d pt.a24.piston.v */
+        if (w->pt_c1r_s - w->pt_c1r_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c1r_s = w->pt_c1r_s;
-        if (w->pt_c34_s - w->pt_c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->pt_c34_s - w->pt_c34_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c34_s = w->pt_c34_s;
-        if (w->pt_c24_s - w->pt_c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->pt_c24_s - w->pt_c24_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c24_s = w->pt_c24_s;
-        if (w->der_pt_sun1_a_w - w->der_pt_sun1_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_pt_sun1_a_w - w->der_pt_sun1_a_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_pt_sun1_a_w = w->der_pt_sun1_a_w;
-        if (w->der_pt_out_w - w->der_pt_out_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_pt_out_w - w->der_pt_out_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_pt_out_w = w->der_pt_out_w;
     }
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
     const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-    const double t_e5adb6 = exp(t_f8e485*q->q_110);
-    const double t_a9128f = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6)))));
+    const double t_13353c = exp(t_f8e485*q->q_114);
+    const double t_297d9d = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_13353c)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_076d56 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_297d9d*t_07bc59));
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
     const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
     const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-    const double t_82bd6b = exp(t_89d213*q->q_111);
-    const double t_5f17f2 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b))));
+    const double t_c7d1a1 = exp(t_89d213*q->q_115);
+    const double t_2fc526 = (p->pt_c123_mu_1 - t_c7d1a1*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+    const double t_2c1b75 = t_e21b5c*t_2fc526*d->pt_c123_dir;
+    const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+    const double t_a7ca7e = -t_cd5e52;
     const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-    const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-    const double t_1b1e46 = -(q->q_109*(-(t_a9128f + (t_924339 ? 0.0 : t_5f17f2)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_112 : 0.0))/t_d26b03;
-    w->pt_c123_s = t_1b1e46;  /* models/lib/clutch_wet.spool:48 */
-    const double t_7b5f33 = w->der_pt_out_w*q->q_97;
-    w->der_pt_fd_b_w = t_7b5f33;  /* models/lib/driveline.spool:29 */
-    w->der_pt_veh_v = w->der_pt_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
-    const double t_817e07 = p->pt_out_J*w->der_pt_out_w;
-    const double t_f261dd = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v);
+    const double t_5bf321 = t_a7ca7e*q->q_113 - t_363a16;
+    const double t_77a096 = -((-(t_076d56 + (t_924339 ? 0.0 : t_2c1b75)) - w->pt_tc_turbine_tau)*q->q_113 - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_116 : 0.0))/t_5bf321;
+    w->pt_c123_s = t_77a096;  /* models/lib/clutch_wet.spool:48 */
+    const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+    const double t_c5f6c3 = -t_c50277;
+    const double t_4a0560 = -(t_c5f6c3*q->q_113)/t_5bf321;
+    const double ds_35_0 = t_4a0560;  /* d pt.c123.s / d pt.c34.s */
+    const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+    const double t_b7b962 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_297d9d*t_d00ac9));
+    const double t_48342a = -t_b7b962;
+    const double t_162f8f = -(t_48342a*q->q_113)/t_5bf321;
+    const double ds_35_1 = t_162f8f;  /* d pt.c123.s / d pt.c34.F */
+    const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
+    const double t_52ddad = -t_c3b242;
+    const double t_88a3f4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_52ddad*q->q_114*t_13353c*q->q_38)*p->pt_c34_n)*t_07bc59));
+    const double t_bbca14 = -t_88a3f4;
+    const double t_fd9c7b = -(t_bbca14*q->q_113)/t_5bf321;
+    const double ds_35_2 = t_fd9c7b;  /* d pt.c123.s / d pt.c34.w_rel */
+    const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+    const double t_4188ad = t_591df3*t_2fc526*d->pt_c123_dir;
+    const double t_f5cf0c = (t_924339 ? 0.0 : t_4188ad);
+    const double t_9e31fe = -t_f5cf0c;
+    const double t_d9b2d2 = -(q->q_113*t_9e31fe)/t_5bf321;
+    const double ds_35_3 = t_d9b2d2;  /* d pt.c123.s / d pt.c123.F */
+    const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
+    const double t_8f75a6 = -t_6a9c4c;
+    const double t_69cfc7 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_c7d1a1*(t_8f75a6*q->q_115))))))*d->pt_c123_dir;
+    const double t_4af87b = (t_924339 ? 0.0 : t_69cfc7);
+    const double t_8e8e37 = -t_4af87b;
+    const double t_217987 = -(q->q_113*t_8e8e37 - (t_924339 ? -q->q_116 : 0.0))/t_5bf321;
+    const double ds_35_4 = t_217987;  /* d pt.c123.s / d pt.c123.w_rel */
+    const double t_bf2dde = q->q_113/t_5bf321;
+    const double ds_35_5 = t_bf2dde;  /* d pt.c123.s / d pt.tc.turbine.tau */
+    const double t_856ae0 = 1.0/t_5bf321;
+    const double ds_35_6 = t_856ae0;  /* d pt.c123.s / d der(pt.sun1.a.w) */
+    sw[93] = ds_35_0*sw[49] + ds_35_2*sw[32] + ds_35_4*sw[4] + ds_35_5*sw[37] + ds_35_6*sw[71];
+    sw[94] = ds_35_0*sw[50] + ds_35_4*sw[5] + ds_35_6*sw[72];
+    sw[95] = ds_35_0*sw[51] + ds_35_2*sw[33] + ds_35_6*sw[73];
+    sw[96] = ds_35_0*sw[52] + ds_35_6*sw[74];
+    sw[97] = ds_35_0*sw[53] + ds_35_6*sw[75];
+    sw[98] = ds_35_0*sw[54] + ds_35_3*sw[0] + ds_35_6*sw[76];
+    sw[99] = ds_35_0*sw[55] + ds_35_3*sw[1] + ds_35_6*sw[77];
+    sw[100] = ds_35_0*sw[56] + ds_35_1*sw[30] + ds_35_6*sw[78];
+    sw[101] = ds_35_0*sw[57] + ds_35_1*sw[31] + ds_35_6*sw[79];
+    sw[102] = ds_35_0*sw[58] + ds_35_6*sw[80];
+    sw[103] = ds_35_0*sw[59] + ds_35_6*sw[81];
+    const double t_4ebdc0 = w->der_pt_out_w*q->q_101;
+    w->der_pt_fd_b_w = t_4ebdc0;  /* models/lib/driveline.spool:29 */
+    const double ds_36_0 = q->q_101;  /* d der(pt.fd.b.w) / d der(pt.out.w) */
+    sw[104] = ds_36_0*sw[82];
+    sw[105] = ds_36_0*sw[83];
+    sw[106] = ds_36_0*sw[84];
+    sw[107] = ds_36_0*sw[85];
+    sw[108] = ds_36_0*sw[86];
+    sw[109] = ds_36_0*sw[87];
+    sw[110] = ds_36_0*sw[88];
+    sw[111] = ds_36_0*sw[89];
+    sw[112] = ds_36_0*sw[90];
+    sw[113] = ds_36_0*sw[91];
+    sw[114] = ds_36_0*sw[92];
+    w->der_pt_veh_v = q->q_102*w->der_pt_fd_b_w;  /* models/lib/powertrain.spool:110 */
+    const double ds_37_0 = q->q_102;  /* d der(pt.veh.v) / d der(pt.fd.b.w) */
+    sw[115] = ds_37_0*sw[104];
+    sw[116] = ds_37_0*sw[105];
+    sw[117] = ds_37_0*sw[106];
+    sw[118] = ds_37_0*sw[107];
+    sw[119] = ds_37_0*sw[108];
+    sw[120] = ds_37_0*sw[109];
+    sw[121] = ds_37_0*sw[110];
+    sw[122] = ds_37_0*sw[111];
+    sw[123] = ds_37_0*sw[112];
+    sw[124] = ds_37_0*sw[113];
+    sw[125] = ds_37_0*sw[114];
+    const double t_092d97 = w->der_pt_out_w*p->pt_out_J;
+    const double t_5f966c = -(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R);
     const double t_053dd4 = p->pt_sun1_J*w->der_pt_sun1_a_w;
-    const double t_582d64 = t_053dd4 - (t_924339 ? w->pt_c123_s : t_5f17f2);
-    w->pt_p2_ring_tau = -(t_817e07 - q->q_97*(t_f261dd*q->q_98) - (q->q_108*(p->pt_p1_R*(-t_582d64)) - t_582d64));  /* models/at4.spool:83 */
+    const double t_da01cf = (t_924339 ? w->pt_c123_s : t_2c1b75);
+    const double t_03886f = t_053dd4 - t_da01cf;
+    const double t_ee7d35 = p->pt_p1_R*(-t_03886f)*q->q_112;
+    w->pt_p2_ring_tau = -(t_092d97 - t_5f966c*q->q_102*q->q_101 - (t_ee7d35 - t_03886f));  /* models/at4.spool:83 */
+    const double ds_38_0 = -p->pt_out_J;  /* d pt.p2.ring.tau / d der(pt.out.w) */
+    const double t_44552b = -q->q_102*q->q_101;
+    const double ds_38_1 = t_44552b;  /* d pt.p2.ring.tau / d pt.veh.F_R */
+    const double ds_38_2 = q->q_101*(-p->pt_veh_M*q->q_102);  /* d pt.p2.ring.tau / d der(pt.veh.v) */
+    const double t_954556 = q->q_112*(p->pt_p1_R*(-p->pt_sun1_J));
+    const double ds_38_3 = t_954556 - p->pt_sun1_J;  /* d pt.p2.ring.tau / d der(pt.sun1.a.w) */
+    const double t_d037de = q->q_112*(p->pt_p1_R*t_cd5e52);
+    const double ds_38_4 = t_d037de + t_cd5e52;  /* d pt.p2.ring.tau / d pt.c123.s */
+    const double t_84f8a4 = q->q_112*(p->pt_p1_R*t_f5cf0c);
+    const double ds_38_5 = t_f5cf0c + t_84f8a4;  /* d pt.p2.ring.tau / d pt.c123.F */
+    const double t_3a5a5d = t_4af87b*p->pt_p1_R*q->q_112;
+    const double ds_38_6 = t_3a5a5d + t_4af87b;  /* d pt.p2.ring.tau / d pt.c123.w_rel */
+    sw[126] = ds_38_0*sw[82] + ds_38_2*sw[115] + ds_38_3*sw[71] + ds_38_4*sw[93] + ds_38_6*sw[4];
+    sw[127] = ds_38_0*sw[83] + ds_38_1*sw[25] + ds_38_2*sw[116] + ds_38_3*sw[72] + ds_38_4*sw[94] + ds_38_6*sw[5];
+    sw[128] = ds_38_0*sw[84] + ds_38_1*sw[26] + ds_38_2*sw[117] + ds_38_3*sw[73] + ds_38_4*sw[95];
+    sw[129] = ds_38_0*sw[85] + ds_38_2*sw[118] + ds_38_3*sw[74] + ds_38_4*sw[96];
+    sw[130] = ds_38_0*sw[86] + ds_38_2*sw[119] + ds_38_3*sw[75] + ds_38_4*sw[97];
+    sw[131] = ds_38_0*sw[87] + ds_38_2*sw[120] + ds_38_3*sw[76] + ds_38_4*sw[98] + ds_38_5*sw[0];
+    sw[132] = ds_38_0*sw[88] + ds_38_2*sw[121] + ds_38_3*sw[77] + ds_38_4*sw[99] + ds_38_5*sw[1];
+    sw[133] = ds_38_0*sw[89] + ds_38_2*sw[122] + ds_38_3*sw[78] + ds_38_4*sw[100];
+    sw[134] = ds_38_0*sw[90] + ds_38_2*sw[123] + ds_38_3*sw[79] + ds_38_4*sw[101];
+    sw[135] = ds_38_0*sw[91] + ds_38_2*sw[124] + ds_38_3*sw[80] + ds_38_4*sw[102];
+    sw[136] = ds_38_0*sw[92] + ds_38_2*sw[125] + ds_38_3*sw[81] + ds_38_4*sw[103];
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_4b51a4 = (t_639b38 ? -w->pt_c24_w_rel*q->q_116 : w->pt_c24_s);
-    const double t_1e102a = p->pt_sun2_J*t_4b51a4;
-    const double t_25d42f = p->pt_p2_S*w->pt_p2_ring_tau;
-    w->pt_c24_a_tau = -(t_1e102a + t_25d42f*q->q_113);  /* models/at4.spool:81 */
+    const double t_daffbb = (t_639b38 ? -w->pt_c24_w_rel*q->q_120 : w->pt_c24_s);
+    const double t_bef327 = p->pt_sun2_J*t_daffbb;
+    const double t_35a0cf = w->pt_p2_ring_tau*p->pt_p2_S;
+    const double t_2adf2b = t_35a0cf*q->q_117;
+    w->pt_c24_a_tau = -(t_bef327 + t_2adf2b);  /* models/at4.spool:81 */
+    const double t_9a9bc4 = (t_639b38 ? -q->q_120 : 0.0);
+    const double t_67212c = -(t_9a9bc4*p->pt_sun2_J);
+    const double ds_39_0 = t_67212c;  /* d pt.c24.a.tau / d pt.c24.w_rel */
+    const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
+    const double t_a8f8ea = -(p->pt_sun2_J*t_8e6956);
+    const double ds_39_1 = t_a8f8ea;  /* d pt.c24.a.tau / d pt.c24.s */
+    const double t_045ee7 = p->pt_p2_S*q->q_117;
+    const double ds_39_2 = -t_045ee7;  /* d pt.c24.a.tau / d pt.p2.ring.tau */
+    sw[137] = ds_39_1*sw[60] + ds_39_2*sw[126];
+    sw[138] = ds_39_0*sw[11] + ds_39_1*sw[61] + ds_39_2*sw[127];
+    sw[139] = ds_39_0*sw[12] + ds_39_1*sw[62] + ds_39_2*sw[128];
+    sw[140] = ds_39_1*sw[63] + ds_39_2*sw[129];
+    sw[141] = ds_39_1*sw[64] + ds_39_2*sw[130];
+    sw[142] = ds_39_1*sw[65] + ds_39_2*sw[131];
+    sw[143] = ds_39_1*sw[66] + ds_39_2*sw[132];
+    sw[144] = ds_39_1*sw[67] + ds_39_2*sw[133];
+    sw[145] = ds_39_1*sw[68] + ds_39_2*sw[134];
+    sw[146] = ds_39_1*sw[69] + ds_39_2*sw[135];
+    sw[147] = ds_39_1*sw[70] + ds_39_2*sw[136];
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
     const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-    const double t_664e04 = exp(t_9ab22d*q->q_107);
-    const double t_b923f7 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04)))));
-    const double t_1175cf = q->q_108*(p->pt_p1_R*(-t_582d64));
-    const double t_080a8b = t_25d42f*q->q_113;
-    w->pt_ring1_a_tau = -(t_b923f7 + (t_1175cf - t_a9128f - (w->pt_p2_ring_tau + t_080a8b)));  /* models/at4.spool:80 */
-    const double t_f15ac0 = (t_924339 ? w->pt_c123_s : t_5f17f2);
-    w->pt_turbine_b_tau = -(t_a9128f + t_f15ac0);  /* models/at4.spool:78 */
-    w->der_pt_ring1_w = w->pt_ring1_a_tau*q->q_106;  /* models/lib/driveline.spool:21 */
+    const double t_7e5dee = exp(q->q_111*t_9ab22d);
+    const double t_df9c5f = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_7e5dee));
+    const double t_246215 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_df9c5f*d->pt_c1r_dir);
+    w->pt_ring1_a_tau = -(t_246215 + (t_ee7d35 - t_076d56 - (w->pt_p2_ring_tau + t_2adf2b)));  /* models/at4.spool:80 */
+    const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+    const double t_16f405 = -t_1e7a4a;
+    const double ds_40_0 = t_16f405;  /* d pt.ring1.a.tau / d pt.c1r.s */
+    const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+    const double t_3649f7 = (t_6512d9 ? 0.0 : t_df9c5f*t_b3a704*d->pt_c1r_dir);
+    const double t_466a56 = -t_3649f7;
+    const double ds_40_1 = t_466a56;  /* d pt.ring1.a.tau / d pt.c1r.F */
+    const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
+    const double t_4d602d = -t_689440;
+    const double t_e708c1 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_111*t_4d602d*t_7e5dee*q->q_37))))*d->pt_c1r_dir);
+    const double t_b1ec1c = -t_e708c1;
+    const double ds_40_2 = t_b1ec1c;  /* d pt.ring1.a.tau / d pt.c1r.w_rel */
+    const double ds_40_3 = -t_954556;  /* d pt.ring1.a.tau / d der(pt.sun1.a.w) */
+    const double ds_40_4 = -t_d037de;  /* d pt.ring1.a.tau / d pt.c123.s */
+    const double ds_40_5 = -t_84f8a4;  /* d pt.ring1.a.tau / d pt.c123.F */
+    const double ds_40_6 = -t_3a5a5d;  /* d pt.ring1.a.tau / d pt.c123.w_rel */
+    const double ds_40_7 = t_c50277;  /* d pt.ring1.a.tau / d pt.c34.s */
+    const double ds_40_8 = t_b7b962;  /* d pt.ring1.a.tau / d pt.c34.F */
+    const double ds_40_9 = t_88a3f4;  /* d pt.ring1.a.tau / d pt.c34.w_rel */
+    const double ds_40_10 = 1.0 + t_045ee7;  /* d pt.ring1.a.tau / d pt.p2.ring.tau */
+    sw[148] = ds_40_0*sw[38] + ds_40_3*sw[71] + ds_40_4*sw[93] + ds_40_6*sw[4] + ds_40_7*sw[49] + ds_40_9*sw[32] + ds_40_10*sw[126];
+    sw[149] = ds_40_0*sw[39] + ds_40_3*sw[72] + ds_40_4*sw[94] + ds_40_6*sw[5] + ds_40_7*sw[50] + ds_40_10*sw[127];
+    sw[150] = ds_40_0*sw[40] + ds_40_2*sw[29] + ds_40_3*sw[73] + ds_40_4*sw[95] + ds_40_7*sw[51] + ds_40_9*sw[33] + ds_40_10*sw[128];
+    sw[151] = ds_40_0*sw[41] + ds_40_1*sw[27] + ds_40_3*sw[74] + ds_40_4*sw[96] + ds_40_7*sw[52] + ds_40_10*sw[129];
+    sw[152] = ds_40_0*sw[42] + ds_40_1*sw[28] + ds_40_3*sw[75] + ds_40_4*sw[97] + ds_40_7*sw[53] + ds_40_10*sw[130];
+    sw[153] = ds_40_0*sw[43] + ds_40_3*sw[76] + ds_40_4*sw[98] + ds_40_5*sw[0] + ds_40_7*sw[54] + ds_40_10*sw[131];
+    sw[154] = ds_40_0*sw[44] + ds_40_3*sw[77] + ds_40_4*sw[99] + ds_40_5*sw[1] + ds_40_7*sw[55] + ds_40_10*sw[132];
+    sw[155] = ds_40_0*sw[45] + ds_40_3*sw[78] + ds_40_4*sw[100] + ds_40_7*sw[56] + ds_40_8*sw[30] + ds_40_10*sw[133];
+    sw[156] = ds_40_0*sw[46] + ds_40_3*sw[79] + ds_40_4*sw[101] + ds_40_7*sw[57] + ds_40_8*sw[31] + ds_40_10*sw[134];
+    sw[157] = ds_40_0*sw[47] + ds_40_3*sw[80] + ds_40_4*sw[102] + ds_40_7*sw[58] + ds_40_10*sw[135];
+    sw[158] = ds_40_0*sw[48] + ds_40_3*sw[81] + ds_40_4*sw[103] + ds_40_7*sw[59] + ds_40_10*sw[136];
+    w->pt_turbine_b_tau = -(t_076d56 + t_da01cf);  /* models/at4.spool:78 */
+    const double ds_42_0 = t_c5f6c3;  /* d pt.turbine.b.tau / d pt.c34.s */
+    const double ds_42_1 = t_48342a;  /* d pt.turbine.b.tau / d pt.c34.F */
+    const double ds_42_2 = t_bbca14;  /* d pt.turbine.b.tau / d pt.c34.w_rel */
+    const double ds_42_3 = t_a7ca7e;  /* d pt.turbine.b.tau / d pt.c123.s */
+    const double ds_42_4 = t_9e31fe;  /* d pt.turbine.b.tau / d pt.c123.F */
+    const double ds_42_5 = t_8e8e37;  /* d pt.turbine.b.tau / d pt.c123.w_rel */
+    sw[159] = ds_42_0*sw[49] + ds_42_2*sw[32] + ds_42_3*sw[93] + ds_42_5*sw[4];
+    sw[160] = ds_42_0*sw[50] + ds_42_3*sw[94] + ds_42_5*sw[5];
+    sw[161] = ds_42_0*sw[51] + ds_42_2*sw[33] + ds_42_3*sw[95];
+    sw[162] = ds_42_0*sw[52] + ds_42_3*sw[96];
+    sw[163] = ds_42_0*sw[53] + ds_42_3*sw[97];
+    sw[164] = ds_42_0*sw[54] + ds_42_3*sw[98] + ds_42_4*sw[0];
+    sw[165] = ds_42_0*sw[55] + ds_42_3*sw[99] + ds_42_4*sw[1];
+    sw[166] = ds_42_0*sw[56] + ds_42_1*sw[30] + ds_42_3*sw[100];
+    sw[167] = ds_42_0*sw[57] + ds_42_1*sw[31] + ds_42_3*sw[101];
+    sw[168] = ds_42_0*sw[58] + ds_42_3*sw[102];
+    sw[169] = ds_42_0*sw[59] + ds_42_3*sw[103];
+    w->der_pt_ring1_w = w->pt_ring1_a_tau*q->q_110;  /* models/lib/driveline.spool:21 */
+    const double ds_50_0 = q->q_110;  /* d der(pt.ring1.w) / d pt.ring1.a.tau */
+    sw[170] = ds_50_0*sw[148];
+    sw[171] = ds_50_0*sw[149];
+    sw[172] = ds_50_0*sw[150];
+    sw[173] = ds_50_0*sw[151];
+    sw[174] = ds_50_0*sw[152];
+    sw[175] = ds_50_0*sw[153];
+    sw[176] = ds_50_0*sw[154];
+    sw[177] = ds_50_0*sw[155];
+    sw[178] = ds_50_0*sw[156];
+    sw[179] = ds_50_0*sw[157];
+    sw[180] = ds_50_0*sw[158];
     const double t_adee47 = w->pt_turbine_b_tau - w->pt_tc_turbine_tau;
-    w->der_pt_turbine_w = t_adee47*q->q_109;  /* models/lib/driveline.spool:21 */
+    w->der_pt_turbine_w = q->q_113*t_adee47;  /* models/lib/driveline.spool:21 */
+    const double ds_51_0 = q->q_113;  /* d der(pt.turbine.w) / d pt.turbine.b.tau */
+    const double ds_51_1 = -q->q_113;  /* d der(pt.turbine.w) / d pt.tc.turbine.tau */
+    sw[181] = ds_51_0*sw[159] + ds_51_1*sw[37];
+    sw[182] = ds_51_0*sw[160];
+    sw[183] = ds_51_0*sw[161];
+    sw[184] = ds_51_0*sw[162];
+    sw[185] = ds_51_0*sw[163];
+    sw[186] = ds_51_0*sw[164];
+    sw[187] = ds_51_0*sw[165];
+    sw[188] = ds_51_0*sw[166];
+    sw[189] = ds_51_0*sw[167];
+    sw[190] = ds_51_0*sw[168];
+    sw[191] = ds_51_0*sw[169];
     w->der_pt_sun1_w = w->der_pt_sun1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c34_a_tau = t_a9128f;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t_f15ac0;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t_b923f7;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_58_0 = 1.0;  /* d der(pt.sun1.w) / d der(pt.sun1.a.w) */
+    sw[192] = ds_58_0*sw[71];
+    sw[193] = ds_58_0*sw[72];
+    sw[194] = ds_58_0*sw[73];
+    sw[195] = ds_58_0*sw[74];
+    sw[196] = ds_58_0*sw[75];
+    sw[197] = ds_58_0*sw[76];
+    sw[198] = ds_58_0*sw[77];
+    sw[199] = ds_58_0*sw[78];
+    sw[200] = ds_58_0*sw[79];
+    sw[201] = ds_58_0*sw[80];
+    sw[202] = ds_58_0*sw[81];
+    w->pt_c34_a_tau = t_076d56;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_60_0 = t_c50277;  /* d pt.c34.a.tau / d pt.c34.s */
+    const double ds_60_1 = t_b7b962;  /* d pt.c34.a.tau / d pt.c34.F */
+    const double ds_60_2 = t_88a3f4;  /* d pt.c34.a.tau / d pt.c34.w_rel */
+    sw[203] = ds_60_0*sw[49] + ds_60_2*sw[32];
+    sw[204] = ds_60_0*sw[50];
+    sw[205] = ds_60_0*sw[51] + ds_60_2*sw[33];
+    sw[206] = ds_60_0*sw[52];
+    sw[207] = ds_60_0*sw[53];
+    sw[208] = ds_60_0*sw[54];
+    sw[209] = ds_60_0*sw[55];
+    sw[210] = ds_60_0*sw[56] + ds_60_1*sw[30];
+    sw[211] = ds_60_0*sw[57] + ds_60_1*sw[31];
+    sw[212] = ds_60_0*sw[58];
+    sw[213] = ds_60_0*sw[59];
+    w->pt_c123_a_tau = t_da01cf;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_61_0 = t_cd5e52;  /* d pt.c123.a.tau / d pt.c123.s */
+    const double ds_61_1 = t_f5cf0c;  /* d pt.c123.a.tau / d pt.c123.F */
+    const double ds_61_2 = t_4af87b;  /* d pt.c123.a.tau / d pt.c123.w_rel */
+    sw[214] = ds_61_0*sw[93] + ds_61_2*sw[4];
+    sw[215] = ds_61_0*sw[94] + ds_61_2*sw[5];
+    sw[216] = ds_61_0*sw[95];
+    sw[217] = ds_61_0*sw[96];
+    sw[218] = ds_61_0*sw[97];
+    sw[219] = ds_61_0*sw[98] + ds_61_1*sw[0];
+    sw[220] = ds_61_0*sw[99] + ds_61_1*sw[1];
+    sw[221] = ds_61_0*sw[100];
+    sw[222] = ds_61_0*sw[101];
+    sw[223] = ds_61_0*sw[102];
+    sw[224] = ds_61_0*sw[103];
+    w->pt_c1r_a_tau = t_246215;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_62_0 = t_1e7a4a;  /* d pt.c1r.a.tau / d pt.c1r.s */
+    const double ds_62_1 = t_3649f7;  /* d pt.c1r.a.tau / d pt.c1r.F */
+    const double ds_62_2 = t_e708c1;  /* d pt.c1r.a.tau / d pt.c1r.w_rel */
+    sw[225] = ds_62_0*sw[38];
+    sw[226] = ds_62_0*sw[39];
+    sw[227] = ds_62_0*sw[40] + ds_62_2*sw[29];
+    sw[228] = ds_62_0*sw[41] + ds_62_1*sw[27];
+    sw[229] = ds_62_0*sw[42] + ds_62_1*sw[28];
+    sw[230] = ds_62_0*sw[43];
+    sw[231] = ds_62_0*sw[44];
+    sw[232] = ds_62_0*sw[45];
+    sw[233] = ds_62_0*sw[46];
+    sw[234] = ds_62_0*sw[47];
+    sw[235] = ds_62_0*sw[48];
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
+    const double ds_76_0 = 1.0;  /* d pt.a123.w_drum / d pt.turbine.w */
+    sw[236] = ds_76_0;
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
+    const double ds_77_0 = 1.0;  /* d pt.a34.w_drum / d pt.turbine.w */
+    sw[237] = ds_77_0;
     const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
     w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
     const double t_2fd982 = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);
     w->pt_eng_T_max = t_2fd982;  /* models/lib/powertrain.spool:33 */
     const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
-    const double t_dc4aaf = p->pt_eng_T_idle + w->pt_eng_throttle*t_215cc9;
-    w->pt_eng_T_e = t_dc4aaf;  /* models/lib/powertrain.spool:35 */
-    const double t_f65e40 = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;
-    w->pt_eng_T_f = t_f65e40;  /* models/lib/powertrain.spool:36 */
+    const double t_a7dc1a = p->pt_eng_T_idle + t_215cc9*w->pt_eng_throttle;
+    w->pt_eng_T_e = t_a7dc1a;  /* models/lib/powertrain.spool:35 */
+    const double t_c23994 = p->pt_eng_c_f0 + x->pt_eng_w*p->pt_eng_c_f1;
+    w->pt_eng_T_f = t_c23994;  /* models/lib/powertrain.spool:36 */
     const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
     const double t_3718b9 = x->pt_eng_w*t_021bdc;
     w->der_pt_W_eng = t_3718b9;  /* models/at4.spool:120 */
-    const double t_dbc319 = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;
-    w->der_pt_W_cl = t_dbc319;  /* models/at4.spool:121 */
+    const double t_363d34 = w->pt_c34_w_rel*w->pt_c34_a_tau + (w->pt_c123_a_tau*w->pt_c123_w_rel + w->pt_c1r_w_rel*w->pt_c1r_a_tau) + w->pt_c24_w_rel*w->pt_c24_a_tau;
+    w->der_pt_W_cl = t_363d34;  /* models/at4.spool:121 */
+    const double ds_87_0 = w->pt_c1r_a_tau;  /* d der(pt.W_cl) / d pt.c1r.w_rel */
+    const double ds_87_1 = w->pt_c1r_w_rel;  /* d der(pt.W_cl) / d pt.c1r.a.tau */
+    const double ds_87_2 = w->pt_c123_a_tau;  /* d der(pt.W_cl) / d pt.c123.w_rel */
+    const double ds_87_3 = w->pt_c123_w_rel;  /* d der(pt.W_cl) / d pt.c123.a.tau */
+    const double ds_87_4 = w->pt_c34_a_tau;  /* d der(pt.W_cl) / d pt.c34.w_rel */
+    const double ds_87_5 = w->pt_c34_w_rel;  /* d der(pt.W_cl) / d pt.c34.a.tau */
+    const double ds_87_6 = w->pt_c24_a_tau;  /* d der(pt.W_cl) / d pt.c24.w_rel */
+    const double ds_87_7 = w->pt_c24_w_rel;  /* d der(pt.W_cl) / d pt.c24.a.tau */
+    sw[238] = ds_87_1*sw[225] + ds_87_2*sw[4] + ds_87_3*sw[214] + ds_87_4*sw[32] + ds_87_5*sw[203] + ds_87_7*sw[137];
+    sw[239] = ds_87_1*sw[226] + ds_87_2*sw[5] + ds_87_3*sw[215] + ds_87_5*sw[204] + ds_87_6*sw[11] + ds_87_7*sw[138];
+    sw[240] = ds_87_0*sw[29] + ds_87_1*sw[227] + ds_87_3*sw[216] + ds_87_4*sw[33] + ds_87_5*sw[205] + ds_87_6*sw[12] + ds_87_7*sw[139];
+    sw[241] = ds_87_1*sw[228] + ds_87_3*sw[217] + ds_87_5*sw[206] + ds_87_7*sw[140];
+    sw[242] = ds_87_1*sw[229] + ds_87_3*sw[218] + ds_87_5*sw[207] + ds_87_7*sw[141];
+    sw[243] = ds_87_1*sw[230] + ds_87_3*sw[219] + ds_87_5*sw[208] + ds_87_7*sw[142];
+    sw[244] = ds_87_1*sw[231] + ds_87_3*sw[220] + ds_87_5*sw[209] + ds_87_7*sw[143];
+    sw[245] = ds_87_1*sw[232] + ds_87_3*sw[221] + ds_87_5*sw[210] + ds_87_7*sw[144];
+    sw[246] = ds_87_1*sw[233] + ds_87_3*sw[222] + ds_87_5*sw[211] + ds_87_7*sw[145];
+    sw[247] = ds_87_1*sw[234] + ds_87_3*sw[223] + ds_87_5*sw[212] + ds_87_7*sw[146];
+    sw[248] = ds_87_1*sw[235] + ds_87_3*sw[224] + ds_87_5*sw[213] + ds_87_7*sw[147];
+    const double t_c302d1 = p->pt_tc_c_p*w->pt_tc_turbine_w;
     const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
-    const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
-    const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
-    const double t_3077bb = w->pt_eng_flange_w*t_a0bdda + w->pt_tc_turbine_w*t_8fd5e8 + w->pt_tc_turbine_w*t_478f1d;
-    const double t_5ecdc9 = -(t_373b2e*t_3077bb + t_e8968b);
-    w->pt_eng_flange_tau = t_5ecdc9;  /* models/lib/powertrain.spool:74 */
+    const double t_64ea20 = p->pt_tc_b_p*w->pt_eng_flange_w;
+    const double t_ae3ae2 = w->pt_tc_turbine_w*t_c302d1 + (t_a0bdda*w->pt_eng_flange_w + t_64ea20*w->pt_tc_turbine_w);
+    const double t_f87684 = -(t_373b2e*t_ae3ae2 + t_2ef4bf);
+    w->pt_eng_flange_tau = t_f87684;  /* models/lib/powertrain.spool:74 */
     const double t_f6fc76 = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);
     w->der_pt_W_tc = t_f6fc76;  /* models/at4.spool:122 */
     const double t_70f338 = w->pt_veh_v*w->pt_veh_F_R;
     w->der_pt_W_rd = t_70f338;  /* models/at4.spool:123 */
-    const double t_0bc25c = t_021bdc + w->pt_eng_flange_tau;
-    w->der_pt_eng_w = t_0bc25c*q->q_118;  /* models/lib/powertrain.spool:38 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_13c5c0 = w->pt_eng_flange_tau + t_021bdc;
+    w->der_pt_eng_w = t_13c5c0*q->q_127;  /* models/lib/powertrain.spool:38 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t_1d517e = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;
-    w->pt_line_pump_Q_lk = t_1d517e;  /* models/lib/hydraulics.spool:96 */
+    const double t_ef8c0f = q->q_53 + w->pt_line_pump_dP*q->pt_line_pump_K1;
+    w->pt_line_pump_Q_lk = t_ef8c0f;  /* models/lib/hydraulics.spool:96 */
     const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
     const double t_e6b62c = -t_d8d206;
     w->pt_line_pump_out_q = t_e6b62c;  /* models/lib/hydraulics.spool:97 */
@@ -6667,2178 +7484,583 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_51ac31 = (d->rel_20 ? p->pt_line_relief_G*t_da04ed : 0.0);
     w->pt_line_relief_a_q = t_51ac31;  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_108_0 = 1.0;  /* d pt.a1r.head.piston.p / d pt.a1r.piston.P */
+    sw[249] = ds_108_0;
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_109_0 = 1.0;  /* d pt.a1r.p / d pt.a1r.head.piston.p */
+    sw[250] = ds_109_0*sw[249];
+    const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+    const double t_726f82 = q->pt_a1r_prv_d - t_13164c;
+    const double t_74d6ce = q->q_54*(3.14159265358979*x->pt_a1r_prv_L);
+    const double t_91afdf = q->q_56*(p->pt_a1r_prv_Cd*(t_726f82*t_74d6ce));
     const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    const double t_f1c4a6 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-    const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    const double t_d417c7 = q->pt_a1r_prv_d - t_6ee864;
-    const double t_b86000 = p->pt_a1r_prv_Cd*(t_f1c4a6*t_d417c7)*q->q_52;
-    const double t_aab632 = t_13edf5*t_b86000;
-    const double t_a0d387 = sqrt(t_13edf5*t_13edf5 + q->q_53);
-    const double t_310b3c = sqrt(t_a0d387);
-    const double t_112b1d = (d->rel_21 ? t_aab632/t_310b3c : 0.0);
-    w->pt_a1r_supply_q = t_112b1d;  /* models/lib/hydraulics.spool:166 */
+    const double t_5c4438 = t_91afdf*t_13edf5;
+    const double t_2d5ba4 = sqrt(q->q_57 + t_13edf5*t_13edf5);
+    const double t_2e8c67 = sqrt(t_2d5ba4);
+    const double t_0a3bd3 = (d->rel_21 ? t_5c4438/t_2e8c67 : 0.0);
+    w->pt_a1r_supply_q = t_0a3bd3;  /* models/lib/hydraulics.spool:166 */
+    const double t_7a26d2 = q->q_55*q->q_54;
+    const double t_63e5a6 = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-t_7a26d2) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
+    const double ds_110_0 = t_63e5a6;  /* d pt.a1r.supply.q / d pt.a1r.prv.L */
+    const double t_6a4254 = 2.0*t_2d5ba4;
+    const double t_b3934a = 2.0*t_2e8c67;
+    const double t_eb0458 = (t_2e8c67*t_2e8c67);
+    const double t_7182fb = (d->rel_21 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
+    const double ds_110_1 = t_7182fb;  /* d pt.a1r.supply.q / d pt.a1r.p */
+    sw[251] = ds_110_0;
+    sw[252] = ds_110_1*sw[250];
     const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
     const double t_03aad4 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30);
     w->pt_a123_P_c = 0.07957747154594767*t_03aad4;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_34c63c = (t_b3bf30 + t_b3bf30)*p->pt_a123_head_A;
+    const double ds_111_0 = 0.07957747154594767*t_34c63c;  /* d pt.a123.P_c / d pt.a123.w_drum */
+    sw[253] = ds_111_0*sw[236];
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_112_0 = 1.0;  /* d pt.a123.head.piston.p / d pt.a123.piston.P */
+    sw[254] = ds_112_0;
     const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
     w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_113_0 = 1.0;  /* d pt.a123.p / d pt.a123.head.piston.p */
+    const double ds_113_1 = -1.0;  /* d pt.a123.p / d pt.a123.P_c */
+    sw[255] = ds_113_1*sw[253];
+    sw[256] = ds_113_0*sw[254];
+    const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+    const double t_45f903 = q->pt_a123_prv_d - t_cb4e3a;
+    const double t_d2431d = q->q_58*(3.14159265358979*x->pt_a123_prv_L);
+    const double t_59db7b = t_45f903*t_d2431d*p->pt_a123_prv_Cd*q->q_60;
     const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-    const double t_03aae1 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-    const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-    const double t_ddf4c5 = q->pt_a123_prv_d - t_acdc9c;
-    const double t_cca8ee = p->pt_a123_prv_Cd*(t_03aae1*t_ddf4c5)*q->q_56;
-    const double t_dc2e7c = t_c29fce*t_cca8ee;
-    const double t_e23c1c = sqrt(t_c29fce*t_c29fce + q->q_57);
-    const double t_f1ab7c = sqrt(t_e23c1c);
-    const double t_5ee21e = (d->rel_22 ? t_dc2e7c/t_f1ab7c : 0.0);
-    w->pt_a123_supply_q = t_5ee21e;  /* models/lib/hydraulics.spool:166 */
+    const double t_6737ed = t_59db7b*t_c29fce;
+    const double t_0baf7d = sqrt(q->q_61 + t_c29fce*t_c29fce);
+    const double t_b10ba2 = sqrt(t_0baf7d);
+    const double t_f46749 = (d->rel_22 ? t_6737ed/t_b10ba2 : 0.0);
+    w->pt_a123_supply_q = t_f46749;  /* models/lib/hydraulics.spool:166 */
+    const double t_15ffbf = q->q_59*q->q_58;
+    const double t_b9a05b = (d->rel_22 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-t_15ffbf)))*t_c29fce/t_b10ba2 : 0.0);
+    const double ds_114_0 = t_b9a05b;  /* d pt.a123.supply.q / d pt.a123.prv.L */
+    const double t_245aa1 = 2.0*t_0baf7d;
+    const double t_30765a = 2.0*t_b10ba2;
+    const double t_707330 = (t_b10ba2*t_b10ba2);
+    const double t_928fb2 = (d->rel_22 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
+    const double ds_114_1 = t_928fb2;  /* d pt.a123.supply.q / d pt.a123.p */
+    sw[257] = ds_114_1*sw[255];
+    sw[258] = ds_114_0;
+    sw[259] = ds_114_1*sw[256];
     const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t_9cf10d = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40);
-    w->pt_a34_P_c = 0.07957747154594767*t_9cf10d;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_99aacd = w->pt_a34_w_drum*t_4b8f40*p->pt_a34_head_A;
+    w->pt_a34_P_c = 0.07957747154594767*t_99aacd;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_e55f4a = (t_4b8f40 + t_4b8f40)*p->pt_a34_head_A;
+    const double ds_115_0 = 0.07957747154594767*t_e55f4a;  /* d pt.a34.P_c / d pt.a34.w_drum */
+    sw[260] = ds_115_0*sw[237];
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_116_0 = 1.0;  /* d pt.a34.head.piston.p / d pt.a34.piston.P */
+    sw[261] = ds_116_0;
     const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
     w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_117_0 = 1.0;  /* d pt.a34.p / d pt.a34.head.piston.p */
+    const double ds_117_1 = -1.0;  /* d pt.a34.p / d pt.a34.P_c */
+    sw[262] = ds_117_1*sw[260];
+    sw[263] = ds_117_0*sw[261];
+    const double t_7c0943 = q->q_62*(3.14159265358979*x->pt_a34_prv_L);
+    const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+    const double t_131b4f = q->pt_a34_prv_d - t_d14e6e;
+    const double t_de6138 = q->q_64*(t_7c0943*t_131b4f*p->pt_a34_prv_Cd);
     const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-    const double t_cf4052 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-    const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    const double t_6a9196 = q->pt_a34_prv_d - t_765eb6;
-    const double t_bebe2b = p->pt_a34_prv_Cd*(t_cf4052*t_6a9196)*q->q_60;
-    const double t_fc0f17 = t_5a4cf4*t_bebe2b;
-    const double t_863427 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_61);
-    const double t_28734d = sqrt(t_863427);
-    const double t_db3dd0 = (d->rel_23 ? t_fc0f17/t_28734d : 0.0);
-    w->pt_a34_supply_q = t_db3dd0;  /* models/lib/hydraulics.spool:166 */
+    const double t_47a820 = t_de6138*t_5a4cf4;
+    const double t_863c79 = sqrt(q->q_65 + t_5a4cf4*t_5a4cf4);
+    const double t_a7b323 = sqrt(t_863c79);
+    const double t_22267a = (d->rel_23 ? t_47a820/t_a7b323 : 0.0);
+    w->pt_a34_supply_q = t_22267a;  /* models/lib/hydraulics.spool:166 */
+    const double t_a95cf1 = q->q_62*q->q_63;
+    const double t_68ef3b = (d->rel_23 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -t_a95cf1*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
+    const double ds_118_0 = t_68ef3b;  /* d pt.a34.supply.q / d pt.a34.prv.L */
+    const double t_ec2d00 = 2.0*t_863c79;
+    const double t_da033c = 2.0*t_a7b323;
+    const double t_dfa942 = (t_a7b323*t_a7b323);
+    const double t_bba853 = (d->rel_23 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
+    const double ds_118_1 = t_bba853;  /* d pt.a34.supply.q / d pt.a34.p */
+    sw[264] = ds_118_1*sw[262];
+    sw[265] = ds_118_0;
+    sw[266] = ds_118_1*sw[263];
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
+    const double ds_120_0 = 1.0;  /* d pt.a24.head.piston.p / d pt.a24.piston.P */
+    sw[267] = ds_120_0;
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_121_0 = 1.0;  /* d pt.a24.p / d pt.a24.head.piston.p */
+    sw[268] = ds_121_0*sw[267];
+    const double t_c74b34 = q->q_66*(3.14159265358979*x->pt_a24_prv_L);
+    const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+    const double t_9993a4 = q->pt_a24_prv_d - t_4b4626;
+    const double t_69f96f = q->q_68*(p->pt_a24_prv_Cd*(t_c74b34*t_9993a4));
     const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-    const double t_6840b5 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-    const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    const double t_06a14b = q->pt_a24_prv_d - t_cfd619;
-    const double t_04ee69 = p->pt_a24_prv_Cd*(t_6840b5*t_06a14b)*q->q_64;
-    const double t_a6f79d = t_d74171*t_04ee69;
-    const double t_43e91f = sqrt(t_d74171*t_d74171 + q->q_65);
-    const double t_0ee6be = sqrt(t_43e91f);
-    const double t_7aec0f = (d->rel_24 ? t_a6f79d/t_0ee6be : 0.0);
-    w->pt_a24_supply_q = t_7aec0f;  /* models/lib/hydraulics.spool:166 */
-    const double t_3d8fe2 = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));
-    w->pt_line_out_q = t_3d8fe2;  /* models/at4.spool:92 */
-    const double t_dea81a = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);
-    w->pt_line_pipe_a_q = t_dea81a;  /* models/lib/clutch_actuator.spool:95 */
-    const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t_a5e11b = pow(p->pt_line_pipe_pa/t_935fc5, q->q_66);
-    const double t_62cbc9 = p->pt_line_pipe_R*t_a5e11b;
-    const double t_d29be5 = p->pt_line_pipe_beta0*(1.0 + t_62cbc9);
-    const double t_1c3148 = p->pt_line_pipe_beta0*t_62cbc9;
-    const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
-    const double t_b84ef2 = 1.0 + t_1c3148/t_c58a92;
-    const double t_565a26 = t_d29be5/t_b84ef2;
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(t_565a26*q->q_119);  /* models/lib/hydraulics.spool:50 */
+    const double t_030e9e = t_69f96f*t_d74171;
+    const double t_0c35de = sqrt(q->q_69 + t_d74171*t_d74171);
+    const double t_0bef76 = sqrt(t_0c35de);
+    const double t_771952 = (d->rel_24 ? t_030e9e/t_0bef76 : 0.0);
+    w->pt_a24_supply_q = t_771952;  /* models/lib/hydraulics.spool:166 */
+    const double t_d381b8 = q->q_66*q->q_67;
+    const double t_e6c02a = (d->rel_24 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-t_d381b8))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
+    const double ds_122_0 = t_e6c02a;  /* d pt.a24.supply.q / d pt.a24.prv.L */
+    const double t_ff563d = 2.0*t_0c35de;
+    const double t_f1e4d4 = 2.0*t_0bef76;
+    const double t_e910da = (t_0bef76*t_0bef76);
+    const double t_0ae7ae = (d->rel_24 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
+    const double ds_122_1 = t_0ae7ae;  /* d pt.a24.supply.q / d pt.a24.p */
+    sw[269] = ds_122_0;
+    sw[270] = ds_122_1*sw[268];
+    const double t_773432 = -(w->pt_a24_supply_q + (w->pt_a123_supply_q + w->pt_a1r_supply_q + w->pt_a34_supply_q));
+    w->pt_line_out_q = t_773432;  /* models/at4.spool:92 */
+    const double t_ff0d91 = -(w->pt_line_relief_a_q + w->pt_line_pump_out_q - w->pt_line_out_q);
+    w->pt_line_pipe_a_q = t_ff0d91;  /* models/lib/clutch_actuator.spool:95 */
+    const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+    const double t_372fb1 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70);
+    const double t_e71544 = t_372fb1*p->pt_line_pipe_R;
+    const double t_622aa3 = (1.0 + t_e71544)*p->pt_line_pipe_beta0;
+    const double t_216fbb = t_e71544*p->pt_line_pipe_beta0;
+    const double t_98b5f9 = t_474cb1*p->pt_line_pipe_gamma;
+    const double t_9e78ec = 1.0 + t_216fbb/t_98b5f9;
+    const double t_75197f = t_622aa3/t_9e78ec;
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(q->q_128*t_75197f);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_20260e = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);
-    w->pt_a1r_prv_F = t_20260e;  /* models/lib/hydraulics.spool:157 */
+    const double t_6ac6cb = p->pt_a1r_prv_Kf*(q->q_71*w->pt_a1r_prv_u + p->pt_a1r_prv_imin);
+    w->pt_a1r_prv_F = t_6ac6cb;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_128_0 = 1.0;  /* d der(pt.a1r.prv.L) / d pt.a1r.prv.v */
+    sw[271] = ds_128_0;
     const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    const double t_fe205e = t_aa250f*q->q_68;
-    const double t_0f4064 = x->pt_a1r_prv_v*q->q_120;
-    const double t_fa7e4a = 1.0 + t_0f4064;
-    const double t_b826e4 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-    const double t_3be627 = 1.0 - t_0f4064;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? t_fe205e*(d->rel_74 ? t_fa7e4a : 0.0) : (d->rel_27 ? t_b826e4*(d->rel_75 ? t_3be627 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_62dee1 = w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A);
-    w->der_pt_a1r_prv_v = t_62dee1*q->q_121;  /* models/lib/hydraulics.spool:159 */
-    const double t_492396 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-    const double t_8eaffa = q->pt_a1r_prv_d + t_6ee864;
-    const double t_b66af6 = q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_8eaffa));
-    const double t_ed6f3c = w->pt_a1r_p*t_b66af6;
-    const double t_785c0a = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-    const double t_ea3e04 = sqrt(t_785c0a);
-    const double t_f1d2f2 = -(d->rel_29 ? t_ed6f3c/t_ea3e04 : 0.0);
-    w->pt_a1r_tank_q = t_f1d2f2;  /* models/lib/hydraulics.spool:168 */
+    const double t_c92ce9 = t_aa250f*q->q_72;
+    const double t_0e5cdc = x->pt_a1r_prv_v*q->q_129;
+    const double t_c8db46 = 1.0 + t_0e5cdc;
+    const double t_c82305 = (d->rel_74 ? t_c8db46 : 0.0);
+    const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+    const double t_132a63 = 1.0 - t_0e5cdc;
+    const double t_3d99fc = (d->rel_75 ? t_132a63 : 0.0);
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? t_c92ce9*t_c82305 : (d->rel_27 ? t_4e13e7*t_3d99fc : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_129_0 = (d->rel_25 ? q->q_72*t_c82305 : (d->rel_27 ? q->q_72*t_3d99fc : 0.0));  /* d pt.a1r.prv.F_stop / d pt.a1r.prv.L */
+    const double ds_129_1 = (d->rel_25 ? (d->rel_74 ? q->q_129 : 0.0)*t_c92ce9 : (d->rel_27 ? t_4e13e7*(d->rel_75 ? -q->q_129 : 0.0) : 0.0));  /* d pt.a1r.prv.F_stop / d pt.a1r.prv.v */
+    sw[272] = ds_129_0;
+    sw[273] = ds_129_1;
+    const double t_038de6 = w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(p->pt_a1r_prv_L0 + x->pt_a1r_prv_L) - p->pt_a1r_prv_D*x->pt_a1r_prv_v - w->pt_a1r_p*p->pt_a1r_prv_A);
+    w->der_pt_a1r_prv_v = q->q_130*t_038de6;  /* models/lib/hydraulics.spool:159 */
+    const double ds_130_0 = q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.F_stop */
+    const double ds_130_1 = q->q_130*(-p->pt_a1r_prv_K);  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.L */
+    const double ds_130_2 = q->q_130*(-p->pt_a1r_prv_D);  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.v */
+    const double ds_130_3 = -p->pt_a1r_prv_A*q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.p */
+    sw[274] = ds_130_0*sw[272] + ds_130_1;
+    sw[275] = ds_130_0*sw[273] + ds_130_2;
+    sw[276] = ds_130_3*sw[250];
+    const double t_dfa017 = q->pt_a1r_prv_d + t_13164c;
+    const double t_21d780 = q->q_54*(-3.14159265358979*x->pt_a1r_prv_L);
+    const double t_e67ce9 = p->pt_a1r_prv_Cd*(t_dfa017*t_21d780)*q->q_56;
+    const double t_9424ec = w->pt_a1r_p*t_e67ce9;
+    const double t_5657c0 = sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p);
+    const double t_6c59c7 = sqrt(t_5657c0);
+    const double t_2e6292 = -(d->rel_29 ? t_9424ec/t_6c59c7 : 0.0);
+    w->pt_a1r_tank_q = t_2e6292;  /* models/lib/hydraulics.spool:168 */
+    const double t_e0fc6f = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
+    const double ds_131_0 = t_e0fc6f;  /* d pt.a1r.tank.q / d pt.a1r.prv.L */
+    const double t_8dc013 = -(d->rel_29 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
+    const double ds_131_1 = t_8dc013;  /* d pt.a1r.tank.q / d pt.a1r.p */
+    sw[277] = ds_131_0;
+    sw[278] = ds_131_1*sw[250];
     const double t_95f0c7 = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;
     w->pt_a1r_prv_work_q = t_95f0c7;  /* models/lib/hydraulics.spool:171 */
+    const double ds_132_0 = -1.0;  /* d pt.a1r.prv.work.q / d pt.a1r.tank.q */
+    const double ds_132_1 = -1.0;  /* d pt.a1r.prv.work.q / d pt.a1r.supply.q */
+    sw[279] = ds_132_0*sw[277] + ds_132_1*sw[251];
+    sw[280] = ds_132_0*sw[278] + ds_132_1*sw[252];
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t_a86a9c = (d->rel_30 ? t_7f5a45 : 0.0);
-    w->pt_a1r_piston_Pf = t_a86a9c;  /* models/lib/clutch.spool:94 */
-    const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t_eaa565 = t_7c7342 + p->pt_a1r_piston_c_m;
-    const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
-    const double t_6f0089 = x->pt_a1r_piston_v*q->q_122;
-    w->pt_a1r_piston_F_drag = (t_eaa565 + t_c0b4ee*exp(-(t_6f0089*t_6f0089)))*tanh(x->pt_a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:95 */
-    const double t_325e6b = x->pt_a1r_piston_x*q->q_70;
-    const double t_0b49c7 = 1.0 - x->pt_a1r_piston_v*q->q_124;
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_325e6b*(d->rel_76 ? t_0b49c7 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_a31496 = w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F);
-    w->der_pt_a1r_piston_v = t_a31496*q->q_125;  /* models/lib/clutch.spool:89 */
-    const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+    const double ds_133_0 = 1.0;  /* d der(pt.a1r.piston.x) / d pt.a1r.piston.v */
+    sw[281] = ds_133_0;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    const double t_4bb7ac = (d->rel_30 ? t_383d69 : 0.0);
+    w->pt_a1r_piston_Pf = t_4bb7ac;  /* models/lib/clutch.spool:94 */
+    const double t_4d4cae = (d->rel_30 ? 1.0 : 0.0);
+    const double ds_134_0 = t_4d4cae;  /* d pt.a1r.piston.Pf / d pt.a1r.piston.P */
+    sw[282] = ds_134_0;
+    const double t_c238c0 = tanh(x->pt_a1r_piston_v*q->q_132);
+    const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+    const double t_c609a4 = t_4380ae + p->pt_a1r_piston_c_m;
+    const double t_6bd81c = x->pt_a1r_piston_v*q->q_131;
+    const double t_cacd81 = exp(-(t_6bd81c*t_6bd81c));
+    const double t_a7bd27 = p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m;
+    const double t_925015 = t_c609a4 + t_cacd81*t_a7bd27;
+    w->pt_a1r_piston_F_drag = t_c238c0*t_925015;  /* models/lib/clutch.spool:95 */
+    const double t_118405 = p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m;
+    const double ds_135_0 = t_c238c0*(p->pt_a1r_piston_k_m + t_cacd81*t_118405);  /* d pt.a1r.piston.F_drag / d pt.a1r.piston.Pf */
+    const double ds_135_1 = t_cacd81*(-(q->q_131*(2.0*t_6bd81c)))*t_a7bd27*t_c238c0 + q->q_132*(1.0 - (t_c238c0*t_c238c0))*t_925015;  /* d pt.a1r.piston.F_drag / d pt.a1r.piston.v */
+    sw[283] = ds_135_1;
+    sw[284] = ds_135_0*sw[282];
+    const double t_3df0bc = 1.0 - x->pt_a1r_piston_v*q->q_133;
+    const double t_7bfd06 = (d->rel_76 ? t_3df0bc : 0.0);
+    const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_7bfd06*t_054fb6 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_136_0 = (d->rel_31 ? q->q_74*t_7bfd06 : 0.0);  /* d pt.a1r.piston.F_seat / d pt.a1r.piston.x */
+    const double ds_136_1 = (d->rel_31 ? (d->rel_76 ? -q->q_133 : 0.0)*t_054fb6 : 0.0);  /* d pt.a1r.piston.F_seat / d pt.a1r.piston.v */
+    sw[285] = ds_136_0;
+    sw[286] = ds_136_1;
+    const double t_0427bc = p->pt_a1r_piston_A*t_383d69 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - p->pt_a1r_piston_D*x->pt_a1r_piston_v - w->pt_a1r_piston_F_drag - w->pt_c1r_F + w->pt_a1r_piston_F_seat;
+    w->der_pt_a1r_piston_v = q->q_134*t_0427bc;  /* models/lib/clutch.spool:89 */
+    const double ds_137_0 = q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.F_seat */
+    const double ds_137_1 = p->pt_a1r_piston_A*q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.P */
+    const double ds_137_2 = q->q_134*(-p->pt_a1r_piston_K);  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.x */
+    const double ds_137_3 = -p->pt_a1r_piston_D*q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.v */
+    const double ds_137_4 = -q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.F_drag */
+    const double ds_137_5 = -q->q_134;  /* d der(pt.a1r.piston.v) / d pt.c1r.F */
+    sw[287] = ds_137_0*sw[285] + ds_137_2 + ds_137_5*sw[27];
+    sw[288] = ds_137_0*sw[286] + ds_137_3 + ds_137_4*sw[283] + ds_137_5*sw[28];
+    sw[289] = ds_137_1 + ds_137_4*sw[284];
+    const double t_732c84 = -w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v;
     const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t_fd492c = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_71);
-    const double t_90f4dd = p->pt_a1r_piston_R*t_fd492c;
-    const double t_f133bb = p->pt_a1r_piston_beta0*(1.0 + t_90f4dd);
-    const double t_9f117e = p->pt_a1r_piston_beta0*t_90f4dd;
-    const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
-    const double t_de0a0e = 1.0 + t_9f117e/t_c450d6;
-    const double t_cf0a47 = t_f133bb/t_de0a0e;
-    w->der_pt_a1r_piston_P = t_dc144b*(t_cf0a47*q->q_126);  /* models/lib/clutch.spool:100 */
+    const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    const double t_c745c5 = p->pt_a1r_piston_R*t_e11dd6;
+    const double t_ed21c1 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0;
+    const double t_4982ca = t_c745c5*p->pt_a1r_piston_beta0;
+    const double t_8120ce = t_1168b3*p->pt_a1r_piston_gamma;
+    const double t_e5a4f4 = 1.0 + t_4982ca/t_8120ce;
+    const double t_227126 = t_ed21c1/t_e5a4f4;
+    const double t_8d5dc1 = q->q_135*t_227126;
+    w->der_pt_a1r_piston_P = t_732c84*t_8d5dc1;  /* models/lib/clutch.spool:100 */
+    const double ds_138_0 = -t_8d5dc1;  /* d der(pt.a1r.piston.P) / d pt.a1r.prv.work.q */
+    const double ds_138_1 = t_8d5dc1*(-p->pt_a1r_piston_A);  /* d der(pt.a1r.piston.P) / d pt.a1r.piston.v */
+    const double t_3b34f0 = p->pt_a1r_piston_beta0*(-(t_e11dd6*q->q_75*(1.0/t_1168b3))*p->pt_a1r_piston_R);
+    const double t_401bfc = t_3b34f0/t_e5a4f4 - t_ed21c1*(t_3b34f0/t_8120ce - p->pt_a1r_piston_gamma*t_4982ca/(t_8120ce*t_8120ce))/(t_e5a4f4*t_e5a4f4);
+    const double ds_138_2 = q->q_135*t_401bfc*t_732c84;  /* d der(pt.a1r.piston.P) / d pt.a1r.piston.P */
+    sw[290] = ds_138_0*sw[279];
+    sw[291] = ds_138_1;
+    sw[292] = ds_138_0*sw[280] + ds_138_2;
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_b8cfe9 = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);
-    w->pt_a123_prv_F = t_b8cfe9;  /* models/lib/hydraulics.spool:157 */
+    const double t_d71f7c = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);
+    w->pt_a123_prv_F = t_d71f7c;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_142_0 = 1.0;  /* d der(pt.a123.prv.L) / d pt.a123.prv.v */
+    sw[293] = ds_142_0;
+    const double t_5f929e = x->pt_a123_prv_v*q->q_136;
+    const double t_c02bb0 = 1.0 + t_5f929e;
+    const double t_d3c4ed = (d->rel_77 ? t_c02bb0 : 0.0);
     const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    const double t_51670a = t_29f598*q->q_74;
-    const double t_25fe80 = x->pt_a123_prv_v*q->q_127;
-    const double t_2ae446 = 1.0 + t_25fe80;
-    const double t_c44656 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-    const double t_5d1b27 = 1.0 - t_25fe80;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? t_51670a*(d->rel_77 ? t_2ae446 : 0.0) : (d->rel_35 ? t_c44656*(d->rel_78 ? t_5d1b27 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_f73644 = w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A);
-    w->der_pt_a123_prv_v = t_f73644*q->q_128;  /* models/lib/hydraulics.spool:159 */
-    const double t_3bb9c0 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-    const double t_d61040 = q->pt_a123_prv_d + t_acdc9c;
-    const double t_8305c4 = q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_d61040));
-    const double t_20673d = w->pt_a123_p*t_8305c4;
-    const double t_1a747a = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-    const double t_b14e7d = sqrt(t_1a747a);
-    const double t_920601 = -(d->rel_37 ? t_20673d/t_b14e7d : 0.0);
-    w->pt_a123_tank_q = t_920601;  /* models/lib/hydraulics.spool:168 */
+    const double t_e52e14 = q->q_78*t_29f598;
+    const double t_39dd09 = 1.0 - t_5f929e;
+    const double t_8d2b85 = (d->rel_78 ? t_39dd09 : 0.0);
+    const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? t_d3c4ed*t_e52e14 : (d->rel_35 ? t_8d2b85*t_819b0c : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_143_0 = (d->rel_33 ? t_d3c4ed*q->q_78 : (d->rel_35 ? t_8d2b85*q->q_78 : 0.0));  /* d pt.a123.prv.F_stop / d pt.a123.prv.L */
+    const double ds_143_1 = (d->rel_33 ? t_e52e14*(d->rel_77 ? q->q_136 : 0.0) : (d->rel_35 ? (d->rel_78 ? -q->q_136 : 0.0)*t_819b0c : 0.0));  /* d pt.a123.prv.F_stop / d pt.a123.prv.v */
+    sw[294] = ds_143_0;
+    sw[295] = ds_143_1;
+    const double t_c6f76a = w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - (x->pt_a123_prv_L + p->pt_a123_prv_L0)*p->pt_a123_prv_K - x->pt_a123_prv_v*p->pt_a123_prv_D - p->pt_a123_prv_A*w->pt_a123_p);
+    w->der_pt_a123_prv_v = q->q_137*t_c6f76a;  /* models/lib/hydraulics.spool:159 */
+    const double ds_144_0 = q->q_137;  /* d der(pt.a123.prv.v) / d pt.a123.prv.F_stop */
+    const double ds_144_1 = q->q_137*(-p->pt_a123_prv_K);  /* d der(pt.a123.prv.v) / d pt.a123.prv.L */
+    const double ds_144_2 = q->q_137*(-p->pt_a123_prv_D);  /* d der(pt.a123.prv.v) / d pt.a123.prv.v */
+    const double ds_144_3 = q->q_137*(-p->pt_a123_prv_A);  /* d der(pt.a123.prv.v) / d pt.a123.p */
+    sw[296] = ds_144_3*sw[255];
+    sw[297] = ds_144_0*sw[294] + ds_144_1;
+    sw[298] = ds_144_0*sw[295] + ds_144_2;
+    sw[299] = ds_144_3*sw[256];
+    const double t_a959a7 = q->q_58*(-3.14159265358979*x->pt_a123_prv_L);
+    const double t_c6b7f6 = t_cb4e3a + q->pt_a123_prv_d;
+    const double t_dfedd3 = q->q_60*(p->pt_a123_prv_Cd*(t_a959a7*t_c6b7f6));
+    const double t_2143b2 = t_dfedd3*w->pt_a123_p;
+    const double t_2e535a = sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p);
+    const double t_0fbd96 = sqrt(t_2e535a);
+    const double t_ee244a = -(d->rel_37 ? t_2143b2/t_0fbd96 : 0.0);
+    w->pt_a123_tank_q = t_ee244a;  /* models/lib/hydraulics.spool:168 */
+    const double t_ca4ee4 = -(d->rel_37 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
+    const double ds_145_0 = t_ca4ee4;  /* d pt.a123.tank.q / d pt.a123.prv.L */
+    const double t_27aa56 = -(d->rel_37 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
+    const double ds_145_1 = t_27aa56;  /* d pt.a123.tank.q / d pt.a123.p */
+    sw[300] = ds_145_1*sw[255];
+    sw[301] = ds_145_0;
+    sw[302] = ds_145_1*sw[256];
     const double t_0d5338 = -w->pt_a123_tank_q - w->pt_a123_supply_q;
     w->pt_a123_prv_work_q = t_0d5338;  /* models/lib/hydraulics.spool:171 */
+    const double ds_146_0 = -1.0;  /* d pt.a123.prv.work.q / d pt.a123.tank.q */
+    const double ds_146_1 = -1.0;  /* d pt.a123.prv.work.q / d pt.a123.supply.q */
+    sw[303] = ds_146_0*sw[300] + ds_146_1*sw[257];
+    sw[304] = ds_146_0*sw[301] + ds_146_1*sw[258];
+    sw[305] = ds_146_0*sw[302] + ds_146_1*sw[259];
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:88 */
-    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t_3f2903 = (d->rel_38 ? t_0bc3bc : 0.0);
-    w->pt_a123_piston_Pf = t_3f2903;  /* models/lib/clutch.spool:94 */
-    const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t_78560c = t_11c785 + p->pt_a123_piston_c_m;
-    const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
-    const double t_54b46a = x->pt_a123_piston_v*q->q_129;
-    w->pt_a123_piston_F_drag = (t_78560c + t_9de004*exp(-(t_54b46a*t_54b46a)))*tanh(x->pt_a123_piston_v*q->q_130);  /* models/lib/clutch.spool:95 */
-    const double t_c01b31 = x->pt_a123_piston_x*q->q_76;
-    const double t_351968 = 1.0 - x->pt_a123_piston_v*q->q_131;
-    w->pt_a123_piston_F_seat = (d->rel_39 ? t_c01b31*(d->rel_79 ? t_351968 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_7485ad = w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F);
-    w->der_pt_a123_piston_v = t_7485ad*q->q_132;  /* models/lib/clutch.spool:89 */
+    const double ds_147_0 = 1.0;  /* d der(pt.a123.piston.x) / d pt.a123.piston.v */
+    sw[306] = ds_147_0;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    const double t_c5c412 = (d->rel_38 ? t_a267b4 : 0.0);
+    w->pt_a123_piston_Pf = t_c5c412;  /* models/lib/clutch.spool:94 */
+    const double t_bd3e6f = (d->rel_38 ? 1.0 : 0.0);
+    const double ds_148_0 = t_bd3e6f;  /* d pt.a123.piston.Pf / d pt.a123.piston.P */
+    sw[307] = ds_148_0;
+    const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+    const double t_c8f5f3 = p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m;
+    const double t_8cb4ab = x->pt_a123_piston_v*q->q_138;
+    const double t_f60288 = exp(-(t_8cb4ab*t_8cb4ab));
+    const double t_993ac9 = t_491af9 + p->pt_a123_piston_c_m;
+    const double t_01540e = t_c8f5f3*t_f60288 + t_993ac9;
+    const double t_6a9b31 = tanh(x->pt_a123_piston_v*q->q_139);
+    w->pt_a123_piston_F_drag = t_01540e*t_6a9b31;  /* models/lib/clutch.spool:95 */
+    const double t_f7bdd2 = p->pt_a123_piston_k_s - p->pt_a123_piston_k_m;
+    const double ds_149_0 = (p->pt_a123_piston_k_m + t_f7bdd2*t_f60288)*t_6a9b31;  /* d pt.a123.piston.F_drag / d pt.a123.piston.Pf */
+    const double ds_149_1 = t_c8f5f3*(-(2.0*t_8cb4ab*q->q_138)*t_f60288)*t_6a9b31 + t_01540e*(q->q_139*(1.0 - (t_6a9b31*t_6a9b31)));  /* d pt.a123.piston.F_drag / d pt.a123.piston.v */
+    sw[308] = ds_149_1;
+    sw[309] = ds_149_0*sw[307];
+    const double t_6c15b5 = 1.0 - x->pt_a123_piston_v*q->q_140;
+    const double t_d9b11b = (d->rel_79 ? t_6c15b5 : 0.0);
+    const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+    w->pt_a123_piston_F_seat = (d->rel_39 ? t_d9b11b*t_7941a0 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_150_0 = (d->rel_39 ? t_d9b11b*q->q_80 : 0.0);  /* d pt.a123.piston.F_seat / d pt.a123.piston.x */
+    const double ds_150_1 = (d->rel_39 ? t_7941a0*(d->rel_79 ? -q->q_140 : 0.0) : 0.0);  /* d pt.a123.piston.F_seat / d pt.a123.piston.v */
+    sw[310] = ds_150_0;
+    sw[311] = ds_150_1;
+    const double t_6053bc = p->pt_a123_piston_A*t_a267b4 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F + w->pt_a123_piston_F_seat;
+    w->der_pt_a123_piston_v = q->q_141*t_6053bc;  /* models/lib/clutch.spool:89 */
+    const double ds_151_0 = q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.F_seat */
+    const double ds_151_1 = p->pt_a123_piston_A*q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.P */
+    const double ds_151_2 = q->q_141*(-p->pt_a123_piston_K);  /* d der(pt.a123.piston.v) / d pt.a123.piston.x */
+    const double ds_151_3 = q->q_141*(-p->pt_a123_piston_D);  /* d der(pt.a123.piston.v) / d pt.a123.piston.v */
+    const double ds_151_4 = -q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.F_drag */
+    const double ds_151_5 = -q->q_141;  /* d der(pt.a123.piston.v) / d pt.c123.F */
+    sw[312] = ds_151_0*sw[310] + ds_151_2 + ds_151_5*sw[0];
+    sw[313] = ds_151_0*sw[311] + ds_151_3 + ds_151_4*sw[308] + ds_151_5*sw[1];
+    sw[314] = ds_151_1 + ds_151_4*sw[309];
     const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
     const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t_17a69f = pow(p->pt_a123_piston_pa/t_d846cc, q->q_77);
-    const double t_4f8fb2 = p->pt_a123_piston_R*t_17a69f;
-    const double t_2680a4 = p->pt_a123_piston_beta0*(1.0 + t_4f8fb2);
-    const double t_61ab99 = p->pt_a123_piston_beta0*t_4f8fb2;
-    const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
-    const double t_c9e13d = 1.0 + t_61ab99/t_99565e;
-    const double t_74bd77 = t_2680a4/t_c9e13d;
-    w->der_pt_a123_piston_P = t_9264c4*(t_74bd77*q->q_133);  /* models/lib/clutch.spool:100 */
+    const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    const double t_c5271e = p->pt_a123_piston_R*t_3515fc;
+    const double t_5bb5f0 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0;
+    const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
+    const double t_9043a6 = t_d846cc*p->pt_a123_piston_gamma;
+    const double t_b3c97b = 1.0 + t_739363/t_9043a6;
+    const double t_daba2b = t_5bb5f0/t_b3c97b;
+    const double t_97f1b5 = q->q_142*t_daba2b;
+    w->der_pt_a123_piston_P = t_9264c4*t_97f1b5;  /* models/lib/clutch.spool:100 */
+    const double ds_152_0 = -t_97f1b5;  /* d der(pt.a123.piston.P) / d pt.a123.prv.work.q */
+    const double ds_152_1 = -p->pt_a123_piston_A*t_97f1b5;  /* d der(pt.a123.piston.P) / d pt.a123.piston.v */
+    const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
+    const double t_e4c1fe = t_90ba4d/t_b3c97b - t_5bb5f0*(t_90ba4d/t_9043a6 - t_739363*p->pt_a123_piston_gamma/(t_9043a6*t_9043a6))/(t_b3c97b*t_b3c97b);
+    const double ds_152_2 = q->q_142*t_e4c1fe*t_9264c4;  /* d der(pt.a123.piston.P) / d pt.a123.piston.P */
+    sw[315] = ds_152_0*sw[303];
+    sw[316] = ds_152_0*sw[304];
+    sw[317] = ds_152_1;
+    sw[318] = ds_152_0*sw[305] + ds_152_2;
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_ded040 = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);
-    w->pt_a34_prv_F = t_ded040;  /* models/lib/hydraulics.spool:157 */
+    const double t_08d567 = (p->pt_a34_prv_imin + q->q_83*w->pt_a34_prv_u)*p->pt_a34_prv_Kf;
+    w->pt_a34_prv_F = t_08d567;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_156_0 = 1.0;  /* d der(pt.a34.prv.L) / d pt.a34.prv.v */
+    sw[319] = ds_156_0;
+    const double t_86f30e = q->q_143*x->pt_a34_prv_v;
+    const double t_7edd19 = 1.0 + t_86f30e;
+    const double t_104fdd = (d->rel_80 ? t_7edd19 : 0.0);
     const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    const double t_274187 = t_f512a4*q->q_80;
-    const double t_a5bf16 = x->pt_a34_prv_v*q->q_134;
-    const double t_8528f4 = 1.0 + t_a5bf16;
-    const double t_c62b83 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-    const double t_60af5d = 1.0 - t_a5bf16;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? t_274187*(d->rel_80 ? t_8528f4 : 0.0) : (d->rel_43 ? t_c62b83*(d->rel_81 ? t_60af5d : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_08b112 = w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A);
-    w->der_pt_a34_prv_v = t_08b112*q->q_135;  /* models/lib/hydraulics.spool:159 */
-    const double t_b2a29b = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-    const double t_35f0c3 = q->pt_a34_prv_d + t_765eb6;
-    const double t_e22793 = q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_35f0c3));
-    const double t_df623c = w->pt_a34_p*t_e22793;
-    const double t_8d89e7 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-    const double t_c6b1ac = sqrt(t_8d89e7);
-    const double t_19bc35 = -(d->rel_45 ? t_df623c/t_c6b1ac : 0.0);
-    w->pt_a34_tank_q = t_19bc35;  /* models/lib/hydraulics.spool:168 */
+    const double t_dfcc5d = q->q_84*t_f512a4;
+    const double t_dceb74 = 1.0 - t_86f30e;
+    const double t_2c2445 = (d->rel_81 ? t_dceb74 : 0.0);
+    const double t_689f1f = (p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? t_104fdd*t_dfcc5d : (d->rel_43 ? t_2c2445*t_689f1f : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_157_0 = (d->rel_41 ? q->q_84*t_104fdd : (d->rel_43 ? q->q_84*t_2c2445 : 0.0));  /* d pt.a34.prv.F_stop / d pt.a34.prv.L */
+    const double ds_157_1 = (d->rel_41 ? (d->rel_80 ? q->q_143 : 0.0)*t_dfcc5d : (d->rel_43 ? t_689f1f*(d->rel_81 ? -q->q_143 : 0.0) : 0.0));  /* d pt.a34.prv.F_stop / d pt.a34.prv.v */
+    sw[320] = ds_157_0;
+    sw[321] = ds_157_1;
+    const double t_b9ca48 = w->pt_a34_prv_F - p->pt_a34_prv_K*(p->pt_a34_prv_L0 + x->pt_a34_prv_L) - p->pt_a34_prv_D*x->pt_a34_prv_v - w->pt_a34_p*p->pt_a34_prv_A + w->pt_a34_prv_F_stop;
+    w->der_pt_a34_prv_v = q->q_144*t_b9ca48;  /* models/lib/hydraulics.spool:159 */
+    const double ds_158_0 = q->q_144;  /* d der(pt.a34.prv.v) / d pt.a34.prv.F_stop */
+    const double ds_158_1 = q->q_144*(-p->pt_a34_prv_K);  /* d der(pt.a34.prv.v) / d pt.a34.prv.L */
+    const double ds_158_2 = q->q_144*(-p->pt_a34_prv_D);  /* d der(pt.a34.prv.v) / d pt.a34.prv.v */
+    const double ds_158_3 = q->q_144*(-p->pt_a34_prv_A);  /* d der(pt.a34.prv.v) / d pt.a34.p */
+    sw[322] = ds_158_3*sw[262];
+    sw[323] = ds_158_0*sw[320] + ds_158_1;
+    sw[324] = ds_158_0*sw[321] + ds_158_2;
+    sw[325] = ds_158_3*sw[263];
+    const double t_489486 = t_d14e6e + q->pt_a34_prv_d;
+    const double t_b3a71d = q->q_62*(-3.14159265358979*x->pt_a34_prv_L);
+    const double t_85d079 = t_489486*t_b3a71d*p->pt_a34_prv_Cd*q->q_64;
+    const double t_d5d977 = w->pt_a34_p*t_85d079;
+    const double t_118830 = sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p);
+    const double t_0e4e38 = sqrt(t_118830);
+    const double t_f36a5e = -(d->rel_45 ? t_d5d977/t_0e4e38 : 0.0);
+    w->pt_a34_tank_q = t_f36a5e;  /* models/lib/hydraulics.spool:168 */
+    const double t_6fdec7 = -(d->rel_45 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
+    const double ds_159_0 = t_6fdec7;  /* d pt.a34.tank.q / d pt.a34.prv.L */
+    const double t_fc2992 = -(d->rel_45 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
+    const double ds_159_1 = t_fc2992;  /* d pt.a34.tank.q / d pt.a34.p */
+    sw[326] = ds_159_1*sw[262];
+    sw[327] = ds_159_0;
+    sw[328] = ds_159_1*sw[263];
     const double t_80e3d4 = -w->pt_a34_tank_q - w->pt_a34_supply_q;
     w->pt_a34_prv_work_q = t_80e3d4;  /* models/lib/hydraulics.spool:171 */
+    const double ds_160_0 = -1.0;  /* d pt.a34.prv.work.q / d pt.a34.tank.q */
+    const double ds_160_1 = -1.0;  /* d pt.a34.prv.work.q / d pt.a34.supply.q */
+    sw[329] = ds_160_0*sw[326] + ds_160_1*sw[264];
+    sw[330] = ds_160_0*sw[327] + ds_160_1*sw[265];
+    sw[331] = ds_160_0*sw[328] + ds_160_1*sw[266];
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:88 */
+    const double ds_161_0 = 1.0;  /* d der(pt.a34.piston.x) / d pt.a34.piston.v */
+    sw[332] = ds_161_0;
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
     const double t_2b11d5 = (d->rel_46 ? t_3d7c21 : 0.0);
     w->pt_a34_piston_Pf = t_2b11d5;  /* models/lib/clutch.spool:94 */
+    const double t_062f83 = (d->rel_46 ? 1.0 : 0.0);
+    const double ds_162_0 = t_062f83;  /* d pt.a34.piston.Pf / d pt.a34.piston.P */
+    sw[333] = ds_162_0;
+    const double t_e84bb8 = tanh(q->q_146*x->pt_a34_piston_v);
     const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
     const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
-    const double t_3237bf = x->pt_a34_piston_v*q->q_136;
-    w->pt_a34_piston_F_drag = (t_31c3b9 + t_9a6127*exp(-(t_3237bf*t_3237bf)))*tanh(x->pt_a34_piston_v*q->q_137);  /* models/lib/clutch.spool:95 */
-    const double t_6c6018 = x->pt_a34_piston_x*q->q_82;
-    const double t_e7b0c6 = 1.0 - x->pt_a34_piston_v*q->q_138;
-    w->pt_a34_piston_F_seat = (d->rel_47 ? t_6c6018*(d->rel_82 ? t_e7b0c6 : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_861047 = w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F);
-    w->der_pt_a34_piston_v = t_861047*q->q_139;  /* models/lib/clutch.spool:89 */
-    const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+    const double t_336f33 = q->q_145*x->pt_a34_piston_v;
+    const double t_1a1fbe = exp(-(t_336f33*t_336f33));
+    const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
+    const double t_fc0738 = t_9a6127*t_1a1fbe + t_31c3b9;
+    w->pt_a34_piston_F_drag = t_e84bb8*t_fc0738;  /* models/lib/clutch.spool:95 */
+    const double t_ee2af3 = p->pt_a34_piston_k_s - p->pt_a34_piston_k_m;
+    const double ds_163_0 = t_e84bb8*(p->pt_a34_piston_k_m + t_ee2af3*t_1a1fbe);  /* d pt.a34.piston.F_drag / d pt.a34.piston.Pf */
+    const double ds_163_1 = t_fc0738*(q->q_146*(1.0 - (t_e84bb8*t_e84bb8))) + t_e84bb8*(t_9a6127*(t_1a1fbe*(-(q->q_145*(2.0*t_336f33)))));  /* d pt.a34.piston.F_drag / d pt.a34.piston.v */
+    sw[334] = ds_163_1;
+    sw[335] = ds_163_0*sw[333];
+    const double t_89db8f = q->q_86*x->pt_a34_piston_x;
+    const double t_2309cb = 1.0 - q->q_147*x->pt_a34_piston_v;
+    const double t_6f5228 = (d->rel_82 ? t_2309cb : 0.0);
+    w->pt_a34_piston_F_seat = (d->rel_47 ? t_89db8f*t_6f5228 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_164_0 = (d->rel_47 ? q->q_86*t_6f5228 : 0.0);  /* d pt.a34.piston.F_seat / d pt.a34.piston.x */
+    const double ds_164_1 = (d->rel_47 ? (d->rel_82 ? -q->q_147 : 0.0)*t_89db8f : 0.0);  /* d pt.a34.piston.F_seat / d pt.a34.piston.v */
+    sw[336] = ds_164_0;
+    sw[337] = ds_164_1;
+    const double t_a802f2 = t_3d7c21*p->pt_a34_piston_A - (x->pt_a34_piston_x + p->pt_a34_piston_x0)*p->pt_a34_piston_K - p->pt_a34_piston_D*x->pt_a34_piston_v - w->pt_a34_piston_F_drag - w->pt_c34_F + w->pt_a34_piston_F_seat;
+    w->der_pt_a34_piston_v = q->q_148*t_a802f2;  /* models/lib/clutch.spool:89 */
+    const double ds_165_0 = q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.F_seat */
+    const double ds_165_1 = q->q_148*p->pt_a34_piston_A;  /* d der(pt.a34.piston.v) / d pt.a34.piston.P */
+    const double ds_165_2 = q->q_148*(-p->pt_a34_piston_K);  /* d der(pt.a34.piston.v) / d pt.a34.piston.x */
+    const double ds_165_3 = -p->pt_a34_piston_D*q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.v */
+    const double ds_165_4 = -q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.F_drag */
+    const double ds_165_5 = -q->q_148;  /* d der(pt.a34.piston.v) / d pt.c34.F */
+    sw[338] = ds_165_0*sw[336] + ds_165_2 + ds_165_5*sw[30];
+    sw[339] = ds_165_0*sw[337] + ds_165_3 + ds_165_4*sw[334] + ds_165_5*sw[31];
+    sw[340] = ds_165_1 + ds_165_4*sw[335];
+    const double t_81a4a3 = -w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v;
     const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t_94d203 = pow(p->pt_a34_piston_pa/t_d05052, q->q_83);
-    const double t_1c938a = p->pt_a34_piston_R*t_94d203;
-    const double t_194da6 = p->pt_a34_piston_beta0*(1.0 + t_1c938a);
-    const double t_8f3868 = p->pt_a34_piston_beta0*t_1c938a;
-    const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
-    const double t_099cf7 = 1.0 + t_8f3868/t_7b7dd0;
-    const double t_2a98b0 = t_194da6/t_099cf7;
-    w->der_pt_a34_piston_P = t_18bdfc*(t_2a98b0*q->q_140);  /* models/lib/clutch.spool:100 */
+    const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+    const double t_4a0621 = t_df21ed*p->pt_a34_piston_R;
+    const double t_749e48 = p->pt_a34_piston_beta0*(1.0 + t_4a0621);
+    const double t_ea48db = t_4a0621*p->pt_a34_piston_beta0;
+    const double t_78b520 = t_d05052*p->pt_a34_piston_gamma;
+    const double t_43daf8 = 1.0 + t_ea48db/t_78b520;
+    const double t_928644 = t_749e48/t_43daf8;
+    const double t_1c58d9 = t_928644*q->q_149;
+    w->der_pt_a34_piston_P = t_81a4a3*t_1c58d9;  /* models/lib/clutch.spool:100 */
+    const double ds_166_0 = -t_1c58d9;  /* d der(pt.a34.piston.P) / d pt.a34.prv.work.q */
+    const double ds_166_1 = -p->pt_a34_piston_A*t_1c58d9;  /* d der(pt.a34.piston.P) / d pt.a34.piston.v */
+    const double t_139d5b = -(q->q_87*t_df21ed*(1.0/t_d05052))*p->pt_a34_piston_R*p->pt_a34_piston_beta0;
+    const double t_c5ddca = t_139d5b/t_43daf8 - (t_139d5b/t_78b520 - t_ea48db*p->pt_a34_piston_gamma/(t_78b520*t_78b520))*t_749e48/(t_43daf8*t_43daf8);
+    const double ds_166_2 = t_81a4a3*(q->q_149*t_c5ddca);  /* d der(pt.a34.piston.P) / d pt.a34.piston.P */
+    sw[341] = ds_166_0*sw[329];
+    sw[342] = ds_166_0*sw[330];
+    sw[343] = ds_166_1;
+    sw[344] = ds_166_0*sw[331] + ds_166_2;
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
-    const double t_c71344 = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);
-    w->pt_a24_prv_F = t_c71344;  /* models/lib/hydraulics.spool:157 */
+    const double t_48e98a = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + q->q_89*w->pt_a24_prv_u);
+    w->pt_a24_prv_F = t_48e98a;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_170_0 = 1.0;  /* d der(pt.a24.prv.L) / d pt.a24.prv.v */
+    sw[345] = ds_170_0;
     const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    const double t_501fc9 = t_893bc4*q->q_86;
-    const double t_fea9c8 = x->pt_a24_prv_v*q->q_141;
-    const double t_95e8eb = 1.0 + t_fea9c8;
-    const double t_5b3bc2 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-    const double t_fa3d16 = 1.0 - t_fea9c8;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? t_501fc9*(d->rel_83 ? t_95e8eb : 0.0) : (d->rel_51 ? t_5b3bc2*(d->rel_84 ? t_fa3d16 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_4fd229 = w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A);
-    w->der_pt_a24_prv_v = t_4fd229*q->q_142;  /* models/lib/hydraulics.spool:159 */
-    const double t_0a04d4 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-    const double t_b11226 = q->pt_a24_prv_d + t_cfd619;
-    const double t_2d669d = q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_b11226));
-    const double t_5a049a = w->pt_a24_p*t_2d669d;
-    const double t_00737d = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-    const double t_39c5fe = sqrt(t_00737d);
-    const double t_04611e = -(d->rel_53 ? t_5a049a/t_39c5fe : 0.0);
-    w->pt_a24_tank_q = t_04611e;  /* models/lib/hydraulics.spool:168 */
+    const double t_2a5526 = t_893bc4*q->q_90;
+    const double t_64c92a = q->q_150*x->pt_a24_prv_v;
+    const double t_1f3ccd = 1.0 + t_64c92a;
+    const double t_d75ec3 = (d->rel_83 ? t_1f3ccd : 0.0);
+    const double t_87e7ec = 1.0 - t_64c92a;
+    const double t_fbbf34 = (d->rel_84 ? t_87e7ec : 0.0);
+    const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? t_2a5526*t_d75ec3 : (d->rel_51 ? t_fbbf34*t_7f36d9 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_171_0 = (d->rel_49 ? q->q_90*t_d75ec3 : (d->rel_51 ? t_fbbf34*q->q_90 : 0.0));  /* d pt.a24.prv.F_stop / d pt.a24.prv.L */
+    const double ds_171_1 = (d->rel_49 ? t_2a5526*(d->rel_83 ? q->q_150 : 0.0) : (d->rel_51 ? (d->rel_84 ? -q->q_150 : 0.0)*t_7f36d9 : 0.0));  /* d pt.a24.prv.F_stop / d pt.a24.prv.v */
+    sw[346] = ds_171_0;
+    sw[347] = ds_171_1;
+    const double t_d41363 = w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - p->pt_a24_prv_D*x->pt_a24_prv_v - p->pt_a24_prv_A*w->pt_a24_p);
+    w->der_pt_a24_prv_v = q->q_151*t_d41363;  /* models/lib/hydraulics.spool:159 */
+    const double ds_172_0 = q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.prv.F_stop */
+    const double ds_172_1 = q->q_151*(-p->pt_a24_prv_K);  /* d der(pt.a24.prv.v) / d pt.a24.prv.L */
+    const double ds_172_2 = -p->pt_a24_prv_D*q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.prv.v */
+    const double ds_172_3 = q->q_151*(-p->pt_a24_prv_A);  /* d der(pt.a24.prv.v) / d pt.a24.p */
+    sw[348] = ds_172_0*sw[346] + ds_172_1;
+    sw[349] = ds_172_0*sw[347] + ds_172_2;
+    sw[350] = ds_172_3*sw[268];
+    const double t_107abd = t_4b4626 + q->pt_a24_prv_d;
+    const double t_ec616e = q->q_66*(-3.14159265358979*x->pt_a24_prv_L);
+    const double t_7dd104 = q->q_68*(p->pt_a24_prv_Cd*(t_107abd*t_ec616e));
+    const double t_94c935 = w->pt_a24_p*t_7dd104;
+    const double t_3eecb3 = sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p);
+    const double t_3c074f = sqrt(t_3eecb3);
+    const double t_e7f960 = -(d->rel_53 ? t_94c935/t_3c074f : 0.0);
+    w->pt_a24_tank_q = t_e7f960;  /* models/lib/hydraulics.spool:168 */
+    const double t_41fed2 = -(d->rel_53 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
+    const double ds_173_0 = t_41fed2;  /* d pt.a24.tank.q / d pt.a24.prv.L */
+    const double t_047d39 = -(d->rel_53 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
+    const double ds_173_1 = t_047d39;  /* d pt.a24.tank.q / d pt.a24.p */
+    sw[351] = ds_173_0;
+    sw[352] = ds_173_1*sw[268];
     const double t_758c35 = -w->pt_a24_tank_q - w->pt_a24_supply_q;
     w->pt_a24_prv_work_q = t_758c35;  /* models/lib/hydraulics.spool:171 */
+    const double ds_174_0 = -1.0;  /* d pt.a24.prv.work.q / d pt.a24.tank.q */
+    const double ds_174_1 = -1.0;  /* d pt.a24.prv.work.q / d pt.a24.supply.q */
+    sw[353] = ds_174_0*sw[351] + ds_174_1*sw[269];
+    sw[354] = ds_174_0*sw[352] + ds_174_1*sw[270];
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:88 */
-    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t_382021 = (d->rel_54 ? t_6d3bfb : 0.0);
-    w->pt_a24_piston_Pf = t_382021;  /* models/lib/clutch.spool:94 */
+    const double ds_175_0 = 1.0;  /* d der(pt.a24.piston.x) / d pt.a24.piston.v */
+    sw[355] = ds_175_0;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    const double t_9c9c8a = (d->rel_54 ? t_9a53bb : 0.0);
+    w->pt_a24_piston_Pf = t_9c9c8a;  /* models/lib/clutch.spool:94 */
+    const double t_faefe9 = (d->rel_54 ? 1.0 : 0.0);
+    const double ds_176_0 = t_faefe9;  /* d pt.a24.piston.Pf / d pt.a24.piston.P */
+    sw[356] = ds_176_0;
+    const double t_5d0351 = q->q_152*x->pt_a24_piston_v;
+    const double t_7bc50f = exp(-(t_5d0351*t_5d0351));
     const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t_bd4c4d = t_2d6711 + p->pt_a24_piston_c_m;
-    const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
-    const double t_6673c7 = x->pt_a24_piston_v*q->q_143;
-    w->pt_a24_piston_F_drag = (t_bd4c4d + t_9f0e2b*exp(-(t_6673c7*t_6673c7)))*tanh(x->pt_a24_piston_v*q->q_144);  /* models/lib/clutch.spool:95 */
-    const double t_ca82f0 = x->pt_a24_piston_x*q->q_88;
-    const double t_6f54dc = 1.0 - x->pt_a24_piston_v*q->q_145;
-    w->pt_a24_piston_F_seat = (d->rel_55 ? t_ca82f0*(d->rel_85 ? t_6f54dc : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
-    const double t_09427e = w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F);
-    w->der_pt_a24_piston_v = t_09427e*q->q_146;  /* models/lib/clutch.spool:89 */
+    const double t_792170 = p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m;
+    const double t_27f3ed = p->pt_a24_piston_c_m + t_2d6711;
+    const double t_04d613 = t_7bc50f*t_792170 + t_27f3ed;
+    const double t_9278a7 = tanh(q->q_153*x->pt_a24_piston_v);
+    w->pt_a24_piston_F_drag = t_04d613*t_9278a7;  /* models/lib/clutch.spool:95 */
+    const double t_a1b184 = p->pt_a24_piston_k_s - p->pt_a24_piston_k_m;
+    const double ds_177_0 = t_9278a7*(t_a1b184*t_7bc50f + p->pt_a24_piston_k_m);  /* d pt.a24.piston.F_drag / d pt.a24.piston.Pf */
+    const double ds_177_1 = t_04d613*((1.0 - (t_9278a7*t_9278a7))*q->q_153) + t_9278a7*(t_792170*(t_7bc50f*(-(2.0*t_5d0351*q->q_152))));  /* d pt.a24.piston.F_drag / d pt.a24.piston.v */
+    sw[357] = ds_177_1;
+    sw[358] = ds_177_0*sw[356];
+    const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+    const double t_0e532b = 1.0 - q->q_154*x->pt_a24_piston_v;
+    const double t_7731b7 = (d->rel_85 ? t_0e532b : 0.0);
+    w->pt_a24_piston_F_seat = (d->rel_55 ? t_95e7cf*t_7731b7 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_178_0 = (d->rel_55 ? q->q_92*t_7731b7 : 0.0);  /* d pt.a24.piston.F_seat / d pt.a24.piston.x */
+    const double ds_178_1 = (d->rel_55 ? (d->rel_85 ? -q->q_154 : 0.0)*t_95e7cf : 0.0);  /* d pt.a24.piston.F_seat / d pt.a24.piston.v */
+    sw[359] = ds_178_0;
+    sw[360] = ds_178_1;
+    const double t_4b1150 = p->pt_a24_piston_A*t_9a53bb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F + w->pt_a24_piston_F_seat;
+    w->der_pt_a24_piston_v = t_4b1150*q->q_155;  /* models/lib/clutch.spool:89 */
+    const double ds_179_0 = q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.F_seat */
+    const double ds_179_1 = q->q_155*p->pt_a24_piston_A;  /* d der(pt.a24.piston.v) / d pt.a24.piston.P */
+    const double ds_179_2 = q->q_155*(-p->pt_a24_piston_K);  /* d der(pt.a24.piston.v) / d pt.a24.piston.x */
+    const double ds_179_3 = q->q_155*(-p->pt_a24_piston_D);  /* d der(pt.a24.piston.v) / d pt.a24.piston.v */
+    const double ds_179_4 = -q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.F_drag */
+    const double ds_179_5 = -q->q_155;  /* d der(pt.a24.piston.v) / d pt.c24.F */
+    sw[361] = ds_179_0*sw[359] + ds_179_2 + ds_179_5*sw[13];
+    sw[362] = ds_179_0*sw[360] + ds_179_3 + ds_179_4*sw[357] + ds_179_5*sw[14];
+    sw[363] = ds_179_1 + ds_179_4*sw[358];
     const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-    const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t_151d73 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_89);
-    const double t_3d9e93 = p->pt_a24_piston_R*t_151d73;
-    const double t_034f48 = p->pt_a24_piston_beta0*(1.0 + t_3d9e93);
-    const double t_f41b83 = p->pt_a24_piston_beta0*t_3d9e93;
-    const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
-    const double t_82ec50 = 1.0 + t_f41b83/t_947e27;
-    const double t_20136b = t_034f48/t_82ec50;
-    w->der_pt_a24_piston_P = t_840388*(t_20136b*q->q_147);  /* models/lib/clutch.spool:100 */
-}
-
-int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
-    const AT4FTP75_params *p, const AT4FTP75_derived *q)
-{
-    AT4FTP75_vars wv, *w = &wv;
-    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
-    AT4FTP75_rt_solve(t, x, d, wk, u, p, q, w);
+    const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+    const double t_e6707b = pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+    const double t_959fe3 = p->pt_a24_piston_R*t_e6707b;
+    const double t_eec9d4 = p->pt_a24_piston_beta0*(1.0 + t_959fe3);
+    const double t_29832b = t_959fe3*p->pt_a24_piston_beta0;
+    const double t_bc6fe2 = t_37e19e*p->pt_a24_piston_gamma;
+    const double t_b94665 = 1.0 + t_29832b/t_bc6fe2;
+    const double t_b7fe92 = t_eec9d4/t_b94665;
+    const double t_df62f5 = q->q_156*t_b7fe92;
+    w->der_pt_a24_piston_P = t_840388*t_df62f5;  /* models/lib/clutch.spool:100 */
+    const double ds_180_0 = -t_df62f5;  /* d der(pt.a24.piston.P) / d pt.a24.prv.work.q */
+    const double ds_180_1 = -p->pt_a24_piston_A*t_df62f5;  /* d der(pt.a24.piston.P) / d pt.a24.piston.v */
+    const double t_454493 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_37e19e*(t_e6707b*q->q_93))));
+    const double t_681e31 = t_454493/t_b94665 - t_eec9d4*(t_454493/t_bc6fe2 - p->pt_a24_piston_gamma*t_29832b/(t_bc6fe2*t_bc6fe2))/(t_b94665*t_b94665);
+    const double ds_180_2 = t_840388*(q->q_156*t_681e31);  /* d der(pt.a24.piston.P) / d pt.a24.piston.P */
+    sw[364] = ds_180_0*sw[353];
+    sw[365] = ds_180_1;
+    sw[366] = ds_180_0*sw[354] + ds_180_2;
     {   /* linearly implicit Euler, block 0: pt.turbine.w pt.sun1.w pt.ring1.w pt.a1r.prv.L pt.a1r.prv.v pt.a1r.piston.x pt.a1r.piston.v pt.a1r.piston.P pt.a123.prv.L pt.a123.prv.v pt.a123.piston.x pt.a123.piston.v pt.a123.piston.P pt.a34.prv.L pt.a34.prv.v pt.a34.piston.x pt.a34.piston.v pt.a34.piston.P pt.a24.prv.L pt.a24.prv.v pt.a24.piston.x pt.a24.piston.v pt.a24.piston.P pt.W_cl */
-    double sx[576], sw[2616];
-    int col, i, c, m;
-    for (i = 0; i < 576; i++)
-        sx[i] = i / 24 == i % 24;
-    {
-        double part[6];
-        const double t_0da495 = 1.0 + x->pt_a123_piston_v*q->q_92;
-        const double t_110f69 = (d->rel_70 ? t_0da495 : 0.0);
-        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
-        const double t_b4545c = t_0e4916*q->q_91;
-        const double t_b1e628 = 1.0 + (t_b4545c*t_b4545c);
-        part[0] = t_110f69*(d->rel_0 ? t_c4e069*(q->q_91*(2.0*t_b4545c)) + p->pt_a123_piston_k_pack*t_b1e628 : 0.0);
-        const double t_601424 = (d->rel_0 ? t_c4e069*t_b1e628 : 0.0);
-        part[1] = t_601424*(d->rel_70 ? q->q_92 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[24 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[48 + col] = 0
-                + part[0] * sx[24 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[72 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[48 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[96 + col] = 0
-                + part[0] * sx[48 + col];
-    }
-    {
-        double part[5];
-        part[0] = p->pt_p1_S*q->q_93;
-        part[1] = p->pt_p1_R*q->q_93;
-        for (col = 0; col < 24; col++)
-            sw[120 + col] = 0
-                + part[0] * sw[48 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[5];
-        part[0] = q->q_32*q->q_94;
-        part[1] = -p->pt_p2_R*q->q_94;
-        for (col = 0; col < 24; col++)
-            sw[144 + col] = 0
-                + part[0] * sw[96 + col]
-                + part[1] * sw[120 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[168 + col] = 0
-                + part[0] * sw[144 + col];
-    }
-    {
-        double part[6];
-        const double t_537096 = 1.0 + x->pt_a24_piston_v*q->q_96;
-        const double t_ba6fa9 = (d->rel_71 ? t_537096 : 0.0);
-        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
-        const double t_b5f35e = t_7283e3*q->q_95;
-        const double t_2f1e26 = 1.0 + (t_b5f35e*t_b5f35e);
-        part[0] = t_ba6fa9*(d->rel_3 ? t_6c8bb3*(q->q_95*(2.0*t_b5f35e)) + p->pt_a24_piston_k_pack*t_2f1e26 : 0.0);
-        const double t_09dbac = (d->rel_3 ? t_6c8bb3*t_2f1e26 : 0.0);
-        part[1] = t_09dbac*(d->rel_71 ? q->q_96 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[192 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[216 + col] = 0
-                + part[0] * sw[120 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[240 + col] = 0
-                + part[0] * sw[216 + col];
-    }
-    {
-        double part[3];
-        const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-        part[0] = q->q_29*(q->q_99*(1.0 - (t_4d3947*t_4d3947)));
-        for (col = 0; col < 24; col++)
-            sw[264 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[2];
-        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t_36859c = w->pt_veh_v*q->q_30;
-        const double t_56705b = t_fad9df*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_36859c;
-        part[0] = 0.5*t_56705b;
-        for (col = 0; col < 24; col++)
-            sw[288 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-        const double t_e1d63f = q->q_99*(1.0 - (t_4d3947*t_4d3947));
-        part[0] = t_7e6403*t_e1d63f;
-        for (col = 0; col < 24; col++)
-            sw[312 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        part[0] = 1.0;
-        part[1] = 1.0;
-        part[2] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[336 + col] = 0
-                + part[0] * sw[312 + col]
-                + part[1] * sw[264 + col]
-                + part[2] * sw[288 + col];
-    }
-    {
-        double part[6];
-        const double t_7e07f8 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-        const double t_a01e63 = (d->rel_72 ? t_7e07f8 : 0.0);
-        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
-        const double t_6e7935 = t_6e8f1f*q->q_100;
-        const double t_a5b36c = 1.0 + (t_6e7935*t_6e7935);
-        part[0] = t_a01e63*(d->rel_5 ? t_b3ede0*(q->q_100*(2.0*t_6e7935)) + p->pt_a1r_piston_k_pack*t_a5b36c : 0.0);
-        const double t_f8147e = (d->rel_5 ? t_b3ede0*t_a5b36c : 0.0);
-        part[1] = t_f8147e*(d->rel_72 ? q->q_101 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[360 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[384 + col] = 0
-                + part[0] * sw[96 + col];
-    }
-    {
-        double part[6];
-        const double t_900865 = 1.0 + x->pt_a34_piston_v*q->q_103;
-        const double t_f3676a = (d->rel_73 ? t_900865 : 0.0);
-        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
-        const double t_05afdd = t_d074f7*q->q_102;
-        const double t_c2f7b7 = 1.0 + (t_05afdd*t_05afdd);
-        part[0] = t_f3676a*(d->rel_7 ? t_7964b4*(q->q_102*(2.0*t_05afdd)) + p->pt_a34_piston_k_pack*t_c2f7b7 : 0.0);
-        const double t_01c5c3 = (d->rel_7 ? t_7964b4*t_c2f7b7 : 0.0);
-        part[1] = t_01c5c3*(d->rel_73 ? q->q_103 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[408 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[432 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[456 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        const double t_3f7422 = 1.0/t_a8575f;
-        part[0] = t_3f7422;
-        for (col = 0; col < 24; col++)
-            sw[480 + col] = 0
-                + part[0] * sw[456 + col];
-    }
-    {
-        double part[7];
-        const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t_fc66a7 = t_410d09*q->q_104;
-        const double t_92565c = (t_fc66a7*t_fc66a7);
-        const double t_28fa62 = 3.0 - t_410d09*q->q_105;
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_92565c*(-q->q_105) + t_28fa62*(q->q_104*(2.0*t_fc66a7))));
-        for (col = 0; col < 24; col++)
-            sw[504 + col] = 0
-                + part[0] * sw[480 + col];
-    }
-    {
-        double part[9];
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-        const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
-        const double t_fc36b1 = -(t_f73908 - t_11486a);
-        part[0] = t_fc36b1;
-        const double t_373b2e = 1.0 - w->pt_tc_lam;
-        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
-        const double t_7a1909 = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + t_fb46ae);
-        part[1] = t_7a1909;
-        for (col = 0; col < 24; col++)
-            sw[528 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double r[120], J[25], dz[120];
-        for (col = 0; col < 24; col++)
-            r[0 * 24 + col] = 0;
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_837ea3 = d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110)))))));
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_9e6ff5 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111)))))));
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_478e36 = q->q_109*(-(t_61bbd0 + t_fa843d));
-        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-        const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-        const double t_aec9a4 = (t_924339 ? -t_478e36/t_d26b03 : t_9e6ff5);
-        const double t_ed7d49 = q->q_108*(p->pt_p1_R*t_aec9a4);
-        const double t_dfb24b = t_ed7d49 - t_61bbd0;
-        const double t_65106b = t_aec9a4 + t_ed7d49;
-        const double t_893d46 = q->q_113*(p->pt_p2_S*t_65106b);
-        const double t_1c0e36 = t_dfb24b - (t_65106b + t_893d46);
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        {
-            const double pr = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        {
-            const double pr = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107)))))))))) - (t_6512d9 ? -q->q_114 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_fce61d = (t_924339 ? -(q->q_109*(-(t_fa843d + t_d682ef)))/t_d26b03 : t_9e6ff5);
-        const double t_1fe07d = q->q_108*(p->pt_p1_R*t_fce61d);
-        const double t_7858c6 = t_fce61d + t_1fe07d;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_1fe07d - t_d682ef - (t_7858c6 + q->q_113*(p->pt_p2_S*t_7858c6)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_686a46 = (t_924339 ? -(q->q_109*(-(t_fa843d + t_f6be3d)))/t_d26b03 : t_9e6ff5);
-        const double t_106bfc = q->q_108*(p->pt_p1_R*t_686a46);
-        const double t_940871 = t_686a46 + t_106bfc;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_106bfc - t_f6be3d - (t_940871 + q->q_113*(p->pt_p2_S*t_940871)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_3b6695 = (t_924339 ? -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_ab37c0))))/t_d26b03 : t_ab37c0);
-        const double t_24a021 = q->q_108*(p->pt_p1_R*t_3b6695);
-        const double t_86cc66 = t_3b6695 + t_24a021;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_24a021 - t_61bbd0 - (t_86cc66 + q->q_113*(p->pt_p2_S*t_86cc66)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_77e79f = (t_924339 ? -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_2dadcd))) - (t_924339 ? -q->q_112 : 0.0))/t_d26b03 : t_2dadcd);
-        const double t_5df370 = q->q_108*(p->pt_p1_R*t_77e79f);
-        const double t_48883d = t_77e79f + t_5df370;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_5df370 - t_61bbd0 - (t_48883d + q->q_113*(p->pt_p2_S*t_48883d)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_110476 = -(t_61bbd0 + t_fa843d);
-        const double t_c2053a = (t_924339 ? -(q->q_109*(t_110476 - 1.0))/t_d26b03 : t_9e6ff5);
-        const double t_944409 = q->q_108*(p->pt_p1_R*t_c2053a);
-        const double t_a2a73b = t_c2053a + t_944409;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_944409 - t_61bbd0 - (t_a2a73b + q->q_113*(p->pt_p2_S*t_a2a73b)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_ab6bc6 = -(q->q_97*(-q->q_98)) - t_65106b;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_dfb24b - (q->q_113*(p->pt_p2_S*(-t_ab6bc6)) - t_ab6bc6))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_790abc = q->q_106*(-((t_6512d9 ? 1.0 : t_e55661) + t_1c0e36));
-        const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
-        const double t_6a15f8 = t_790abc - t_b15aae;
-        J[0] = t_6a15f8;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_820cdd = (t_924339 ? -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03 : t_9e6ff5);
-        const double t_36e7cb = q->q_108*(p->pt_p1_R*t_820cdd);
-        const double t_756edf = t_820cdd + t_36e7cb;
-        const double t_9e1dbd = q->q_113*(p->pt_p2_S*t_756edf);
-        const double t_e8a762 = q->q_106*(-(t_8fe729 + (t_36e7cb - t_964d91 - (t_756edf + t_9e1dbd))));
-        J[1] = t_e8a762;
-        const double t_c64b68 = q->q_106*(-(t_1c0e36 + t_8fe729));
-        J[2] = t_c64b68;
-        const double t_efdccf = (t_924339 ? -(t_478e36 - 1.0)/t_d26b03 : t_9e6ff5);
-        const double t_8c9836 = p->pt_sun1_J - t_efdccf;
-        const double t_5d6972 = q->q_108*(p->pt_p1_R*(-t_8c9836));
-        const double t_325959 = t_5d6972 - t_8c9836;
-        const double t_fb4688 = q->q_113*(p->pt_p2_S*t_325959);
-        const double t_ff3ef2 = q->q_106*(-(t_8fe729 + (t_5d6972 - t_61bbd0 - (t_325959 + t_fb4688))));
-        J[3] = t_ff3ef2;
-        const double t_d3e85f = q->q_42 - t_65106b;
-        const double t_28c89c = q->q_113*(p->pt_p2_S*(-t_d3e85f));
-        const double t_2fcb09 = q->q_106*(-(t_8fe729 + (t_dfb24b - (t_28c89c - t_d3e85f))));
-        J[4] = t_2fcb09;
-        for (col = 0; col < 24; col++)
-            r[1 * 24 + col] = 0;
-        const double t_fe4ca2 = q->q_106*(-(t_8fe729 + (t_1fe07d - t_d682ef - (t_7858c6 + q->q_113*(p->pt_p2_S*t_7858c6)))));
-        {
-            const double pr = q->q_109*(-(t_d682ef + t_fce61d)) - t_fe4ca2;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_2ca5ec = q->q_106*(-(t_8fe729 + (t_106bfc - t_f6be3d - (t_940871 + q->q_113*(p->pt_p2_S*t_940871)))));
-        {
-            const double pr = q->q_109*(-(t_f6be3d + t_686a46)) - t_2ca5ec - (t_3ce48b ? -q->q_115 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_5b766b = q->q_106*(-(t_8fe729 + (t_24a021 - t_61bbd0 - (t_86cc66 + q->q_113*(p->pt_p2_S*t_86cc66)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_3b6695)) - t_5b766b;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_540594 = q->q_106*(-(t_8fe729 + (t_5df370 - t_61bbd0 - (t_48883d + q->q_113*(p->pt_p2_S*t_48883d)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_77e79f)) - t_540594;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_6023e9 = q->q_106*(-(t_8fe729 + (t_944409 - t_61bbd0 - (t_a2a73b + q->q_113*(p->pt_p2_S*t_a2a73b)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_c2053a) - 1.0) - t_6023e9;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_a44786 = q->q_109*(-(t_61bbd0 + t_aec9a4));
-        const double t_172846 = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9))));
-        {
-            const double pr = t_a44786 - t_172846;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_2ad618 = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))))));
-        {
-            const double pr = t_a44786 - t_2ad618;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_5158dd = q->q_106*(-(t_8fe729 + (t_dfb24b - (q->q_113*(p->pt_p2_S*(-t_ab6bc6)) - t_ab6bc6))));
-        {
-            const double pr = t_a44786 - t_5158dd;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_a49ed9 = t_a44786 - t_790abc;
-        J[5] = t_a49ed9;
-        const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
-        const double t_7e4028 = q->q_109*(-(t_964d91 + t_820cdd)) - t_e8a762 - t_661e93;
-        J[6] = t_7e4028;
-        const double t_27b26f = t_a44786 - t_c64b68;
-        J[7] = t_27b26f;
-        const double t_4fa920 = q->q_109*(-(t_61bbd0 + t_efdccf)) - t_ff3ef2;
-        J[8] = t_4fa920;
-        const double t_0175e2 = t_a44786 - t_2fcb09;
-        J[9] = t_0175e2;
-        for (col = 0; col < 24; col++)
-            r[2 * 24 + col] = 0;
-        const double t_9fb2bb = q->q_113*(p->pt_p2_S*(-t_ab6bc6));
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
-        const double t_d72348 = exp(t_e1d273*q->q_117);
-        const double t_6069a7 = -(d->rel_13 ? -0.0 : 0.0);
-        const double t_30a695 = d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117)))))));
-        const double t_cb2531 = (t_639b38 ? 0.0 : t_30a695);
-        {
-            const double pr = -t_9fb2bb - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_35d8b7 = q->q_113*(p->pt_p2_S*t_7858c6);
-        {
-            const double pr = -t_35d8b7 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_ca0518 = q->q_113*(p->pt_p2_S*t_940871);
-        {
-            const double pr = -t_ca0518 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_889046 = q->q_113*(p->pt_p2_S*t_86cc66);
-        {
-            const double pr = -t_889046 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_c8586e = q->q_113*(p->pt_p2_S*t_48883d);
-        {
-            const double pr = -t_c8586e - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_576958 = q->q_113*(p->pt_p2_S*t_a2a73b);
-        {
-            const double pr = -t_576958 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_02d9f8 = (d->rel_13 ? -1.0 : 1.0);
-        const double t_089d39 = -t_02d9f8;
-        {
-            const double pr = -(t_893d46 + p->pt_sun2_J*(t_639b38 ? -q->q_116 : 0.0)) - (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_089d39*q->q_117))))))));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_692997 = -t_893d46;
-        const double t_b8a4ab = t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117))))));
-        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
-        const double t_34ee93 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_d72348));
-        {
-            const double pr = t_692997 - (t_639b38 ? 0.0 : d->pt_c24_dir*(t_b8a4ab + t_c3ea54*t_34ee93));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[192 + col];
-        }
-        const double t_2e3c8e = t_692997 - t_cb2531;
-        J[10] = t_2e3c8e;
-        const double t_c2ab98 = -t_9e1dbd - t_cb2531;
-        J[11] = t_c2ab98;
-        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-        const double t_3bcd97 = -(p->pt_sun2_J*t_8e6956 + t_893d46) - (t_639b38 ? 1.0 : t_30a695);
-        J[12] = t_3bcd97;
-        const double t_9c83b3 = -t_fb4688 - t_cb2531;
-        J[13] = t_9c83b3;
-        const double t_d23f2a = -t_28c89c - t_cb2531;
-        J[14] = t_d23f2a;
-        for (col = 0; col < 24; col++)
-            r[3 * 24 + col] = 0;
-        {
-            const double pr = -(p->pt_p1_R*t_172846);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_2ad618);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_fe4ca2);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_2ca5ec);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_5b766b);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_540594);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_6023e9);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_5158dd);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_38a12b = -(p->pt_p1_R*t_790abc);
-        J[15] = t_38a12b;
-        const double t_17cd91 = -(p->pt_p1_R*t_e8a762);
-        J[16] = t_17cd91;
-        const double t_bd4494 = -(p->pt_p1_R*t_c64b68);
-        J[17] = t_bd4494;
-        const double t_9afe7c = -(p->pt_p1_S + p->pt_p1_R*t_ff3ef2);
-        J[18] = t_9afe7c;
-        const double t_a52615 = q->q_27 - p->pt_p1_R*t_2fcb09;
-        J[19] = t_a52615;
-        for (col = 0; col < 24; col++)
-            r[4 * 24 + col] = 0;
-        {
-            const double pr = q->q_32*t_172846;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = q->q_32*t_2ad618;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = q->q_32*t_fe4ca2;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = q->q_32*t_2ca5ec;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = q->q_32*t_5b766b;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = q->q_32*t_540594;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = q->q_32*t_6023e9;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = q->q_32*t_5158dd;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_fa81bb = q->q_32*t_c64b68;
-        const double t_432dd7 = (t_639b38 ? -q->q_116 : 0.0);
-        {
-            const double pr = t_fa81bb - p->pt_p2_S*t_432dd7;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_533cfd = q->q_32*t_790abc;
-        J[20] = t_533cfd;
-        const double t_7c194d = q->q_32*t_e8a762;
-        J[21] = t_7c194d;
-        const double t_f2c870 = t_fa81bb - p->pt_p2_S*t_8e6956;
-        J[22] = t_f2c870;
-        const double t_a4b615 = q->q_32*t_ff3ef2;
-        J[23] = t_a4b615;
-        const double t_88b6f3 = q->q_32*t_2fcb09 - p->pt_p2_R;
-        J[24] = t_88b6f3;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 24; m++) {
-                    double tmp = r[c * 24 + m]; r[c * 24 + m] = r[piv * 24 + m]; r[piv * 24 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 24; m++)
-                        r[i * 24 + m] -= l * r[c * 24 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 24; c++) {
-                    double acc = r[i * 24 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 24 + c];
-                    dz[i * 24 + c] = acc / J[i * 5 + i];
-                }
-        for (col = 0; col < 24; col++)
-            sw[552 + col] = dz[0 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[576 + col] = dz[1 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[600 + col] = dz[2 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[624 + col] = dz[3 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[648 + col] = dz[4 * 24 + col];
-    }
-    {
-        double part[23];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-        const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-        const double t_81486e = -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03;
-        part[0] = t_81486e;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_cd78fa = -(q->q_109*(-(t_fa843d + t_d682ef)))/t_d26b03;
-        part[1] = t_cd78fa;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_fda4b0 = -(q->q_109*(-(t_fa843d + t_f6be3d)))/t_d26b03;
-        part[2] = t_fda4b0;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_44225e = -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_ab37c0))))/t_d26b03;
-        part[3] = t_44225e;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_7cc190 = -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_2dadcd))) - (t_924339 ? -q->q_112 : 0.0))/t_d26b03;
-        part[4] = t_7cc190;
-        const double t_110476 = -(t_61bbd0 + t_fa843d);
-        const double t_309566 = -(q->q_109*(t_110476 - 1.0))/t_d26b03;
-        part[5] = t_309566;
-        const double t_478e36 = q->q_109*t_110476;
-        const double t_14a74e = -(t_478e36 - 1.0)/t_d26b03;
-        part[6] = t_14a74e;
-        for (col = 0; col < 24; col++)
-            sw[672 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[0 + col]
-                + part[4] * sw[72 + col]
-                + part[5] * sw[528 + col]
-                + part[6] * sw[624 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[696 + col] = 0
-                + part[0] * sw[648 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[720 + col] = 0
-                + part[0] * sw[696 + col];
-    }
-    {
-        double part[21];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        part[0] = -(p->pt_out_J - (t_fa843d + q->q_108*(p->pt_p1_R*t_fa843d)));
-        const double t_a182e3 = -(q->q_97*(-q->q_98));
-        const double t_6ce1c5 = t_fa843d + q->q_108*(p->pt_p1_R*t_fa843d);
-        part[1] = -(t_a182e3 - t_6ce1c5);
-        part[2] = -(-(q->q_97*(-p->pt_veh_M*q->q_98)) - t_6ce1c5);
-        const double t_98abf0 = p->pt_sun1_J - t_fa843d;
-        part[3] = q->q_108*(p->pt_p1_R*(-t_98abf0)) - t_98abf0;
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[4] = t_11b694 + q->q_108*(p->pt_p1_R*t_11b694);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        part[5] = t_8ae9f0 + q->q_108*(p->pt_p1_R*t_8ae9f0);
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        part[6] = t_fdd35c + q->q_108*(p->pt_p1_R*t_fdd35c);
-        for (col = 0; col < 24; col++)
-            sw[744 + col] = 0
-                + part[0] * sw[648 + col]
-                + part[1] * sw[336 + col]
-                + part[2] * sw[720 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col];
-    }
-    {
-        double part[8];
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_432dd7 = (t_639b38 ? -q->q_116 : 0.0);
-        const double t_21da96 = p->pt_sun2_J*t_432dd7;
-        part[0] = -t_21da96;
-        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-        const double t_9a696b = p->pt_sun2_J*t_8e6956;
-        part[1] = -t_9a696b;
-        part[2] = -(p->pt_p2_S*q->q_113);
-        for (col = 0; col < 24; col++)
-            sw[768 + col] = 0
-                + part[0] * sw[168 + col]
-                + part[1] * sw[600 + col]
-                + part[2] * sw[744 + col];
-    }
-    {
-        double part[37];
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_7b1324 = (t_6512d9 ? 1.0 : t_e55661);
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_7e7586 = q->q_108*(p->pt_p1_R*t_fa843d);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        part[0] = -(t_7b1324 + (t_7e7586 - t_61bbd0));
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        const double t_769315 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9));
-        const double t_9f71e5 = t_7e7586 - t_61bbd0;
-        part[1] = -(t_769315 + t_9f71e5);
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        const double t_22a083 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))));
-        part[2] = -(t_22a083 + t_9f71e5);
-        const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-        const double t_98abf0 = p->pt_sun1_J - t_fa843d;
-        const double t_ebbd30 = q->q_108*(p->pt_p1_R*(-t_98abf0));
-        part[3] = -(t_8fe729 + (t_ebbd30 - t_61bbd0));
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        const double t_b28522 = q->q_108*(p->pt_p1_R*t_11b694);
-        part[4] = -(t_8fe729 + (t_b28522 - t_61bbd0));
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        const double t_5806d8 = q->q_108*(p->pt_p1_R*t_8ae9f0);
-        part[5] = -(t_8fe729 + (t_5806d8 - t_61bbd0));
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        const double t_414fce = q->q_108*(p->pt_p1_R*t_fdd35c);
-        part[6] = -(t_8fe729 + (t_414fce - t_61bbd0));
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        part[7] = -(t_8fe729 + (t_7e7586 - t_964d91));
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        part[8] = -(t_8fe729 + (t_7e7586 - t_d682ef));
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        part[9] = -(t_8fe729 + (t_7e7586 - t_f6be3d));
-        const double t_bfefc1 = p->pt_p2_S*q->q_113;
-        part[10] = -(t_8fe729 + (t_9f71e5 - (1.0 + t_bfefc1)));
-        for (col = 0; col < 24; col++)
-            sw[792 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col]
-                + part[7] * sw[576 + col]
-                + part[8] * sw[408 + col]
-                + part[9] * sw[432 + col]
-                + part[10] * sw[744 + col];
-    }
-    {
-        double part[20];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_b33e61 = -(t_fa843d + t_964d91);
-        part[0] = t_b33e61;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_0211c1 = -(t_fa843d + t_d682ef);
-        part[1] = t_0211c1;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_8f0f2d = -(t_fa843d + t_f6be3d);
-        part[2] = t_8f0f2d;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[3] = -(t_61bbd0 + t_11b694);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        const double t_9a0099 = -(t_61bbd0 + t_8ae9f0);
-        part[4] = t_9a0099;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        const double t_e72171 = -(t_61bbd0 + t_fdd35c);
-        part[5] = t_e72171;
-        for (col = 0; col < 24; col++)
-            sw[816 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[672 + col]
-                + part[4] * sw[0 + col]
-                + part[5] * sw[72 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_106;
-        for (col = 0; col < 24; col++)
-            sw[840 + col] = 0
-                + part[0] * sw[792 + col];
-    }
-    {
-        double part[3];
-        part[0] = q->q_109;
-        part[1] = -q->q_109;
-        for (col = 0; col < 24; col++)
-            sw[864 + col] = 0
-                + part[0] * sw[816 + col]
-                + part[1] * sw[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[888 + col] = 0
-                + part[0] * sw[624 + col];
-    }
-    {
-        double part[10];
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        part[0] = t_964d91;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        part[1] = t_d682ef;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        part[2] = t_f6be3d;
-        for (col = 0; col < 24; col++)
-            sw[912 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col];
-    }
-    {
-        double part[10];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[0] = t_11b694;
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        part[1] = t_8ae9f0;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        part[2] = t_fdd35c;
-        for (col = 0; col < 24; col++)
-            sw[936 + col] = 0
-                + part[0] * sw[672 + col]
-                + part[1] * sw[0 + col]
-                + part[2] * sw[72 + col];
-    }
-    {
-        double part[10];
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_7b1324 = (t_6512d9 ? 1.0 : t_e55661);
-        part[0] = t_7b1324;
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        const double t_769315 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9));
-        part[1] = t_769315;
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        const double t_22a083 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))));
-        part[2] = t_22a083;
-        for (col = 0; col < 24; col++)
-            sw[960 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[984 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1008 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[8];
-        part[0] = w->pt_c1r_a_tau;
-        part[1] = w->pt_c1r_w_rel;
-        part[2] = w->pt_c123_a_tau;
-        part[3] = w->pt_c123_w_rel;
-        part[4] = w->pt_c34_a_tau;
-        part[5] = w->pt_c34_w_rel;
-        part[6] = w->pt_c24_a_tau;
-        part[7] = w->pt_c24_w_rel;
-        for (col = 0; col < 24; col++)
-            sw[1032 + col] = 0
-                + part[0] * sw[384 + col]
-                + part[1] * sw[960 + col]
-                + part[2] * sw[72 + col]
-                + part[3] * sw[936 + col]
-                + part[4] * sw[432 + col]
-                + part[5] * sw[912 + col]
-                + part[6] * sw[168 + col]
-                + part[7] * sw[768 + col];
-    }
-    {
-        double part[9];
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
-        const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        const double t_3077bb = w->pt_eng_flange_w*t_a0bdda + w->pt_tc_turbine_w*t_8fd5e8 + w->pt_tc_turbine_w*t_478f1d;
-        const double t_1b0d96 = -(t_f73908 - t_3077bb);
-        part[0] = t_1b0d96;
-        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
-        const double t_373b2e = 1.0 - w->pt_tc_lam;
-        const double t_394fb8 = -(t_fb46ae + t_373b2e*(t_8fd5e8 + (t_478f1d + t_478f1d)));
-        part[1] = t_394fb8;
-        for (col = 0; col < 24; col++)
-            sw[1056 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double part[4];
-        part[0] = -w->pt_eng_flange_w;
-        part[1] = w->pt_tc_turbine_tau;
-        part[2] = w->pt_tc_turbine_w;
-        for (col = 0; col < 24; col++)
-            sw[1080 + col] = 0
-                + part[0] * sw[1056 + col]
-                + part[1] * sw[456 + col]
-                + part[2] * sw[528 + col];
-    }
-    {
-        double part[2];
-        part[0] = w->pt_veh_F_R;
-        part[1] = w->pt_veh_v;
-        for (col = 0; col < 24; col++)
-            sw[1104 + col] = 0
-                + part[0] * sw[240 + col]
-                + part[1] * sw[336 + col];
-    }
-    {
-        double part[4];
-        part[0] = q->q_118;
-        for (col = 0; col < 24; col++)
-            sw[1128 + col] = 0
-                + part[0] * sw[1056 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1152 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1176 + col] = 0
-                + part[0] * sw[1152 + col];
-    }
-    {
-        double part[9];
-        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t_f1c4a6 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t_d417c7 = q->pt_a1r_prv_d - t_6ee864;
-        const double t_a0d387 = sqrt(t_13edf5*t_13edf5 + q->q_53);
-        const double t_310b3c = sqrt(t_a0d387);
-        const double t_5b2d00 = (d->rel_21 ? t_13edf5*(q->q_52*(p->pt_a1r_prv_Cd*(t_f1c4a6*(-t_ed1932) + t_d417c7*(3.14159265358979*q->q_50))))/t_310b3c : 0.0);
-        part[0] = t_5b2d00;
-        const double t_b86000 = p->pt_a1r_prv_Cd*(t_f1c4a6*t_d417c7)*q->q_52;
-        const double t_aab632 = t_13edf5*t_b86000;
-        const double t_08c867 = 2.0*t_a0d387;
-        const double t_290e0a = 2.0*t_310b3c;
-        const double t_f2bea8 = (t_310b3c*t_310b3c);
-        const double t_ddc1c7 = (d->rel_21 ? -t_b86000/t_310b3c - t_aab632*((-t_13edf5 - t_13edf5)/t_08c867/t_290e0a)/t_f2bea8 : 0.0);
-        part[1] = t_ddc1c7;
-        for (col = 0; col < 24; col++)
-            sw[1200 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[3];
-        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        const double t_aebf98 = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30);
-        part[0] = 0.07957747154594767*t_aebf98;
-        for (col = 0; col < 24; col++)
-            sw[1224 + col] = 0
-                + part[0] * sw[984 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1248 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1272 + col] = 0
-                + part[0] * sw[1248 + col]
-                + part[1] * sw[1224 + col];
-    }
-    {
-        double part[9];
-        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t_03aae1 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t_ddf4c5 = q->pt_a123_prv_d - t_acdc9c;
-        const double t_e23c1c = sqrt(t_c29fce*t_c29fce + q->q_57);
-        const double t_f1ab7c = sqrt(t_e23c1c);
-        const double t_678451 = (d->rel_22 ? t_c29fce*(q->q_56*(p->pt_a123_prv_Cd*(t_03aae1*(-t_854d8a) + t_ddf4c5*(3.14159265358979*q->q_54))))/t_f1ab7c : 0.0);
-        part[0] = t_678451;
-        const double t_cca8ee = p->pt_a123_prv_Cd*(t_03aae1*t_ddf4c5)*q->q_56;
-        const double t_dc2e7c = t_c29fce*t_cca8ee;
-        const double t_c85003 = 2.0*t_e23c1c;
-        const double t_0cf71c = 2.0*t_f1ab7c;
-        const double t_22ff1a = (t_f1ab7c*t_f1ab7c);
-        const double t_7d00ce = (d->rel_22 ? -t_cca8ee/t_f1ab7c - t_dc2e7c*((-t_c29fce - t_c29fce)/t_c85003/t_0cf71c)/t_22ff1a : 0.0);
-        part[1] = t_7d00ce;
-        for (col = 0; col < 24; col++)
-            sw[1296 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[3];
-        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        const double t_5b24e6 = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40);
-        part[0] = 0.07957747154594767*t_5b24e6;
-        for (col = 0; col < 24; col++)
-            sw[1320 + col] = 0
-                + part[0] * sw[1008 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1344 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1368 + col] = 0
-                + part[0] * sw[1344 + col]
-                + part[1] * sw[1320 + col];
-    }
-    {
-        double part[9];
-        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t_cf4052 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t_6a9196 = q->pt_a34_prv_d - t_765eb6;
-        const double t_863427 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_61);
-        const double t_28734d = sqrt(t_863427);
-        const double t_713a7b = (d->rel_23 ? t_5a4cf4*(q->q_60*(p->pt_a34_prv_Cd*(t_cf4052*(-t_289797) + t_6a9196*(3.14159265358979*q->q_58))))/t_28734d : 0.0);
-        part[0] = t_713a7b;
-        const double t_bebe2b = p->pt_a34_prv_Cd*(t_cf4052*t_6a9196)*q->q_60;
-        const double t_fc0f17 = t_5a4cf4*t_bebe2b;
-        const double t_b1612e = 2.0*t_863427;
-        const double t_0dc78a = 2.0*t_28734d;
-        const double t_d48418 = (t_28734d*t_28734d);
-        const double t_0baab7 = (d->rel_23 ? -t_bebe2b/t_28734d - t_fc0f17*((-t_5a4cf4 - t_5a4cf4)/t_b1612e/t_0dc78a)/t_d48418 : 0.0);
-        part[1] = t_0baab7;
-        for (col = 0; col < 24; col++)
-            sw[1392 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1416 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1440 + col] = 0
-                + part[0] * sw[1416 + col];
-    }
-    {
-        double part[9];
-        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t_6840b5 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t_06a14b = q->pt_a24_prv_d - t_cfd619;
-        const double t_43e91f = sqrt(t_d74171*t_d74171 + q->q_65);
-        const double t_0ee6be = sqrt(t_43e91f);
-        const double t_87bf42 = (d->rel_24 ? t_d74171*(q->q_64*(p->pt_a24_prv_Cd*(t_6840b5*(-t_a95cf1) + t_06a14b*(3.14159265358979*q->q_62))))/t_0ee6be : 0.0);
-        part[0] = t_87bf42;
-        const double t_04ee69 = p->pt_a24_prv_Cd*(t_6840b5*t_06a14b)*q->q_64;
-        const double t_a6f79d = t_d74171*t_04ee69;
-        const double t_f82c01 = 2.0*t_43e91f;
-        const double t_899acb = 2.0*t_0ee6be;
-        const double t_afd78d = (t_0ee6be*t_0ee6be);
-        const double t_7b1139 = (d->rel_24 ? -t_04ee69/t_0ee6be - t_a6f79d*((-t_d74171 - t_d74171)/t_f82c01/t_899acb)/t_afd78d : 0.0);
-        part[1] = t_7b1139;
-        for (col = 0; col < 24; col++)
-            sw[1464 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[4];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        part[2] = -1.0;
-        part[3] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1488 + col] = 0
-                + part[0] * sw[1464 + col]
-                + part[1] * sw[1392 + col]
-                + part[2] * sw[1200 + col]
-                + part[3] * sw[1296 + col];
-    }
-    {
-        double part[3];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1512 + col] = 0
-                + part[0] * sw[1488 + col];
-    }
-    {
-        double part[8];
-        const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t_a5e11b = pow(p->pt_line_pipe_pa/t_935fc5, q->q_66);
-        const double t_62cbc9 = p->pt_line_pipe_R*t_a5e11b;
-        const double t_d29be5 = p->pt_line_pipe_beta0*(1.0 + t_62cbc9);
-        const double t_1c3148 = p->pt_line_pipe_beta0*t_62cbc9;
-        const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
-        const double t_b84ef2 = 1.0 + t_1c3148/t_c58a92;
-        const double t_565a26 = t_d29be5/t_b84ef2;
-        const double t_c26eaf = t_565a26*q->q_119;
-        part[0] = t_c26eaf;
-        for (col = 0; col < 24; col++)
-            sw[1536 + col] = 0
-                + part[0] * sw[1512 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1560 + col] = 0
-                + part[0] * sx[96 + col];
-    }
-    {
-        double part[6];
-        const double t_0f4064 = x->pt_a1r_prv_v*q->q_120;
-        const double t_fa7e4a = 1.0 + t_0f4064;
-        const double t_3babcf = (d->rel_74 ? t_fa7e4a : 0.0);
-        const double t_3be627 = 1.0 - t_0f4064;
-        const double t_3f468c = (d->rel_75 ? t_3be627 : 0.0);
-        part[0] = (d->rel_25 ? q->q_68*t_3babcf : (d->rel_27 ? q->q_68*t_3f468c : 0.0));
-        const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-        const double t_fe205e = t_aa250f*q->q_68;
-        const double t_b826e4 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t_fe205e*(d->rel_74 ? q->q_120 : 0.0) : (d->rel_27 ? t_b826e4*(d->rel_75 ? -q->q_120 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1584 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sx[96 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_121;
-        part[1] = -p->pt_a1r_prv_K*q->q_121;
-        part[2] = -p->pt_a1r_prv_D*q->q_121;
-        part[3] = -p->pt_a1r_prv_A*q->q_121;
-        for (col = 0; col < 24; col++)
-            sw[1608 + col] = 0
-                + part[0] * sw[1584 + col]
-                + part[1] * sx[72 + col]
-                + part[2] * sx[96 + col]
-                + part[3] * sw[1176 + col];
-    }
-    {
-        double part[8];
-        const double t_492396 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t_8eaffa = q->pt_a1r_prv_d + t_6ee864;
-        const double t_785c0a = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        const double t_ea3e04 = sqrt(t_785c0a);
-        const double t_50d19a = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_ed1932 + t_8eaffa*(-3.14159265358979*q->q_50))))/t_ea3e04 : 0.0);
-        part[0] = t_50d19a;
-        const double t_b66af6 = q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_8eaffa));
-        const double t_ed6f3c = w->pt_a1r_p*t_b66af6;
-        const double t_c5bc1f = -(d->rel_29 ? t_b66af6/t_ea3e04 - t_ed6f3c*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_785c0a)/(2.0*t_ea3e04))/(t_ea3e04*t_ea3e04) : 0.0);
-        part[1] = t_c5bc1f;
-        for (col = 0; col < 24; col++)
-            sw[1632 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1656 + col] = 0
-                + part[0] * sw[1632 + col]
-                + part[1] * sw[1200 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1680 + col] = 0
-                + part[0] * sx[144 + col];
-    }
-    {
-        double part[2];
-        const double t_b3031d = (d->rel_30 ? 1.0 : 0.0);
-        part[0] = t_b3031d;
-        for (col = 0; col < 24; col++)
-            sw[1704 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[8];
-        const double t_e1b02b = tanh(x->pt_a1r_piston_v*q->q_123);
-        const double t_118405 = p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m;
-        const double t_6f0089 = x->pt_a1r_piston_v*q->q_122;
-        const double t_5823cc = exp(-(t_6f0089*t_6f0089));
-        part[0] = t_e1b02b*(p->pt_a1r_piston_k_m + t_118405*t_5823cc);
-        const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t_eaa565 = t_7c7342 + p->pt_a1r_piston_c_m;
-        const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
-        const double t_b9adef = t_eaa565 + t_c0b4ee*t_5823cc;
-        part[1] = t_b9adef*(q->q_123*(1.0 - (t_e1b02b*t_e1b02b))) + t_e1b02b*(t_c0b4ee*(t_5823cc*(-(q->q_122*(2.0*t_6f0089)))));
-        for (col = 0; col < 24; col++)
-            sw[1728 + col] = 0
-                + part[0] * sw[1704 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[4];
-        const double t_0b49c7 = 1.0 - x->pt_a1r_piston_v*q->q_124;
-        const double t_4964a1 = (d->rel_76 ? t_0b49c7 : 0.0);
-        part[0] = (d->rel_31 ? q->q_70*t_4964a1 : 0.0);
-        const double t_325e6b = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t_325e6b*(d->rel_76 ? -q->q_124 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[1752 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_125;
-        part[1] = p->pt_a1r_piston_A*q->q_125;
-        part[2] = -p->pt_a1r_piston_K*q->q_125;
-        part[3] = -p->pt_a1r_piston_D*q->q_125;
-        part[4] = -q->q_125;
-        part[5] = -q->q_125;
-        for (col = 0; col < 24; col++)
-            sw[1776 + col] = 0
-                + part[0] * sw[1752 + col]
-                + part[1] * sx[168 + col]
-                + part[2] * sx[120 + col]
-                + part[3] * sx[144 + col]
-                + part[4] * sw[1728 + col]
-                + part[5] * sw[360 + col];
-    }
-    {
-        double part[10];
-        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t_fd492c = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_71);
-        const double t_90f4dd = p->pt_a1r_piston_R*t_fd492c;
-        const double t_f133bb = p->pt_a1r_piston_beta0*(1.0 + t_90f4dd);
-        const double t_9f117e = p->pt_a1r_piston_beta0*t_90f4dd;
-        const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
-        const double t_de0a0e = 1.0 + t_9f117e/t_c450d6;
-        const double t_cf0a47 = t_f133bb/t_de0a0e;
-        const double t_0565a3 = t_cf0a47*q->q_126;
-        part[0] = -t_0565a3;
-        part[1] = -p->pt_a1r_piston_A*t_0565a3;
-        const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t_3329d3 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t_1168b3*(q->q_71*t_fd492c))));
-        const double t_634d15 = t_3329d3/t_de0a0e - t_f133bb*(t_3329d3/t_c450d6 - p->pt_a1r_piston_gamma*t_9f117e/(t_c450d6*t_c450d6))/(t_de0a0e*t_de0a0e);
-        part[2] = t_dc144b*(q->q_126*t_634d15);
-        for (col = 0; col < 24; col++)
-            sw[1800 + col] = 0
-                + part[0] * sw[1656 + col]
-                + part[1] * sx[144 + col]
-                + part[2] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1824 + col] = 0
-                + part[0] * sx[216 + col];
-    }
-    {
-        double part[6];
-        const double t_25fe80 = x->pt_a123_prv_v*q->q_127;
-        const double t_2ae446 = 1.0 + t_25fe80;
-        const double t_af4623 = (d->rel_77 ? t_2ae446 : 0.0);
-        const double t_5d1b27 = 1.0 - t_25fe80;
-        const double t_7c29a6 = (d->rel_78 ? t_5d1b27 : 0.0);
-        part[0] = (d->rel_33 ? q->q_74*t_af4623 : (d->rel_35 ? q->q_74*t_7c29a6 : 0.0));
-        const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-        const double t_51670a = t_29f598*q->q_74;
-        const double t_c44656 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t_51670a*(d->rel_77 ? q->q_127 : 0.0) : (d->rel_35 ? t_c44656*(d->rel_78 ? -q->q_127 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1848 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sx[216 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_128;
-        part[1] = -p->pt_a123_prv_K*q->q_128;
-        part[2] = -p->pt_a123_prv_D*q->q_128;
-        part[3] = -p->pt_a123_prv_A*q->q_128;
-        for (col = 0; col < 24; col++)
-            sw[1872 + col] = 0
-                + part[0] * sw[1848 + col]
-                + part[1] * sx[192 + col]
-                + part[2] * sx[216 + col]
-                + part[3] * sw[1272 + col];
-    }
-    {
-        double part[8];
-        const double t_3bb9c0 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t_d61040 = q->pt_a123_prv_d + t_acdc9c;
-        const double t_1a747a = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        const double t_b14e7d = sqrt(t_1a747a);
-        const double t_dff09d = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_854d8a + t_d61040*(-3.14159265358979*q->q_54))))/t_b14e7d : 0.0);
-        part[0] = t_dff09d;
-        const double t_8305c4 = q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_d61040));
-        const double t_20673d = w->pt_a123_p*t_8305c4;
-        const double t_fbea0c = -(d->rel_37 ? t_8305c4/t_b14e7d - t_20673d*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_1a747a)/(2.0*t_b14e7d))/(t_b14e7d*t_b14e7d) : 0.0);
-        part[1] = t_fbea0c;
-        for (col = 0; col < 24; col++)
-            sw[1896 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1920 + col] = 0
-                + part[0] * sw[1896 + col]
-                + part[1] * sw[1296 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1944 + col] = 0
-                + part[0] * sx[264 + col];
-    }
-    {
-        double part[2];
-        const double t_e82a96 = (d->rel_38 ? 1.0 : 0.0);
-        part[0] = t_e82a96;
-        for (col = 0; col < 24; col++)
-            sw[1968 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[8];
-        const double t_c92cbd = tanh(x->pt_a123_piston_v*q->q_130);
-        const double t_f7bdd2 = p->pt_a123_piston_k_s - p->pt_a123_piston_k_m;
-        const double t_54b46a = x->pt_a123_piston_v*q->q_129;
-        const double t_f6eec4 = exp(-(t_54b46a*t_54b46a));
-        part[0] = t_c92cbd*(p->pt_a123_piston_k_m + t_f7bdd2*t_f6eec4);
-        const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t_78560c = t_11c785 + p->pt_a123_piston_c_m;
-        const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
-        const double t_02455b = t_78560c + t_9de004*t_f6eec4;
-        part[1] = t_02455b*(q->q_130*(1.0 - (t_c92cbd*t_c92cbd))) + t_c92cbd*(t_9de004*(t_f6eec4*(-(q->q_129*(2.0*t_54b46a)))));
-        for (col = 0; col < 24; col++)
-            sw[1992 + col] = 0
-                + part[0] * sw[1968 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[4];
-        const double t_351968 = 1.0 - x->pt_a123_piston_v*q->q_131;
-        const double t_1cd2ba = (d->rel_79 ? t_351968 : 0.0);
-        part[0] = (d->rel_39 ? q->q_76*t_1cd2ba : 0.0);
-        const double t_c01b31 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t_c01b31*(d->rel_79 ? -q->q_131 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2016 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_132;
-        part[1] = p->pt_a123_piston_A*q->q_132;
-        part[2] = -p->pt_a123_piston_K*q->q_132;
-        part[3] = -p->pt_a123_piston_D*q->q_132;
-        part[4] = -q->q_132;
-        part[5] = -q->q_132;
-        for (col = 0; col < 24; col++)
-            sw[2040 + col] = 0
-                + part[0] * sw[2016 + col]
-                + part[1] * sx[288 + col]
-                + part[2] * sx[240 + col]
-                + part[3] * sx[264 + col]
-                + part[4] * sw[1992 + col]
-                + part[5] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t_17a69f = pow(p->pt_a123_piston_pa/t_d846cc, q->q_77);
-        const double t_4f8fb2 = p->pt_a123_piston_R*t_17a69f;
-        const double t_2680a4 = p->pt_a123_piston_beta0*(1.0 + t_4f8fb2);
-        const double t_61ab99 = p->pt_a123_piston_beta0*t_4f8fb2;
-        const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
-        const double t_c9e13d = 1.0 + t_61ab99/t_99565e;
-        const double t_74bd77 = t_2680a4/t_c9e13d;
-        const double t_811ca1 = t_74bd77*q->q_133;
-        part[0] = -t_811ca1;
-        part[1] = -p->pt_a123_piston_A*t_811ca1;
-        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t_7afa65 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_77*t_17a69f))));
-        const double t_e8a0fd = t_7afa65/t_c9e13d - t_2680a4*(t_7afa65/t_99565e - p->pt_a123_piston_gamma*t_61ab99/(t_99565e*t_99565e))/(t_c9e13d*t_c9e13d);
-        part[2] = t_9264c4*(q->q_133*t_e8a0fd);
-        for (col = 0; col < 24; col++)
-            sw[2064 + col] = 0
-                + part[0] * sw[1920 + col]
-                + part[1] * sx[264 + col]
-                + part[2] * sx[288 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2088 + col] = 0
-                + part[0] * sx[336 + col];
-    }
-    {
-        double part[6];
-        const double t_a5bf16 = x->pt_a34_prv_v*q->q_134;
-        const double t_8528f4 = 1.0 + t_a5bf16;
-        const double t_e110c8 = (d->rel_80 ? t_8528f4 : 0.0);
-        const double t_60af5d = 1.0 - t_a5bf16;
-        const double t_2de87b = (d->rel_81 ? t_60af5d : 0.0);
-        part[0] = (d->rel_41 ? q->q_80*t_e110c8 : (d->rel_43 ? q->q_80*t_2de87b : 0.0));
-        const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-        const double t_274187 = t_f512a4*q->q_80;
-        const double t_c62b83 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t_274187*(d->rel_80 ? q->q_134 : 0.0) : (d->rel_43 ? t_c62b83*(d->rel_81 ? -q->q_134 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2112 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sx[336 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_135;
-        part[1] = -p->pt_a34_prv_K*q->q_135;
-        part[2] = -p->pt_a34_prv_D*q->q_135;
-        part[3] = -p->pt_a34_prv_A*q->q_135;
-        for (col = 0; col < 24; col++)
-            sw[2136 + col] = 0
-                + part[0] * sw[2112 + col]
-                + part[1] * sx[312 + col]
-                + part[2] * sx[336 + col]
-                + part[3] * sw[1368 + col];
-    }
-    {
-        double part[8];
-        const double t_b2a29b = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t_35f0c3 = q->pt_a34_prv_d + t_765eb6;
-        const double t_8d89e7 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        const double t_c6b1ac = sqrt(t_8d89e7);
-        const double t_90c97f = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_289797 + t_35f0c3*(-3.14159265358979*q->q_58))))/t_c6b1ac : 0.0);
-        part[0] = t_90c97f;
-        const double t_e22793 = q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_35f0c3));
-        const double t_df623c = w->pt_a34_p*t_e22793;
-        const double t_ef9621 = -(d->rel_45 ? t_e22793/t_c6b1ac - t_df623c*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_8d89e7)/(2.0*t_c6b1ac))/(t_c6b1ac*t_c6b1ac) : 0.0);
-        part[1] = t_ef9621;
-        for (col = 0; col < 24; col++)
-            sw[2160 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2184 + col] = 0
-                + part[0] * sw[2160 + col]
-                + part[1] * sw[1392 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2208 + col] = 0
-                + part[0] * sx[384 + col];
-    }
-    {
-        double part[2];
-        const double t_062f83 = (d->rel_46 ? 1.0 : 0.0);
-        part[0] = t_062f83;
-        for (col = 0; col < 24; col++)
-            sw[2232 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[8];
-        const double t_efce8d = tanh(x->pt_a34_piston_v*q->q_137);
-        const double t_ee2af3 = p->pt_a34_piston_k_s - p->pt_a34_piston_k_m;
-        const double t_3237bf = x->pt_a34_piston_v*q->q_136;
-        const double t_9e6cdd = exp(-(t_3237bf*t_3237bf));
-        part[0] = t_efce8d*(p->pt_a34_piston_k_m + t_ee2af3*t_9e6cdd);
-        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
-        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
-        const double t_601e29 = t_31c3b9 + t_9a6127*t_9e6cdd;
-        part[1] = t_601e29*(q->q_137*(1.0 - (t_efce8d*t_efce8d))) + t_efce8d*(t_9a6127*(t_9e6cdd*(-(q->q_136*(2.0*t_3237bf)))));
-        for (col = 0; col < 24; col++)
-            sw[2256 + col] = 0
-                + part[0] * sw[2232 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[4];
-        const double t_e7b0c6 = 1.0 - x->pt_a34_piston_v*q->q_138;
-        const double t_ebdbce = (d->rel_82 ? t_e7b0c6 : 0.0);
-        part[0] = (d->rel_47 ? q->q_82*t_ebdbce : 0.0);
-        const double t_6c6018 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t_6c6018*(d->rel_82 ? -q->q_138 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2280 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_139;
-        part[1] = p->pt_a34_piston_A*q->q_139;
-        part[2] = -p->pt_a34_piston_K*q->q_139;
-        part[3] = -p->pt_a34_piston_D*q->q_139;
-        part[4] = -q->q_139;
-        part[5] = -q->q_139;
-        for (col = 0; col < 24; col++)
-            sw[2304 + col] = 0
-                + part[0] * sw[2280 + col]
-                + part[1] * sx[408 + col]
-                + part[2] * sx[360 + col]
-                + part[3] * sx[384 + col]
-                + part[4] * sw[2256 + col]
-                + part[5] * sw[408 + col];
-    }
-    {
-        double part[10];
-        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t_94d203 = pow(p->pt_a34_piston_pa/t_d05052, q->q_83);
-        const double t_1c938a = p->pt_a34_piston_R*t_94d203;
-        const double t_194da6 = p->pt_a34_piston_beta0*(1.0 + t_1c938a);
-        const double t_8f3868 = p->pt_a34_piston_beta0*t_1c938a;
-        const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
-        const double t_099cf7 = 1.0 + t_8f3868/t_7b7dd0;
-        const double t_2a98b0 = t_194da6/t_099cf7;
-        const double t_e41408 = t_2a98b0*q->q_140;
-        part[0] = -t_e41408;
-        part[1] = -p->pt_a34_piston_A*t_e41408;
-        const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t_02354c = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t_d05052*(q->q_83*t_94d203))));
-        const double t_60901e = t_02354c/t_099cf7 - t_194da6*(t_02354c/t_7b7dd0 - p->pt_a34_piston_gamma*t_8f3868/(t_7b7dd0*t_7b7dd0))/(t_099cf7*t_099cf7);
-        part[2] = t_18bdfc*(q->q_140*t_60901e);
-        for (col = 0; col < 24; col++)
-            sw[2328 + col] = 0
-                + part[0] * sw[2184 + col]
-                + part[1] * sx[384 + col]
-                + part[2] * sx[408 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2352 + col] = 0
-                + part[0] * sx[456 + col];
-    }
-    {
-        double part[6];
-        const double t_fea9c8 = x->pt_a24_prv_v*q->q_141;
-        const double t_95e8eb = 1.0 + t_fea9c8;
-        const double t_0d20be = (d->rel_83 ? t_95e8eb : 0.0);
-        const double t_fa3d16 = 1.0 - t_fea9c8;
-        const double t_ab65b1 = (d->rel_84 ? t_fa3d16 : 0.0);
-        part[0] = (d->rel_49 ? q->q_86*t_0d20be : (d->rel_51 ? q->q_86*t_ab65b1 : 0.0));
-        const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-        const double t_501fc9 = t_893bc4*q->q_86;
-        const double t_5b3bc2 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t_501fc9*(d->rel_83 ? q->q_141 : 0.0) : (d->rel_51 ? t_5b3bc2*(d->rel_84 ? -q->q_141 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2376 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sx[456 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_142;
-        part[1] = -p->pt_a24_prv_K*q->q_142;
-        part[2] = -p->pt_a24_prv_D*q->q_142;
-        part[3] = -p->pt_a24_prv_A*q->q_142;
-        for (col = 0; col < 24; col++)
-            sw[2400 + col] = 0
-                + part[0] * sw[2376 + col]
-                + part[1] * sx[432 + col]
-                + part[2] * sx[456 + col]
-                + part[3] * sw[1440 + col];
-    }
-    {
-        double part[8];
-        const double t_0a04d4 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t_b11226 = q->pt_a24_prv_d + t_cfd619;
-        const double t_00737d = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        const double t_39c5fe = sqrt(t_00737d);
-        const double t_933db1 = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_a95cf1 + t_b11226*(-3.14159265358979*q->q_62))))/t_39c5fe : 0.0);
-        part[0] = t_933db1;
-        const double t_2d669d = q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_b11226));
-        const double t_5a049a = w->pt_a24_p*t_2d669d;
-        const double t_1127cb = -(d->rel_53 ? t_2d669d/t_39c5fe - t_5a049a*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_00737d)/(2.0*t_39c5fe))/(t_39c5fe*t_39c5fe) : 0.0);
-        part[1] = t_1127cb;
-        for (col = 0; col < 24; col++)
-            sw[2424 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2448 + col] = 0
-                + part[0] * sw[2424 + col]
-                + part[1] * sw[1464 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2472 + col] = 0
-                + part[0] * sx[504 + col];
-    }
-    {
-        double part[2];
-        const double t_a80f71 = (d->rel_54 ? 1.0 : 0.0);
-        part[0] = t_a80f71;
-        for (col = 0; col < 24; col++)
-            sw[2496 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[8];
-        const double t_3c3730 = tanh(x->pt_a24_piston_v*q->q_144);
-        const double t_a1b184 = p->pt_a24_piston_k_s - p->pt_a24_piston_k_m;
-        const double t_6673c7 = x->pt_a24_piston_v*q->q_143;
-        const double t_b20578 = exp(-(t_6673c7*t_6673c7));
-        part[0] = t_3c3730*(p->pt_a24_piston_k_m + t_a1b184*t_b20578);
-        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t_bd4c4d = t_2d6711 + p->pt_a24_piston_c_m;
-        const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
-        const double t_b336b2 = t_bd4c4d + t_9f0e2b*t_b20578;
-        part[1] = t_b336b2*(q->q_144*(1.0 - (t_3c3730*t_3c3730))) + t_3c3730*(t_9f0e2b*(t_b20578*(-(q->q_143*(2.0*t_6673c7)))));
-        for (col = 0; col < 24; col++)
-            sw[2520 + col] = 0
-                + part[0] * sw[2496 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[4];
-        const double t_6f54dc = 1.0 - x->pt_a24_piston_v*q->q_145;
-        const double t_38f14a = (d->rel_85 ? t_6f54dc : 0.0);
-        part[0] = (d->rel_55 ? q->q_88*t_38f14a : 0.0);
-        const double t_ca82f0 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t_ca82f0*(d->rel_85 ? -q->q_145 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2544 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_146;
-        part[1] = p->pt_a24_piston_A*q->q_146;
-        part[2] = -p->pt_a24_piston_K*q->q_146;
-        part[3] = -p->pt_a24_piston_D*q->q_146;
-        part[4] = -q->q_146;
-        part[5] = -q->q_146;
-        for (col = 0; col < 24; col++)
-            sw[2568 + col] = 0
-                + part[0] * sw[2544 + col]
-                + part[1] * sx[528 + col]
-                + part[2] * sx[480 + col]
-                + part[3] * sx[504 + col]
-                + part[4] * sw[2520 + col]
-                + part[5] * sw[192 + col];
-    }
-    {
-        double part[10];
-        const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t_151d73 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_89);
-        const double t_3d9e93 = p->pt_a24_piston_R*t_151d73;
-        const double t_034f48 = p->pt_a24_piston_beta0*(1.0 + t_3d9e93);
-        const double t_f41b83 = p->pt_a24_piston_beta0*t_3d9e93;
-        const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
-        const double t_82ec50 = 1.0 + t_f41b83/t_947e27;
-        const double t_20136b = t_034f48/t_82ec50;
-        const double t_e7b9cf = t_20136b*q->q_147;
-        part[0] = -t_e7b9cf;
-        part[1] = -p->pt_a24_piston_A*t_e7b9cf;
-        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t_85c8dc = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_3bb07a*(q->q_89*t_151d73))));
-        const double t_a5c3db = t_85c8dc/t_82ec50 - t_034f48*(t_85c8dc/t_947e27 - p->pt_a24_piston_gamma*t_f41b83/(t_947e27*t_947e27))/(t_82ec50*t_82ec50);
-        part[2] = t_840388*(q->q_147*t_a5c3db);
-        for (col = 0; col < 24; col++)
-            sw[2592 + col] = 0
-                + part[0] * sw[2448 + col]
-                + part[1] * sx[504 + col]
-                + part[2] * sx[528 + col];
-    }
-    {
     double r[24];
     double a_1_1;  /* d der(pt.turbine.w) / d pt.turbine.w */
     double a_1_2;  /* d der(pt.turbine.w) / d pt.sun1.w */
@@ -8938,225 +8160,127 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     double a_26_18;  /* d der(pt.W_cl) / d pt.a34.piston.v */
     double a_26_22;  /* d der(pt.W_cl) / d pt.a24.piston.x */
     double a_26_23;  /* d der(pt.W_cl) / d pt.a24.piston.v */
-    col = 0;
-    a_1_1 = 1.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 1;
-    a_1_2 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 2;
-    a_1_3 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 5;
-    a_1_7 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 6;
-    a_1_8 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 10;
-    a_1_12 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 11;
-    a_1_13 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 15;
-    a_1_17 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 16;
-    a_1_18 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 20;
-    a_1_22 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 21;
-    a_1_23 = 0.0 - AT4FTP75_STEP * sw[864 + col];
+    a_1_1 = 1.0 - AT4FTP75_STEP * sw[181];
+    a_1_2 = 0.0 - AT4FTP75_STEP * sw[182];
+    a_1_3 = 0.0 - AT4FTP75_STEP * sw[183];
+    a_1_7 = 0.0 - AT4FTP75_STEP * sw[184];
+    a_1_8 = 0.0 - AT4FTP75_STEP * sw[185];
+    a_1_12 = 0.0 - AT4FTP75_STEP * sw[186];
+    a_1_13 = 0.0 - AT4FTP75_STEP * sw[187];
+    a_1_17 = 0.0 - AT4FTP75_STEP * sw[188];
+    a_1_18 = 0.0 - AT4FTP75_STEP * sw[189];
+    a_1_22 = 0.0 - AT4FTP75_STEP * sw[190];
+    a_1_23 = 0.0 - AT4FTP75_STEP * sw[191];
     r[0] = AT4FTP75_STEP * w->der_pt_turbine_w;  /* models/lib/driveline.spool:21 */
-    col = 0;
-    a_2_1 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 1;
-    a_2_2 = 1.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 2;
-    a_2_3 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 5;
-    a_2_7 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 6;
-    a_2_8 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 10;
-    a_2_12 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 11;
-    a_2_13 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 15;
-    a_2_17 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 16;
-    a_2_18 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 20;
-    a_2_22 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 21;
-    a_2_23 = 0.0 - AT4FTP75_STEP * sw[888 + col];
+    a_2_1 = 0.0 - AT4FTP75_STEP * sw[192];
+    a_2_2 = 1.0 - AT4FTP75_STEP * sw[193];
+    a_2_3 = 0.0 - AT4FTP75_STEP * sw[194];
+    a_2_7 = 0.0 - AT4FTP75_STEP * sw[195];
+    a_2_8 = 0.0 - AT4FTP75_STEP * sw[196];
+    a_2_12 = 0.0 - AT4FTP75_STEP * sw[197];
+    a_2_13 = 0.0 - AT4FTP75_STEP * sw[198];
+    a_2_17 = 0.0 - AT4FTP75_STEP * sw[199];
+    a_2_18 = 0.0 - AT4FTP75_STEP * sw[200];
+    a_2_22 = 0.0 - AT4FTP75_STEP * sw[201];
+    a_2_23 = 0.0 - AT4FTP75_STEP * sw[202];
     r[1] = AT4FTP75_STEP * w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
-    col = 0;
-    a_3_1 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 1;
-    a_3_2 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 2;
-    a_3_3 = 1.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 5;
-    a_3_7 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 6;
-    a_3_8 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 10;
-    a_3_12 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 11;
-    a_3_13 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 15;
-    a_3_17 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 16;
-    a_3_18 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 20;
-    a_3_22 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 21;
-    a_3_23 = 0.0 - AT4FTP75_STEP * sw[840 + col];
+    a_3_1 = 0.0 - AT4FTP75_STEP * sw[170];
+    a_3_2 = 0.0 - AT4FTP75_STEP * sw[171];
+    a_3_3 = 1.0 - AT4FTP75_STEP * sw[172];
+    a_3_7 = 0.0 - AT4FTP75_STEP * sw[173];
+    a_3_8 = 0.0 - AT4FTP75_STEP * sw[174];
+    a_3_12 = 0.0 - AT4FTP75_STEP * sw[175];
+    a_3_13 = 0.0 - AT4FTP75_STEP * sw[176];
+    a_3_17 = 0.0 - AT4FTP75_STEP * sw[177];
+    a_3_18 = 0.0 - AT4FTP75_STEP * sw[178];
+    a_3_22 = 0.0 - AT4FTP75_STEP * sw[179];
+    a_3_23 = 0.0 - AT4FTP75_STEP * sw[180];
     r[2] = AT4FTP75_STEP * w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    col = 4;
-    a_5_6 = 0.0 - AT4FTP75_STEP * sw[1560 + col];
+    a_5_6 = 0.0 - AT4FTP75_STEP * sw[271];
     r[3] = AT4FTP75_STEP * w->der_pt_a1r_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 3;
-    a_6_5 = 0.0 - AT4FTP75_STEP * sw[1608 + col];
-    col = 4;
-    a_6_6 = 1.0 - AT4FTP75_STEP * sw[1608 + col];
-    col = 7;
-    a_6_9 = 0.0 - AT4FTP75_STEP * sw[1608 + col];
+    a_6_5 = 0.0 - AT4FTP75_STEP * sw[274];
+    a_6_6 = 1.0 - AT4FTP75_STEP * sw[275];
+    a_6_9 = 0.0 - AT4FTP75_STEP * sw[276];
     r[4] = AT4FTP75_STEP * w->der_pt_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 6;
-    a_7_8 = 0.0 - AT4FTP75_STEP * sw[1680 + col];
+    a_7_8 = 0.0 - AT4FTP75_STEP * sw[281];
     r[5] = AT4FTP75_STEP * w->der_pt_a1r_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 5;
-    a_8_7 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
-    col = 6;
-    a_8_8 = 1.0 - AT4FTP75_STEP * sw[1776 + col];
-    col = 7;
-    a_8_9 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
+    a_8_7 = 0.0 - AT4FTP75_STEP * sw[287];
+    a_8_8 = 1.0 - AT4FTP75_STEP * sw[288];
+    a_8_9 = 0.0 - AT4FTP75_STEP * sw[289];
     r[6] = AT4FTP75_STEP * w->der_pt_a1r_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 3;
-    a_9_5 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 4;
-    a_9_6 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 6;
-    a_9_8 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 7;
-    a_9_9 = 1.0 - AT4FTP75_STEP * sw[1800 + col];
+    a_9_5 = 0.0 - AT4FTP75_STEP * sw[290];
+    a_9_6 = 0.0;
+    a_9_8 = 0.0 - AT4FTP75_STEP * sw[291];
+    a_9_9 = 1.0 - AT4FTP75_STEP * sw[292];
     r[7] = AT4FTP75_STEP * w->der_pt_a1r_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 9;
-    a_10_11 = 0.0 - AT4FTP75_STEP * sw[1824 + col];
+    a_10_11 = 0.0 - AT4FTP75_STEP * sw[293];
     r[8] = AT4FTP75_STEP * w->der_pt_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_11_1 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 8;
-    a_11_10 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 9;
-    a_11_11 = 1.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 12;
-    a_11_14 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
+    a_11_1 = 0.0 - AT4FTP75_STEP * sw[296];
+    a_11_10 = 0.0 - AT4FTP75_STEP * sw[297];
+    a_11_11 = 1.0 - AT4FTP75_STEP * sw[298];
+    a_11_14 = 0.0 - AT4FTP75_STEP * sw[299];
     r[9] = AT4FTP75_STEP * w->der_pt_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 11;
-    a_12_13 = 0.0 - AT4FTP75_STEP * sw[1944 + col];
+    a_12_13 = 0.0 - AT4FTP75_STEP * sw[306];
     r[10] = AT4FTP75_STEP * w->der_pt_a123_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 0;
-    a_13_1 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 10;
-    a_13_12 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 11;
-    a_13_13 = 1.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 12;
-    a_13_14 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
+    a_13_1 = 0.0;
+    a_13_12 = 0.0 - AT4FTP75_STEP * sw[312];
+    a_13_13 = 1.0 - AT4FTP75_STEP * sw[313];
+    a_13_14 = 0.0 - AT4FTP75_STEP * sw[314];
     r[11] = AT4FTP75_STEP * w->der_pt_a123_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 0;
-    a_14_1 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 8;
-    a_14_10 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 9;
-    a_14_11 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 11;
-    a_14_13 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 12;
-    a_14_14 = 1.0 - AT4FTP75_STEP * sw[2064 + col];
+    a_14_1 = 0.0 - AT4FTP75_STEP * sw[315];
+    a_14_10 = 0.0 - AT4FTP75_STEP * sw[316];
+    a_14_11 = 0.0;
+    a_14_13 = 0.0 - AT4FTP75_STEP * sw[317];
+    a_14_14 = 1.0 - AT4FTP75_STEP * sw[318];
     r[12] = AT4FTP75_STEP * w->der_pt_a123_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 14;
-    a_15_16 = 0.0 - AT4FTP75_STEP * sw[2088 + col];
+    a_15_16 = 0.0 - AT4FTP75_STEP * sw[319];
     r[13] = AT4FTP75_STEP * w->der_pt_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_16_1 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 13;
-    a_16_15 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 14;
-    a_16_16 = 1.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 17;
-    a_16_19 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
+    a_16_1 = 0.0 - AT4FTP75_STEP * sw[322];
+    a_16_15 = 0.0 - AT4FTP75_STEP * sw[323];
+    a_16_16 = 1.0 - AT4FTP75_STEP * sw[324];
+    a_16_19 = 0.0 - AT4FTP75_STEP * sw[325];
     r[14] = AT4FTP75_STEP * w->der_pt_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 16;
-    a_17_18 = 0.0 - AT4FTP75_STEP * sw[2208 + col];
+    a_17_18 = 0.0 - AT4FTP75_STEP * sw[332];
     r[15] = AT4FTP75_STEP * w->der_pt_a34_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 0;
-    a_18_1 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 15;
-    a_18_17 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 16;
-    a_18_18 = 1.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 17;
-    a_18_19 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
+    a_18_1 = 0.0;
+    a_18_17 = 0.0 - AT4FTP75_STEP * sw[338];
+    a_18_18 = 1.0 - AT4FTP75_STEP * sw[339];
+    a_18_19 = 0.0 - AT4FTP75_STEP * sw[340];
     r[16] = AT4FTP75_STEP * w->der_pt_a34_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 0;
-    a_19_1 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 13;
-    a_19_15 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 14;
-    a_19_16 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 16;
-    a_19_18 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 17;
-    a_19_19 = 1.0 - AT4FTP75_STEP * sw[2328 + col];
+    a_19_1 = 0.0 - AT4FTP75_STEP * sw[341];
+    a_19_15 = 0.0 - AT4FTP75_STEP * sw[342];
+    a_19_16 = 0.0;
+    a_19_18 = 0.0 - AT4FTP75_STEP * sw[343];
+    a_19_19 = 1.0 - AT4FTP75_STEP * sw[344];
     r[17] = AT4FTP75_STEP * w->der_pt_a34_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 19;
-    a_20_21 = 0.0 - AT4FTP75_STEP * sw[2352 + col];
+    a_20_21 = 0.0 - AT4FTP75_STEP * sw[345];
     r[18] = AT4FTP75_STEP * w->der_pt_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 18;
-    a_21_20 = 0.0 - AT4FTP75_STEP * sw[2400 + col];
-    col = 19;
-    a_21_21 = 1.0 - AT4FTP75_STEP * sw[2400 + col];
-    col = 22;
-    a_21_24 = 0.0 - AT4FTP75_STEP * sw[2400 + col];
+    a_21_20 = 0.0 - AT4FTP75_STEP * sw[348];
+    a_21_21 = 1.0 - AT4FTP75_STEP * sw[349];
+    a_21_24 = 0.0 - AT4FTP75_STEP * sw[350];
     r[19] = AT4FTP75_STEP * w->der_pt_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 21;
-    a_22_23 = 0.0 - AT4FTP75_STEP * sw[2472 + col];
+    a_22_23 = 0.0 - AT4FTP75_STEP * sw[355];
     r[20] = AT4FTP75_STEP * w->der_pt_a24_piston_x;  /* models/lib/clutch.spool:88 */
-    col = 20;
-    a_23_22 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
-    col = 21;
-    a_23_23 = 1.0 - AT4FTP75_STEP * sw[2568 + col];
-    col = 22;
-    a_23_24 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
+    a_23_22 = 0.0 - AT4FTP75_STEP * sw[361];
+    a_23_23 = 1.0 - AT4FTP75_STEP * sw[362];
+    a_23_24 = 0.0 - AT4FTP75_STEP * sw[363];
     r[21] = AT4FTP75_STEP * w->der_pt_a24_piston_v;  /* models/lib/clutch.spool:89 */
-    col = 18;
-    a_24_20 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 19;
-    a_24_21 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 21;
-    a_24_23 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 22;
-    a_24_24 = 1.0 - AT4FTP75_STEP * sw[2592 + col];
+    a_24_20 = 0.0 - AT4FTP75_STEP * sw[364];
+    a_24_21 = 0.0;
+    a_24_23 = 0.0 - AT4FTP75_STEP * sw[365];
+    a_24_24 = 1.0 - AT4FTP75_STEP * sw[366];
     r[22] = AT4FTP75_STEP * w->der_pt_a24_piston_P;  /* models/lib/clutch.spool:100 */
-    col = 0;
-    a_26_1 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 1;
-    a_26_2 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 2;
-    a_26_3 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 5;
-    a_26_7 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 6;
-    a_26_8 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 10;
-    a_26_12 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 11;
-    a_26_13 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 15;
-    a_26_17 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 16;
-    a_26_18 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 20;
-    a_26_22 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 21;
-    a_26_23 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
+    a_26_1 = 0.0 - AT4FTP75_STEP * sw[238];
+    a_26_2 = 0.0 - AT4FTP75_STEP * sw[239];
+    a_26_3 = 0.0 - AT4FTP75_STEP * sw[240];
+    a_26_7 = 0.0 - AT4FTP75_STEP * sw[241];
+    a_26_8 = 0.0 - AT4FTP75_STEP * sw[242];
+    a_26_12 = 0.0 - AT4FTP75_STEP * sw[243];
+    a_26_13 = 0.0 - AT4FTP75_STEP * sw[244];
+    a_26_17 = 0.0 - AT4FTP75_STEP * sw[245];
+    a_26_18 = 0.0 - AT4FTP75_STEP * sw[246];
+    a_26_22 = 0.0 - AT4FTP75_STEP * sw[247];
+    a_26_23 = 0.0 - AT4FTP75_STEP * sw[248];
     r[23] = AT4FTP75_STEP * w->der_pt_W_cl;  /* models/at4.spool:121 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
@@ -9366,8 +8490,6 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     dx[22] = r[22];
     dx[23] = r[23];
     }
-    (void)col;
-    }
     x->pt_turbine_w += dx[0];
     x->pt_sun1_w += dx[1];
     x->pt_ring1_w += dx[2];
@@ -9397,8 +8519,8 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     x->pt_W_eng += AT4FTP75_STEP * w->der_pt_W_eng;  /* explicit Euler */
     x->pt_W_tc += AT4FTP75_STEP * w->der_pt_W_tc;  /* explicit Euler */
     x->pt_W_rd += AT4FTP75_STEP * w->der_pt_W_rd;  /* explicit Euler */
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((((x->pt_eng_w + x->pt_turbine_w) + (x->pt_sun1_w + x->pt_ring1_w)) + ((d->pt_c1r_locked + d->pt_c1r_dir) + (d->pt_c1r_t_locked + d->pt_c1r_t_released))) + (((d->pt_c1r_n_lock + d->pt_c1r_n_release) + (d->pt_c123_locked + d->pt_c123_dir)) + ((d->pt_c123_t_locked + d->pt_c123_t_released) + (d->pt_c123_n_lock + d->pt_c123_n_release)))) + ((((d->pt_c34_locked + d->pt_c34_dir) + (d->pt_c34_t_locked + d->pt_c34_t_released)) + ((d->pt_c34_n_lock + d->pt_c34_n_release) + (d->pt_c24_locked + d->pt_c24_dir))) + (((d->pt_c24_t_locked + d->pt_c24_t_released) + (d->pt_c24_n_lock + d->pt_c24_n_release)) + ((x->pt_line_pipe_p + x->pt_a1r_prv_L) + (x->pt_a1r_prv_v + x->pt_a1r_piston_x))))) + (((((x->pt_a1r_piston_v + x->pt_a1r_piston_P) + (d->pt_a1r_pid_ref_ok + d->pt_a1r_pid_e)) + ((d->pt_a1r_pid_kp + d->pt_a1r_pid_ki) + (d->pt_a1r_pid_kd + d->pt_a1r_pid_p_cmd))) + (((d->pt_a1r_pid_u_pid + d->pt_a1r_pid_integ) + (d->pt_a1r_pid_e_f + d->pt_a1r_pid_u_cmd)) + ((x->pt_a123_prv_L + x->pt_a123_prv_v) + (x->pt_a123_piston_x + x->pt_a123_piston_v)))) + ((((x->pt_a123_piston_P + d->pt_a123_pid_ref_ok) + (d->pt_a123_pid_e + d->pt_a123_pid_kp)) + ((d->pt_a123_pid_ki + d->pt_a123_pid_kd) + (d->pt_a123_pid_p_cmd + d->pt_a123_pid_u_pid))) + (((d->pt_a123_pid_integ + d->pt_a123_pid_e_f) + (d->pt_a123_pid_u_cmd + x->pt_a34_prv_L)) + ((x->pt_a34_prv_v + x->pt_a34_piston_x) + (x->pt_a34_piston_v + x->pt_a34_piston_P)))))) + ((((((d->pt_a34_pid_ref_ok + d->pt_a34_pid_e) + (d->pt_a34_pid_kp + d->pt_a34_pid_ki)) + ((d->pt_a34_pid_kd + d->pt_a34_pid_p_cmd) + (d->pt_a34_pid_u_pid + d->pt_a34_pid_integ))) + (((d->pt_a34_pid_e_f + d->pt_a34_pid_u_cmd) + (x->pt_a24_prv_L + x->pt_a24_prv_v)) + ((x->pt_a24_piston_x + x->pt_a24_piston_v) + (x->pt_a24_piston_P + d->pt_a24_pid_ref_ok)))) + ((((d->pt_a24_pid_e + d->pt_a24_pid_kp) + (d->pt_a24_pid_ki + d->pt_a24_pid_kd)) + ((d->pt_a24_pid_p_cmd + d->pt_a24_pid_u_pid) + (d->pt_a24_pid_integ + d->pt_a24_pid_e_f))) + (((d->pt_a24_pid_u_cmd + d->pt_ctl_ph) + (d->pt_ctl_nxt + d->pt_ctl_g_cur)) + ((d->pt_ctl_g_to + d->pt_ctl_t_ph) + (d->pt_ctl_T0 + d->pt_ctl_dw))))) + (((((d->pt_ctl_p_on + d->pt_ctl_p_off) + (d->pt_ctl_p_off0 + d->pt_ctl_p_on3)) + ((d->pt_ctl_s_up + d->pt_ctl_k_on) + (d->pt_ctl_k_off + d->pt_ctl_r1))) + (((d->pt_ctl_r2 + d->pt_ctl_r3) + (d->pt_ctl_r4 + d->pt_ctl_q1)) + ((d->pt_ctl_q2 + d->pt_ctl_q3) + (d->pt_ctl_q4 + d->pt_drv_integ)))) + (((d->pt_drv_u + d->pt_sch_cmd) + (d->pt_sch_g + d->pt_sch_t_last)) + ((x->pt_W_eng + x->pt_W_cl) + (x->pt_W_tc + x->pt_W_rd))))));
+    {   /* status: the states and inputs all finite (one sum, one test) */
+        const double sum = (((((x->pt_eng_w + x->pt_turbine_w) + (x->pt_sun1_w + x->pt_ring1_w)) + ((x->pt_line_pipe_p + x->pt_a1r_prv_L) + (x->pt_a1r_prv_v + x->pt_a1r_piston_x))) + (((x->pt_a1r_piston_v + x->pt_a1r_piston_P) + (x->pt_a123_prv_L + x->pt_a123_prv_v)) + ((x->pt_a123_piston_x + x->pt_a123_piston_v) + (x->pt_a123_piston_P + x->pt_a34_prv_L)))) + ((((x->pt_a34_prv_v + x->pt_a34_piston_x) + (x->pt_a34_piston_v + x->pt_a34_piston_P)) + ((x->pt_a24_prv_L + x->pt_a24_prv_v) + (x->pt_a24_piston_x + x->pt_a24_piston_v))) + (((x->pt_a24_piston_P + x->pt_W_eng) + (x->pt_W_cl + x->pt_W_tc)) + x->pt_W_rd)));
         return sum - sum != 0;
     }
 }

@@ -9,7 +9,7 @@
 #define AT4FTP75_NU 0  /* inputs */
 #define AT4FTP75_NY 17  /* outputs */
 #define AT4FTP75_NP 437  /* tunable parameters (AT4FTP75_params) */
-#define AT4FTP75_NQ 148  /* values derived from them (AT4FTP75_derived) */
+#define AT4FTP75_NQ 157  /* values derived from them (AT4FTP75_derived) */
 #define AT4FTP75_ND 212  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 90 held relations */
 #define AT4FTP75_NK 7  /* solver work area (AT4FTP75_work): Newton warm starts */
 #define AT4FTP75_NZ 77  /* zero-crossing functions */
@@ -24,7 +24,7 @@
 **   AT4FTP75_init(t0, &u, &p, &q, &x, &d, &wk);
 **   AT4FTP75_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*AT4FTP75_STEP, with the inputs at t:
-**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + AT4FTP75_STEP) AT4FTP75_event(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q);
 **     AT4FTP75_outputs_eval(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -517,112 +517,121 @@ typedef struct AT4FTP75_derived {
     double q_39;  /* [1] hoisted: 1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R) */
     double q_40;  /* [1] hoisted: pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J) */
     double q_41;  /* [1] hoisted: pt.c123.mu_1 - pt.c123.mu_0 */
-    double q_42;  /* [kg*m2] hoisted: pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) */
-    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
-    double q_44;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
-    double q_45;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
-    double q_46;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
-    double q_47;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
-    double q_48;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
-    double q_49;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
-    double q_50;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
-    double q_51;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
-    double q_52;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
-    double q_53;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
-    double q_54;  /* [1] hoisted: sin(pt.a123.prv.theta) */
-    double q_55;  /* [1] hoisted: cos(pt.a123.prv.theta) */
-    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
-    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
-    double q_58;  /* [1] hoisted: sin(pt.a34.prv.theta) */
-    double q_59;  /* [1] hoisted: cos(pt.a34.prv.theta) */
-    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
-    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
-    double q_62;  /* [1] hoisted: sin(pt.a24.prv.theta) */
-    double q_63;  /* [1] hoisted: cos(pt.a24.prv.theta) */
-    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
-    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
-    double q_66;  /* [1] hoisted: 1/pt.line.pipe.gamma */
-    double q_67;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
-    double q_68;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
-    double q_69;  /* [m] hoisted: -pt.a1r.prv.L_max */
-    double q_70;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
-    double q_71;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
-    double q_72;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
-    double q_73;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
-    double q_74;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
-    double q_75;  /* [m] hoisted: -pt.a123.prv.L_max */
-    double q_76;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
-    double q_77;  /* [1] hoisted: 1/pt.a123.piston.gamma */
-    double q_78;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
-    double q_79;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
-    double q_80;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
-    double q_81;  /* [m] hoisted: -pt.a34.prv.L_max */
-    double q_82;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
-    double q_83;  /* [1] hoisted: 1/pt.a34.piston.gamma */
-    double q_84;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
-    double q_85;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
-    double q_86;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
-    double q_87;  /* [m] hoisted: -pt.a24.prv.L_max */
-    double q_88;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
-    double q_89;  /* [1] hoisted: 1/pt.a24.piston.gamma */
-    double q_90;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
-    double q_91;  /* [1/m] hoisted: 1/pt.a123.piston.dx_ref */
-    double q_92;  /* [s/m] hoisted: 1/pt.a123.piston.v_pack */
-    double q_93;  /* [1] hoisted: 1/(pt.p1.S + pt.p1.R) */
-    double q_94;  /* [1] hoisted: 1/pt.p2.S */
-    double q_95;  /* [1/m] hoisted: 1/pt.a24.piston.dx_ref */
-    double q_96;  /* [s/m] hoisted: 1/pt.a24.piston.v_pack */
-    double q_97;  /* [1] hoisted: 1/pt.fd.r */
-    double q_98;  /* [m] hoisted: 1/(1/pt.veh.r_r) */
-    double q_99;  /* [s/m] hoisted: 1/pt.veh.v_eps */
-    double q_100;  /* [1/m] hoisted: 1/pt.a1r.piston.dx_ref */
-    double q_101;  /* [s/m] hoisted: 1/pt.a1r.piston.v_pack */
-    double q_102;  /* [1/m] hoisted: 1/pt.a34.piston.dx_ref */
-    double q_103;  /* [s/m] hoisted: 1/pt.a34.piston.v_pack */
-    double q_104;  /* [1] hoisted: 1/(2*pt.tc.sr_blend) */
-    double q_105;  /* [1] hoisted: 1/pt.tc.sr_blend */
-    double q_106;  /* [1/(kg*m^2)] hoisted: 1/pt.ring1.J */
-    double q_107;  /* [s] hoisted: 1/pt.c1r.w_mu */
-    double q_108;  /* [1] hoisted: 1/pt.p1.S */
-    double q_109;  /* [1/(kg*m^2)] hoisted: 1/pt.turbine.J */
-    double q_110;  /* [s] hoisted: 1/pt.c34.w_mu */
-    double q_111;  /* [s] hoisted: 1/pt.c123.w_mu */
-    double q_112;  /* [1/s] hoisted: 1/pt.c123.T_lock */
-    double q_113;  /* [1] hoisted: 1/pt.p2.R */
-    double q_114;  /* [1/s] hoisted: 1/pt.c1r.T_lock */
-    double q_115;  /* [1/s] hoisted: 1/pt.c34.T_lock */
-    double q_116;  /* [1/s] hoisted: 1/pt.c24.T_lock */
-    double q_117;  /* [s] hoisted: 1/pt.c24.w_mu */
-    double q_118;  /* [1/(kg*m^2)] hoisted: 1/pt.eng.J */
-    double q_119;  /* [1/m^3] hoisted: 1/pt.line.pipe.V */
-    double q_120;  /* [s/m] hoisted: 1/pt.a1r.prv.v_stop */
-    double q_121;  /* [1/kg] hoisted: 1/pt.a1r.prv.M */
-    double q_122;  /* [s/m] hoisted: 1/pt.a1r.piston.v_s */
-    double q_123;  /* [s/m] hoisted: 1/pt.a1r.piston.v_eps */
-    double q_124;  /* [s/m] hoisted: 1/pt.a1r.piston.v_seat */
-    double q_125;  /* [1/kg] hoisted: 1/pt.a1r.piston.M */
-    double q_126;  /* [1/m^3] hoisted: 1/pt.a1r.piston.V */
-    double q_127;  /* [s/m] hoisted: 1/pt.a123.prv.v_stop */
-    double q_128;  /* [1/kg] hoisted: 1/pt.a123.prv.M */
-    double q_129;  /* [s/m] hoisted: 1/pt.a123.piston.v_s */
-    double q_130;  /* [s/m] hoisted: 1/pt.a123.piston.v_eps */
-    double q_131;  /* [s/m] hoisted: 1/pt.a123.piston.v_seat */
-    double q_132;  /* [1/kg] hoisted: 1/pt.a123.piston.M */
-    double q_133;  /* [1/m^3] hoisted: 1/pt.a123.piston.V */
-    double q_134;  /* [s/m] hoisted: 1/pt.a34.prv.v_stop */
-    double q_135;  /* [1/kg] hoisted: 1/pt.a34.prv.M */
-    double q_136;  /* [s/m] hoisted: 1/pt.a34.piston.v_s */
-    double q_137;  /* [s/m] hoisted: 1/pt.a34.piston.v_eps */
-    double q_138;  /* [s/m] hoisted: 1/pt.a34.piston.v_seat */
-    double q_139;  /* [1/kg] hoisted: 1/pt.a34.piston.M */
-    double q_140;  /* [1/m^3] hoisted: 1/pt.a34.piston.V */
-    double q_141;  /* [s/m] hoisted: 1/pt.a24.prv.v_stop */
-    double q_142;  /* [1/kg] hoisted: 1/pt.a24.prv.M */
-    double q_143;  /* [s/m] hoisted: 1/pt.a24.piston.v_s */
-    double q_144;  /* [s/m] hoisted: 1/pt.a24.piston.v_eps */
-    double q_145;  /* [s/m] hoisted: 1/pt.a24.piston.v_seat */
-    double q_146;  /* [1/kg] hoisted: 1/pt.a24.piston.M */
-    double q_147;  /* [1/m^3] hoisted: 1/pt.a24.piston.V */
+    double q_42;  /* [1] hoisted: (pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)) */
+    double q_43;  /* [1] hoisted: -(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J) */
+    double q_44;  /* [1] hoisted: -((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) */
+    double q_45;  /* [1] hoisted: -(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J */
+    double q_46;  /* [1] hoisted: pt.p1.S + pt.p1.R - (pt.p1.R*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) + pt.p1.S*(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J)) */
+    double q_47;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
+    double q_48;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
+    double q_49;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
+    double q_50;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
+    double q_51;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
+    double q_52;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
+    double q_53;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
+    double q_54;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
+    double q_55;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
+    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
+    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
+    double q_58;  /* [1] hoisted: sin(pt.a123.prv.theta) */
+    double q_59;  /* [1] hoisted: cos(pt.a123.prv.theta) */
+    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
+    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
+    double q_62;  /* [1] hoisted: sin(pt.a34.prv.theta) */
+    double q_63;  /* [1] hoisted: cos(pt.a34.prv.theta) */
+    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
+    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
+    double q_66;  /* [1] hoisted: sin(pt.a24.prv.theta) */
+    double q_67;  /* [1] hoisted: cos(pt.a24.prv.theta) */
+    double q_68;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
+    double q_69;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
+    double q_70;  /* [1] hoisted: 1/pt.line.pipe.gamma */
+    double q_71;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
+    double q_72;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
+    double q_73;  /* [m] hoisted: -pt.a1r.prv.L_max */
+    double q_74;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
+    double q_75;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
+    double q_76;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
+    double q_77;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
+    double q_78;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
+    double q_79;  /* [m] hoisted: -pt.a123.prv.L_max */
+    double q_80;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
+    double q_81;  /* [1] hoisted: 1/pt.a123.piston.gamma */
+    double q_82;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
+    double q_83;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
+    double q_84;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
+    double q_85;  /* [m] hoisted: -pt.a34.prv.L_max */
+    double q_86;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
+    double q_87;  /* [1] hoisted: 1/pt.a34.piston.gamma */
+    double q_88;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
+    double q_89;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
+    double q_90;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
+    double q_91;  /* [m] hoisted: -pt.a24.prv.L_max */
+    double q_92;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
+    double q_93;  /* [1] hoisted: 1/pt.a24.piston.gamma */
+    double q_94;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
+    double q_95;  /* [1/m] hoisted: 1/pt.a123.piston.dx_ref */
+    double q_96;  /* [s/m] hoisted: 1/pt.a123.piston.v_pack */
+    double q_97;  /* [1] hoisted: 1/(pt.p1.S + pt.p1.R) */
+    double q_98;  /* [1] hoisted: 1/pt.p2.S */
+    double q_99;  /* [1/m] hoisted: 1/pt.a24.piston.dx_ref */
+    double q_100;  /* [s/m] hoisted: 1/pt.a24.piston.v_pack */
+    double q_101;  /* [1] hoisted: 1/pt.fd.r */
+    double q_102;  /* [m] hoisted: 1/(1/pt.veh.r_r) */
+    double q_103;  /* [s/m] hoisted: 1/pt.veh.v_eps */
+    double q_104;  /* [1/m] hoisted: 1/pt.a1r.piston.dx_ref */
+    double q_105;  /* [s/m] hoisted: 1/pt.a1r.piston.v_pack */
+    double q_106;  /* [1/m] hoisted: 1/pt.a34.piston.dx_ref */
+    double q_107;  /* [s/m] hoisted: 1/pt.a34.piston.v_pack */
+    double q_108;  /* [1] hoisted: 1/(2*pt.tc.sr_blend) */
+    double q_109;  /* [1] hoisted: 1/pt.tc.sr_blend */
+    double q_110;  /* [1/(kg*m^2)] hoisted: 1/pt.ring1.J */
+    double q_111;  /* [s] hoisted: 1/pt.c1r.w_mu */
+    double q_112;  /* [1] hoisted: 1/pt.p1.S */
+    double q_113;  /* [1/(kg*m^2)] hoisted: 1/pt.turbine.J */
+    double q_114;  /* [s] hoisted: 1/pt.c34.w_mu */
+    double q_115;  /* [s] hoisted: 1/pt.c123.w_mu */
+    double q_116;  /* [1/s] hoisted: 1/pt.c123.T_lock */
+    double q_117;  /* [1] hoisted: 1/pt.p2.R */
+    double q_118;  /* [1/s] hoisted: 1/pt.c1r.T_lock */
+    double q_119;  /* [1/s] hoisted: 1/pt.c34.T_lock */
+    double q_120;  /* [1/s] hoisted: 1/pt.c24.T_lock */
+    double q_121;  /* [s] hoisted: 1/pt.c24.w_mu */
+    double q_122;  /* [1] hoisted: (pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J */
+    double q_123;  /* [1] hoisted: -((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) */
+    double q_124;  /* [kg*m2] hoisted: -(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R) */
+    double q_125;  /* [1] hoisted: pt.p1.S + pt.p1.R - pt.p1.R*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) */
+    double q_126;  /* [1] hoisted: (pt.p2.S + pt.p2.R)*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) - pt.p2.R */
+    double q_127;  /* [1/(kg*m^2)] hoisted: 1/pt.eng.J */
+    double q_128;  /* [1/m^3] hoisted: 1/pt.line.pipe.V */
+    double q_129;  /* [s/m] hoisted: 1/pt.a1r.prv.v_stop */
+    double q_130;  /* [1/kg] hoisted: 1/pt.a1r.prv.M */
+    double q_131;  /* [s/m] hoisted: 1/pt.a1r.piston.v_s */
+    double q_132;  /* [s/m] hoisted: 1/pt.a1r.piston.v_eps */
+    double q_133;  /* [s/m] hoisted: 1/pt.a1r.piston.v_seat */
+    double q_134;  /* [1/kg] hoisted: 1/pt.a1r.piston.M */
+    double q_135;  /* [1/m^3] hoisted: 1/pt.a1r.piston.V */
+    double q_136;  /* [s/m] hoisted: 1/pt.a123.prv.v_stop */
+    double q_137;  /* [1/kg] hoisted: 1/pt.a123.prv.M */
+    double q_138;  /* [s/m] hoisted: 1/pt.a123.piston.v_s */
+    double q_139;  /* [s/m] hoisted: 1/pt.a123.piston.v_eps */
+    double q_140;  /* [s/m] hoisted: 1/pt.a123.piston.v_seat */
+    double q_141;  /* [1/kg] hoisted: 1/pt.a123.piston.M */
+    double q_142;  /* [1/m^3] hoisted: 1/pt.a123.piston.V */
+    double q_143;  /* [s/m] hoisted: 1/pt.a34.prv.v_stop */
+    double q_144;  /* [1/kg] hoisted: 1/pt.a34.prv.M */
+    double q_145;  /* [s/m] hoisted: 1/pt.a34.piston.v_s */
+    double q_146;  /* [s/m] hoisted: 1/pt.a34.piston.v_eps */
+    double q_147;  /* [s/m] hoisted: 1/pt.a34.piston.v_seat */
+    double q_148;  /* [1/kg] hoisted: 1/pt.a34.piston.M */
+    double q_149;  /* [1/m^3] hoisted: 1/pt.a34.piston.V */
+    double q_150;  /* [s/m] hoisted: 1/pt.a24.prv.v_stop */
+    double q_151;  /* [1/kg] hoisted: 1/pt.a24.prv.M */
+    double q_152;  /* [s/m] hoisted: 1/pt.a24.piston.v_s */
+    double q_153;  /* [s/m] hoisted: 1/pt.a24.piston.v_eps */
+    double q_154;  /* [s/m] hoisted: 1/pt.a24.piston.v_seat */
+    double q_155;  /* [1/kg] hoisted: 1/pt.a24.piston.M */
+    double q_156;  /* [1/m^3] hoisted: 1/pt.a24.piston.V */
 } AT4FTP75_derived;
 
 /* Continuous states. */
@@ -1140,7 +1149,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *jac);
 void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* After AT4FTP75_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -1150,8 +1160,9 @@ void AT4FTP75_event_flips(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4
     int *flip);
 double AT4FTP75_next_sample(double t, const AT4FTP75_discrete *d);
 /* One fixed step of AT4FTP75_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */
