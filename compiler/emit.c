@@ -1424,10 +1424,14 @@ static const char *finite_sum(Emit *em, int with_x, int with_u, int with_d, int 
 
 /* The reduced set's validity indicator (numerics.md §8): J_RR of the
    reduced states (the full system's symbolic Jacobian, at the point the
-   refresh left in x) in a block of its own that sets int invalid to 1 when
-   (-1)^m det J_RR is below EmitOptions.rr_bound (stiff_rr_bound: half its
-   smallest value along the reference run), NaN included. 1 if it printed
-   one, 0 without an indicator. */
+   refresh left in x), in a static function of its own, NAME_rr_invalid,
+   printed before NAME_step: 1 when (-1)^m det J_RR is below
+   EmitOptions.rr_bound (stiff_rr_bound: half its smallest value along the
+   reference run), NaN included. Its own function, not a block inside the
+   step: its temporaries read x after the step, and the step's own
+   temporaries of the same expressions (the same hash names) hold the
+   values before it. rr_members gives the reduced states, 0 without an
+   indicator. */
 static int rr_members(const Emit *em, int *R)
 {
     const Schedule *s = em->s;
@@ -1443,20 +1447,23 @@ static int rr_members(const Emit *em, int *R)
     return m;
 }
 
-static int emit_rr_indicator(Emit *em, FILE *f)
+static void emit_rr_fn(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     const int n = s->nstates;
     int R[RR_MAX], m = rr_members(em, R), i, j;
     const char *det;
     if (m == 0)
-        return 0;
-    fprintf(f, "    {   /* validity of the reduction: (-1)^%d det J_RR of the reduced states at t + h against its\n"
-               "           bound, half its smallest value along the reference run (a fold, or a mode slowing down) */\n", m);
+        return;
+    fprintf(f, "/* validity of the reduction: (-1)^%d det J_RR of the reduced states at the point x holds\n"
+               "   against its bound, half its smallest value along the reference run (a fold, or a mode\n"
+               "   slowing down); 1 outside it */\n", m);
+    fprintf(f, "static int %s_rr_invalid(double t, %s)\n{\n", em->M, model_args(em, 0, 0));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n");
     scope_reset(em);
     for (i = 0; i < m; i++)
         for (j = 0; j < m; j++)
-            emit_assign(em, f, "        ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
+            emit_assign(em, f, "    ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
     if (m == 1)
         det = "jrr_0_0";
     else if (m == 2) {
@@ -1467,10 +1474,9 @@ static int emit_rr_indicator(Emit *em, FILE *f)
               " + jrr_0_2 * (jrr_1_0 * jrr_2_1 - jrr_1_1 * jrr_2_0)";
         count_fixed(em, 5, 9, 0, 0);
     }
-    fprintf(f, "        const double rr_det = %s%s%s;\n        invalid = !(rr_det >= %.17g);\n    }\n",
+    fprintf(f, "    const double rr_det = %s%s%s;\n    return !(rr_det >= %.17g);\n}\n\n",
             m % 2 ? "-(" : "", det, m % 2 ? ")" : "", em->o->rr_bound);
     count_fixed(em, 0, 0, 0, 1);
-    return 1;
 }
 
 /* The status NAME_step returns (issue 10 item 3): bit 0 (1) when a state
@@ -1508,7 +1514,10 @@ static void emit_step_status(Emit *em, FILE *f, int pivots)
     }
     if (grow || rr_members(em, R) > 0)
         fprintf(f, "    int invalid = 0;  /* status bit 1: the step left its valid region */\n");
-    rr = emit_rr_indicator(em, f);
+    rr = rr_members(em, R) > 0;
+    if (rr)
+        fprintf(f, "    invalid = %s_rr_invalid(t + %s_STEP, x, d, wk, u, p, q);  /* the reduction's validity */\n",
+                em->M, em->M);
     if (grow) {
         fprintf(f, "    invalid |= %s;  /* det(I - gamma h J) of a block not positive */\n", grow);
         count_fixed(em, rr, 0, 0, 0);
@@ -1838,6 +1847,7 @@ static void emit_step_sens(Emit *em, FILE *f)
     sens_plan(em, &ss, em->rt_core);
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
+    emit_rr_fn(em, f);
     fprintf(f, "int %s_step(double t, %s)\n{\n", M, model_args(em, 1, 0));
     fprintf(f, "    %s_vars wv, *w = &wv;\n", M);
     fprintf(f, "    double sw[%d];  /* the nonzero sensitivities d var / d x_implicit */\n", ss.nsw ? ss.nsw : 1);
@@ -1983,6 +1993,7 @@ static void emit_step_symbolic(Emit *em, FILE *f)
 
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
+    emit_rr_fn(em, f);
     if (ros2) {                                   /* the derivatives alone, for the second stage */
         fprintf(f, "static void %s_rt_der(double t, %s, double *f)\n{\n", M, model_args(em, 0, 0));
         fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n");
