@@ -9,9 +9,9 @@
 
 const Span NO_SPAN = {-1, 0, 0};
 
-/* One loaded file: the SrcFile, then its path and text copied into the same
-   block, so a file is one allocation and diag_file pointers stay valid as
-   the table grows. */
+/* One loaded file: the SrcFile, the offset of each line's start, then its
+   path and text copied into the same block, so a file is one allocation and
+   diag_file pointers stay valid as the table grows. */
 static struct {
     SrcFile **files;
     int nfiles, cap;
@@ -24,6 +24,7 @@ int diag_add_file(const char *path, const char *text, int len)
     size_t plen = strlen(path);
     SrcFile *f;
     char *p;
+    int *bol, i, nlines = 1;
 
     if (!text)
         text = "";
@@ -33,8 +34,17 @@ int diag_add_file(const char *path, const char *text, int len)
         diag.cap = diag.cap ? 2 * diag.cap : 8;
         diag.files = xrealloc(diag.files, (size_t)diag.cap * sizeof *diag.files);
     }
-    f = xmalloc(sizeof *f + plen + 1 + (size_t)len + 1);
-    p = (char *)(f + 1);
+    for (i = 0; i < len; i++)
+        nlines += text[i] == '\n';
+    f = xmalloc(sizeof *f + (size_t)nlines * sizeof *bol + plen + 1 + (size_t)len + 1);
+    bol = (int *)(f + 1);
+    bol[0] = 0;
+    for (i = 0, nlines = 1; i < len; i++)
+        if (text[i] == '\n')
+            bol[nlines++] = i + 1;
+    f->bol = bol;
+    f->nlines = nlines;
+    p = (char *)(bol + nlines);
     mem_copy(p, path, plen + 1);
     f->path = p;
     p += plen + 1;
@@ -100,20 +110,23 @@ static int diag_clamp(const SrcFile *f, int off)
 void diag_line_col(Span s, int *line, int *col)
 {
     const SrcFile *f = diag_file(s.file);
-    int i, lo, bol = 0, nl = 1;
+    int lo, a = 0, b;
 
     if (!f) {
         *line = *col = 0;
         return;
     }
     lo = diag_clamp(f, s.lo);
-    for (i = 0; i < lo; i++)
-        if (f->text[i] == '\n') {
-            nl++;
-            bol = i + 1;
-        }
-    *line = nl;
-    *col = lo - bol + 1;
+    b = f->nlines - 1;
+    while (a < b) {                               /* the last line starting at or before lo */
+        int m = a + (b - a + 1) / 2;
+        if (f->bol[m] <= lo)
+            a = m;
+        else
+            b = m - 1;
+    }
+    *line = a + 1;
+    *col = lo - f->bol[a] + 1;
 }
 
 /* Bytes that continue a UTF-8 sequence take no column on a terminal. */

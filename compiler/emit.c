@@ -54,6 +54,7 @@ typedef struct Emit {
     int gen_outer;                                /* and in the block that encloses it (a Newton loop's) */
     int gen_last;                                 /* the largest generation given out */
     CseSet *cse;
+    int part_macro;                               /* NAME_PART defined in the file being written */
 } Emit;
 
 /* ------------------------------------------------------------ names */
@@ -820,6 +821,87 @@ static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const 
     fprintf(f, "%s %s_%s(double t, %s%s)\n{\n", ret, M, name, model_args(em, 0, 0), rest);
 }
 
+/* Rule: a function body of more than EMIT_SPLIT statements is printed as
+   functions NAME_<fn>_part<k> of EMIT_PART statements each, every one its
+   own CSE scope, which the function calls in order; shorter bodies print
+   inline (every model of models/ and examples/: the AT4's 425 parameter
+   defaults are the longest). gcc -O2 spends time per statement that grows
+   with the size of its basic block (alias walking for every load past the
+   stores before it, PRE, SLP over runs of stores): bench/scale.sh's chain of
+   1000 volumes, whose solve has 8000 statements and its defaults 10000,
+   took 52 s of CPU in gcc as single functions. A temporary shared across
+   parts is computed again in each: the same expression, the same value. */
+#define EMIT_SPLIT 1024
+#define EMIT_PART 128
+
+/* What a parted function's parts take: their parameter list, the caller's
+   arguments and the casts to void that keep -Wunused-parameter quiet. */
+typedef struct Parted {
+    const char *name;                             /* the function's name after NAME_ */
+    const char *params;                           /* "NAME_params *p" */
+    const char *args;                             /* "p" */
+    const char *unused;                           /* "(void)p;" */
+} Parted;
+
+typedef void (*EmitItem)(Emit *em, FILE *f, int k, void *ctx);
+
+/* "NAME_PART void NAME_<fn>_part<k>(": static, and out of line where the
+   compiler takes the hint, as gcc puts a static function called once back
+   into its caller whatever its size (and -O2 then spends as long on the
+   whole as before); the macro once per file, before its first part. */
+static void part_head(Emit *em, FILE *f, const char *name, int part)
+{
+    if (!em->part_macro)
+        fprintf(f, "/* a part of a long function, kept out of line (its caller is as long as before otherwise) */\n"
+                   "#if defined(__GNUC__)\n#define %s_PART static __attribute__((noinline))\n#else\n"
+                   "#define %s_PART static\n#endif\n\n", em->M, em->M);
+    em->part_macro = 1;
+    fprintf(f, "%s_PART void %s_%s_part%d(", em->M, em->M, name, part);
+}
+
+/* The parts of a body of n statements (item prints the k-th), before the
+   function that calls them; how many, 0 when the body prints inline. */
+static int emit_parts(Emit *em, FILE *f, const Parted *pt, int n, EmitItem item, void *ctx)
+{
+    int k, i, part = 0;
+    if (n <= EMIT_SPLIT)
+        return 0;
+    for (k = 0; k < n; k += EMIT_PART, part++) {
+        int end = k + EMIT_PART < n ? k + EMIT_PART : n;
+        part_head(em, f, pt->name, part);
+        fprintf(f, "%s)\n{\n    %s\n", pt->params, pt->unused);
+        scope_reset(em);
+        for (i = k; i < end; i++)
+            item(em, f, i, ctx);
+        fprintf(f, "}\n\n");
+    }
+    return part;
+}
+
+/* The body: the calls of its parts, or its n statements in one CSE scope. */
+static void emit_body(Emit *em, FILE *f, const Parted *pt, int nparts, int n, EmitItem item, void *ctx)
+{
+    int k;
+    scope_reset(em);
+    if (!nparts)
+        for (k = 0; k < n; k++)
+            item(em, f, k, ctx);
+    for (k = 0; k < nparts; k++)
+        fprintf(f, "    %s_%s_part%d(%s);\n", em->M, pt->name, k, pt->args);
+}
+
+/* The parts' signature for a function of the model's arguments (fn_head)
+   with the extra parameter extra ("NAME_vars *w") passed as arg ("w"). */
+static Parted model_parted(Emit *em, const char *name, const char *extra, const char *arg)
+{
+    Parted pt;
+    pt.name = name;
+    pt.params = arena_printf(em->a, "double t, %s, %s", model_args(em, 0, 0), extra);
+    pt.args = arena_printf(em->a, "t, x, d, wk, u, p, q, %s", arg);
+    pt.unused = arena_printf(em->a, "(void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)%s;", arg);
+    return pt;
+}
+
 /* NAME_solve computes every variable (outputs, --all); the core variant only
    what the derivatives, zero crossings and events need, for the calls the
    integrator makes over and over. The core steps depend on no other step, so
@@ -841,22 +923,33 @@ static void emit_steps(Emit *em, FILE *f, const Schedule *sch, const char *mask)
     }
 }
 
+/* the k-th of the steps ctx lists: an assignment or a Newton block */
+static void solve_item(Emit *em, FILE *f, int k, void *ctx)
+{
+    const SchedStep *st = &em->s->steps[((int *)ctx)[k]];
+    if (st->kind == SK_ASSIGN)
+        emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], em->fs->eqs[st->eqs[0]].span);
+    else
+        emit_newton(em, f, st);
+}
+
 static void emit_solve(Emit *em, FILE *f, int core_only)
 {
     const Schedule *s = em->s;
-    int split = em->ncore < s->nsteps, i;
-    char *mask = NULL;
+    int split = em->ncore < s->nsteps, i, n = 0, nparts;
+    const char *name = core_only ? "solve_core" : "solve";
+    int *steps = arena_alloc(em->a, sizeof(int) * (size_t)(s->nsteps + 1));
+    Parted pt = model_parted(em, name, arena_printf(em->a, "%s_vars *w", em->M), "w");
+    for (i = 0; i < s->nsteps; i++)
+        if (!split || (core_only ? em->core[i] : !em->core[i]))
+            steps[n++] = i;
+    nparts = emit_parts(em, f, &pt, n, solve_item, steps);
     fputs("static ", f);                          /* a helper: outputs_eval is the entry point */
-    fn_head(em, f, "void", core_only ? "solve_core" : "solve", arena_printf(em->a, ", %s_vars *w", em->M));
+    fn_head(em, f, "void", name, arena_printf(em->a, ", %s_vars *w", em->M));
     fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
     if (!core_only && split)
         fprintf(f, "    %s_solve_core(t, x, d, wk, u, p, q, w);\n", em->M);
-    if (split) {
-        mask = arena_alloc(em->a, (size_t)s->nsteps + 1);
-        for (i = 0; i < s->nsteps; i++)
-            mask[i] = core_only ? em->core[i] : !em->core[i];
-    }
-    emit_steps(em, f, s, mask);
+    emit_body(em, f, &pt, nparts, n, solve_item, steps);
     fprintf(f, "}\n\n");
 }
 
@@ -932,17 +1025,26 @@ static void compute_core(Emit *em)
     (void)mark_needed(s, e.need, arena_alloc(em->a, (size_t)s->nsteps + 1));
 }
 
+/* dx of the k-th state from the solve's vars (ctx: "wv." or in a part "w->") */
+static void rhs_item(Emit *em, FILE *f, int k, void *ctx)
+{
+    int sv = em->s->states[k];
+    fprintf(f, "    dx->%s = %s%s;\n", em->field[sv], (const char *)ctx, em->field[em->fs->vars[sv].partner]);
+}
+
 static void emit_rhs(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
-    const FlatSystem *fs = em->fs;
-    int i;
+    Parted pt;
+    int nparts;
+    pt.name = "rhs";
+    pt.params = arena_printf(em->a, "const %s_vars *w, %s_state *dx", em->M, em->M);
+    pt.args = "&wv, dx";
+    pt.unused = "(void)w; (void)dx;";
+    nparts = emit_parts(em, f, &pt, s->nstates, rhs_item, "w->");
     fn_head(em, f, "void", "rhs", arena_printf(em->a, ", %s_state *dx", em->M));
     fprintf(f, "    %s_vars wv;\n    %s_%s(t, x, d, wk, u, p, q, &wv);\n", em->M, em->M, core_fn(em));
-    for (i = 0; i < s->nstates; i++) {
-        int sv = s->states[i];
-        fprintf(f, "    dx->%s = wv.%s;\n", em->field[sv], em->field[fs->vars[sv].partner]);
-    }
+    emit_body(em, f, &pt, nparts, s->nstates, rhs_item, "wv.");
     if (!s->nstates)
         fputs("    (void)dx;\n", f);
     fprintf(f, "}\n\n");
@@ -1906,17 +2008,32 @@ static void topo_visit(TopoCtx *c, int v)
     c->em->dparam_order[c->em->ndparam++] = v;
 }
 
+/* ctx lists vars; the k-th's value into its field of p or q */
+static void param_item(Emit *em, FILE *f, int k, void *ctx)
+{
+    int v = ((int *)ctx)[k];
+    emit_assign(em, f, "    ", arena_printf(em->a, "%s->%s", em->role[v] == ROLE_Q ? "q" : "p", em->field[v]),
+                em->fs->vars[v].start, em->fs->vars[v].span);
+}
+
 static void emit_params(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
     TopoCtx tc;
-    int i;
-    fprintf(f, "void %s_params_default(%s_params *p)\n{\n    (void)p;\n", M, M);
-    scope_reset(em);
+    Parted pt;
+    int i, n = 0, nparts;
+    int *pv = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
     for (i = 0; i < fs->nvars; i++)
         if (fs->vars[i].kind == VK_PARAM)
-            emit_assign(em, f, "    ", arena_printf(em->a, "p->%s", em->field[i]), fs->vars[i].start, fs->vars[i].span);
+            pv[n++] = i;
+    pt.name = "params_default";
+    pt.params = arena_printf(em->a, "%s_params *p", M);
+    pt.args = "p";
+    pt.unused = "(void)p;";
+    nparts = emit_parts(em, f, &pt, n, param_item, pv);
+    fprintf(f, "void %s_params_default(%s_params *p)\n{\n    (void)p;\n", M, M);
+    emit_body(em, f, &pt, nparts, n, param_item, pv);
     fprintf(f, "}\n\n");
 
     em->dparam_order = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
@@ -1925,12 +2042,13 @@ static void emit_params(Emit *em, FILE *f)
     for (i = 0; i < fs->nvars; i++)
         if (fs->vars[i].kind == VK_DPARAM)
             topo_visit(&tc, i);
+    pt.name = "params_derive";
+    pt.params = arena_printf(em->a, "const %s_params *p, %s_derived *q", M, M);
+    pt.args = "p, q";
+    pt.unused = "(void)p; (void)q;";
+    nparts = emit_parts(em, f, &pt, em->ndparam, param_item, em->dparam_order);
     fprintf(f, "void %s_params_derive(const %s_params *p, %s_derived *q)\n{\n    (void)p; (void)q;\n", M, M, M);
-    scope_reset(em);
-    for (i = 0; i < em->ndparam; i++) {
-        int v = em->dparam_order[i];
-        emit_assign(em, f, "    ", arena_printf(em->a, "q->%s", em->field[v]), fs->vars[v].start, fs->vars[v].span);
-    }
+    emit_body(em, f, &pt, nparts, em->ndparam, param_item, em->dparam_order);
     fprintf(f, "}\n\n");
 
     fprintf(f, "void %s_inputs_default(double t, const %s_params *p, const %s_derived *q, %s_inputs *u)\n{\n", M, M, M, M);
@@ -1994,22 +2112,34 @@ static void emit_init_newton(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* ctx lists states and discrete vars; the k-th's start value */
+static void start_item(Emit *em, FILE *f, int k, void *ctx)
+{
+    int v = ((int *)ctx)[k];
+    emit_assign(em, f, "    ", arena_printf(em->a, "%s->%s", em->role[v] == ROLE_X ? "x" : "d", em->field[v]),
+                em->fs->vars[v].start, em->fs->vars[v].span);
+}
+
 static void emit_init(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
-    int i;
+    int i, n = 0, nparts;
+    int *sv = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
+    Parted pt;
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_DISCRETE)
+            sv[n++] = i;
+    pt.name = "init";
+    pt.params = arena_printf(em->a, "double t, const %s_inputs *u, const %s_params *p, const %s_derived *q, %s_state *x,\n"
+                                    "    %s_discrete *d, %s_work *wk", M, M, M, M, M, M);
+    pt.args = "t, u, p, q, x, d, wk";
+    pt.unused = "(void)t; (void)u; (void)p; (void)q; (void)x; (void)d; (void)wk;";
+    nparts = emit_parts(em, f, &pt, n, start_item, sv);
     fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, const %s_derived *q, %s_state *x,\n"
                "    %s_discrete *d, %s_work *wk)\n{\n", M, M, M, M, M, M, M);
     fprintf(f, "    const double t = t0;\n    (void)u; (void)p; (void)q; (void)t; (void)d; (void)wk;\n");
-    scope_reset(em);
-    for (i = 0; i < fs->nvars; i++) {
-        const FlatVar *v = &fs->vars[i];
-        if (v->kind == VK_STATE)
-            emit_assign(em, f, "    ", arena_printf(em->a, "x->%s", em->field[i]), v->start, v->span);
-        else if (v->kind == VK_DISCRETE)
-            emit_assign(em, f, "    ", arena_printf(em->a, "d->%s", em->field[i]), v->start, v->span);
-    }
+    emit_body(em, f, &pt, nparts, n, start_item, sv);
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period > 0 && fs->whens[i].period_var >= 0) {  /* a period --set to <= 0: never */
             const char *P = arena_printf(em->a, "%s->%s", em->role[fs->whens[i].period_var] == ROLE_Q ? "q" : "p",
@@ -2255,11 +2385,31 @@ static void emit_source_body(Emit *em, FILE *f)
 
 /* ------------------------------------------------------------ runtime glue */
 
+/* g_outputs' copy of the k-th of the vars --all writes, from the vars struct
+   (w: "w." or in a part "w->") or the states */
+typedef struct WoutCtx {
+    int *var;
+    const char *w;
+} WoutCtx;
+
+static void wout_item(Emit *em, FILE *f, int k, void *ctx)
+{
+    const WoutCtx *wc = ctx;
+    const FlatVar *v = &em->fs->vars[wc->var[k]];
+    if (v->kind == VK_STATE)
+        fprintf(f, "    wout[%d] = x[%d];\n", k, em->order[wc->var[k]]);
+    else if (v->alias_of >= 0)
+        fprintf(f, "    wout[%d] = %s%s%s;\n", k, v->alias_sign < 0 ? "-" : "", wc->w, em->field[v->alias_of]);
+    else
+        fprintf(f, "    wout[%d] = %s%s;\n", k, wc->w, em->field[wc->var[k]]);
+}
+
 static void emit_glue(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
     int i, nw = 0, nwhen = fs->nwhens, has_atol = 0;
+    em->part_macro = 0;                           /* a file of its own */
     fprintf(f, "/*\n** %s_spool.c: generated by spool %s; do not edit.\n"
                "** Describes model %s to the Spool runtime (spool.h).\n*/\n",
             M, SPOOL_VERSION, M);
@@ -2409,26 +2559,29 @@ static void emit_glue(Emit *em, FILE *f)
 #undef ARGS
     fprintf(f, "static double g_next_sample(double t, const double *d)\n"
                "{\n    return %s_next_sample(t, " DC ");\n}\n", M, M);
-    fprintf(f, "static void g_outputs(double t, const double *x, double *d, const double *u, const double *p,\n"
-               "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
-    fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, &w);\n",
-            M, ARGM, M);
-    fprintf(f, "    if (!wout)\n        return;\n");
     {
-        int k = 0;
-        for (i = 0; i < fs->nvars; i++) {
-            const FlatVar *v = &fs->vars[i];
-            if (v->kind == VK_STATE)
-                fprintf(f, "    wout[%d] = x[%d];\n", k++, em->order[i]);
-            else if (v->kind == VK_ALG) {
-                if (v->alias_of >= 0)
-                    fprintf(f, "    wout[%d] = %sw.%s;\n", k++, v->alias_sign < 0 ? "-" : "", em->field[v->alias_of]);
-                else
-                    fprintf(f, "    wout[%d] = w.%s;\n", k++, em->field[i]);
-            }
-        }
+        WoutCtx wc;
+        Parted pt;
+        int nparts;
+        wc.var = arena_alloc(em->a, sizeof(int) * (size_t)(nw + 1));
+        for (i = 0, nw = 0; i < fs->nvars; i++)
+            if (fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_ALG)
+                wc.var[nw++] = i;
+        pt.name = "wout";
+        pt.params = arena_printf(em->a, "const %s_vars *w, const double *x, double *wout", M);
+        pt.args = "&w, x, wout";
+        pt.unused = "(void)w; (void)x; (void)wout;";
+        wc.w = "w->";
+        nparts = emit_parts(em, f, &pt, nw, wout_item, &wc);
+        fprintf(f, "static void g_outputs(double t, const double *x, double *d, const double *u, const double *p,\n"
+                   "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
+        fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, &w);\n",
+                M, ARGM, M);
+        fprintf(f, "    if (!wout)\n        return;\n");
+        wc.w = "w.";
+        emit_body(em, f, &pt, nparts, nw, wout_item, &wc);
+        fprintf(f, "}\n\n");
     }
-    fprintf(f, "}\n\n");
     if (em->rt)
         fprintf(f, "static int g_step(double t, double *x, double *d, const double *u, const double *p)\n"
                    "{\n    return %s_step(t, (%s_state *)(void *)x, " DC ", " K ", " U ",\n        " PQ ");\n}\n\n",

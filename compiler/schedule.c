@@ -968,6 +968,7 @@ typedef struct Hoist {
     int cappure;
     Expr **key, **val;                            /* hoisted node -> its derived parameter */
     int n, cap;
+    int *at, capat;                               /* per node id: its index in key + 1, or 0 */
     int recip;                                    /* also x / param -> x * (1/param) (real-time code only) */
 } Hoist;
 
@@ -1007,9 +1008,8 @@ static Expr *hoist(Hoist *h, Expr *e)
         size_t len;
         FILE *mem;
         int v;
-        for (i = 0; i < h->n; i++)
-            if (h->key[i] == e)
-                return h->val[i];
+        if (e->id < h->capat && h->at[e->id])
+            return h->val[h->at[e->id] - 1];
         mem = open_memstream(&name, &len);
         if (!mem)
             return e;
@@ -1023,6 +1023,12 @@ static Expr *hoist(Hoist *h, Expr *e)
             h->key = arena_grow(h->fs->arena, h->key, &h->cap, h->n + 1, sizeof *h->key);
             h->val = arena_grow(h->fs->arena, h->val, &cap, h->n + 1, sizeof *h->val);
         }
+        if (e->id >= h->capat) {
+            int old = h->capat;
+            h->at = arena_grow(h->fs->arena, h->at, &h->capat, e->id + 1, sizeof *h->at);
+            memset(h->at + old, 0, sizeof *h->at * (size_t)(h->capat - old));
+        }
+        h->at[e->id] = h->n + 1;
         h->key[h->n] = e;
         h->val[h->n] = expr_var(h->fs->pool, v);
         return h->val[h->n++];

@@ -65,6 +65,8 @@ typedef struct SrcFile {
     const char *path;                             /* as given on the command line or resolved import */
     const char *text;                             /* whole file, NUL-terminated */
     int len;
+    const int *bol;                               /* offset of the start of each line */
+    int nlines;
 } SrcFile;
 
 int diag_add_file(const char *path, const char *text, int len);  /* returns file index */
