@@ -1,0 +1,4 @@
+# Generated code of a large model: functions of bounded size that compute
+# what the unparted ones did (tests/scale/scale.sh; bench/scale.sh measures).
+add_test(NAME scale.chain_parts COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
+set_tests_properties(scale.chain_parts PROPERTIES TIMEOUT ${SPOOL_T60} LABELS scale)
