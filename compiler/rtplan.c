@@ -285,7 +285,7 @@ RtPlan *rtplan_build(Arena *a, const Schedule *s, const EmitOptions *o)
         p->span[i] = der_span(rt, rt->states[i]);
     }
     p->ni = ni;
-    link = arena_alloc(a, (size_t)(n * n) + 1);
+    link = arena_alloc(a, (size_t)n * (size_t)n + 1);
     diag_zero = arena_alloc(a, (size_t)n + 1);
     if (p->symbolic) {
         /* the structural nonzeros of the symbolic Jacobian */

@@ -387,7 +387,7 @@ static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Ex
         st->vars = bv;
         st->eqs = be;
         st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)n);
-        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(n * n));
+        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)n * (size_t)n);
         for (j = 0; j < n; j++) {
             st->resid[j] = residual(p, &eqs[be[j]]);
             for (k = 0; k < n; k++)

@@ -673,10 +673,10 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
     Arena *a = arena_new();
     int *iI = arena_alloc(a, sizeof(int) * (size_t)(n + 1)), *iR = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
     int *ipiv = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
-    double *Jrt = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
-    double *JRR = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
-    double *X = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
-    double *A = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
+    double *Jrt = arena_alloc(a, sizeof(double) * ((size_t)n * (size_t)n + 1));
+    double *JRR = arena_alloc(a, sizeof(double) * ((size_t)n * (size_t)n + 1));
+    double *X = arena_alloc(a, sizeof(double) * ((size_t)n * (size_t)n + 1));
+    double *A = arena_alloc(a, sizeof(double) * ((size_t)n * (size_t)n + 1));
     double *q = arena_alloc(a, sizeof(double) * (size_t)(n + 1));
     int nI = 0, nR = 0, pt, used = 0, b, i, j, k, c;
     if (p->nfull != n)

@@ -478,9 +478,9 @@ static int apply_overrides(const SpoolModel *m, const SpoolRunOptions *o, double
 }
 
 /* calloc of at least one element, so empty vectors are valid pointers */
-static double *vec(int n)
+static double *vec(size_t n)
 {
-    return calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+    return calloc(n ? n : 1, sizeof(double));
 }
 
 /* The initial equations' Newton iteration did not converge: say which
@@ -580,7 +580,7 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     have_out = 1;
     s.out = &out;
     if (o->jacobians) {
-        J = vec(m->n_x * m->n_x);
+        J = vec((size_t)m->n_x * (size_t)m->n_x);  /* an int product overflows at 46 341 states */
         if (!J) {
             spool_error("out of memory");
             goto done;
