@@ -22,6 +22,7 @@ typedef struct Port {
     int *vars;                                    /* per connector variable */
     int id;
     int used_inside;                              /* connected from the parent */
+    int elem[2];                                  /* its connection element + 1, inside [0] and outside [1] */
 } Port;
 
 typedef struct Sym {
@@ -1795,12 +1796,8 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
             name0 = ref->name;
         }
         /* the element for (port, side): reuse if it exists */
-        id = -1;
-        for (k = 0; k < cx->nelems; k++)
-            if (cx->elems[k].port == r.sym->port && cx->elems[k].outside == (r.depth == 0)) {
-                id = k;
-                break;
-            }
+        k = r.depth == 0;
+        id = r.sym->port->elem[k] - 1;
         if (id < 0) {
             cx->elems = arena_grow(cx->a, cx->elems, &cx->capelems, cx->nelems + 1, sizeof *cx->elems);
             e = &cx->elems[cx->nelems];
@@ -1809,6 +1806,7 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
             e->parent = cx->nelems;
             e->span = m->span;
             id = cx->nelems++;
+            e->port->elem[k] = id + 1;
             if (!e->outside)
                 e->port->used_inside = 1;
         }
@@ -2068,11 +2066,17 @@ static void connection_equations(Ctx *cx)
     int i, j, k;
     int *root = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));
     int *done = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));
+    int *first = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));  /* per root: its first element + 1 */
+    int *next = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));   /* the set's next element + 1 */
     for (i = 0; i < cx->nelems; i++) {
         int r = i;
         while (cx->elems[r].parent != r)
             r = cx->elems[r].parent;
         root[i] = r;
+    }
+    for (i = cx->nelems - 1; i >= 0; i--) {       /* each set's elements in ascending order */
+        next[i] = first[root[i]];
+        first[root[i]] = i + 1;
     }
     for (i = 0; i < cx->nelems; i++) {
         Node *conn;
@@ -2083,12 +2087,9 @@ static void connection_equations(Ctx *cx)
             int is_flow = conn->list.v[k]->flag == 2;
             Expr *sum = NULL;
             int first_var = -1;
-            for (j = 0; j < cx->nelems; j++) {
+            for (j = first[i] - 1; j >= 0; j = next[j] - 1) {
                 Elem *e = &cx->elems[j];
-                int v;
-                if (root[j] != i)
-                    continue;
-                v = e->port->vars[k];
+                int v = e->port->vars[k];
                 if (is_flow) {
                     Expr *term = expr_var(cx->pool, v);
                     if (e->outside)
