@@ -969,6 +969,8 @@ typedef struct Hoist {
     Expr **key, **val;                            /* hoisted node -> its derived parameter */
     int n, cap;
     int *at, capat;                               /* per node id: its index in key + 1, or 0 */
+    Expr **done;                                  /* per node id: hoist's result in this pass, or NULL */
+    int capdone;
     int recip;                                    /* also x / param -> x * (1/param) (real-time code only) */
 } Hoist;
 
@@ -997,7 +999,25 @@ static int param_only(Hoist *h, const Expr *e)
 
 /* e with every maximal parameter-only subexpression that costs an operation
    replaced by a derived parameter (computed once in NAME_params_derive). */
+static Expr *hoist_node(Hoist *h, Expr *e);
+
+/* hoist_node, once per node of the DAG (the Jacobian's entries share most
+   of their subexpressions with the derivatives) */
 static Expr *hoist(Hoist *h, Expr *e)
+{
+    if (e->id >= h->capdone) {
+        int old = h->capdone;
+        h->done = arena_grow(h->fs->arena, h->done, &h->capdone, e->id + 1, sizeof *h->done);
+        memset(h->done + old, 0, sizeof *h->done * (size_t)(h->capdone - old));
+    }
+    if (!h->done[e->id]) {
+        Expr *r = hoist_node(h, e);               /* which may grow h->done */
+        h->done[e->id] = r;
+    }
+    return h->done[e->id];
+}
+
+static Expr *hoist_node(Hoist *h, Expr *e)
 {
     Expr *a[3] = { NULL, NULL, NULL };
     int i;
@@ -1081,7 +1101,9 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
     hoist_schedule(&h, full);
     if (rt) {
         FlatSystem *rfs = rt->fs;
-        h.recip = 1;
+        h.recip = 1;                              /* other results: forget the full system's */
+        if (h.capdone)
+            memset(h.done, 0, sizeof *h.done * (size_t)h.capdone);
         hoist_schedule(&h, rt);
         /* the new parameters live in full->fs; rt's copy of the variable
            table gets them too, at the same indices */
