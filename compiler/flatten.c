@@ -282,7 +282,7 @@ static NodeList *members_of(Ctx *cx, Node *comp)
 {
     NodeList *out;
     char *inherited = NULL;
-    int capinh = 0, i, j, k;
+    int capinh = 0, i, j, k, ninh = 0;            /* ninh: entries of out still inherited */
     for (i = 0; i < cx->nmc; i++)
         if (cx->mc_comp[i] == comp)
             return cx->mc_list[i];
@@ -318,10 +318,11 @@ static NodeList *members_of(Ctx *cx, Node *comp)
                 ast_push(cx->a, out, bm);
                 inherited = arena_grow(cx->a, inherited, &capinh, out->n, 1);
                 inherited[out->n - 1] = 1;
+                ninh++;
             }
             continue;
         }
-        if (declares(m)) {
+        if (declares(m) && ninh > 0) {           /* an override of an inherited member? (none: no scan) */
             for (j = 0; j < out->n; j++)
                 if (inherited[j] && declares(out->v[j]) && strcmp(out->v[j]->name, m->name) == 0)
                     break;
@@ -333,6 +334,7 @@ static NodeList *members_of(Ctx *cx, Node *comp)
                 } else {
                     out->v[j] = m;
                     inherited[j] = 0;
+                    ninh--;
                 }
                 continue;
             }
