@@ -22,6 +22,7 @@ typedef struct Port {
     int *vars;                                    /* per connector variable */
     int id;
     int used_inside;                              /* connected from the parent */
+    int elem[2];                                  /* its connection element + 1, inside [0] and outside [1] */
 } Port;
 
 typedef struct Sym {
@@ -281,7 +282,7 @@ static NodeList *members_of(Ctx *cx, Node *comp)
 {
     NodeList *out;
     char *inherited = NULL;
-    int capinh = 0, i, j, k;
+    int capinh = 0, i, j, k, ninh = 0;            /* ninh: entries of out still inherited */
     for (i = 0; i < cx->nmc; i++)
         if (cx->mc_comp[i] == comp)
             return cx->mc_list[i];
@@ -317,10 +318,11 @@ static NodeList *members_of(Ctx *cx, Node *comp)
                 ast_push(cx->a, out, bm);
                 inherited = arena_grow(cx->a, inherited, &capinh, out->n, 1);
                 inherited[out->n - 1] = 1;
+                ninh++;
             }
             continue;
         }
-        if (declares(m)) {
+        if (declares(m) && ninh > 0) {           /* an override of an inherited member? (none: no scan) */
             for (j = 0; j < out->n; j++)
                 if (inherited[j] && declares(out->v[j]) && strcmp(out->v[j]->name, m->name) == 0)
                     break;
@@ -332,6 +334,7 @@ static NodeList *members_of(Ctx *cx, Node *comp)
                 } else {
                     out->v[j] = m;
                     inherited[j] = 0;
+                    ninh--;
                 }
                 continue;
             }
@@ -1795,12 +1798,8 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
             name0 = ref->name;
         }
         /* the element for (port, side): reuse if it exists */
-        id = -1;
-        for (k = 0; k < cx->nelems; k++)
-            if (cx->elems[k].port == r.sym->port && cx->elems[k].outside == (r.depth == 0)) {
-                id = k;
-                break;
-            }
+        k = r.depth == 0;
+        id = r.sym->port->elem[k] - 1;
         if (id < 0) {
             cx->elems = arena_grow(cx->a, cx->elems, &cx->capelems, cx->nelems + 1, sizeof *cx->elems);
             e = &cx->elems[cx->nelems];
@@ -1809,6 +1808,7 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
             e->parent = cx->nelems;
             e->span = m->span;
             id = cx->nelems++;
+            e->port->elem[k] = id + 1;
             if (!e->outside)
                 e->port->used_inside = 1;
         }
@@ -2068,11 +2068,17 @@ static void connection_equations(Ctx *cx)
     int i, j, k;
     int *root = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));
     int *done = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));
+    int *first = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));  /* per root: its first element + 1 */
+    int *next = arena_alloc(cx->a, sizeof(int) * (size_t)(cx->nelems + 1));   /* the set's next element + 1 */
     for (i = 0; i < cx->nelems; i++) {
         int r = i;
         while (cx->elems[r].parent != r)
             r = cx->elems[r].parent;
         root[i] = r;
+    }
+    for (i = cx->nelems - 1; i >= 0; i--) {       /* each set's elements in ascending order */
+        next[i] = first[root[i]];
+        first[root[i]] = i + 1;
     }
     for (i = 0; i < cx->nelems; i++) {
         Node *conn;
@@ -2083,12 +2089,9 @@ static void connection_equations(Ctx *cx)
             int is_flow = conn->list.v[k]->flag == 2;
             Expr *sum = NULL;
             int first_var = -1;
-            for (j = 0; j < cx->nelems; j++) {
+            for (j = first[i] - 1; j >= 0; j = next[j] - 1) {
                 Elem *e = &cx->elems[j];
-                int v;
-                if (root[j] != i)
-                    continue;
-                v = e->port->vars[k];
+                int v = e->port->vars[k];
                 if (is_flow) {
                     Expr *term = expr_var(cx->pool, v);
                     if (e->outside)

@@ -387,7 +387,7 @@ static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Ex
         st->vars = bv;
         st->eqs = be;
         st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)n);
-        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(n * n));
+        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)n * (size_t)n);
         for (j = 0; j < n; j++) {
             st->resid[j] = residual(p, &eqs[be[j]]);
             for (k = 0; k < n; k++)
@@ -968,6 +968,9 @@ typedef struct Hoist {
     int cappure;
     Expr **key, **val;                            /* hoisted node -> its derived parameter */
     int n, cap;
+    int *at, capat;                               /* per node id: its index in key + 1, or 0 */
+    Expr **done;                                  /* per node id: hoist's result in this pass, or NULL */
+    int capdone;
     int recip;                                    /* also x / param -> x * (1/param) (real-time code only) */
 } Hoist;
 
@@ -996,7 +999,25 @@ static int param_only(Hoist *h, const Expr *e)
 
 /* e with every maximal parameter-only subexpression that costs an operation
    replaced by a derived parameter (computed once in NAME_params_derive). */
+static Expr *hoist_node(Hoist *h, Expr *e);
+
+/* hoist_node, once per node of the DAG (the Jacobian's entries share most
+   of their subexpressions with the derivatives) */
 static Expr *hoist(Hoist *h, Expr *e)
+{
+    if (e->id >= h->capdone) {
+        int old = h->capdone;
+        h->done = arena_grow(h->fs->arena, h->done, &h->capdone, e->id + 1, sizeof *h->done);
+        memset(h->done + old, 0, sizeof *h->done * (size_t)(h->capdone - old));
+    }
+    if (!h->done[e->id]) {
+        Expr *r = hoist_node(h, e);               /* which may grow h->done */
+        h->done[e->id] = r;
+    }
+    return h->done[e->id];
+}
+
+static Expr *hoist_node(Hoist *h, Expr *e)
 {
     Expr *a[3] = { NULL, NULL, NULL };
     int i;
@@ -1007,9 +1028,8 @@ static Expr *hoist(Hoist *h, Expr *e)
         size_t len;
         FILE *mem;
         int v;
-        for (i = 0; i < h->n; i++)
-            if (h->key[i] == e)
-                return h->val[i];
+        if (e->id < h->capat && h->at[e->id])
+            return h->val[h->at[e->id] - 1];
         mem = open_memstream(&name, &len);
         if (!mem)
             return e;
@@ -1023,6 +1043,12 @@ static Expr *hoist(Hoist *h, Expr *e)
             h->key = arena_grow(h->fs->arena, h->key, &h->cap, h->n + 1, sizeof *h->key);
             h->val = arena_grow(h->fs->arena, h->val, &cap, h->n + 1, sizeof *h->val);
         }
+        if (e->id >= h->capat) {
+            int old = h->capat;
+            h->at = arena_grow(h->fs->arena, h->at, &h->capat, e->id + 1, sizeof *h->at);
+            memset(h->at + old, 0, sizeof *h->at * (size_t)(h->capat - old));
+        }
+        h->at[e->id] = h->n + 1;
         h->key[h->n] = e;
         h->val[h->n] = expr_var(h->fs->pool, v);
         return h->val[h->n++];
@@ -1075,7 +1101,9 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
     hoist_schedule(&h, full);
     if (rt) {
         FlatSystem *rfs = rt->fs;
-        h.recip = 1;
+        h.recip = 1;                              /* other results: forget the full system's */
+        if (h.capdone)
+            memset(h.done, 0, sizeof *h.done * (size_t)h.capdone);
         hoist_schedule(&h, rt);
         /* the new parameters live in full->fs; rt's copy of the variable
            table gets them too, at the same indices */
