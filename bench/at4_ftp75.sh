@@ -6,7 +6,8 @@
 # an event that restarts the integrator). Prints the wall time, the RMS speed
 # error, the highest engine speed, the shifts and the time in each gear, and
 # the shift quality of every type (tests/at4/at4.sh's shiftq).
-# usage: bench/at4_ftp75.sh [BUILD_DIR]   SOLVER=cvode for CVODE (rtol 1e-6) instead of the 1 ms step
+# usage: bench/at4_ftp75.sh [BUILD_DIR]   SOLVER=cvode for CVODE (rtol 1e-6) instead of the 1 ms step;
+#        OUT=FILE keeps the result CSV (for bench/at4_ftp75_compare.sh)
 set -eu
 build=${1:-build}
 spool="$build/compiler/spool"
@@ -17,6 +18,7 @@ if [ "$solver" = rt ]; then args="--solver rt --step 1ms"; else args="--rtol 1e-
 t0=$(date +%s.%N)
 "$spool" run models/at4_ftp75.spool $args --stop 1877 --sample 0.01 --no-progress --output "$tmp/f.csv"
 t1=$(date +%s.%N)
+[ -n "${OUT:-}" ] && cp "$tmp/f.csv" "$OUT"
 echo "at4_ftp75 ($solver): 1877 s in $(awk "BEGIN { print $t1 - $t0 }") s wall (compile, analysis and run)"
 awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
     { t = $c["time"]; if (t == pt) next; dt = t - pt

@@ -35,6 +35,8 @@ typedef struct Cv {
     double bad_t, bad_v;              /* where, and its value */
     long *jcp, *jrv;                  /* KLU: the model's CSC pattern (jac_pattern), or NULL */
     double ok_t;                      /* the last t at which cv_rhs gave finite derivatives */
+    long reinits;                     /* CVodeReInit calls, for SPOOL_CVSTATS */
+    long tally[6];                    /* CVODE's counters summed over its restarts */
 } Cv;
 
 static int all_finite(const double *v, long n)
@@ -454,6 +456,43 @@ done:
 
 /* ---------------------------------------------------------------- CVODE */
 
+/* CVODE's counters since its last (re)start, added to c->tally: steps,
+   right-hand sides, Jacobians, linear setups, error-test and convergence
+   failures. */
+static void cv_count(Cv *c, void *mem)
+{
+    long v[6] = { 0, 0, 0, 0, 0, 0 };
+    int k;
+    CVodeGetNumSteps(mem, &v[0]);
+    CVodeGetNumRhsEvals(mem, &v[1]);
+    CVodeGetNumJacEvals(mem, &v[2]);
+    CVodeGetNumLinSolvSetups(mem, &v[3]);
+    CVodeGetNumErrTestFails(mem, &v[4]);
+    CVodeGetNumNonlinSolvConvFails(mem, &v[5]);
+    for (k = 0; k < 6; k++)
+        c->tally[k] += v[k];
+}
+
+/* Restart CVODE at t from y: order 1, a first step from its own estimate. */
+static int cv_reinit(Cv *c, void *mem, double t, N_Vector y)
+{
+    cv_count(c, mem);
+    c->reinits++;
+    return cv_check(c, CVodeReInit(mem, t, y), "CVodeReInit");
+}
+
+/* SPOOL_CVSTATS set in the environment: CVODE's counters over the run on
+   standard error, for measuring what a model's events cost. */
+static void cv_stats(Cv *c, void *mem)
+{
+    if (!getenv("SPOOL_CVSTATS"))
+        return;
+    cv_count(c, mem);
+    fprintf(stderr, "spool: CVODE: %ld steps, %ld right-hand sides, %ld Jacobians, %ld setups, "
+            "%ld error-test and %ld convergence failures, %ld restarts\n",
+            c->tally[0], c->tally[1], c->tally[2], c->tally[3], c->tally[4], c->tally[5], c->reinits);
+}
+
 typedef struct Side Side;
 static int leave_zero(Cv *c, Side *sd, double *t, double *x, double *d, int *moved);
 
@@ -468,7 +507,7 @@ static int restart_off_zero(Cv *c, void *mem, Side *sd, double *t, double *x, do
             return 1;
         if (!moved)
             return 0;
-        if (spool_sim_row(c->s, *t, x, d) != 0 || cv_check(c, CVodeReInit(mem, *t, y), "CVodeReInit"))
+        if (spool_sim_row(c->s, *t, x, d) != 0 || cv_reinit(c, mem, *t, y))
             return 1;
     }
     return 0;
@@ -480,6 +519,7 @@ struct Side {
     double *g;
     double *f;                        /* n_x: the derivatives, for leave_zero */
     N_Vector ytry;
+    N_Vector wt;                      /* CVODE's error weights, for history_holds */
 };
 
 /* Does every function CVODE reports crossed have the sign of its crossing? */
@@ -503,6 +543,84 @@ static int stays_zero(Cv *c, Side *sd, double t, double *x, double *d)
         if (sd->g[k] == 0)
             return 1;
     return 0;
+}
+
+/* What an event instant had before its event: state, discrete memory,
+   zero-crossing functions and derivatives, to tell what the event changed. */
+typedef struct Before {
+    double *x, *d, *g, *f;
+    double *y, *w;                    /* the values a row writes (outputs; all variables with --all) */
+    double *y1, *w1;                  /* the same after the event */
+} Before;
+
+static void before_event(Cv *c, double t, const double *x, double *d, Before *b)
+{
+    const SpoolModel *m = c->m;
+    memcpy(b->x, x, sizeof *x * (size_t)m->n_x);
+    memcpy(b->d, d, sizeof *d * (size_t)m->n_d);
+    if (m->roots && m->n_z > 0)
+        m->roots(t, x, d, c->u, c->s->p, b->g);   /* what CVODE holds as g at t */
+    m->rhs(t, x, d, c->u, c->s->p, b->f);
+    m->eval_outputs(t, x, d, c->u, c->s->p, b->y, c->s->all ? b->w : NULL);
+}
+
+/* Did the event change what a row shows: a state, an output (or, with
+   --all, a variable)? */
+static int row_changed(Cv *c, double t, const double *x, double *d, Before *b)
+{
+    const SpoolModel *m = c->m;
+    if (memcmp(x, b->x, sizeof *x * (size_t)m->n_x) != 0)
+        return 1;
+    spool_sim_inputs(c->s, t, c->u);
+    m->eval_outputs(t, x, d, c->u, c->s->p, b->y1, c->s->all ? b->w1 : NULL);
+    return memcmp(b->y, b->y1, sizeof *b->y * (size_t)m->n_y) != 0 ||
+           (c->s->all && memcmp(b->w, b->w1, sizeof *b->w * (size_t)m->n_w) != 0);
+}
+
+/*
+** May CVODE go on from its history after an event at t that changed d but
+** left x alone? Its history (the Nordsieck array of x and its scaled
+** derivatives) stays a valid past of x; what the event can break is
+**   - its g at t: a function whose side the event moved would give a false
+**     or lost root in the next step, and a crossed function the event left
+**     exactly at 0 stops CVODE ("root found at and very near t"; a
+**     function 0 before and after, such as the force of an open clutch, is
+**     one CVODE no longer watches);
+**   - the derivative: a jump of x' over the next step of h (the one CVODE
+**     has chosen) adds about h*(x'_after - x'_before) to the local error
+**     estimate; up to a tenth of the tolerance (weighted RMS) the next step
+**     passes its error test as if nothing happened, while a larger jump (a
+**     PID's new valve command on a valve spool of a few grams: 1e4 times the
+**     tolerance at h = 1e-4 s) fails it until CVODE gives up, and needs the
+**     restart. A relation switched where its branches agree (abs(w) at
+**     w = 0, a kink) keeps the history.
+** The error test still controls every later step, so keeping is a matter of
+** cost, not of accuracy.
+*/
+static int history_holds(Cv *c, void *mem, Side *sd, int root, double t, double *x, double *d, const Before *b)
+{
+    const SpoolModel *m = c->m;
+    double h = 0, jump = 0, size = 0, *w, *f = N_VGetArrayPointer(sd->ytry);
+    int k;
+    spool_sim_inputs(c->s, t, c->u);
+    if (m->roots && m->n_z > 0) {
+        m->roots(t, x, d, c->u, c->s->p, sd->g);
+        for (k = 0; k < m->n_z; k++)
+            if (side(sd->g[k]) != side(b->g[k]) || (root && sd->dir[k] && sd->g[k] == 0))
+                return 0;
+    }
+    if (CVodeGetCurrentStep(mem, &h) != CV_SUCCESS || CVodeGetErrWeights(mem, sd->wt) != CV_SUCCESS)
+        return 0;
+    m->rhs(t, x, d, c->u, c->s->p, f);
+    w = N_VGetArrayPointer(sd->wt);
+    for (k = 0; k < m->n_x; k++) {
+        double e = (f[k] - b->f[k]) * w[k], v = f[k] * w[k];
+        jump += e * e;
+        size += v * v;
+    }
+    jump = sqrt(jump / m->n_x);
+    size = sqrt(size / m->n_x);
+    return isfinite(jump) && jump <= c->s->rtol * size && fabs(h) * jump <= 0.1;
 }
 
 /*
@@ -607,11 +725,19 @@ static int cross_side(Cv *c, void *mem, Side *sd, double *t, double *x)
 **   sample instants  of every-blocks, from m->next_sample; CVODE may not step
 **                    across them (a stop time), since the block changes d there;
 **   roots            of m->roots, located by CVODE.
-** At a sample instant or root a row is written, then m->event runs. Only when
-** it reports a change is CVODE reinitialised (and a second row written at the
-** same time with the values after the event). Events that change nothing keep
-** the integrator's history, so a run with only such events takes the very
-** steps an uninterrupted CVODE run takes.
+** At a root a row is written, then m->event runs; only when it reports a
+** change is CVODE reinitialised and a second row written at the same time
+** with the values after the event (a held relation that switched changes
+** the derivatives). At a sample instant m->event runs, and CVODE is
+** reinitialised only when the event made a state jump or moved a
+** zero-crossing function to another side: a change of discrete memory
+** alone makes the right-hand side discontinuous at a step boundary CVODE
+** lands on (the stop time), which its error test handles, and CVODE's
+** history of x and its g at t stay valid (a 1 ms PID would otherwise
+** restart it every millisecond). A sample instant writes the rows before
+** and after its event only at an output time or where a state jumped.
+** Events that change nothing keep the integrator's history, so a run with
+** only such events takes the very steps an uninterrupted CVODE run takes.
 */
 int spool_solve_cvode(SpoolSim *s, double *x, double *d)
 {
@@ -624,6 +750,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     void *mem = NULL;
     Cv c;
     Side sd;
+    Before sb;
     double t = s->t0, tstop = NAN;                /* tstop: the stop time CVODE holds, NAN if none */
     double storm_t = s->t0;                       /* start of the current run of close roots */
     long storm_n = 0;
@@ -642,13 +769,28 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.y = NULL;
     c.jcp = c.jrv = NULL;
     c.ok_t = NAN;
+    c.reinits = 0;
+    memset(c.tally, 0, sizeof c.tally);
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
     sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
     sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
     sd.f = calloc((size_t)(m->n_x + 1), sizeof *sd.f);
     sd.ytry = NULL;
+    sd.wt = NULL;
+    sb.x = calloc((size_t)m->n_x + 1, sizeof *sb.x);
+    sb.f = calloc((size_t)m->n_x + 1, sizeof *sb.f);
+    sb.y = calloc((size_t)m->n_y + 1, sizeof *sb.y);
+    sb.y1 = calloc((size_t)m->n_y + 1, sizeof *sb.y1);
+    sb.w = calloc((size_t)m->n_w + 1, sizeof *sb.w);
+    sb.w1 = calloc((size_t)m->n_w + 1, sizeof *sb.w1);
+    sb.d = calloc((size_t)m->n_d + 1, sizeof *sb.d);
+    sb.g = calloc((size_t)m->n_z + 1, sizeof *sb.g);
     if (cv_null(&c, c.u, "allocating inputs") || cv_null(&c, sd.dir, "allocating roots") ||
-        cv_null(&c, sd.g, "allocating roots") || cv_null(&c, sd.f, "allocating roots"))
+        cv_null(&c, sd.g, "allocating roots") || cv_null(&c, sd.f, "allocating roots") ||
+        cv_null(&c, sb.x, "allocating event scratch") || cv_null(&c, sb.d, "allocating event scratch") ||
+        cv_null(&c, sb.g, "allocating event scratch") || cv_null(&c, sb.f, "allocating event scratch") ||
+        cv_null(&c, sb.y, "allocating event scratch") || cv_null(&c, sb.y1, "allocating event scratch") ||
+        cv_null(&c, sb.w, "allocating event scratch") || cv_null(&c, sb.w1, "allocating event scratch"))
         goto done;
 
     flag = SUNContext_Create(NULL, &ctx);
@@ -663,6 +805,9 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.y = y;
     sd.ytry = N_VNew_Serial(n, ctx);
     if (cv_null(&c, sd.ytry, "N_VNew_Serial"))
+        goto done;
+    sd.wt = N_VNew_Serial(n, ctx);
+    if (cv_null(&c, sd.wt, "N_VNew_Serial"))
         goto done;
     mem = CVodeCreate(CV_BDF, ctx);
     if (cv_null(&c, mem, "CVodeCreate"))
@@ -729,7 +874,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                instant, say): the state cannot move, so take it as reached
                and restart CVODE there */
             tret = target;
-            if (cv_check(&c, CVodeReInit(mem, tret, y), "CVodeReInit"))
+            if (cv_reinit(&c, mem, tret, y))
                 goto done;
             tstop = NAN;
             flag = CV_SUCCESS;
@@ -763,29 +908,42 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         }
         at_sample = t == ts;
         at_out = iout < s->nout && (t == tout || (root && t > tout));   /* a root moved onto its new side */
-        if (at_out || root || at_sample) {
+        if (at_out || root) {
             if (spool_sim_row(s, t, x, d) != 0)
                 goto done;
         }
         if ((root || at_sample) && m->event) {
-            int ev;
+            int ev, jumped, keep, shown;
             spool_sim_inputs(s, t, c.u);
+            before_event(&c, t, x, d, &sb);
             ev = spool_sim_event(s, t, x, d, c.u);
             if (ev < 0)
                 goto done;
             if (ev) {
-                if (spool_sim_row(s, t, x, d) != 0)
+                jumped = memcmp(x, sb.x, sizeof *x * (size_t)m->n_x) != 0;
+                /* at a root the instant must be CVODE's own (not moved by
+                   cross_side), where its g and interpolant are */
+                keep = !jumped && (!root || t == tret) && history_holds(&c, mem, &sd, root, t, x, d, &sb);
+                /* rows: at a root, before and after its event; at a sample
+                   instant the same only at an output time or where the event
+                   changed what a row shows, none for discrete memory alone */
+                shown = root || at_out || row_changed(&c, t, x, d, &sb);
+                if (!root && !at_out && shown && spool_sim_row(s, t, sb.x, sb.d) != 0)
                     goto done;
-                if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
+                if (shown && spool_sim_row(s, t, x, d) != 0)
                     goto done;
-                tstop = NAN;                        /* set it again for the restarted integrator */
-                if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
-                    goto done;
+                if (!keep) {
+                    if (cv_reinit(&c, mem, t, y))
+                        goto done;
+                    tstop = NAN;                    /* set it again for the restarted integrator */
+                    if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+                        goto done;
+                }
             } else if (root && stays_zero(&c, &sd, t, x, d)) {
                 /* a crossed function that stays 0 (abs(w) once w is held at
                    0): CVODE would stop on it ("root found at and very near
                    t"); restarted, it ignores it until it leaves zero */
-                if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
+                if (cv_reinit(&c, mem, t, y))
                     goto done;
                 tstop = NAN;
                 if (restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
@@ -803,6 +961,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     rc = 0;
 
 done:
+    if (mem)
+        cv_stats(&c, mem);
     free(c.jcp);
     free(c.jrv);
     if (LS)
@@ -813,12 +973,22 @@ done:
         N_VDestroy(abstol);
     if (mem)
         CVodeFree(&mem);
+    if (sd.wt)
+        N_VDestroy(sd.wt);
     if (sd.ytry)
         N_VDestroy(sd.ytry);
     if (y)
         N_VDestroy(y);
     if (ctx)
         SUNContext_Free(&ctx);
+    free(sb.w1);
+    free(sb.w);
+    free(sb.y1);
+    free(sb.y);
+    free(sb.f);
+    free(sb.g);
+    free(sb.d);
+    free(sb.x);
     free(sd.f);
     free(sd.g);
     free(sd.dir);
