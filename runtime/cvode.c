@@ -21,7 +21,8 @@
 #endif
 
 enum { MAX_STEPS_PER_CALL = 100000 };             /* CVODE's default of 500 is too few for long output intervals */
-enum { MAX_ROOT_STORM = 1000 };                   /* roots within 1e-9 of the span in a row: a sliding mode */
+enum { MAX_ROOT_STORM = 1000 };
+enum { MAX_STEP_FRACTION = 100 };                /* CVODE's step at most span/100 */                   /* roots within 1e-9 of the span in a row: a sliding mode */
 
 /* What the CVODE callbacks need; d is constant between events. */
 typedef struct Cv {
@@ -37,6 +38,7 @@ typedef struct Cv {
     double ok_t;                      /* the last t at which cv_rhs gave finite derivatives */
     long reinits;                     /* CVodeReInit calls, for SPOOL_CVSTATS */
     long tally[6];                    /* CVODE's counters summed over its restarts */
+    int fresh;                        /* CVODE has not stepped since its last (re)start */
 } Cv;
 
 static int all_finite(const double *v, long n)
@@ -478,6 +480,7 @@ static int cv_reinit(Cv *c, void *mem, double t, N_Vector y)
 {
     cv_count(c, mem);
     c->reinits++;
+    c->fresh = 1;
     return cv_check(c, CVodeReInit(mem, t, y), "CVodeReInit");
 }
 
@@ -718,6 +721,23 @@ static int cross_side(Cv *c, void *mem, Side *sd, double *t, double *x)
     return 0;
 }
 
+/* The rows at the output times before tr that the first step after a
+   (re)start passed on its way to a root at tr, interpolated (CV_NORMAL
+   would have written them the same way). */
+static int out_rows(Cv *c, void *mem, Side *sd, double tr, long *iout)
+{
+    SpoolSim *s = c->s;
+    double *xt = N_VGetArrayPointer(sd->ytry);
+    while (*iout < s->nout && spool_sim_tout(s, *iout) < tr) {
+        double to = spool_sim_tout(s, *iout);
+        if (cv_check(c, CVodeGetDky(mem, to, 0, sd->ytry), "CVodeGetDky") || spool_sim_row(s, to, xt, c->d) != 0)
+            return 1;
+        spool_sim_progress(s, to);
+        (*iout)++;
+    }
+    return 0;
+}
+
 /*
 ** The loop lands on three kinds of instants:
 **   output times     reached with CV_NORMAL, i.e. interpolated from CVODE's
@@ -755,6 +775,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     double storm_t = s->t0;                       /* start of the current run of close roots */
     long storm_n = 0;
     long iout = 0;
+    int kept = 0;                                 /* the last event kept CVODE's history, CVODE has not returned since */
     int rc = 1, flag, i;
 
     if (m->n_x == 0)
@@ -770,6 +791,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.jcp = c.jrv = NULL;
     c.ok_t = NAN;
     c.reinits = 0;
+    c.fresh = 1;
     memset(c.tally, 0, sizeof c.tally);
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
     sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
@@ -841,6 +863,13 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         goto done;
     if (cv_check(&c, CVodeSetMaxNumSteps(mem, MAX_STEPS_PER_CALL), "CVodeSetMaxNumSteps"))
         goto done;
+    /* a step at most 1/MAX_STEP_FRACTION of the span: with the first step
+       no longer bounded by the first output time, a model whose derivatives
+       are 0 (a stuck mass) takes steps growing 10000 times, 10 times, ...
+       and a zero-crossing function of time that crosses and comes back
+       within one of them (F0 sin(2 pi t) > Fc) is never seen */
+    if (cv_check(&c, CVodeSetMaxStep(mem, (s->stop - s->t0) / MAX_STEP_FRACTION), "CVodeSetMaxStep"))
+        goto done;
 
     if (m->n_z > 0 && m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
         goto done;
@@ -868,7 +897,32 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             }
         }
         c.msg[0] = '\0';
-        flag = CVode(mem, target, y, &tret, CV_NORMAL);
+        if (c.fresh) {
+            /* the first step after a (re)start: CVODE's estimate of it looks
+               at the first target, so the output grid would change it; one
+               step towards the next instant the model itself sets (its stop
+               time, or the end of the run) makes it a matter of the model
+               and the tolerances, then the loop goes on as before */
+            double far = !isnan(tstop) ? tstop : s->stop;
+            c.fresh = 0;
+            flag = CVode(mem, far, y, &tret, CV_ONE_STEP);
+            if (flag == CV_SUCCESS) {
+                if (!(tret < target))
+                    flag = CVode(mem, target, y, &tret, CV_NORMAL);   /* interpolated: target lies in the step */
+                else
+                    t = tret;
+            }
+            if (flag == CV_ROOT_RETURN && tret > target) {
+                if (out_rows(&c, mem, &sd, tret, &iout) != 0)
+                    goto done;
+                tout = iout < s->nout ? spool_sim_tout(s, iout) : s->stop;
+            }
+            if (flag == CV_SUCCESS && tret < target) {
+                spool_sim_progress(s, t);
+                continue;
+            }
+        } else
+            flag = CVode(mem, target, y, &tret, CV_NORMAL);
         if (flag == CV_TOO_CLOSE) {
             /* target lies within rounding of t (a root just before a sample
                instant, say): the state cannot move, so take it as reached
@@ -879,6 +933,19 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             tstop = NAN;
             flag = CV_SUCCESS;
         }
+        if (flag < 0 && kept && (flag == CV_ERR_FAILURE || flag == CV_CONV_FAILURE)) {
+            /* the history kept at the event at t did not carry CVODE past
+               it: restart there after all, from the state at t */
+            kept = 0;
+            memcpy(x, sb.x, sizeof *x * (size_t)m->n_x);
+            if (cv_reinit(&c, mem, t, y))
+                goto done;
+            tstop = NAN;
+            if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+                goto done;
+            continue;
+        }
+        kept = 0;
         if (flag < 0) {
             cv_explain(&c, mem, ctx, flag, tret);
             goto done;
@@ -938,7 +1005,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                     tstop = NAN;                    /* set it again for the restarted integrator */
                     if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
                         goto done;
-                }
+                } else
+                    kept = 1;                       /* sb.x holds x at t, for the fallback above */
             } else if (root && stays_zero(&c, &sd, t, x, d)) {
                 /* a crossed function that stays 0 (abs(w) once w is held at
                    0): CVODE would stop on it ("root found at and very near

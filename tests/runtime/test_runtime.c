@@ -577,53 +577,53 @@ static void test_algebraic(void)
 /* ---------------------------------------------------------------- Robertson */
 
 /*
-** SUNDIALS' cvRoberts_dns.out (the example's printed output): times to 5
-** significant digits, y to 7. The model's events change nothing, so the
-** runtime must not restart CVODE and must take the very steps of the example:
-** every printed digit is matched (to half a unit in the last place).
+** Robertson as in SUNDIALS' cvRoberts_dns (rtol 1e-4, atol 1e-8, 1e-14,
+** 1e-6, its output times, its two roots y1 = 1e-4 and y3 = 0.01) against
+** the same model at rtol 1e-10, atol 1e-22 (a reference some six orders
+** tighter). The example's printed output was matched digit for digit once,
+** when CVODE's first step came from the first output time as in the
+** example; it now comes from the tolerances and the run's end, so the steps
+** differ and the comparison is with the solution instead (the example's last
+** y1, 6.93e-8 at 4e10 s, is 33 % from the solution, 5.21e-8; its own atol
+** of 1e-8 allows that). Each value within 20 of its tolerances, 20*(1e-4*|y|
+** + atol): CVODE bounds the local error per step by the tolerance and its
+** global error over this run's stiff decay stays within some ten times it
+** (measured: at most 6.7 times; SPOOL_TEST_VERBOSE=1 prints it); the root
+** times within 20e-4 relative.
 */
-static const double roberts_out[][4] = {
-    { 2.6391e-01, 9.899653e-01, 3.470564e-05, 1.000000e-02 },
-    { 4.0000e-01, 9.851641e-01, 3.386242e-05, 1.480205e-02 },
-    { 4.0000e+00, 9.055097e-01, 2.240338e-05, 9.446793e-02 },
-    { 4.0000e+01, 7.158017e-01, 9.185037e-06, 2.841892e-01 },
-    { 4.0000e+02, 4.505360e-01, 3.223271e-06, 5.494608e-01 },
-    { 4.0000e+03, 1.832299e-01, 8.944378e-07, 8.167692e-01 },
-    { 4.0000e+04, 3.898902e-02, 1.622006e-07, 9.610108e-01 },
-    { 4.0000e+05, 4.936383e-03, 1.984224e-08, 9.950636e-01 },
-    { 4.0000e+06, 5.168093e-04, 2.068293e-09, 9.994832e-01 },
-    { 2.0790e+07, 1.000000e-04, 4.000397e-10, 9.999000e-01 },
-    { 4.0000e+07, 5.202440e-05, 2.081083e-10, 9.999480e-01 },
-    { 4.0000e+08, 5.201061e-06, 2.080435e-11, 9.999948e-01 },
-    { 4.0000e+09, 5.258603e-07, 2.103442e-12, 9.999995e-01 },
-    { 4.0000e+10, 6.934511e-08, 2.773804e-13, 9.999999e-01 },
-};
-
-/* |v - printed| within half a unit of the printed value's last digit */
-static int same_digits(double v, double printed, int digits)
-{
-    double unit = pow(10, floor(log10(fabs(printed))) - (digits - 1));
-    return fabs(v - printed) <= 0.5 * unit * (1 + 1e-9);
-}
-
 static void test_roberts(void)
 {
-    const char *out = spath("roberts.csv");
-    Csv c;
+    static const double atol[3] = { 1e-8, 1e-14, 1e-6 };
+    const char *out = spath("roberts.csv"), *ref = spath("roberts_ref.csv");
+    const char *times = "--times 0.4,4,40,400,4e3,4e4,4e5,4e6,4e7,4e8,4e9,4e10 --no-progress";
+    Csv c, r;
     int i, j;
-    ASSERT(0, run(&roberts_model, "--rtol 1e-4 --times 0.4,4,40,400,4e3,4e4,4e5,4e6,4e7,4e8,4e9,4e10 "
-                  "--no-progress --output %s", out));
+    double worst = 0;
+    ASSERT(0, run(&roberts_model, "--rtol 1e-4 %s --output %s", times, out));
+    ASSERT(0, run(&roberts_model, "--rtol 1e-10 --atol 1e-22 %s --output %s", times, ref));
     READ_OR_RETURN(&c, out);
+    if (csv_read(&r, ref) != 0) {
+        csv_free(&c);
+        ASSERT_TRUE(0);
+        return;
+    }
     ASSERT(15, c.nrow);
-    for (i = 0; i < 14 && i + 1 < c.nrow; i++) {
-        int ok = same_digits(CSV(&c, i + 1, 0), roberts_out[i][0], 5);
-        for (j = 1; j <= 3; j++)
-            ok = ok && same_digits(CSV(&c, i + 1, j), roberts_out[i][j], 7);
+    ASSERT(15, r.nrow);
+    for (i = 1; i < c.nrow && i < r.nrow; i++) {
+        int ok = fabs(CSV(&c, i, 0) - CSV(&r, i, 0)) <= 20e-4 * CSV(&r, i, 0);
+        for (j = 1; j <= 3; j++) {
+            double e = fabs(CSV(&c, i, j) - CSV(&r, i, j)) / (1e-4 * fabs(CSV(&r, i, j)) + atol[j - 1]);
+            ok = ok && e <= 20;
+            worst = e > worst ? e : worst;
+        }
         if (!ok)
-            fprintf(stderr, "roberts row %d: %.4e %.6e %.6e %.6e\n", i + 1, CSV(&c, i + 1, 0),
-                    CSV(&c, i + 1, 1), CSV(&c, i + 1, 2), CSV(&c, i + 1, 3));
+            fprintf(stderr, "roberts row %d: %.4e %.6e %.6e %.6e, reference %.4e %.6e %.6e %.6e\n", i, CSV(&c, i, 0),
+                    CSV(&c, i, 1), CSV(&c, i, 2), CSV(&c, i, 3), CSV(&r, i, 0), CSV(&r, i, 1), CSV(&r, i, 2), CSV(&r, i, 3));
         ASSERT_TRUE(ok);
     }
+    if (getenv("SPOOL_TEST_VERBOSE"))
+        fprintf(stderr, "roberts: worst error %.3g tolerances\n", worst);
+    csv_free(&r);
     csv_free(&c);
 }
 

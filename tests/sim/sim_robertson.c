@@ -114,10 +114,19 @@ int main(int argc, char **argv)
         int root = !is_requested(t);
         sc_check(same4(t, r->t) && root == r->root, "%-4s t = %.10g, reference %.4e, rel diff %.2e (limit 5e-4)",
                  r->root ? "root" : "", t, r->t, sc_relerr(t, r->t));
+        /* the species within 20 of the run's tolerances, 20*(1e-4*|y| + atol):
+           both runs bound the local error per step by them, but from
+           different steps (Spool's first step comes from the tolerances and
+           the end of the run, the example's from its first output time; and
+           at most 1/100 of the span), and CVODE's global error over this
+           stiff decay stays within some ten times the tolerance (measured:
+           6.7, y2 at 4e10 s, where the example's own y1, 6.93e-8, is a third
+           above the solution, 5.21e-8) */
         for (j = 0; j < 3; j++) {
-            double y = csv_at(&c, i + 1, col[j]);
-            sc_check(same4(y, r->y[j]), "  y%d = %.10g, reference %.6e, rel diff %.2e (limit 5e-4)",
-                     j + 1, y, r->y[j], sc_relerr(y, r->y[j]));
+            static const double atol[3] = { 1e-8, 1e-14, 1e-6 };
+            double y = csv_at(&c, i + 1, col[j]), tol = 1e-4 * fabs(r->y[j]) + atol[j];
+            sc_check(fabs(y - r->y[j]) <= 20 * tol, "  y%d = %.10g, reference %.6e, %.2g tolerances (limit 20)",
+                     j + 1, y, r->y[j], fabs(y - r->y[j]) / tol);
         }
     }
     csv_free(&c);

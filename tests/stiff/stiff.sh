@@ -31,6 +31,26 @@ case_hires_reference() {
         || bad "HIRES against the reference: $(cat "$tmp/r")"
 }
 
+# CVODE's solution does not depend on the output grid (issue 13 item 7):
+# HIRES at rtol 1e-10 with --times T and with --times 1,T gives the same
+# state at T to 1e-12 relative (each component; read from --jacobians,
+# which writes %.17g). Before, the first step came from the first output
+# time and y6 differed in the 8th digit (3e-8 relative).
+case_hires_grid() {
+    for g in a:321.8122 b:1,321.8122; do
+        "$spool" run "$here/hires.spool" --stop 321.8122 --times "${g#*:}" --rtol 1e-10 --atol 1e-12 --no-progress \
+            -o "$tmp/${g%%:*}.csv" --jacobians "$tmp/${g%%:*}.jac" || { bad "spool run --times ${g#*:} failed"; return; }
+    done
+    tail -n 1 "$tmp/a.jac" >"$tmp/a.last"
+    tail -n 1 "$tmp/b.jac" >"$tmp/b.last"
+    awk 'NR == FNR { for (i = 1; i <= 9; i++) a[i] = $i; next }
+        { if ($1 != a[1]) { printf "times %s and %s", a[1], $1; exit 1 }
+          for (i = 2; i <= 9; i++) { e = $i - a[i]; if (e < 0) e = -e; e /= (a[i] < 0 ? -a[i] : a[i]); if (e > m) { m = e; w = i - 1 } }
+          printf "%.3g (y%d)", m, w; exit !(m <= 1e-12) }' "$tmp/a.last" "$tmp/b.last" >"$tmp/r" \
+        && ok "HIRES at 321.8122 with --times T and --times 1,T: largest relative difference $(cat "$tmp/r") (limit 1e-12)" \
+        || bad "HIRES depends on the output grid: $(cat "$tmp/r")"
+}
+
 # The real-time partition at h = 10 ms: HIRES's fast mode is (1, -1) in
 # (y7, y8), so y7 and y8 are in one group, and the step conserves y7 + y8 to
 # rounding (1e-9 of it: both are integrated by the same linear formula, which
