@@ -34,6 +34,10 @@ typedef struct Cv {
     N_Vector y;                       /* the state vector, for cv_explain */
     int bad;                          /* first state whose derivative was not finite, or -1 */
     double bad_t, bad_v;              /* where, and its value */
+    int bad_x;                        /* a state CVODE passed that was not finite itself, or -1 */
+    double bad_xv;
+    int big_x;                        /* the largest state in magnitude CVODE passed then */
+    double big_xv;
     long *jcp, *jrv;                  /* KLU: the model's CSC pattern (jac_pattern), or NULL */
     double ok_t;                      /* the last t at which cv_rhs gave finite derivatives */
     long reinits;                     /* CVodeReInit calls, for SPOOL_CVSTATS */
@@ -54,9 +58,21 @@ static int all_finite(const double *v, long n)
 
 /* Keep the latest non-finite derivative the right-hand side gave, for the
    message if CVODE gives up (it first retries with smaller steps). */
-static void cv_note_nonfinite(Cv *c, double t, const double *dx)
+static void cv_note_nonfinite(Cv *c, double t, const double *x, const double *dx)
 {
     int i;
+    c->bad_x = -1;
+    for (i = 0; i < c->m->n_x; i++)
+        if (!isfinite(x[i])) {
+            c->bad_x = i;                 /* CVODE's own trial state: not the model's doing */
+            c->bad_xv = x[i];
+            break;
+        }
+    c->big_x = 0;
+    for (i = 1; i < c->m->n_x; i++)
+        if (fabs(x[i]) > fabs(x[c->big_x]))
+            c->big_x = i;
+    c->big_xv = c->m->n_x > 0 ? x[c->big_x] : 0;
     for (i = 0; i < c->m->n_x; i++)
         if (!isfinite(dx[i])) {
             c->bad = i;
@@ -128,10 +144,15 @@ static void cv_explain(Cv *c, void *mem, SUNContext ctx, int flag, double tret)
     CVodeGetCurrentTime(mem, &tcur);
     CVodeGetCurrentStep(mem, &h);
     if ((flag == CV_FIRST_RHSFUNC_ERR || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_RHSFUNC_FAIL ||
+         flag == CV_CONV_FAILURE) && c->bad >= 0 && c->bad_x >= 0)
+        spool_sim_error(s, "CVODE's trial value of state '%s' of model '%s' was %g at t = %.10g s (step %.3g s): the "
+                        "integration diverged, the model's functions did not fail (CVODE %s); the run stops",
+                        m->states[c->bad_x].name, m->name, c->bad_xv, c->bad_t, h, name ? name : "?");
+    else if ((flag == CV_FIRST_RHSFUNC_ERR || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_RHSFUNC_FAIL ||
          flag == CV_CONV_FAILURE) && c->bad >= 0)
-        spool_sim_error(s, "derivative of state '%s' of model '%s' is %g at t = %.10g s (CVODE %s, step %.3g s); "
-                        "the run stops", m->states[c->bad].name, m->name, c->bad_v,
-                        c->bad_t, name ? name : "?", h);
+        spool_sim_error(s, "derivative of state '%s' of model '%s' is %g at t = %.10g s (CVODE %s, step %.3g s; "
+                        "its trial state's largest entry %s = %g); the run stops", m->states[c->bad].name, m->name,
+                        c->bad_v, c->bad_t, name ? name : "?", h, m->states[c->big_x].name, c->big_xv);
     else if (flag == CV_CONV_FAILURE && (k = cv_fastest_state(c, mem, ctx, tcur, &err)) >= 0)
         spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s: state '%s' of model '%s' changes fastest "
                         "(derivative %.3g %s/s at %s = %.10g%s%s); the run stops",
@@ -172,7 +193,7 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
         c->ok_t = t;
         return 0;
     }
-    cv_note_nonfinite(c, t, dx);
+    cv_note_nonfinite(c, t, N_VGetArrayPointer(y), dx);
     return fabs(t - c->ok_t) <= 64 * DBL_EPSILON * fabs(t) ? -1 : 1;
 }
 
@@ -787,6 +808,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.u = NULL;
     c.msg[0] = '\0';
     c.bad = -1;
+    c.bad_x = -1;
     c.y = NULL;
     c.jcp = c.jrv = NULL;
     c.ok_t = NAN;
