@@ -149,7 +149,7 @@ case_ramp() {
 
 # The FTP-75 (at4_ftp75.spool). With each clutch's valve, piston and 1 ms
 # PID, CVODE restarts at every 1 ms sample and the whole 1877 s cycle takes
-# over an hour of CPU: the suite runs its first 60 s under CVODE (rtol 1e-6;
+# about half an hour of CPU: the suite runs its first 60 s under CVODE (rtol 1e-6;
 # a launch and the shifts 1-2, 2-3, 3-4, 4-3, 3-2) and its first 140 s (the
 # first hill, to the stop: every shift type, 2-1 included) at the 1 ms step;
 # bench/at4_ftp75.sh runs the whole cycle. Under CVODE: the thesis's RMS
