@@ -100,8 +100,10 @@ int main(int argc, char **argv)
     sc_check(sc_relerr(cv.tau_rel, cap) <= 0.01, "held %.6g N*m when it let go, capacity %.6g N*m (limit 1 %%)", cv.tau_rel,
              cap);
     /* one lock and one release; each is one instant with a second row, plus the ramp's and the
-       checks' own roots */
-    sc_check(cv.nl == 1 && cv.nr == 1 && cv.nev <= 6, "%d lock, %d release, %d event instants with a change (limit 6: the lock, the release, and one switch each of the held relations of the force ramp, the torque ramp and the settled slip)",
+       checks' own roots, and two where the locked slip a.w - b.w, rounding of one ulp of the
+       49 rad/s speeds (7e-15 rad/s), crosses zero (at 0.37 s; it did not with CVODE's first step
+       from the first output time, docs/numerics.md §6) */
+    sc_check(cv.nl == 1 && cv.nr == 1 && cv.nev <= 8, "%d lock, %d release, %d event instants with a change (limit 8: the lock, the release, one switch each of the held relations of the force ramp, the torque ramp and the settled slip, and two of the locked slip's rounding through zero)",
              cv.nl, cv.nr, cv.nev);
 
     {
