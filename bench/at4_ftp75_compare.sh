@@ -38,6 +38,9 @@ awk 'FNR == 1 { f++ } f == 1 { a[++na] = $2; ta[na] = $1; next } { b[++nb] = $2;
               for (i = 2; i <= na; i++) { d = ta[i] - tb[i]; if (d < 0) d = -d; if (d >= dm) { dm = d; im = i } }
               printf "gear sequences: the same, %d gear changes; the largest time apart %.3f s (change %d, at %s s under CVODE)\n",
                      na - 1, dm, im - 1, ta[im] }
+          else if (i > na || i > nb)
+              printf "gear sequences: the same over the %d entries of the shorter (CVODE %d, 1 ms %d: one run ends earlier)\n",
+                     i - 1, na, nb
           else printf "gear sequences: differ at entry %d of %d (CVODE) / %d (1 ms): CVODE gear %s at %s s, 1 ms gear %s at %s s\n",
                       i, na, nb, a[i], ta[i], b[i], tb[i] }' "${TMPDIR:-/tmp}/at4cmp.$$.cv" "${TMPDIR:-/tmp}/at4cmp.$$.rt"
 rm -f "${TMPDIR:-/tmp}/at4cmp.$$.cv" "${TMPDIR:-/tmp}/at4cmp.$$.rt"
