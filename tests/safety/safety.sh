@@ -108,14 +108,17 @@ model Inv {
 }
 MODEL
 }
-# CVODE's corrector fails; the message names the state and time.
+# CVODE's corrector fails; the message names the state and time. The rows
+# kept are those of t = 0 and 0.5 s: z has its pole at the output time 1 s,
+# and CVODE fails just before it (with its first step from the first output
+# time it had reached 1 s and written a finite z there, 3 rows).
 case_cvode_failure_named() {
     inv_model
     run run "$tmp/inv.spool" --stop 2 --sample 0.5 --no-progress -o "$tmp/o.csv"
     status_is 1
     err_has "CVODE CV_CONV_FAILURE at t = 1 s, step .*: state 'z' of model 'Inv'"
     absent "$tmp/o.csv"; no_temp
-    partial_kept 3 o
+    partial_kept 2 o
 }
 
 # The same model under --solver rt: the step lands x on -8.8e-16 (x crossing 0 at t = 1 s) and
