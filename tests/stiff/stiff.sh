@@ -46,7 +46,8 @@ case_hires_grid() {
     awk 'NR == FNR { for (i = 1; i <= 9; i++) a[i] = $i; next }
         { if ($1 != a[1]) { printf "times %s and %s", a[1], $1; exit 1 }
           for (i = 2; i <= 9; i++) { e = $i - a[i]; if (e < 0) e = -e; e /= (a[i] < 0 ? -a[i] : a[i]); if (e > m) { m = e; w = i - 1 } }
-          printf "%.3g (y%d)", m, w; exit !(m <= 1e-12) }' "$tmp/a.last" "$tmp/b.last" >"$tmp/r" \
+          if (m == 0) printf "0, every component the same double"; else printf "%.3g (y%d)", m, w
+          exit !(m <= 1e-12) }' "$tmp/a.last" "$tmp/b.last" >"$tmp/r" \
         && ok "HIRES at 321.8122 with --times T and --times 1,T: largest relative difference $(cat "$tmp/r") (limit 1e-12)" \
         || bad "HIRES depends on the output grid: $(cat "$tmp/r")"
 }
