@@ -1056,9 +1056,12 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                 goto done;
             if (ev) {
                 jumped = memcmp(x, sb.x, sizeof *x * (size_t)m->n_x) != 0;
-                /* at a root the instant must be CVODE's own (not moved by
-                   cross_side), where its g and interpolant are */
-                keep = !jumped && (!root || t == tret) && history_holds(&c, mem, &sd, root, t, x, d, &sb);
+                /* only at a sample instant, CVODE's stop time, where its
+                   internal step ends: a root lies inside CVODE's last step,
+                   whose end (past the root) was integrated with the relation
+                   the event just switched; kept there, the rig's integrator
+                   failed its error test down to 7e-11 s steps at 2.5 ms */
+                keep = !jumped && !root && history_holds(&c, mem, &sd, root, t, x, d, &sb);
                 /* rows: at a root, before and after its event; at a sample
                    instant the same only at an output time or where the event
                    changed what a row shows, none for discrete memory alone */
