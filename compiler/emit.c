@@ -1375,17 +1375,11 @@ static void compute_rt_masks(Emit *em)
     em->nrefresh = mark_needed(rt, need, em->rt_refresh);
 }
 
-/* static void NAME_rt_NAME(...): the steps of the real-time system in mask;
-   reduced states land in x (aliases of them copied last). */
-static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
+/* The reduced states that are aliases of solved unknowns, copied into x. */
+static void emit_reduced_aliases(Emit *em, FILE *f)
 {
-    const Schedule *rt = em->rt;
-    const FlatSystem *fs = em->fs, *rfs = rt->fs;
-    const char *M = em->M;
+    const FlatSystem *fs = em->fs, *rfs = em->rt->fs;
     int i;
-    fprintf(f, "static void %s_%s(double t, %s, %s_vars *w)\n{\n", M, name, model_args(em, 1, 0), M);
-    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
-    emit_steps(em, f, rt, mask);
     for (i = 0; i < fs->nvars; i++) {
         int r = rfs->vars[i].alias_of;
         if (!is_reduced(em, i) || r < 0)
@@ -1393,6 +1387,18 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
         fprintf(f, "    x->%s = %s%s;  /* reduced state, alias of %s */\n", em->field[i],
                 rfs->vars[i].alias_sign < 0 ? "-" : "", wref(em, r), fs->vars[r].name);
     }
+}
+
+/* static void NAME_rt_NAME(...): the steps of the real-time system in mask;
+   reduced states land in x (aliases of them copied last). */
+static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
+{
+    const Schedule *rt = em->rt;
+    const char *M = em->M;
+    fprintf(f, "static void %s_%s(double t, %s, %s_vars *w)\n{\n", M, name, model_args(em, 1, 0), M);
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+    emit_steps(em, f, rt, mask);
+    emit_reduced_aliases(em, f);
     fprintf(f, "}\n\n");
 }
 
@@ -1917,19 +1923,6 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
     fprintf(f, "    }\n");
 }
 
-/* The reduced states that are aliases of solved unknowns, copied into x. */
-static void emit_reduced_aliases(Emit *em, FILE *f)
-{
-    const FlatSystem *fs = em->fs, *rfs = em->rt->fs;
-    int i;
-    for (i = 0; i < fs->nvars; i++) {
-        int r = rfs->vars[i].alias_of;
-        if (!is_reduced(em, i) || r < 0)
-            continue;
-        fprintf(f, "    x->%s = %s%s;  /* reduced state, alias of %s */\n", em->field[i],
-                rfs->vars[i].alias_sign < 0 ? "-" : "", wref(em, r), fs->vars[r].name);
-    }
-}
 
 /* NAME_step of the one-stage formula with sensitivities (see StepSens):
    the real-time system's steps, each followed by the sensitivities of what

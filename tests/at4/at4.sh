@@ -7,13 +7,7 @@ spool=$1
 src=$2
 case=$3
 dir=$src/tests/at4
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-at4.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
-le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a != "nan" && a + 0 <= b + 0) }'; }
+. "$(dirname "$0")/../lib/case.sh"
 
 # Per gear, from the rows 0.5 s after the gear's two clutches (Table 3.1)
 # locked, the other two released, output above 1 rad/s: the largest error of
@@ -175,7 +169,4 @@ case_energy() {
     le "$7" 1e-6 && ok "energy balance closed to $7 of the engine's work (limit 1e-6)" || bad "energy residual $7"
 }
 
-command -v "case_$case" >/dev/null 2>&1 || { echo "at4.sh: no case '$case'"; exit 2; }
-case_"$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"
