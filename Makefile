@@ -25,7 +25,7 @@ DEMO_TOL   ?= $(if $(findstring clutch_rig,$(DEMO_MODEL)),models/clutch_rig_rt.t
 # make demo DEMO=ftp75: the 4-speed automatic on the FTP-75 instead
 # (models/at4_ftp75.spool, the first FTP75_STOP s, CVODE and the 1 ms step; scripts/demo_ftp75.sh).
 DEMO       ?=
-# seconds of the FTP-75; 1877 is the whole cycle (about half an hour under CVODE: README)
+# seconds of the FTP-75; 1877 is the whole cycle (about 13 minutes under CVODE: README)
 FTP75_STOP ?= 120
 
 .PHONY: all deps configure build demo check sanitize clean

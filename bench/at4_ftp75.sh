@@ -1,12 +1,10 @@
 #!/bin/sh
 # at4_ftp75.sh: the whole FTP-75 (1877 s) on models/at4_ftp75.spool (not a
 # test: it prints). The suite's tests/at4 case ftp75 runs the first 60 s
-# under CVODE only: each clutch's 1 ms PID still restarts CVODE at every
-# sample (its new valve command is a jump of the valve spool's acceleration,
-# docs/numerics.md §6), so CVODE takes about 1 s of CPU per simulated second
-# while driving (0.4 s at rest; measured over the first 190 s, on a loaded
-# machine), about half an hour for the whole cycle; before the chattering
-# roots of the clutches' friction laws kept CVODE's history it was 2.6 s. Prints the wall time, the RMS speed
+# under CVODE only: CVODE restarts at every root and at each 1 ms PID sample
+# whose new valve command jumps the derivatives beyond the tolerance
+# (docs/numerics.md §6); the whole cycle took 774 s wall under CVODE on the
+# idle 2-core machine. Prints the wall time, the RMS speed
 # error, the highest engine speed, the shifts and the time in each gear, and
 # the shift quality of every type (tests/lib/ftp75.awk and shiftq.awk, as
 # tests/at4/at4.sh).
