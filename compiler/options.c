@@ -70,6 +70,8 @@ static const char usage_text[] =
     "  --no-progress         no progress lines on standard error\n"
     "  --allow-nonfinite     write NaN/Inf values instead of stopping (exit 1) at the first one\n"
     "  --no-partial          a failed run keeps no OUTPUT.partial.csv of the rows before the failure\n"
+    "  --on-invalid fail|warn  --solver rt: a step that left the region where it is valid (status bit 1,\n"
+    "                        docs/numerics.md) stops the run, exit 1, or is warned about (default warn)\n"
     "  --max-rows N          bound on the rows written, event rows included (default 2e7)\n"
     "  --list                print the model's signals and parameters instead of running\n"
     "rt (the real-time step's options --step, --scheme, --horizon, --verify-tol, --no-verify; then for the runner):\n"
@@ -99,13 +101,14 @@ static const char usage_text[] =
 
 /* How an option's value is checked. ORDER VAL */
 enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME,
-       VAL_NONNEG, VAL_TIME_NONNEG, VAL_FRACTION };
+       VAL_NONNEG, VAL_TIME_NONNEG, VAL_FRACTION, VAL_ON_INVALID };
 static const char *const value_what[] = {                                  /* ORDER VAL */
     "", "a value", "a time (seconds, or with a unit: 2s, 10ms, 100us)",
     "a positive time (seconds, or with a unit: 1ms, 0.1ms, 100us)", "a comma-separated list of times",
     "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value",
     "a scheme (ros2 or euler)", "a non-negative number",
-    "a non-negative time (seconds, or with a unit: 2ms, 100us)", "a fraction or a percentage (0.01, 1%)"};
+    "a non-negative time (seconds, or with a unit: 2ms, 100us)", "a fraction or a percentage (0.01, 1%)",
+    "fail or warn"};
 
 /* What main does with an option. */
 enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM,
@@ -168,6 +171,7 @@ static const Option options[] = {
     {"--allow-nonfinite", OPT_SIM, VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--max-rows",    OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
     {"--no-partial",  OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--on-invalid",  OPT_SIM,     VAL_ON_INVALID, ON(CMD_RUN), 0, NULL},
     {"--list",        OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--port",        OPT_SIM,     VAL_TEXT,     ON(CMD_RT), 0, NULL},
     {"--peer",        OPT_SIM,     VAL_TEXT,     ON(CMD_RT), 0, NULL},
@@ -278,6 +282,10 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
         break;
     case VAL_SCHEME:
         if (!strcmp(v, "ros2") || !strcmp(v, "euler"))
+            return v;
+        break;
+    case VAL_ON_INVALID:
+        if (!strcmp(v, "fail") || !strcmp(v, "warn"))
             return v;
         break;
     case VAL_NONNEG:

@@ -12,7 +12,7 @@
 enum {
     OPT_SOLVER, OPT_STEP, OPT_STOP, OPT_T0, OPT_RTOL, OPT_ATOL, OPT_INPUT, OPT_OUTPUT,
     OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS, OPT_JACOBIANS_STEPS,
-    OPT_ALLOW_NONFINITE, OPT_MAX_ROWS, OPT_NO_PARTIAL
+    OPT_ALLOW_NONFINITE, OPT_MAX_ROWS, OPT_NO_PARTIAL, OPT_ON_INVALID
 };
 
 static const struct {
@@ -28,7 +28,7 @@ static const struct {
     { "--help", OPT_HELP, 0 },       { "-h", OPT_HELP, 0 },           { "--list", OPT_LIST, 0 },
     { "--jacobians", OPT_JACOBIANS, 1 }, { "--jacobians-steps", OPT_JACOBIANS_STEPS, 0 },
     { "--allow-nonfinite", OPT_ALLOW_NONFINITE, 0 }, { "--max-rows", OPT_MAX_ROWS, 1 },
-    { "--no-partial", OPT_NO_PARTIAL, 0 },
+    { "--no-partial", OPT_NO_PARTIAL, 0 },   { "--on-invalid", OPT_ON_INVALID, 1 },
 };
 
 static const char usage_text[] =
@@ -51,6 +51,8 @@ static const char usage_text[] =
     "  --allow-nonfinite  write NaN and Inf values instead of stopping at the first one\n"
     "  --max-rows N    bound on the rows written, event rows included (default 2e7)\n"
     "  --no-partial    a failed run keeps no OUTPUT.partial.csv of the rows before the failure\n"
+    "  --on-invalid fail|warn  --solver rt: a step outside the region where it is valid (status bit 1)\n"
+    "                  stops the run (fail) or is warned about (warn, the default)\n"
     "  --list          print the model's signals and parameters\n"
     "  --help          print this text\n"
     "Times take plain seconds or a unit of time: 2, 2s, 10ms, 50us, 100ns, 1.5min, 2h.\n";
@@ -333,6 +335,13 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
             break;
         case OPT_NO_PARTIAL:
             o.no_partial = 1;
+            break;
+        case OPT_ON_INVALID:
+            if (strcmp(val, "fail") != 0 && strcmp(val, "warn") != 0) {
+                bad_value("--on-invalid", val, "fail or warn");
+                goto done;
+            }
+            o.invalid_fail = !strcmp(val, "fail");
             break;
         case OPT_MAX_ROWS:
             if (parse_number(val, &v) != 0 || !(v >= 1)) {

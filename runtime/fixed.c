@@ -124,24 +124,33 @@ static int rt_status(SpoolSim *s, double t, const double *x)
    reduced state's quasi-steady equation near a fold or its mode slowing
    below its verified bound, or a block damping a growing mode: numerics.md
    §8-9). Warned once, with the time and the states after the step; the
-   steps that follow are counted (the warning at the end of the run). */
-static void rt_invalid(SpoolSim *s, double t, double t1, const double *x, long *n, double *t_first)
+   steps that follow are counted (the warning at the end of the run). With
+   --on-invalid fail the first one is an error instead: 1, the run stops
+   before its row (the rows before it stay, in OUTPUT.partial.csv). */
+#define RT_INVALID_FMT                                                                                       \
+    "the step of model '%s' from t = %.10g s to %.10g s left the region where it is valid (a reduced "   \
+    "state's quasi-steady equation near a fold, or a growing mode the step damps; docs/numerics.md "     \
+    "§8-9); states after it: %s"
+
+static int rt_invalid(SpoolSim *s, double t, double t1, const double *x, long *n, double *t_first)
 {
     const SpoolModel *m = s->m;
     char list[512];
     size_t len = 0;
     int i;
-    if ((*n)++ > 0)
-        return;
+    if (!s->invalid_fail && (*n)++ > 0)
+        return 0;
     *t_first = t1;
     list[0] = '\0';
     for (i = 0; i < m->n_x && len + 40 < sizeof list; i++) {
         snprintf(list + len, sizeof list - len, "%s%s = %.6g", i ? ", " : "", m->states[i].name, x[i]);
         len = strlen(list);
     }
-    spool_sim_warning(s, "the step of model '%s' from t = %.10g s to %.10g s left the region where it is valid "
-                      "(a reduced state's quasi-steady equation near a fold, or a growing mode the step damps; "
-                      "docs/numerics.md §8-9); states after it: %s", m->name, t, t1, list);
+    if (s->invalid_fail)
+        spool_sim_error(s, RT_INVALID_FMT "; the run stops (--on-invalid warn lets it go on)", m->name, t, t1, list);
+    else
+        spool_sim_warning(s, RT_INVALID_FMT, m->name, t, t1, list);
+    return s->invalid_fail;
 }
 
 /*
@@ -233,8 +242,8 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
                 check = (st & 1) != 0;
                 if (check && rt_status(s, t, x) != 0)
                     goto done;
-                if (st & 2)
-                    rt_invalid(s, t, t1, x, &ninvalid, &t_invalid);
+                if ((st & 2) && rt_invalid(s, t, t1, x, &ninvalid, &t_invalid) != 0)
+                    goto done;
             }
             break;
         }

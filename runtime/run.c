@@ -355,6 +355,7 @@ static int resolve_options(SpoolSim *s)
 
     s->solver = o->solver;
     s->allow_nonfinite = o->allow_nonfinite;
+    s->invalid_fail = o->invalid_fail;
     /* the bound on rows: --max-rows, else DEFAULT_MAX_ROWS (about 2 GB of a ten-column CSV) */
     s->max_rows = o->max_rows >= 1 ? (o->max_rows < 9e18 ? (long)o->max_rows : LONG_MAX) : DEFAULT_MAX_ROWS;
     s->t0 = o->t0;

@@ -141,6 +141,8 @@ typedef struct SpoolRunOptions {
     int allow_nonfinite;              /* --allow-nonfinite: write NaN/Inf rows instead of stopping */
     double max_rows;                  /* --max-rows: bound on written rows, event rows included; <= 0: default */
     int no_partial;                   /* --no-partial: a failed run keeps no OUT.partial.csv */
+    int invalid_fail;                 /* --on-invalid fail: NAME_step's status bit 1 (outside its valid
+                                         region) stops a --solver rt run, exit 1; 0: a warning */
     int jacobians_steps;              /* --jacobians-steps: --jacobians at every internal CVODE step
                                          (and root), not at the output rows; CVODE only */
 } SpoolRunOptions;

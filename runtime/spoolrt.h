@@ -115,6 +115,7 @@ typedef struct SpoolSim {
     long written;                     /* result rows written, the last at t_written */
     double t_written;
     int no_partial;
+    int invalid_fail;                 /* --on-invalid fail: a step outside its valid region stops the run */
 } SpoolSim;
 
 void spool_error(const char *fmt, ...) SPOOL_PRINTF_LIKE(1, 2);

@@ -146,6 +146,27 @@ case_vdpol_fold() {
         || bad "past the horizon: $(cat "$tmp/past.err")"
 }
 
+# --on-invalid fail (issue 13 item 3): the same step past its horizon stops
+# at the first step whose status has bit 1 (outside the verified region),
+# exit 1, the error naming the step's times; the rows before it are kept in
+# OUT.partial.csv (the last one within a row interval, 0.01 s, of the step's
+# start), OUT.csv is not written. A value other than fail or warn is refused.
+case_vdpol_on_invalid() {
+    "$spool" run "$here/vdpol.spool" --solver rt --step 1e-4 --horizon 0.5 --stop 1 --sample 0.01 --no-verify --no-progress \
+        --on-invalid fail -o "$tmp/past.csv" 2>"$tmp/past.err"
+    rc=$?
+    t=$(sed -n "s/^spool: error: the step of model 'Vdpol' from t = \([0-9.]*\) s to .* left the region where it is valid.*; the run stops (--on-invalid warn lets it go on)$/\1/p" "$tmp/past.err")
+    last=$(tail -n 1 "$tmp/past.partial.csv" 2>/dev/null | cut -d, -f1)
+    [ "$rc" = 1 ] && [ ! -e "$tmp/past.csv" ] && [ -n "$t" ] && [ -n "$last" ] \
+        && awk -v t="$t" -v l="$last" 'BEGIN { exit !(t > 0.5 && t < 0.807 && l <= t && l > t - 0.01 - 1e-9) }' \
+        && ok "--on-invalid fail: exit 1 at the step from t = $t s, rows kept up to t = $last s" \
+        || bad "--on-invalid fail: exit $rc, last row ${last:-none}, $(cat "$tmp/past.err")"
+    "$spool" run "$here/vdpol.spool" --solver rt --on-invalid maybe --no-progress -o "$tmp/x.csv" 2>"$tmp/bad.err"
+    rc=$?
+    [ "$rc" = 1 ] && grep -q "^spool: error: .*--on-invalid.*fail or warn" "$tmp/bad.err" \
+        && ok "--on-invalid maybe refused: $(head -n 1 "$tmp/bad.err")" || bad "--on-invalid maybe: exit $rc, $(cat "$tmp/bad.err")"
+}
+
 # The step converges at second order on a smooth stiff problem: VDPOL with
 # eps = 1e-2 (mu = 10), both states @implicit, at t = 2 against CVODE (rtol
 # 1e-11): halving h from 1 ms divides the error by 2^p with p in [1.8, 2.3].
