@@ -1555,6 +1555,44 @@ static int rr_members(const Emit *em, int *R)
     return m;
 }
 
+/* det J_RR of m > 3 reduced states, J_RR in jrr_<i>_<j>: Gaussian
+   elimination with partial pivoting as straight-line code (the pivot row a
+   data-dependent index, every statement run on every call, as in
+   emit_dense_solve_line), det = sign of the row exchanges times the
+   product of the pivots. A zero column leaves a zero pivot, whose quotients
+   make the later pivots NaN: the indicator's comparison is then false, the
+   step invalid, as for a singular J_RR. Its declarations and the name of
+   the determinant. */
+static const char *emit_rr_det_lu(Emit *em, FILE *f, int m)
+{
+    int c, i, k;
+    fprintf(f, "    double rr_a[%d], rr_tmp, rr_l, rr_sgn = 1.0;\n    int rr_piv;\n", m * m);
+    for (i = 0; i < m; i++)
+        for (k = 0; k < m; k++)
+            fprintf(f, "    rr_a[%d] = jrr_%d_%d;\n", i * m + k, i, k);
+    for (c = 0; c < m - 1; c++) {
+        fprintf(f, "    rr_piv = %d;\n", c);
+        for (i = c + 1; i < m; i++)
+            fprintf(f, "    rr_piv = fabs(rr_a[%d]) > fabs(rr_a[rr_piv * %d + %d]) ? %d : rr_piv;\n", i * m + c, m, c, i);
+        fprintf(f, "    rr_sgn = rr_piv != %d ? -rr_sgn : rr_sgn;\n", c);
+        for (k = c; k < m; k++)
+            fprintf(f, "    rr_tmp = rr_a[%d]; rr_a[%d] = rr_a[rr_piv * %d + %d]; rr_a[rr_piv * %d + %d] = rr_tmp;\n",
+                    c * m + k, c * m + k, m, k, m, k);
+        for (i = c + 1; i < m; i++) {
+            fprintf(f, "    rr_l = rr_a[%d] / rr_a[%d];\n", i * m + c, c * m + c);
+            for (k = c + 1; k < m; k++)
+                fprintf(f, "    rr_a[%d] -= rr_l * rr_a[%d];\n", i * m + k, c * m + k);
+        }
+        count_fixed(em, (long)(m - c - 1) * (m - c - 1), (long)(m - c - 1) * (m - c - 1), m - c - 1, m - c);
+    }
+    fprintf(f, "    const double rr_lu = rr_sgn");
+    for (c = 0; c < m; c++)
+        fprintf(f, " * rr_a[%d]", c * m + c);
+    fprintf(f, ";\n");
+    count_fixed(em, 0, m, 0, 0);
+    return "rr_lu";
+}
+
 static void emit_rr_fn(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
@@ -1577,11 +1615,12 @@ static void emit_rr_fn(Emit *em, FILE *f)
     else if (m == 2) {
         det = "jrr_0_0 * jrr_1_1 - jrr_0_1 * jrr_1_0";
         count_fixed(em, 1, 2, 0, 0);
-    } else {
+    } else if (m == 3) {
         det = "jrr_0_0 * (jrr_1_1 * jrr_2_2 - jrr_1_2 * jrr_2_1) - jrr_0_1 * (jrr_1_0 * jrr_2_2 - jrr_1_2 * jrr_2_0)"
               " + jrr_0_2 * (jrr_1_0 * jrr_2_1 - jrr_1_1 * jrr_2_0)";
         count_fixed(em, 5, 9, 0, 0);
-    }
+    } else
+        det = emit_rr_det_lu(em, f, m);
     fprintf(f, "    const double rr_det = %s%s%s;\n    return !(rr_det >= %.17g);\n}\n\n",
             m % 2 ? "-(" : "", det, m % 2 ? ")" : "", em->o->rr_bound);
     count_fixed(em, 0, 0, 0, 1);

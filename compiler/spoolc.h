@@ -643,7 +643,7 @@ int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffR
    stiff_fold_check saw, when group reduces that set and it has 1 to
    RR_MAX states; else 0, no indicator. */
 #define RR_MARGIN 0.5
-#define RR_MAX 3
+#define RR_MAX 8                                  /* cofactors up to 3 states, a straight-line LU above */
 double stiff_rr_bound(const StiffResult *r, const int *group);
 void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
 /* Eigenvalues lr[k] + i*li[k] of the n x n column-major J and participation

@@ -751,12 +751,18 @@ int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffR
 ** anywhere the fold check and the verification saw it (there h*|lambda| >= 5,
 ** so at the bound still >= 2.5, a decay of e^-2.5 per step), or of the sign
 ** of a repelling manifold (a fold crossed). A product of eigenvalues, it
-** measures one slowing mode only while the others stay put: RR_MAX 3 keeps
-** it to small sets, for which it is a few multiplications.
+** measures one slowing mode only while the others stay put: RR_MAX 8 keeps
+** it to small sets, for which it is a few multiplications (cofactors up to 3
+** states, a straight-line LU of 4 to 8: 140 multiply-adds at 8). A larger
+** set gets no indicator, and a note says so (the report a line too).
 */
 double stiff_rr_bound(const StiffResult *r, const int *group)
 {
     int i, m = 0;
+    if (group && r->nsteps > 0 && r->rr_n > RR_MAX)
+        diag_note(NO_SPAN, "the %d reduced states are more than %d: the step has no run-time validity indicator "
+                  "for them (status bit 1 never reports their quasi-steady equations; docs/numerics.md §8)",
+                  r->rr_n, RR_MAX);
     if (!group || r->nsteps == 0 || r->rr_n < 1 || r->rr_n > RR_MAX || !(r->rr_det_min > 0) ||
         !isfinite(r->rr_det_min))
         return 0;
@@ -816,6 +822,11 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r)
     if (r->nsteps > 0)
         fprintf(f, "reduced states checked at every CVODE step of the reference run: %d steps (fold check)\n",
                 r->nsteps);
+    if (r->nsteps > 0 && r->rr_n > RR_MAX)
+        fprintf(f, "run-time validity indicator: none (%d reduced states, more than %d)\n", r->rr_n, RR_MAX);
+    else if (r->nsteps > 0 && r->rr_n > 0 && r->rr_det_min > 0 && isfinite(r->rr_det_min))
+        fprintf(f, "run-time validity indicator: (-1)^%d det J_RR of the %d reduced states >= %.6g (%g times its "
+                "smallest value along the reference run)\n", r->rr_n, r->rr_n, RR_MARGIN * r->rr_det_min, RR_MARGIN);
     arena_free(a);
 }
 

@@ -327,6 +327,58 @@ M
         && ok "the rig's 20 ms step, with a Newton block, compiles with -Werror -Wshadow" || bad "the rig's 20 ms step does not compile"
 }
 
+# A reduced piston velocity (a nonlinear Newton block in the step, whose
+# solve loops over i, c and m) at the 1 ms step under both schemes: the C
+# declares only what it uses, -Werror -Wshadow. four_rigs.spool keeps its
+# @implicit(v) for its verification, not for this (models/four_rigs.spool).
+case_reduced_velocity_werror() {
+    sed 's/^    ClutchPiston piston;/    ClutchPiston piston @reduce(v);/' "$src/models/clutch_rig.spool" >"$tmp/rig_pv.spool"
+    for s in ros2 euler; do
+        "$spool" compile "$tmp/rig_pv.spool" -I "$src/models" -o "$tmp/pv_$s" --step 1ms --scheme $s --no-verify >/dev/null 2>&1 \
+            || { bad "spool compile --step 1ms --scheme $s failed"; continue; }
+        grep -q 'Newton block: piston.v' "$tmp/pv_$s/ClutchRig.c" || { bad "--scheme $s: no Newton block for piston.v"; continue; }
+        cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$tmp/pv_$s/ClutchRig.c" -o "$tmp/pv_$s/m.o" \
+            && ok "--scheme $s: the 1 ms step with piston.v reduced by Newton compiles with -Werror -Wshadow" \
+            || bad "--scheme $s: the 1 ms step does not compile with -Werror"
+    done
+}
+
+# The run-time validity indicator of a reduced set of 4 to RR_MAX (8)
+# states: det J_RR by a straight-line LU (emit_rr_det_lu). N first-order lags
+# in a chain behind a slow clock w = t, rate r = (1.2 - w)/eps, all reduced:
+# J_RR is lower triangular with -r on its diagonal, det J_RR = r^4 for N = 4,
+# smallest at the end of the 0.5 s reference run (w = 0.5, slightly past),
+# so the bound is half of it and the step run past the horizon leaves the
+# region when (1.2 - t)^4 < 0.5 * 0.7^4, at t = 1.2 - 0.7 * 0.5^0.25 =
+# 0.6114 s: the first flagged step ends within two 1 ms steps of it (the
+# minimum is taken at the last CVODE step, up to 1 ms past 0.5 s). Nine
+# lags: no indicator, said by a note and a report line.
+case_rr_lu_indicator() {
+    lags() {
+        echo "model LagChain$1 {"; echo "    parameter eps: 1 = 1e-6;"; echo "    state w: 1 = 0;"; echo "    der(w) = 1 / 1 s;"
+        k=1; while [ $k -le $1 ]; do echo "    state z$k: 1 = 0 @reduce;"; k=$((k + 1)); done
+        echo "    der(z1) = (1.2 - w)*(sin(w) - z1)/eps / 1 s;"
+        k=2; while [ $k -le $1 ]; do echo "    der(z$k) = (1.2 - w)*(z$((k - 1)) - z$k)/eps / 1 s;"; k=$((k + 1)); done
+        echo "    output y: 1 = z$1;"; echo "}"
+    }
+    lags 4 >"$tmp/l4.spool"
+    lags 9 >"$tmp/l9.spool"
+    "$spool" compile "$tmp/l4.spool" -o "$tmp/l4" --step 1ms --no-verify >/dev/null 2>&1 || { bad "compile of 4 lags failed"; return; }
+    grep -q 'rr_lu = rr_sgn \* rr_a\[0\] \* rr_a\[5\] \* rr_a\[10\] \* rr_a\[15\]' "$tmp/l4/LagChain4.c" \
+        && cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$tmp/l4/LagChain4.c" -o "$tmp/l4/m.o" \
+        && ok "4 reduced lags: det J_RR by a straight-line LU, -Werror -Wshadow" || bad "4 reduced lags: no LU indicator or no -Werror build"
+    "$spool" run "$tmp/l4.spool" --solver rt --step 1ms --stop 1 --times 1 --no-verify --no-progress -o "$tmp/l4.csv" 2>"$tmp/l4.err" \
+        || { bad "--solver rt of 4 lags failed: $(cat "$tmp/l4.err")"; return; }
+    t=$(sed -n "s/^spool: warning: the step of model 'LagChain4' from t = [0-9.]* s to \([0-9.]*\) s left the region.*/\1/p" "$tmp/l4.err")
+    awk -v t="$t" 'BEGIN { e = 1.2 - 0.7 * 0.5^0.25; exit !(t != "" && t >= e && t <= e + 0.002) }' \
+        && ok "4 lags past the horizon: the first invalid step ends at t = $t s (det J_RR = r^4 at half its bound: 0.6114 s)" \
+        || bad "4 lags: first invalid step at '${t}', expected 0.6114-0.6134 s: $(cat "$tmp/l4.err")"
+    "$spool" report "$tmp/l9.spool" --step 1ms --no-verify >"$tmp/l9.txt" 2>"$tmp/l9.err" || { bad "report of 9 lags failed"; return; }
+    grep -q '^spool: note: the 9 reduced states are more than 8: the step has no run-time validity indicator' "$tmp/l9.err" \
+        && grep -q '^run-time validity indicator: none (9 reduced states, more than 8)$' "$tmp/l9.txt" \
+        && ok "9 reduced lags: no indicator, a note and the report say so" || bad "9 lags: $(cat "$tmp/l9.err" "$tmp/l9.txt")"
+}
+
 # The fixed pivot order is checked at the sampled points: the rig's pivots
 # stay near or above 1 (I - gamma*h*J of a damped system); a saddle whose
 # k = 1/(gamma*h) makes I - gamma*h*J singular draws a warning.
