@@ -3302,6 +3302,42 @@ static int open_out(Arena *a, OutFile *o, const char *dir, const char *name)
     return 1;
 }
 
+/*
+** NEWTON_MAX: the largest Newton block (and initial system) the generated
+** code solves. Its Jacobian is dense, n*n doubles on the stack of the
+** function that solves it (DESIGN.md §4: no malloc, no globals), with r and
+** dz beside it: 64 unknowns are 32 KB of J, what a HIL target's task stack
+** can be asked for; 1000 would be 8 MB, past a default thread stack. A
+** larger block is an error at its first equation: tearing (schedule.c)
+** left it that large, and the model is to be split (an unknown made a
+** state, or the loop broken). 0, or 1 after the errors.
+*/
+enum { NEWTON_MAX = 64 };
+
+static int check_newton_sizes(const Emit *em, const Schedule *sch)
+{
+    const FlatSystem *fs = sch->fs;
+    int i, bad = 0;
+    for (i = 0; i < sch->nsteps; i++) {
+        const SchedStep *st = &sch->steps[i];
+        if (st->kind != SK_NEWTON || st->n <= NEWTON_MAX)
+            continue;
+        diag_error(fs->eqs[st->eqs[0]].span, "an algebraic loop of %d unknowns (%s, %s, ...) left by tearing, more "
+                   "than the %d a Newton block of the generated code solves: its dense Jacobian of %zu bytes would "
+                   "be on the stack of %s_solve; split the loop (make one of its unknowns a state, or break a "
+                   "coupling)", st->n, fs->vars[st->vars[0]].name, fs->vars[st->vars[1]].name, NEWTON_MAX,
+                   (size_t)st->n * (size_t)st->n * sizeof(double), em->M);
+        bad = 1;
+    }
+    if (sch->ninit > NEWTON_MAX) {
+        diag_error(fs->ieqs[sch->init_eq[0]].span, "%d initial equations solved together, more than the %d the "
+                   "generated code solves (a dense Jacobian of %zu bytes on the stack of %s_init)", sch->ninit,
+                   NEWTON_MAX, (size_t)sch->ninit * (size_t)sch->ninit * sizeof(double), em->M);
+        bad = 1;
+    }
+    return bad;
+}
+
 int emit_model(const Schedule *s, const EmitOptions *o)
 {
     Emit em;
@@ -3310,6 +3346,8 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     int i, ok = 1;
     memset(out, 0, sizeof out);
     emit_setup(&em, s, o);
+    if (check_newton_sizes(&em, s) || (em.rt && check_newton_sizes(&em, em.rt)))
+        return 1;                                 /* nothing written */
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);
