@@ -1322,11 +1322,11 @@ static void emit_jac_forward(Emit *em, FILE *f)
         em->col_of[i] = em->role[i] == ROLE_X ? em->order[i] : -1;
     em->ncol = nx;
     nslot = assign_slots(em, s);
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
-            nx * nx > 0 ? nx * nx : 1, nslot * nx > 0 ? nslot * nx : 1);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%zu], sw[%zu];\n    int col, i, c, m;\n", em->M,
+            nx > 0 ? (size_t)nx * (size_t)nx : 1, nslot > 0 && nx > 0 ? (size_t)nslot * (size_t)nx : 1);
     fprintf(f, "    %s_%s(t, x, d, wk, u, p, q, w);\n", em->M, core_fn(em));
     fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nx * nx, nx, nx);
+    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == i %% %d;\n", (size_t)nx * (size_t)nx, nx, nx);
     emit_sens_steps(em, f, s, em->core);
     for (i = 0; i < s->nstates; i++)
         fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
@@ -1427,7 +1427,7 @@ static void emit_lu_decls(Emit *em, FILE *f, const RtBlock *b, const char *const
     int n = b->n, i, j, m;
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++) {
-            if (!b->nz[i * n + j] || (i == j && b->one[i]))
+            if (!b->nz[(size_t)i * n + j] || (i == j && b->one[i]))
                 continue;
             fputs("    double", f);
             for (m = 0; m < nmat; m++)
@@ -1609,7 +1609,7 @@ static void emit_rr_fn(Emit *em, FILE *f)
     scope_reset(em);
     for (i = 0; i < m; i++)
         for (j = 0; j < m; j++)
-            emit_assign(em, f, "    ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
+            emit_assign(em, f, "    ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[(size_t)R[i] * n + R[j]], NO_SPAN);
     if (m == 1)
         det = "jrr_0_0";
     else if (m == 2) {
@@ -2031,7 +2031,7 @@ static void emit_step_sens(Emit *em, FILE *f)
             int ri = b->member[i], di = fs->vars[rt->states[ri]].partner;
             for (j = 0; j < nc; j++) {
                 int at = ss.idx[di * ss.nc + p->imp[b->member[j]]];
-                if (!b->nz[i * nc + j] || (i == j && b->one[i]))
+                if (!b->nz[(size_t)i * nc + j] || (i == j && b->one[i]))
                     continue;
                 if (at >= 0) {
                     fprintf(f, "    %s = %s - %s_STEP * sw[%d];\n", lu_entry(em, b, "a", i, j), i == j ? "1.0" : "0.0",
@@ -2158,11 +2158,19 @@ static void emit_step_symbolic(Emit *em, FILE *f)
        ROS2 needs I - gamma*h*J and, for a step across a switch, I - h*J. */
     scope_reset(em);
     {
-        Expr **root = arena_alloc(em->a, sizeof(Expr *) * (size_t)(n + n * n + 1));
-        const char **tgt = arena_alloc(em->a, sizeof(char *) * (size_t)(n + n * n + 1));
-        Span *span = arena_alloc(em->a, sizeof(Span) * (size_t)(n + n * n + 1));
-        char *diag = arena_alloc(em->a, (size_t)(n + n * n + 1));
-        int nr = 0, r;
+        /* the roots: n derivatives and the entries of the blocks, m*m each
+           at most (in size_t: n + n*n overflowed an int at 46 341 states) */
+        size_t nroot = (size_t)n + 1, nr = 0, r;
+        Expr **root;
+        const char **tgt;
+        Span *span;
+        char *diag;
+        for (k = 0; k < nb; k++)
+            nroot += (size_t)p->b[k].n * (size_t)p->b[k].n;
+        root = arena_alloc(em->a, sizeof(Expr *) * nroot);
+        tgt = arena_alloc(em->a, sizeof(char *) * nroot);
+        span = arena_alloc(em->a, sizeof(Span) * nroot);
+        diag = arena_alloc(em->a, nroot);
         for (i = 0; i < n; i++) {
             root[nr] = rt->der[i];
             span[nr] = p->span[i];
@@ -2173,8 +2181,8 @@ static void emit_step_symbolic(Emit *em, FILE *f)
             int m = b->n;
             for (i = 0; i < m; i++)
                 for (j = 0; j < m; j++) {
-                    Expr *jac = rt->jac[b->member[i] * n + b->member[j]];
-                    if (!b->nz[i * m + j] || expr_is_num(jac, 0)) {
+                    Expr *jac = rt->jac[(size_t)b->member[i] * n + b->member[j]];
+                    if (!b->nz[(size_t)i * m + j] || expr_is_num(jac, 0)) {
                         if (i == j && !b->one[i]) {
                             fprintf(f, "    %s = 1;\n", lu_entry(em, b, "a", i, j));
                             if (ros2)
@@ -2191,7 +2199,7 @@ static void emit_step_symbolic(Emit *em, FILE *f)
         for (r = 0; r < nr; r++)
             cse_add_root(em->cse, root[r]);
         for (r = 0; r < nr; r++) {
-            if (r < n) {
+            if (r < (size_t)n) {
                 emit_assign_rooted(em, f, "    ", tgt[r], root[r], span[r]);
                 continue;
             }
@@ -2390,12 +2398,13 @@ static void emit_jac(Emit *em, FILE *f)
         return;
     }
     scope_reset(em);
-    for (i = 0; i < n * n; i++)
-        cse_add_root(em->cse, s->jac[i]);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            cse_add_root(em->cse, s->jac[(size_t)i * n + j]);
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++) {
-            const Expr *e = s->jac[i * n + j];
-            const char *tg = arena_printf(em->a, "jac[%d]", i + j * n);
+            const Expr *e = s->jac[(size_t)i * n + j];
+            const char *tg = arena_printf(em->a, "jac[%zu]", (size_t)i + (size_t)j * n);
             char *cm = arena_printf(em->a, "d der(%s) / d %s", em->fs->vars[s->states[i]].name,
                                     em->fs->vars[s->states[j]].name);
             print_expr(em, f, e, "    ");
@@ -3310,7 +3319,8 @@ static int open_out(Arena *a, OutFile *o, const char *dir, const char *name)
 ** can be asked for; 1000 would be 8 MB, past a default thread stack. A
 ** larger block is an error at its first equation: tearing (schedule.c)
 ** left it that large, and the model is to be split (an unknown made a
-** state, or the loop broken). 0, or 1 after the errors.
+** state, or the loop broken). 0, or 1 after the errors. Below the bound
+** the Newton blocks' index arithmetic (n*n, j*n + k) stays in int.
 */
 enum { NEWTON_MAX = 64 };
 

@@ -99,8 +99,8 @@ static void lu_order(Arena *a, RtBlock *b)
                 continue;
             for (j = 0; j < n; j++)
                 if (!done[j] && j != k) {
-                    r += b->nz[k * n + j];
-                    c += b->nz[j * n + k];
+                    r += b->nz[(size_t)k * n + j];
+                    c += b->nz[(size_t)j * n + k];
                 }
             if (pk < 0 || r * c < best) {
                 best = r * c;
@@ -111,10 +111,10 @@ static void lu_order(Arena *a, RtBlock *b)
         b->order[s] = pk;
         b->pos[pk] = s;
         for (i = 0; i < n; i++)
-            if (!done[i] && b->nz[i * n + pk])
+            if (!done[i] && b->nz[(size_t)i * n + pk])
                 for (j = 0; j < n; j++)
-                    if (!done[j] && b->nz[pk * n + j])
-                        b->nz[i * n + j] = 1;
+                    if (!done[j] && b->nz[(size_t)pk * n + j])
+                        b->nz[(size_t)i * n + j] = 1;
     }
 }
 
@@ -126,7 +126,7 @@ static void lu_units(RtBlock *b)
     int n = b->n, i, p;
     for (i = 0; i < n; i++)
         for (p = 0; p < n && b->one[i]; p++)
-            if (b->pos[p] < b->pos[i] && b->nz[i * n + p] && b->nz[p * n + i])
+            if (b->pos[p] < b->pos[i] && b->nz[(size_t)i * n + p] && b->nz[(size_t)p * n + i])
                 b->one[i] = 0;
 }
 
@@ -156,31 +156,32 @@ static void lu_program(Arena *a, RtBlock *b)
         int k = b->order[s];
         op_add(a, &b->factor, &b->nfactor, &capf, b->one[k] ? RT_UNIT : RT_PIVOT, k, k, k);
         for (i = 0; i < n; i++) {
-            if (b->pos[i] <= s || !b->nz[i * n + k])
+            if (b->pos[i] <= s || !b->nz[(size_t)i * n + k])
                 continue;
             if (!b->one[k])
                 op_add(a, &b->factor, &b->nfactor, &capf, RT_SCALE, i, k, k);
             for (j = 0; j < n; j++)
-                if (b->pos[j] > s && b->nz[k * n + j])
+                if (b->pos[j] > s && b->nz[(size_t)k * n + j])
                     op_add(a, &b->factor, &b->nfactor, &capf, RT_UPDATE, i, j, k);
         }
     }
     for (s = 0; s < n; s++) {
         int k = b->order[s];
         for (i = 0; i < n; i++)
-            if (b->pos[i] > s && b->nz[i * n + k])
+            if (b->pos[i] > s && b->nz[(size_t)i * n + k])
                 op_add(a, &b->solve, &b->nsolve, &caps, RT_FORWARD, i, k, k);
     }
     for (s = n - 1; s >= 0; s--) {
         int k = b->order[s];
         for (j = 0; j < n; j++)
-            if (b->pos[j] > s && b->nz[k * n + j])
+            if (b->pos[j] > s && b->nz[(size_t)k * n + j])
                 op_add(a, &b->solve, &b->nsolve, &caps, RT_BACK, k, j, k);
         if (!b->one[k])
             op_add(a, &b->solve, &b->nsolve, &caps, RT_DIAG, k, k, k);
     }
-    for (i = 0; i < n * n; i++)
-        b->nstored += b->nz[i] && !(i / n == i % n && b->one[i / n]);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            b->nstored += b->nz[(size_t)i * n + j] && !(i == j && b->one[i]);
 }
 
 /* The equation der(x) comes from: the step of the real-time schedule that
@@ -211,7 +212,7 @@ static void plan_partition(Arena *a, RtPlan *p, const char *link, const char *di
     }
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++)
-            if (p->group[i] == GROUP_IMPLICIT && p->group[j] == GROUP_IMPLICIT && link[i * n + j])
+            if (p->group[i] == GROUP_IMPLICIT && p->group[j] == GROUP_IMPLICIT && link[(size_t)i * n + j])
                 uf_union(comp, i, j);
     p->b = arena_alloc(a, sizeof(RtBlock) * (size_t)(n + 1));
     for (i = 0; i < n; i++) {
@@ -229,13 +230,13 @@ static void plan_partition(Arena *a, RtPlan *p, const char *link, const char *di
     for (k = 0; k < p->nb; k++) {
         RtBlock *b = &p->b[k];
         int m = b->n;
-        b->nz = arena_alloc(a, (size_t)(m * m) + 1);
-        b->sym = arena_alloc(a, (size_t)(m * m) + 1);
+        b->nz = arena_alloc(a, (size_t)m * (size_t)m + 1);
+        b->sym = arena_alloc(a, (size_t)m * (size_t)m + 1);
         b->one = arena_alloc(a, (size_t)m + 1);
         for (i = 0; i < m; i++) {
             for (j = 0; j < m; j++) {
-                b->sym[i * m + j] = link[b->member[i] * n + b->member[j]];
-                b->nz[i * m + j] = i == j || b->sym[i * m + j];
+                b->sym[(size_t)i * m + j] = link[(size_t)b->member[i] * n + b->member[j]];
+                b->nz[(size_t)i * m + j] = i == j || b->sym[(size_t)i * m + j];
             }
             b->one[i] = diag_zero[b->member[i]];
         }
@@ -291,8 +292,8 @@ RtPlan *rtplan_build(Arena *a, const Schedule *s, const EmitOptions *o)
         /* the structural nonzeros of the symbolic Jacobian */
         for (i = 0; i < n; i++) {
             for (j = 0; j < n; j++)
-                link[i * n + j] = !expr_is_num(rt->jac[i * n + j], 0);
-            diag_zero[i] = expr_is_num(rt->jac[i * n + i], 0);
+                link[(size_t)i * n + j] = !expr_is_num(rt->jac[(size_t)i * n + j], 0);
+            diag_zero[i] = expr_is_num(rt->jac[(size_t)i * n + i], 0);
         }
     } else {
         /* what each implicit derivative depends on through the schedule */
@@ -302,8 +303,8 @@ RtPlan *rtplan_build(Arena *a, const Schedule *s, const EmitOptions *o)
         for (i = 0; i < n; i++) {
             int di = fs->vars[rt->states[i]].partner;
             for (j = 0; j < n; j++)
-                link[i * n + j] = p->imp[i] >= 0 && p->imp[j] >= 0 && p->dep[di * ni + p->imp[j]];
-            diag_zero[i] = p->imp[i] >= 0 && !p->dep[di * ni + p->imp[i]];
+                link[(size_t)i * n + j] = p->imp[i] >= 0 && p->imp[j] >= 0 && p->dep[(size_t)di * ni + p->imp[j]];
+            diag_zero[i] = p->imp[i] >= 0 && !p->dep[(size_t)di * ni + p->imp[i]];
         }
     }
     plan_partition(a, p, link, diag_zero);
@@ -341,17 +342,17 @@ int rtplan_factor(const RtBlock *b, double *A, double *q, double *lo, double *hi
             *hi = fmax(*hi, 1);
             break;
         case RT_PIVOT: {
-            double d = A[op->k * m + op->k];
+            double d = A[(size_t)op->k * m + op->k];
             *lo = fmin(*lo, fabs(d));
             *hi = fmax(*hi, fabs(d));
             q[op->k] = 1.0 / (d != 0 ? d : 1e-300);
             break;
         }
         case RT_SCALE:
-            A[op->i * m + op->k] *= q[op->k];
+            A[(size_t)op->i * m + op->k] *= q[op->k];
             break;
         case RT_UPDATE:
-            A[op->i * m + op->j] -= A[op->i * m + op->k] * A[op->k * m + op->j];
+            A[(size_t)op->i * m + op->j] -= A[(size_t)op->i * m + op->k] * A[(size_t)op->k * m + op->j];
             break;
         default:
             INTERNAL("rtplan_factor: op %d", op->kind);

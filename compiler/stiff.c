@@ -346,7 +346,7 @@ static double line_max(const double *B, int m, int a, int is_col)
 */
 static double equilibrated_cond(double *B, int m, double *weak)
 {
-    double *sv = xmalloc((size_t)(m + 2 * m * m) * sizeof *sv), *u = sv + m, *vt = u + (size_t)m * m;
+    double *sv = xmalloc(((size_t)m + 2 * (size_t)m * (size_t)m) * sizeof *sv), *u = sv + m, *vt = u + (size_t)m * m;
     double *work, wq, cond;
     int a, b, info = 0, lwork = -1;
 
@@ -877,13 +877,13 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
         /* Jrt (full-state indices, n x n, only I rows and columns used) */
         for (i = 0; i < nI; i++)
             for (j = 0; j < nI; j++)
-                Jrt[iI[i] + iI[j] * n] = J[iI[i] + iI[j] * n];
+                Jrt[iI[i] + (size_t)iI[j] * n] = J[iI[i] + (size_t)iI[j] * n];
         if (nR > 0) {
             for (i = 0; i < nR; i++) {
                 for (j = 0; j < nR; j++)
-                    JRR[i + j * nR] = J[iR[i] + iR[j] * n];
+                    JRR[i + (size_t)j * nR] = J[iR[i] + (size_t)iR[j] * n];
                 for (j = 0; j < nI; j++)
-                    X[i + j * nR] = J[iR[i] + iI[j] * n];
+                    X[i + (size_t)j * nR] = J[iR[i] + (size_t)iI[j] * n];
             }
             dgesv_(&nR, &nI, JRR, &nR, ipiv, X, &nR, &info);
             if (info != 0)
@@ -892,8 +892,8 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
                 for (j = 0; j < nI; j++) {
                     double acc = 0;
                     for (k = 0; k < nR; k++)
-                        acc += J[iI[i] + iR[k] * n] * X[k + j * nR];
-                    Jrt[iI[i] + iI[j] * n] -= acc;
+                        acc += J[iI[i] + (size_t)iR[k] * n] * X[k + (size_t)j * nR];
+                    Jrt[iI[i] + (size_t)iI[j] * n] -= acc;
                 }
         }
         used++;
@@ -904,7 +904,7 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
                 for (i = 0; i < m; i++)
                     for (j = 0; j < m; j++) {
                         int fi = p->full[bl->member[i]], fj = p->full[bl->member[j]];
-                        A[i * m + j] = (i == j) - (bl->sym[i * m + j] ? p->c[c] * Jrt[fi + fj * n] : 0);
+                        A[(size_t)i * m + j] = (i == j) - (bl->sym[(size_t)i * m + j] ? p->c[c] * Jrt[fi + (size_t)fj * n] : 0);
                     }
                 ops[b] = rtplan_factor(bl, A, q, &lo[b], &hi[b]);
             }
