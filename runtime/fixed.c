@@ -120,6 +120,11 @@ static int rt_status(SpoolSim *s, double t, const double *x)
     return spool_sim_finite(s, t, "input (read by the step)", m->inputs, s->u, m->n_u);
 }
 
+#define RT_INVALID_FMT                                                                                       \
+    "the step of model '%s' from t = %.10g s to %.10g s left the region where it is valid (a reduced "   \
+    "state's quasi-steady equation near a fold, or a growing mode the step damps; docs/numerics.md "     \
+    "§8-9); states after it: %s"
+
 /* NAME_step's status bit 1: the step left the region where it is valid (a
    reduced state's quasi-steady equation near a fold or its mode slowing
    below its verified bound, or a block damping a growing mode: numerics.md
@@ -127,11 +132,6 @@ static int rt_status(SpoolSim *s, double t, const double *x)
    steps that follow are counted (the warning at the end of the run). With
    --on-invalid fail the first one is an error instead: 1, the run stops
    before its row (the rows before it stay, in OUTPUT.partial.csv). */
-#define RT_INVALID_FMT                                                                                       \
-    "the step of model '%s' from t = %.10g s to %.10g s left the region where it is valid (a reduced "   \
-    "state's quasi-steady equation near a fold, or a growing mode the step damps; docs/numerics.md "     \
-    "§8-9); states after it: %s"
-
 static int rt_invalid(SpoolSim *s, double t, double t1, const double *x, long *n, double *t_first)
 {
     const SpoolModel *m = s->m;

@@ -347,12 +347,14 @@ case_reduced_velocity_werror() {
 # states: det J_RR by a straight-line LU (emit_rr_det_lu). N first-order lags
 # in a chain behind a slow clock w = t, rate r = (1.2 - w)/eps, all reduced:
 # J_RR is lower triangular with -r on its diagonal, det J_RR = r^4 for N = 4,
-# smallest at the end of the 0.5 s reference run (w = 0.5, slightly past),
-# so the bound is half of it and the step run past the horizon leaves the
-# region when (1.2 - t)^4 < 0.5 * 0.7^4, at t = 1.2 - 0.7 * 0.5^0.25 =
-# 0.6114 s: the first flagged step ends within two 1 ms steps of it (the
-# minimum is taken at the last CVODE step, up to 1 ms past 0.5 s). Nine
-# lags: no indicator, said by a note and a report line.
+# smallest at the end of the 0.5 s reference run, so the bound B the report
+# prints is half of that (about 0.5 * (0.7e6)^4 = 1.2e23), and the step run
+# past the horizon leaves the region where r^4 < B, at t* = 1.2 - B^(1/4)/1e6
+# (0.611 s): the indicator, evaluated at t + h, flags the step ending at the
+# first 1 ms grid point after t*. The same with z2 following 3*z1: the LU
+# exchanges rows twice (|J_21| = 3r > r, then r > r/3), det J_RR is still
+# r^4; a lost sign would flag every step from the first. Nine lags: no
+# indicator, said by a note and a report line.
 case_rr_lu_indicator() {
     lags() {
         echo "model LagChain$1 {"; echo "    parameter eps: 1 = 1e-6;"; echo "    state w: 1 = 0;"; echo "    der(w) = 1 / 1 s;"
@@ -367,12 +369,17 @@ case_rr_lu_indicator() {
     grep -q 'rr_lu = rr_sgn \* rr_a\[0\] \* rr_a\[5\] \* rr_a\[10\] \* rr_a\[15\]' "$tmp/l4/LagChain4.c" \
         && cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$tmp/l4/LagChain4.c" -o "$tmp/l4/m.o" \
         && ok "4 reduced lags: det J_RR by a straight-line LU, -Werror -Wshadow" || bad "4 reduced lags: no LU indicator or no -Werror build"
-    "$spool" run "$tmp/l4.spool" --solver rt --step 1ms --stop 1 --times 1 --no-verify --no-progress -o "$tmp/l4.csv" 2>"$tmp/l4.err" \
-        || { bad "--solver rt of 4 lags failed: $(cat "$tmp/l4.err")"; return; }
-    t=$(sed -n "s/^spool: warning: the step of model 'LagChain4' from t = [0-9.]* s to \([0-9.]*\) s left the region.*/\1/p" "$tmp/l4.err")
-    awk -v t="$t" 'BEGIN { e = 1.2 - 0.7 * 0.5^0.25; exit !(t != "" && t >= e && t <= e + 0.002) }' \
-        && ok "4 lags past the horizon: the first invalid step ends at t = $t s (det J_RR = r^4 at half its bound: 0.6114 s)" \
-        || bad "4 lags: first invalid step at '${t}', expected 0.6114-0.6134 s: $(cat "$tmp/l4.err")"
+    sed 's/(z1 - z2)/(3*z1 - z2)/' "$tmp/l4.spool" >"$tmp/l4p.spool"
+    for v in l4 l4p; do
+        "$spool" report "$tmp/$v.spool" --step 1ms --no-verify >"$tmp/$v.rep" 2>&1 || { bad "$v: report failed"; continue; }
+        B=$(sed -n 's/^run-time validity indicator: (-1)^4 det J_RR of the 4 reduced states >= \([0-9.e+]*\) .*/\1/p' "$tmp/$v.rep")
+        "$spool" run "$tmp/$v.spool" --solver rt --step 1ms --stop 1 --times 1 --no-verify --no-progress -o "$tmp/$v.csv" 2>"$tmp/$v.err" \
+            || { bad "$v: --solver rt failed: $(cat "$tmp/$v.err")"; continue; }
+        t=$(sed -n "s/^spool: warning: the step of model 'LagChain4' from t = [0-9.]* s to \([0-9.]*\) s left the region.*/\1/p" "$tmp/$v.err")
+        awk -v t="$t" -v B="$B" 'BEGIN { if (t == "" || B == "") exit 1; ts = 1.2 - B^0.25 * 1e-6
+                printf "bound %s, t* = %.5f s, first invalid step ends at %s s", B, ts, t; exit !(t > ts && t <= ts + 0.001 + 1e-9) }' >"$tmp/r" \
+            && ok "$v past the horizon: $(cat "$tmp/r")" || bad "$v: $(cat "$tmp/r") $(cat "$tmp/$v.err")"
+    done
     "$spool" report "$tmp/l9.spool" --step 1ms --no-verify >"$tmp/l9.txt" 2>"$tmp/l9.err" || { bad "report of 9 lags failed"; return; }
     grep -q '^spool: note: the 9 reduced states are more than 8: the step has no run-time validity indicator' "$tmp/l9.err" \
         && grep -q '^run-time validity indicator: none (9 reduced states, more than 8)$' "$tmp/l9.txt" \
