@@ -3340,9 +3340,10 @@ static int check_newton_sizes(const Emit *em, const Schedule *sch)
         bad = 1;
     }
     if (sch->ninit > NEWTON_MAX) {
-        diag_error(fs->ieqs[sch->init_eq[0]].span, "%d initial equations solved together, more than the %d the "
-                   "generated code solves (a dense Jacobian of %zu bytes on the stack of %s_init)", sch->ninit,
-                   NEWTON_MAX, (size_t)sch->ninit * (size_t)sch->ninit * sizeof(double), em->M);
+        diag_error(fs->ieqs[sch->init_eq[0]].span, "%d initial equations, more than the %d the generated code "
+                   "solves in one Newton iteration: its dense Jacobian of %zu bytes would be on the stack of "
+                   "%s_init_newton; give some of the states start values instead", sch->ninit, NEWTON_MAX,
+                   (size_t)sch->ninit * (size_t)sch->ninit * sizeof(double), em->M);
         bad = 1;
     }
     return bad;

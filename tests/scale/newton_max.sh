@@ -3,7 +3,8 @@
 # solves densely (NEWTON_MAX, 64, in emit.c: its n*n Jacobian on the stack of
 # NAME_solve, DESIGN.md §4) is an error at one of its equations, file:line:col
 # with the source line and a caret, exit 1, nothing written, for compile and
-# run; a block of 64, at the bound, is emitted. The model: N unknowns, each
+# run, and an initial system of 65 equations too; a block of 64, at the
+# bound, is emitted. The model: N unknowns, each
 # equation x_k^3 + x_k + 0.01*(x_1 + ... + x_N) = 1 + 0.001*s, which tearing
 # cuts by one (an unknown solved from the linear sum), so N = 66 leaves 65.
 # usage: newton_max.sh SPOOL
@@ -48,6 +49,21 @@ rc=$?
     && [ "$(grep '^block [0-9]*: newton' blt65 | tr -cd ',' | wc -c)" = 63 ] \
     && "$spool" compile loop65.spool -o out65 2>err65 && grep -q 'double r\[64\], J\[4096\], dz\[64\]' out65/Loop65.c \
     && ok "a 64-unknown block, at the bound, is emitted (J[4096] in Loop65_solve)" || bad "64-unknown block: $(cat err65 2>/dev/null | cut -c1-300)"
+
+# the initial system (NAME_init_newton, dense too): 65 initial equations
+{
+    echo "model Init65 {"
+    k=1; while [ $k -le 65 ]; do echo "    state x$k: 1 = 0;"; echo "    der(x$k) = ($k - x$k) / 1 s;"; k=$((k + 1)); done
+    echo "    initial equation {"
+    k=1; while [ $k -le 65 ]; do echo "        der(x$k) = 0;"; k=$((k + 1)); done
+    echo "    }"
+    echo "}"
+} >init65.spool
+"$spool" compile init65.spool -o outi65 2>erri65
+rc=$?
+[ "$rc" = 1 ] && [ ! -e outi65 ] \
+    && grep -q '^init65\.spool:[0-9]*:[0-9]*: error: 65 initial equations, more than the 64 the generated code solves in one Newton iteration' erri65 \
+    && ok "65 initial equations: an error at the first, exit 1, nothing written" || bad "65 initial equations: exit $rc, $(cat erri65)"
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
