@@ -1322,11 +1322,11 @@ static void emit_jac_forward(Emit *em, FILE *f)
         em->col_of[i] = em->role[i] == ROLE_X ? em->order[i] : -1;
     em->ncol = nx;
     nslot = assign_slots(em, s);
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
-            nx * nx > 0 ? nx * nx : 1, nslot * nx > 0 ? nslot * nx : 1);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%zu], sw[%zu];\n    int col, i, c, m;\n", em->M,
+            nx > 0 ? (size_t)nx * (size_t)nx : 1, nslot > 0 && nx > 0 ? (size_t)nslot * (size_t)nx : 1);
     fprintf(f, "    %s_%s(t, x, d, wk, u, p, q, w);\n", em->M, core_fn(em));
     fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nx * nx, nx, nx);
+    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == i %% %d;\n", (size_t)nx * (size_t)nx, nx, nx);
     emit_sens_steps(em, f, s, em->core);
     for (i = 0; i < s->nstates; i++)
         fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
@@ -1427,7 +1427,7 @@ static void emit_lu_decls(Emit *em, FILE *f, const RtBlock *b, const char *const
     int n = b->n, i, j, m;
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++) {
-            if (!b->nz[i * n + j] || (i == j && b->one[i]))
+            if (!b->nz[(size_t)i * n + j] || (i == j && b->one[i]))
                 continue;
             fputs("    double", f);
             for (m = 0; m < nmat; m++)
@@ -1555,6 +1555,44 @@ static int rr_members(const Emit *em, int *R)
     return m;
 }
 
+/* det J_RR of m > 3 reduced states, J_RR in jrr_<i>_<j>: Gaussian
+   elimination with partial pivoting as straight-line code (the pivot row a
+   data-dependent index, every statement run on every call, as in
+   emit_dense_solve_line), det = sign of the row exchanges times the
+   product of the pivots. A zero column leaves a zero pivot, whose quotients
+   make the later pivots NaN: the indicator's comparison is then false, the
+   step invalid, as for a singular J_RR. Its declarations and the name of
+   the determinant. */
+static const char *emit_rr_det_lu(Emit *em, FILE *f, int m)
+{
+    int c, i, k;
+    fprintf(f, "    double rr_a[%d], rr_tmp, rr_l, rr_sgn = 1.0;\n    int rr_piv;\n", m * m);
+    for (i = 0; i < m; i++)
+        for (k = 0; k < m; k++)
+            fprintf(f, "    rr_a[%d] = jrr_%d_%d;\n", i * m + k, i, k);
+    for (c = 0; c < m - 1; c++) {
+        fprintf(f, "    rr_piv = %d;\n", c);
+        for (i = c + 1; i < m; i++)
+            fprintf(f, "    rr_piv = fabs(rr_a[%d]) > fabs(rr_a[rr_piv * %d + %d]) ? %d : rr_piv;\n", i * m + c, m, c, i);
+        fprintf(f, "    rr_sgn = rr_piv != %d ? -rr_sgn : rr_sgn;\n", c);
+        for (k = c; k < m; k++)
+            fprintf(f, "    rr_tmp = rr_a[%d]; rr_a[%d] = rr_a[rr_piv * %d + %d]; rr_a[rr_piv * %d + %d] = rr_tmp;\n",
+                    c * m + k, c * m + k, m, k, m, k);
+        for (i = c + 1; i < m; i++) {
+            fprintf(f, "    rr_l = rr_a[%d] / rr_a[%d];\n", i * m + c, c * m + c);
+            for (k = c + 1; k < m; k++)
+                fprintf(f, "    rr_a[%d] -= rr_l * rr_a[%d];\n", i * m + k, c * m + k);
+        }
+        count_fixed(em, (long)(m - c - 1) * (m - c - 1), (long)(m - c - 1) * (m - c - 1), m - c - 1, m - c);
+    }
+    fprintf(f, "    const double rr_lu = rr_sgn");
+    for (c = 0; c < m; c++)
+        fprintf(f, " * rr_a[%d]", c * m + c);
+    fprintf(f, ";\n");
+    count_fixed(em, 0, m, 0, 0);
+    return "rr_lu";
+}
+
 static void emit_rr_fn(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
@@ -1571,17 +1609,18 @@ static void emit_rr_fn(Emit *em, FILE *f)
     scope_reset(em);
     for (i = 0; i < m; i++)
         for (j = 0; j < m; j++)
-            emit_assign(em, f, "    ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
+            emit_assign(em, f, "    ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[(size_t)R[i] * n + R[j]], NO_SPAN);
     if (m == 1)
         det = "jrr_0_0";
     else if (m == 2) {
         det = "jrr_0_0 * jrr_1_1 - jrr_0_1 * jrr_1_0";
         count_fixed(em, 1, 2, 0, 0);
-    } else {
+    } else if (m == 3) {
         det = "jrr_0_0 * (jrr_1_1 * jrr_2_2 - jrr_1_2 * jrr_2_1) - jrr_0_1 * (jrr_1_0 * jrr_2_2 - jrr_1_2 * jrr_2_0)"
               " + jrr_0_2 * (jrr_1_0 * jrr_2_1 - jrr_1_1 * jrr_2_0)";
         count_fixed(em, 5, 9, 0, 0);
-    }
+    } else
+        det = emit_rr_det_lu(em, f, m);
     fprintf(f, "    const double rr_det = %s%s%s;\n    return !(rr_det >= %.17g);\n}\n\n",
             m % 2 ? "-(" : "", det, m % 2 ? ")" : "", em->o->rr_bound);
     count_fixed(em, 0, 0, 0, 1);
@@ -1992,7 +2031,7 @@ static void emit_step_sens(Emit *em, FILE *f)
             int ri = b->member[i], di = fs->vars[rt->states[ri]].partner;
             for (j = 0; j < nc; j++) {
                 int at = ss.idx[di * ss.nc + p->imp[b->member[j]]];
-                if (!b->nz[i * nc + j] || (i == j && b->one[i]))
+                if (!b->nz[(size_t)i * nc + j] || (i == j && b->one[i]))
                     continue;
                 if (at >= 0) {
                     fprintf(f, "    %s = %s - %s_STEP * sw[%d];\n", lu_entry(em, b, "a", i, j), i == j ? "1.0" : "0.0",
@@ -2119,11 +2158,19 @@ static void emit_step_symbolic(Emit *em, FILE *f)
        ROS2 needs I - gamma*h*J and, for a step across a switch, I - h*J. */
     scope_reset(em);
     {
-        Expr **root = arena_alloc(em->a, sizeof(Expr *) * (size_t)(n + n * n + 1));
-        const char **tgt = arena_alloc(em->a, sizeof(char *) * (size_t)(n + n * n + 1));
-        Span *span = arena_alloc(em->a, sizeof(Span) * (size_t)(n + n * n + 1));
-        char *diag = arena_alloc(em->a, (size_t)(n + n * n + 1));
-        int nr = 0, r;
+        /* the roots: n derivatives and the entries of the blocks, m*m each
+           at most (in size_t: n + n*n overflowed an int at 46 341 states) */
+        size_t nroot = (size_t)n + 1, nr = 0, r;
+        Expr **root;
+        const char **tgt;
+        Span *span;
+        char *diag;
+        for (k = 0; k < nb; k++)
+            nroot += (size_t)p->b[k].n * (size_t)p->b[k].n;
+        root = arena_alloc(em->a, sizeof(Expr *) * nroot);
+        tgt = arena_alloc(em->a, sizeof(char *) * nroot);
+        span = arena_alloc(em->a, sizeof(Span) * nroot);
+        diag = arena_alloc(em->a, nroot);
         for (i = 0; i < n; i++) {
             root[nr] = rt->der[i];
             span[nr] = p->span[i];
@@ -2134,8 +2181,8 @@ static void emit_step_symbolic(Emit *em, FILE *f)
             int m = b->n;
             for (i = 0; i < m; i++)
                 for (j = 0; j < m; j++) {
-                    Expr *jac = rt->jac[b->member[i] * n + b->member[j]];
-                    if (!b->nz[i * m + j] || expr_is_num(jac, 0)) {
+                    Expr *jac = rt->jac[(size_t)b->member[i] * n + b->member[j]];
+                    if (!b->nz[(size_t)i * m + j] || expr_is_num(jac, 0)) {
                         if (i == j && !b->one[i]) {
                             fprintf(f, "    %s = 1;\n", lu_entry(em, b, "a", i, j));
                             if (ros2)
@@ -2152,7 +2199,7 @@ static void emit_step_symbolic(Emit *em, FILE *f)
         for (r = 0; r < nr; r++)
             cse_add_root(em->cse, root[r]);
         for (r = 0; r < nr; r++) {
-            if (r < n) {
+            if (r < (size_t)n) {
                 emit_assign_rooted(em, f, "    ", tgt[r], root[r], span[r]);
                 continue;
             }
@@ -2351,12 +2398,13 @@ static void emit_jac(Emit *em, FILE *f)
         return;
     }
     scope_reset(em);
-    for (i = 0; i < n * n; i++)
-        cse_add_root(em->cse, s->jac[i]);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            cse_add_root(em->cse, s->jac[(size_t)i * n + j]);
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++) {
-            const Expr *e = s->jac[i * n + j];
-            const char *tg = arena_printf(em->a, "jac[%d]", i + j * n);
+            const Expr *e = s->jac[(size_t)i * n + j];
+            const char *tg = arena_printf(em->a, "jac[%zu]", (size_t)i + (size_t)j * n);
             char *cm = arena_printf(em->a, "d der(%s) / d %s", em->fs->vars[s->states[i]].name,
                                     em->fs->vars[s->states[j]].name);
             print_expr(em, f, e, "    ");
@@ -3263,6 +3311,44 @@ static int open_out(Arena *a, OutFile *o, const char *dir, const char *name)
     return 1;
 }
 
+/*
+** NEWTON_MAX: the largest Newton block (and initial system) the generated
+** code solves. Its Jacobian is dense, n*n doubles on the stack of the
+** function that solves it (DESIGN.md §4: no malloc, no globals), with r and
+** dz beside it: 64 unknowns are 32 KB of J, what a HIL target's task stack
+** can be asked for; 1000 would be 8 MB, past a default thread stack. A
+** larger block is an error at its first equation: tearing (schedule.c)
+** left it that large, and the model is to be split (an unknown made a
+** state, or the loop broken). 0, or 1 after the errors. Below the bound
+** the Newton blocks' index arithmetic (n*n, j*n + k) stays in int.
+*/
+enum { NEWTON_MAX = 64 };
+
+static int check_newton_sizes(const Emit *em, const Schedule *sch)
+{
+    const FlatSystem *fs = sch->fs;
+    int i, bad = 0;
+    for (i = 0; i < sch->nsteps; i++) {
+        const SchedStep *st = &sch->steps[i];
+        if (st->kind != SK_NEWTON || st->n <= NEWTON_MAX)
+            continue;
+        diag_error(fs->eqs[st->eqs[0]].span, "an algebraic loop of %d unknowns (%s, %s, ...) left by tearing, more "
+                   "than the %d a Newton block of the generated code solves: its dense Jacobian of %zu bytes would "
+                   "be on the stack of %s_solve; split the loop (make one of its unknowns a state, or break a "
+                   "coupling)", st->n, fs->vars[st->vars[0]].name, fs->vars[st->vars[1]].name, NEWTON_MAX,
+                   (size_t)st->n * (size_t)st->n * sizeof(double), em->M);
+        bad = 1;
+    }
+    if (sch->ninit > NEWTON_MAX) {
+        diag_error(fs->ieqs[sch->init_eq[0]].span, "%d initial equations, more than the %d the generated code "
+                   "solves in one Newton iteration: its dense Jacobian of %zu bytes would be on the stack of "
+                   "%s_init_newton; give some of the states start values instead", sch->ninit, NEWTON_MAX,
+                   (size_t)sch->ninit * (size_t)sch->ninit * sizeof(double), em->M);
+        bad = 1;
+    }
+    return bad;
+}
+
 int emit_model(const Schedule *s, const EmitOptions *o)
 {
     Emit em;
@@ -3271,6 +3357,8 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     int i, ok = 1;
     memset(out, 0, sizeof out);
     emit_setup(&em, s, o);
+    if (check_newton_sizes(&em, s) || (em.rt && check_newton_sizes(&em, em.rt)))
+        return 1;                                 /* nothing written */
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);

@@ -346,7 +346,7 @@ static double line_max(const double *B, int m, int a, int is_col)
 */
 static double equilibrated_cond(double *B, int m, double *weak)
 {
-    double *sv = xmalloc((size_t)(m + 2 * m * m) * sizeof *sv), *u = sv + m, *vt = u + (size_t)m * m;
+    double *sv = xmalloc(((size_t)m + 2 * (size_t)m * (size_t)m) * sizeof *sv), *u = sv + m, *vt = u + (size_t)m * m;
     double *work, wq, cond;
     int a, b, info = 0, lwork = -1;
 
@@ -751,12 +751,18 @@ int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffR
 ** anywhere the fold check and the verification saw it (there h*|lambda| >= 5,
 ** so at the bound still >= 2.5, a decay of e^-2.5 per step), or of the sign
 ** of a repelling manifold (a fold crossed). A product of eigenvalues, it
-** measures one slowing mode only while the others stay put: RR_MAX 3 keeps
-** it to small sets, for which it is a few multiplications.
+** measures one slowing mode only while the others stay put: RR_MAX 8 keeps
+** it to small sets, for which it is a few multiplications (cofactors up to 3
+** states, a straight-line LU of 4 to 8: 140 multiply-adds at 8). A larger
+** set gets no indicator, and a note says so (the report a line too).
 */
 double stiff_rr_bound(const StiffResult *r, const int *group)
 {
     int i, m = 0;
+    if (group && r->nsteps > 0 && r->rr_n > RR_MAX)
+        diag_note(NO_SPAN, "the %d reduced states are more than %d: the step has no run-time validity indicator "
+                  "for them (status bit 1 never reports their quasi-steady equations; docs/numerics.md §8)",
+                  r->rr_n, RR_MAX);
     if (!group || r->nsteps == 0 || r->rr_n < 1 || r->rr_n > RR_MAX || !(r->rr_det_min > 0) ||
         !isfinite(r->rr_det_min))
         return 0;
@@ -816,6 +822,11 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r)
     if (r->nsteps > 0)
         fprintf(f, "reduced states checked at every CVODE step of the reference run: %d steps (fold check)\n",
                 r->nsteps);
+    if (r->nsteps > 0 && r->rr_n > RR_MAX)
+        fprintf(f, "run-time validity indicator: none (%d reduced states, more than %d)\n", r->rr_n, RR_MAX);
+    else if (r->nsteps > 0 && r->rr_n > 0 && r->rr_det_min > 0 && isfinite(r->rr_det_min))
+        fprintf(f, "run-time validity indicator: (-1)^%d det J_RR of the %d reduced states >= %.6g (%g times its "
+                "smallest value along the reference run)\n", r->rr_n, r->rr_n, RR_MARGIN * r->rr_det_min, RR_MARGIN);
     arena_free(a);
 }
 
@@ -866,13 +877,13 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
         /* Jrt (full-state indices, n x n, only I rows and columns used) */
         for (i = 0; i < nI; i++)
             for (j = 0; j < nI; j++)
-                Jrt[iI[i] + iI[j] * n] = J[iI[i] + iI[j] * n];
+                Jrt[iI[i] + (size_t)iI[j] * n] = J[iI[i] + (size_t)iI[j] * n];
         if (nR > 0) {
             for (i = 0; i < nR; i++) {
                 for (j = 0; j < nR; j++)
-                    JRR[i + j * nR] = J[iR[i] + iR[j] * n];
+                    JRR[i + (size_t)j * nR] = J[iR[i] + (size_t)iR[j] * n];
                 for (j = 0; j < nI; j++)
-                    X[i + j * nR] = J[iR[i] + iI[j] * n];
+                    X[i + (size_t)j * nR] = J[iR[i] + (size_t)iI[j] * n];
             }
             dgesv_(&nR, &nI, JRR, &nR, ipiv, X, &nR, &info);
             if (info != 0)
@@ -881,8 +892,8 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
                 for (j = 0; j < nI; j++) {
                     double acc = 0;
                     for (k = 0; k < nR; k++)
-                        acc += J[iI[i] + iR[k] * n] * X[k + j * nR];
-                    Jrt[iI[i] + iI[j] * n] -= acc;
+                        acc += J[iI[i] + (size_t)iR[k] * n] * X[k + (size_t)j * nR];
+                    Jrt[iI[i] + (size_t)iI[j] * n] -= acc;
                 }
         }
         used++;
@@ -893,7 +904,7 @@ int stiff_pivot_check(const StiffResult *r, const RtPlan *p, double *lo, double 
                 for (i = 0; i < m; i++)
                     for (j = 0; j < m; j++) {
                         int fi = p->full[bl->member[i]], fj = p->full[bl->member[j]];
-                        A[i * m + j] = (i == j) - (bl->sym[i * m + j] ? p->c[c] * Jrt[fi + fj * n] : 0);
+                        A[(size_t)i * m + j] = (i == j) - (bl->sym[(size_t)i * m + j] ? p->c[c] * Jrt[fi + (size_t)fj * n] : 0);
                     }
                 ops[b] = rtplan_factor(bl, A, q, &lo[b], &hi[b]);
             }
