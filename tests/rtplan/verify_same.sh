@@ -15,8 +15,7 @@
 set -u
 spool=$1
 src=$2
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-vsame.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
+. "$(dirname "$0")/../lib/case.sh"
 cd "$src" || exit 1
 cat >"$tmp/vn.spool" <<'M'
 // A reduced Newton state, an explicit lag at h/tau = 0.33 driven at 250 rad/s
@@ -36,22 +35,25 @@ model VerifyNames {
     output w_out = w;
 }
 M
-fail=0
 for m in models/clutch_rig.spool "$tmp/vn.spool"; do
     o="$tmp/$(basename "$m" .spool)"
     mkdir -p "$o/v" "$o/nv"
-    "$spool" compile "$m" -o "$o/v" --step 1ms >"$o.out" 2>&1 || { echo "FAIL: spool compile $m"; cat "$o.out"; exit 1; }
-    "$spool" compile "$m" -o "$o/nv" --step 1ms --no-verify 2>"$o.err" || { echo "FAIL: spool compile $m --no-verify"; cat "$o.err"; exit 1; }
-    if [ "$m" != models/clutch_rig.spool ] && ! grep -q 'with the explicit states implicit instead' "$o.out"; then
-        echo "FAIL: $m: the verification did not run the alternative schedules"; cat "$o.out"; fail=1
+    "$spool" compile "$m" -o "$o/v" --step 1ms >"$o.out" 2>&1 || { bad "spool compile $m"; cat "$o.out"; exit 1; }
+    "$spool" compile "$m" -o "$o/nv" --step 1ms --no-verify 2>"$o.err" || { bad "spool compile $m --no-verify"; cat "$o.err"; exit 1; }
+    if [ "$m" != models/clutch_rig.spool ]; then
+        if grep -q 'with the explicit states implicit instead' "$o.out"; then
+            ok "$(basename "$m"): the verification ran the alternative schedules"
+        else
+            bad "$m: the verification did not run the alternative schedules"; cat "$o.out"
+        fi
     fi
     n=$(ls "$o/v" | wc -l)
     if [ "$n" -lt 3 ]; then
-        echo "FAIL: $m: $n files written"; fail=1
+        bad "$m: $n files written"
     elif diff -r "$o/v" "$o/nv" >"$o.diff"; then
-        echo "ok   $(basename "$m"): the $n files of compile --step 1ms are identical with and without --no-verify"
+        ok "$(basename "$m"): the $n files of compile --step 1ms are identical with and without --no-verify"
     else
-        echo "FAIL: $m: compile --step 1ms writes other files when the verification runs"; head -20 "$o.diff"; fail=1
+        bad "$m: compile --step 1ms writes other files when the verification runs"; head -20 "$o.diff"
     fi
 done
-exit $fail
+verdict

@@ -10,12 +10,7 @@ set -u
 spool=$1
 src=$2
 n=300
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-scale.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 awk -v n=$n -v lib="$src/models/lib/hydraulics.spool" -f "$src/bench/chain.awk" >"$tmp/chain.spool"
 mkdir -p "$tmp/out"
@@ -75,5 +70,4 @@ if cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -fsyntax-only -I"$tmp/ou
 else
     bad "warnings in the parted code: $(head -n 5 "$tmp/w.log")"
 fi
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+verdict

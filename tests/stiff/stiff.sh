@@ -9,12 +9,7 @@ spool=$1
 src=$2
 case=$3
 here="$src/tests/stiff"
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-stiff.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 # HIRES at t = 321.8122 under CVODE (rtol 1e-10, atol 1e-12) against the test
 # set's reference solution (its 'hires' problem description): every
