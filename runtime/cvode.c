@@ -602,14 +602,14 @@ static int row_changed(Cv *c, double t, const double *x, double *d, Before *b)
 }
 
 /*
-** May CVODE go on from its history after an event at t that changed d but
+** May CVODE go on from its history after an event at the sample instant t
+** (CVODE's stop time, where its step ends; never a root) that changed d but
 ** left x alone? Its history (the Nordsieck array of x and its scaled
 ** derivatives) stays a valid past of x; what the event can break is
-**   - its g at t: a function whose side the event moved would give a false
-**     or lost root in the next step, and a crossed function the event left
-**     exactly at 0 stops CVODE ("root found at and very near t"; a
+**   - its g at t: a function whose side the event moved (0 being a side of
+**     its own) would give a false or lost root in the next step; a
 **     function 0 before and after, such as the force of an open clutch, is
-**     one CVODE no longer watches);
+**     one CVODE no longer watches;
 **   - the derivative: a jump of x' over the next step of h (the one CVODE
 **     has chosen) adds about h*(x'_after - x'_before) to the local error
 **     estimate; up to a tenth of the tolerance (weighted RMS) the next step
@@ -621,7 +621,7 @@ static int row_changed(Cv *c, double t, const double *x, double *d, Before *b)
 ** The error test still controls every later step, so keeping is a matter of
 ** cost, not of accuracy.
 */
-static int history_holds(Cv *c, void *mem, Side *sd, int root, double t, double *x, double *d, const Before *b)
+static int history_holds(Cv *c, void *mem, Side *sd, double t, double *x, double *d, const Before *b)
 {
     const SpoolModel *m = c->m;
     double h = 0, jump = 0, size = 0, *w, *f = N_VGetArrayPointer(sd->ytry);
@@ -630,7 +630,7 @@ static int history_holds(Cv *c, void *mem, Side *sd, int root, double t, double 
     if (m->roots && m->n_z > 0) {
         m->roots(t, x, d, c->u, c->s->p, sd->g);
         for (k = 0; k < m->n_z; k++)
-            if (side(sd->g[k]) != side(b->g[k]) || (root && sd->dir[k] && sd->g[k] == 0))
+            if (side(sd->g[k]) != side(b->g[k]))
                 return 0;
     }
     if (CVodeGetCurrentStep(mem, &h) != CV_SUCCESS || CVodeGetErrWeights(mem, sd->wt) != CV_SUCCESS)
@@ -1061,7 +1061,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                    whose end (past the root) was integrated with the relation
                    the event just switched; kept there, the rig's integrator
                    failed its error test down to 7e-11 s steps at 2.5 ms */
-                keep = !jumped && !root && history_holds(&c, mem, &sd, root, t, x, d, &sb);
+                keep = !jumped && !root && history_holds(&c, mem, &sd, t, x, d, &sb);
                 /* rows: at a root, before and after its event; at a sample
                    instant the same only at an output time or where the event
                    changed what a row shows, none for discrete memory alone */
