@@ -838,7 +838,6 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     double storm_t = s->t0;                       /* start of the current run of close roots */
     long storm_n = 0;
     long iout = 0;
-    int kept = 0;                                 /* the last event kept CVODE's history, CVODE has not returned since */
     int rc = 1, flag, i;
 
     if (m->n_x == 0)
@@ -1001,19 +1000,6 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             tstop = NAN;
             flag = CV_SUCCESS;
         }
-        if (flag < 0 && kept && (flag == CV_ERR_FAILURE || flag == CV_CONV_FAILURE)) {
-            /* the history kept at the event at t did not carry CVODE past
-               it: restart there after all, from the state at t */
-            kept = 0;
-            memcpy(x, sb.x, sizeof *x * (size_t)m->n_x);
-            if (cv_reinit(&c, mem, t, y))
-                goto done;
-            tstop = NAN;
-            if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
-                goto done;
-            continue;
-        }
-        kept = 0;
         if (flag < 0) {
             cv_explain(&c, mem, ctx, flag, tret);
             goto done;
@@ -1076,8 +1062,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                     tstop = NAN;                    /* set it again for the restarted integrator */
                     if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
                         goto done;
-                } else
-                    kept = 1;                       /* sb.x holds x at t, for the fallback above */
+                }
             } else if (root && stays_zero(&c, &sd, t, x, d)) {
                 /* a crossed function that stays 0 (abs(w) once w is held at
                    0): CVODE would stop on it ("root found at and very near
