@@ -18,7 +18,9 @@ static const double JA = 0.05, JB = 0.1, WA0 = 100, WB0 = 0;
 static const double MU_S = 0.13, N_PL = 10, R_MEAN = 0.0321, F_MAX = 2000;
 static const double T_RAMP = 0.3, K_RAMP = 1000;
 
-typedef struct Run { double t_lock, t_rel, tin_rel, tau_rel, w_lock, slip, slip_after, end_wa; int nl, nr, nev; } Run;
+enum { MAX_EV = 16 };                                     /* event instants a run keeps the times of */
+
+typedef struct Run { double t_lock, t_rel, tin_rel, tau_rel, w_lock, slip, slip_after, end_wa, t_ev[MAX_EV]; int nl, nr, nev; } Run;
 
 /* One run: lock and release instants, worst slip while locked (all of it, and from skip
    seconds after the lock on), event instants (rows repeating a time). */
@@ -41,8 +43,11 @@ static int scan(const char *csv, double skip, Run *r)
     for (i = 0; i < c.nrow; i++) {
         double t = csv_at(&c, i, kt);
         int lk = csv_at(&c, i, klk) > 0.5;
-        if (i > 0 && t == csv_at(&c, i - 1, kt))
+        if (i > 0 && t == csv_at(&c, i - 1, kt)) {
+            if (r->nev < MAX_EV)
+                r->t_ev[r->nev] = t;
             r->nev++;
+        }
         if (lk && !was && r->t_lock < 0) {
             r->t_lock = t;
             r->w_lock = csv_at(&c, i, kwb);
@@ -73,7 +78,7 @@ int main(int argc, char **argv)
     const double tin_rel = cap * (JA + JB) / JB;              /* the ramp's torque that loads the clutch to cap */
     const double w_sync = (JA * WA0 + JB * WB0) / (JA + JB);  /* momentum before the ramp starts */
     Run cv, rt, ov;
-    int rc;
+    int rc, i;
 
     sc_init(argc, argv, "at4_wet");
     printf("capacity %.6g N*m, release at driving torque %.6g N*m (t = %.6g s), synchronous speed %.10g rad/s\n", cap,
@@ -87,6 +92,10 @@ int main(int argc, char **argv)
         return sc_finish();
     printf("CVODE: lock at %.9g s, release at %.9g s (driving %.6g N*m, held %.6g N*m), %d event instants, slip %.3g rad/s\n",
            cv.t_lock, cv.t_rel, cv.tin_rel, cv.tau_rel, cv.nev, cv.slip);
+    printf("CVODE: event instants at");
+    for (i = 0; i < cv.nev && i < MAX_EV; i++)
+        printf(" %.10g", cv.t_ev[i]);
+    printf(" s\n");
     sc_check(cv.t_lock > 0 && cv.t_lock < T_RAMP, "the clutch locks before the ramp (at %g s)", cv.t_lock);
     /* rtol 1e-10 on the integration; the CSV's 10 digits add 5e-11 relative */
     sc_check(sc_relerr(cv.w_lock, w_sync) <= 1e-9, "locked speed %.10g rad/s, momentum gives %.10g (rel %.2e, limit 1e-9)",
@@ -99,11 +108,18 @@ int main(int argc, char **argv)
              sc_relerr(cv.tin_rel, tin_rel));
     sc_check(sc_relerr(cv.tau_rel, cap) <= 0.01, "held %.6g N*m when it let go, capacity %.6g N*m (limit 1 %%)", cv.tau_rel,
              cap);
-    /* one lock and one release; each is one instant with a second row, plus the ramp's and the
-       checks' own roots, and two where the locked slip a.w - b.w, rounding of one ulp of the
-       49 rad/s speeds (7e-15 rad/s), crosses zero (at 0.37 s; it did not with CVODE's first step
-       from the first output time, docs/numerics.md §6) */
-    sc_check(cv.nl == 1 && cv.nr == 1 && cv.nev <= 8, "%d lock, %d release, %d event instants with a change (limit 8: the lock, the release, one switch each of the held relations of the force ramp, the torque ramp and the settled slip, and two of the locked slip's rounding through zero)",
+    /* the event instants (rows repeating a time) at --sample 1e-3: the force ramp's min() at
+       0.05 s, the lock (0.0698 s), the torque ramp's time > t_ramp at 0.3 s, the release
+       (0.42519 s), and three of the held abs(w_rel) in wet_mu (its g is w_rel), which while
+       locked watches the difference of the two inertias' speeds though only the slipping branch
+       reads it: at 0.078 s it settles from the lock's -3.6e-14 rad/s to 0, at 0.37 s it rounds
+       to -7.1e-15 rad/s (one ulp of the 49.7 rad/s speeds) and at 0.37014 s back to 0. The
+       settling and the first of the pair are found at output times, where CVODE evaluates g on
+       its interpolated state: at --sample 7e-4 the settling is at 0.0784 s and the pair does not
+       occur (5 instants), at 1e-2 the same at 0.08 s, at 2e-3 the pair is at 0.382 s (7).
+       Limit 7: the model's four, the settling and one pair; the rounding moves neither the lock
+       nor the release nor the speeds (checked above and below). */
+    sc_check(cv.nl == 1 && cv.nr == 1 && cv.nev <= 7, "%d lock, %d release, %d event instants with a change (limit 7: the force ramp, the lock, the torque ramp, the release, the locked slip settling to 0 and one pair of its one-ulp rounding through zero)",
              cv.nl, cv.nr, cv.nev);
 
     {
