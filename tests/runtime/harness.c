@@ -37,7 +37,11 @@ const char *spath(const char *name)
     static char ring[64][600];
     static int next;
     char *p = ring[next++ % 64];
-    snprintf(p, sizeof ring[0], "%s/%s", scratch(), name);
+    int n = snprintf(p, sizeof ring[0], "%s/%s", scratch(), name);
+    if (n < 0 || (size_t)n >= sizeof ring[0]) {   /* a cut path would name another file */
+        fprintf(stderr, "spath: '%s/%s' is longer than %zu bytes\n", scratch(), name, sizeof ring[0] - 1);
+        exit(2);
+    }
     return p;
 }
 

@@ -92,11 +92,14 @@ static StiffState *st(StiffResult *r, const Schedule *s, const char *name)
 
 /* ---------------------------------------------------------------- modes */
 
-/* Null vector of the 3 x 3 (J - lambda I) (transposed when left): the cross product of two rows. */
+/* Null vector of the 3 x 3 (J - lambda I) (transposed when left): the cross product of two rows;
+   0 where no pair gives a nonzero one (rank below 2, or NaN), which makes the caller's
+   participation factors NaN and fails its checks. */
 static void null3(const double *J, double complex lam, int left, double complex *v)
 {
     double complex A[3][3], best = 0;
     int i, j, a, b;
+    v[0] = v[1] = v[2] = 0;
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++)
             A[i][j] = (left ? J[j * 3 + i] : J[i * 3 + j]) - (i == j ? lam : 0);
