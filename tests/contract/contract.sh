@@ -18,7 +18,8 @@ both() {
 }
 
 # NAME_params, its size and the tunable part of the signal table are the same
-# with and without --step (a calibration tool works from struct offsets)
+# with and without --step (a calibration tool works from struct offsets);
+# NAME_discrete keeps its fields' offsets
 case_params_layout() {
     for m in models/clutch_rig.spool:ClutchRig examples/series_orifices.spool:SeriesOrifices; do
         file=${m%%:*} name=${m#*:}
@@ -38,6 +39,20 @@ case_params_layout() {
             bad "$name: a derived value in ${name}_params"
         else
             ok "$name: ${name}_params holds tunable parameters only"
+        fi
+        # NAME_discrete: --step keeps every field at its offset and only appends the held
+        # relations of the real-time system that the full one lacks (numerics.md §6)
+        for d in "$name" "${name}_step"; do
+            sed -n "/^typedef struct ${name}_discrete {/,/^} ${name}_discrete;/p" "$tmp/$d/$name.h" |
+                grep '^    double ' | grep -v '^    double unused_;' >"$tmp/$d.disc"
+        done
+        nd=$(wc -l <"$tmp/$name.disc")
+        ns=$(wc -l <"$tmp/${name}_step.disc")
+        if head -n "$nd" "$tmp/${name}_step.disc" | cmp -s - "$tmp/$name.disc" &&
+            ! tail -n +"$((nd + 1))" "$tmp/${name}_step.disc" | grep -v 'held relation'; then
+            ok "$name: ${name}_discrete with --step: the $nd fields at their offsets, then $((ns - nd)) held relations"
+        else
+            bad "$name: ${name}_discrete with --step moves a field or adds one that is no held relation"
         fi
     done
 }
