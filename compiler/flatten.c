@@ -493,8 +493,9 @@ static void inst_member(Ctx *cx, Inst *in, Node *m, const char *lname, int elem,
                 fs->vars[s->var].annot = ANN_IMPLICIT;
             else if (strcmp(an->name, "explicit") == 0)
                 fs->vars[s->var].annot = ANN_EXPLICIT;
-            else if (strcmp(an->name, "atol") != 0)
-                ferr(cx, an->name_span, "unknown annotation '@%s'; known: @reduce, @implicit, @explicit, @atol(value)", an->name);
+            else if (strcmp(an->name, "atol") != 0 && strcmp(an->name, "nominal") != 0)
+                ferr(cx, an->name_span,
+                     "unknown annotation '@%s'; known: @reduce, @implicit, @explicit, @atol(value), @nominal(value)", an->name);
         }
         break;
     case NK_VAR:
@@ -520,6 +521,10 @@ static void inst_member(Ctx *cx, Inst *in, Node *m, const char *lname, int elem,
             o->var = s->var;
             fs->vars[s->var].is_output = 1;
         }
+        for (j = 0; j < m->annots.n; j++)
+            if (strcmp(m->annots.v[j]->name, "nominal") != 0)
+                ferr(cx, m->annots.v[j]->name_span, "unknown annotation '@%s' on an output; known: @nominal(value)",
+                     m->annots.v[j]->name);
         break;
     case NK_DISCRETE:
         s = add_sym(cx, in, lname, SYM_DISCRETE, m);
@@ -604,8 +609,8 @@ static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, No
 
     for (i = 0; i < in->members->n; i++) {
         Node *m = in->members->v[i];
-        if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->kind != NK_PARAM && m->annots.n > 0)
-            ferr(cx, m->annots.v[0]->span, "annotations apply to states and instances, not to a %s",
+        if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->kind != NK_PARAM && m->kind != NK_OUTPUT && m->annots.n > 0)
+            ferr(cx, m->annots.v[0]->span, "annotations apply to states, outputs and instances, not to a %s",
                  ast_kind_name(m->kind));
         if (m->c && declares(m))
             inst_array(cx, in, m);
@@ -1917,6 +1922,31 @@ static const char *bounds_text(Ctx *cx, const FlatVar *v)
     return lo && hi ? arena_printf(cx->a, "%s and %s", lo, hi) : lo ? lo : hi ? hi : "";
 }
 
+/* @nominal(VALUE) of a state or output: the scale, in its unit, that the
+   step's verification measures its error against when the reference run's
+   range is smaller (numerics.md, the verification). */
+static void nominal_annotation(Ctx *cx, Inst *in, Sym *s)
+{
+    int j;
+    for (j = 0; j < s->decl->annots.n; j++) {
+        Node *an = s->decl->annots.v[j];
+        double x;
+        TE t;
+        if (strcmp(an->name, "nominal") != 0)
+            continue;
+        if (an->list.n != 1) {
+            ferr(cx, an->span, "@nominal takes one positive constant");
+            continue;
+        }
+        t = conv(cx, in, NULL, an->list.v[0]);
+        unify(cx, var_te(cx, s->var), t, an->span, "");
+        if (!expr_const_value(t.e, &x) || !(x > 0) || !isfinite(x))
+            ferr(cx, an->span, "@nominal takes one positive constant");
+        else
+            cx->fs->vars[s->var].nominal = x;
+    }
+}
+
 /*
 ** Rule: a parameter may declare bounds: @min(X) (value >= X), @max(X)
 ** (value <= X), @positive (value > 0), X a constant in SI units or with a
@@ -2018,6 +2048,7 @@ static void conv_instance(Ctx *cx, Inst *in)
                         v->atol = tol;
                 }
             }
+            nominal_annotation(cx, in, s);
             break;
         case SYM_DISCRETE:
             bind_value(cx, in, s, "discrete variable");
@@ -2052,6 +2083,7 @@ static void conv_instance(Ctx *cx, Inst *in)
                 check_type(cx, lhs.ty, t, s->decl->a->span, "output", s->name);
                 add_eq(cx, lhs.e, t.e, s->decl->span);
             }
+            nominal_annotation(cx, in, s);
             break;
         default:
             break;

@@ -394,6 +394,7 @@ typedef struct FlatVar {
     int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
     double alias_sign;                            /* this = alias_sign * alias_of */
     double atol;                                  /* @atol of a state, 0: default */
+    double nominal;                               /* @nominal of a state or output (the verification's scale), 0: none */
     int start_given;                              /* start set by a modifier or in the model itself */
     Span start_span;                              /* the start value's expression */
     int index_role;                               /* IX_*: what index reduction made of it */
@@ -765,7 +766,10 @@ typedef struct VerifyResult {
     int n;                                        /* signals: the states, then the outputs */
     int nstates;
     const char **name;
-    double *nrmse;                                /* per signal: RMSE / range of the reference (inf: not finite) */
+    double *nrmse;                                /* per signal: RMSE / scale (inf: not finite) */
+    double *rmse, *scale;                         /* per signal: the RMSE and what it was divided by */
+    double *nominal, *atol;                       /* per signal: the floors of the scale, 0 where none */
+    char *by;                                     /* per signal: the scale is the reference's 'r'ange, 'm'agnitude, 'n'ominal or 'a'tol */
     int judged;                                   /* signals judged[..n-1] are held to the limit: the outputs (all if none) */
     int worst;                                    /* the judged signal of the largest, -1: none */
     int rows;                                     /* instants compared */

@@ -8,9 +8,15 @@
 #include <math.h>
 
 /*
-** NRMSE_i = sqrt(mean over the common instants of (run - ref)^2) / (max - min of ref),
-** the DCT paper's validation metric; a signal that is constant in the
-** reference is measured against its magnitude instead (against 1 if it is 0).
+** NRMSE_i = sqrt(mean over the common instants of (run - ref)^2) / scale_i,
+** the DCT paper's validation metric with a floor on its denominator:
+** scale_i is the largest of the reference's range (max - min; its magnitude
+** max |ref| if it is constant), the signal's @nominal, and for a state (or a
+** signal that is an alias of one) its absolute tolerance. A short horizon
+** may see a signal cover a sliver of its operating range, the range of the
+** DCT metric, which @nominal states; and a signal whose range lies under its
+** absolute tolerance is rounding noise that the reference cannot resolve
+** (numerics.md, the verification). What the scale was is kept in by[i].
 ** A non-finite value of the run makes the signal's NRMSE infinite.
 */
 int verify_compare(const char *ref_path, const char *run_path, VerifyResult *r)
@@ -65,7 +71,22 @@ int verify_compare(const char *ref_path, const char *run_path, VerifyResult *r)
             goto done;
         }
         r->rows = m;
-        r->nrmse[i] = sqrt(sum / m) / (hi > lo ? hi - lo : big > 0 ? big : 1);
+        r->rmse[i] = sqrt(sum / m);
+        r->scale[i] = hi > lo ? hi - lo : big;
+        r->by[i] = hi > lo ? 'r' : 'm';
+        if (r->nominal[i] > r->scale[i]) {
+            r->scale[i] = r->nominal[i];
+            r->by[i] = 'n';
+        }
+        if (r->atol[i] > r->scale[i]) {
+            r->scale[i] = r->atol[i];
+            r->by[i] = 'a';
+        }
+        if (!(r->scale[i] > 0)) {
+            r->scale[i] = 1;                      /* 0 throughout, no floor: the error itself */
+            r->by[i] = '1';
+        }
+        r->nrmse[i] = r->rmse[i] / r->scale[i];
         if (!(r->nrmse[i] == r->nrmse[i]))
             r->nrmse[i] = INFINITY;
         if (i >= r->judged && (r->worst < 0 || r->nrmse[i] > r->nrmse[r->worst]))
@@ -95,19 +116,82 @@ static int verify_run(Arena *a, const Schedule *s, const EmitOptions *eo, const 
     return rc;
 }
 
+/* The root of v's class in the union-find cls. */
+static int class_root(int *cls, int v)
+{
+    while (cls[v] != v) {
+        cls[v] = cls[cls[v]];
+        v = cls[v];
+    }
+    return v;
+}
+
+/* x or -x: x's index, else -1. */
+static int signed_var_of(const Expr *e)
+{
+    if (e->kind == EX_NEG)
+        e = e->a[0];
+    return e->kind == EX_VAR ? e->var : -1;
+}
+
+/*
+** The classes of variables that are one signal up to sign: alias
+** elimination's (alias_of) and the equations x = y, x = -y that it keeps
+** (an output that reads a state, output W: J = W_cl). cls[v] is v's class.
+*/
+static int *signal_classes(Arena *a, const FlatSystem *fs)
+{
+    int *cls = arena_alloc(a, sizeof *cls * (size_t)(fs->nvars + 1)), i;
+    for (i = 0; i < fs->nvars; i++)
+        cls[i] = i;
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].alias_of >= 0)
+            cls[class_root(cls, i)] = class_root(cls, fs->vars[i].alias_of);
+    for (i = 0; i < fs->neqs; i++) {
+        int x = signed_var_of(fs->eqs[i].lhs), y = signed_var_of(fs->eqs[i].rhs);
+        if (!fs->eqs[i].removed && x >= 0 && y >= 0)
+            cls[class_root(cls, x)] = class_root(cls, y);
+    }
+    for (i = 0; i < fs->nvars; i++)
+        cls[i] = class_root(cls, i);
+    return cls;
+}
+
 /* The states and outputs of s, the signals a verification compares. */
 void verify_signals(Arena *a, const Schedule *s, VerifyResult *r)
 {
     const FlatSystem *fs = s->fs;
-    int i;
+    double *nom = arena_alloc(a, sizeof *nom * (size_t)(fs->nvars + 1));
+    double *tol = arena_alloc(a, sizeof *tol * (size_t)(fs->nvars + 1));
+    int *cls = signal_classes(a, fs), i;
     memset(r, 0, sizeof *r);
+    for (i = 0; i < fs->nvars; i++)
+        nom[i] = tol[i] = 0;
+    for (i = 0; i < fs->nvars; i++) {                 /* per class: the largest @nominal, its state's atol */
+        const FlatVar *v = &fs->vars[i];
+        int c = cls[i];
+        nom[c] = fmax(nom[c], v->nominal);
+        if (v->kind == VK_STATE)
+            tol[c] = fmax(tol[c], v->atol > 0 ? v->atol : 1e-8);   /* the runtime's default atol */
+    }
     r->n = s->nstates + fs->noutputs;
     r->name = arena_alloc(a, sizeof *r->name * (size_t)(r->n + 1));
     r->nrmse = arena_alloc(a, sizeof *r->nrmse * (size_t)(r->n + 1));
-    for (i = 0; i < s->nstates; i++)
+    r->rmse = arena_alloc(a, sizeof *r->rmse * (size_t)(r->n + 1));
+    r->scale = arena_alloc(a, sizeof *r->scale * (size_t)(r->n + 1));
+    r->nominal = arena_alloc(a, sizeof *r->nominal * (size_t)(r->n + 1));
+    r->atol = arena_alloc(a, sizeof *r->atol * (size_t)(r->n + 1));
+    r->by = arena_alloc(a, (size_t)(r->n + 1));
+    for (i = 0; i < s->nstates; i++) {
         r->name[i] = fs->vars[s->states[i]].name;
-    for (i = 0; i < fs->noutputs; i++)
+        r->nominal[i] = nom[cls[s->states[i]]];
+        r->atol[i] = tol[cls[s->states[i]]];
+    }
+    for (i = 0; i < fs->noutputs; i++) {
         r->name[s->nstates + i] = fs->outputs[i].name;
+        r->nominal[s->nstates + i] = nom[cls[fs->outputs[i].var]];
+        r->atol[s->nstates + i] = tol[cls[fs->outputs[i].var]];
+    }
     r->nstates = s->nstates;
     r->judged = fs->noutputs ? s->nstates : 0;    /* what the model delivers: its outputs, else its states */
     r->worst = -1;
@@ -171,14 +255,24 @@ int verify_exceeds(const Verification *v)
 
 static const char *const verify_group[] = {"explicit", "implicit", "reduced"};   /* ORDER GROUP */
 
-/* "0.75 % (piston.x)", or how the run failed. */
+/* What signal i's RMSE was divided by: "range 0.00072", "nominal 1e+06". */
+static const char *scale_text(Arena *a, const VerifyResult *r, int i)
+{
+    const char *by = r->by[i] == 'r' ? "range" : r->by[i] == 'm' ? "magnitude" : r->by[i] == 'n' ? "nominal" :
+                     r->by[i] == 'a' ? "atol" : "1";
+    return r->by[i] == '1' ? "1" : arena_printf(a, "%s %.3g", by, r->scale[i]);
+}
+
+/* "0.75 % (piston.x: RMSE 3.1e-06 / range 0.00072)", or how the run failed. */
 static const char *worst_text(Arena *a, const VerifyResult *r)
 {
+    int w = r->worst;
     if (r->failed)
         return "the step's run failed";
-    if (r->worst < 0)
+    if (w < 0)
         return "nothing to compare";
-    return arena_printf(a, "worst NRMSE %.3g %% (%s)", 100 * r->nrmse[r->worst], r->name[r->worst]);
+    return arena_printf(a, "worst NRMSE %.3g %% (%s: RMSE %.3g / %s)", 100 * r->nrmse[w], r->name[w], r->rmse[w],
+                        scale_text(a, r, w));
 }
 
 void verify_print(FILE *f, Arena *a, const Verification *v, double step, int full)
@@ -196,7 +290,8 @@ void verify_print(FILE *f, Arena *a, const Verification *v, double step, int ful
         fputs("  (the model's outputs are held to the limit; its states are shown)\n", f);
     if (full && !r->failed)
         for (i = 0; i < r->n; i++)
-            fprintf(f, "  %-6s %-24s %.3g %%\n", i < r->nstates ? "state" : "output", r->name[i], 100 * r->nrmse[i]);
+            fprintf(f, "  %-6s %-24s %-9.3g %% RMSE %-9.3g / %s\n", i < r->nstates ? "state" : "output", r->name[i],
+                    100 * r->nrmse[i], r->rmse[i], scale_text(a, r, i));
     for (i = 0; i < v->nalt; i++)
         fprintf(f, "%s with the %s states implicit instead: %s\n", full ? " " : "spool: note:", verify_group[v->alt_from[i]],
                 worst_text(a, &v->alt[i]));
