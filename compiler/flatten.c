@@ -1939,7 +1939,10 @@ static void nominal_annotation(Ctx *cx, Inst *in, Sym *s)
             continue;
         }
         t = conv(cx, in, NULL, an->list.v[0]);
-        unify(cx, var_te(cx, s->var), t, an->span, "");
+        {
+            static const char *const sides[2] = {"the variable", "its @nominal"};
+            unify_sides(cx, var_te(cx, s->var), t, an->span, "", sides);
+        }
         if (!expr_const_value(t.e, &x) || !(x > 0) || !isfinite(x))
             ferr(cx, an->span, "@nominal takes one positive constant");
         else

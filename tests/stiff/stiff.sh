@@ -80,7 +80,7 @@ case_hires_verify() {
     rc=$?
     [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && ok "refused with --verify-tol 1%: exit 1, no output directory" \
         || bad "--verify-tol 1%: exit $rc, output $(ls "$tmp/out" 2>&1)"
-    grep -q '^spool: error: verification: .*worst NRMSE [0-9.]* % (o[78]), limit 1 %; no code is written$' "$tmp/err" \
+    grep -q '^spool: error: verification: .*worst NRMSE [0-9.]* % (o[78]: RMSE [0-9.e+-]* / range [0-9.e+-]*), limit 1 %; no code is written$' "$tmp/err" \
         && ok "message: $(head -n 1 "$tmp/err")" || bad "message: $(cat "$tmp/err")"
     n=$(sed -n 's/^spool: note: with the explicit states implicit instead: worst NRMSE \([0-9.e-]*\) % .*/\1/p' "$tmp/err")
     awk -v n="$n" 'BEGIN { exit !(n != "" && n < 1) }' && ok "attributed to the explicit group: $n % once it is implicit" \
@@ -97,7 +97,7 @@ case_hires_verify() {
 case_rig_verify() {
     "$spool" report "$src/models/clutch_rig.spool" --step 1ms --horizon 2 >"$tmp/rep" 2>&1 || { bad "spool report failed: $(tail -3 "$tmp/rep")"; return; }
     line=$(grep '^verification: ' "$tmp/rep")
-    echo "$line" | grep -q 'from 0 to 2 s, 2001 instants: worst NRMSE [0-9.]* % ([a-z_]*), limit 1 %$' \
+    echo "$line" | grep -q 'from 0 to 2 s, 2001 instants: worst NRMSE [0-9.]* % ([a-z_]*: RMSE [0-9.e+-]* / range [0-9.e+-]*), limit 1 %$' \
         && ok "$line" || bad "$line"
     n=$(awk '$1 == "output" { n++ } END { print n + 0 }' "$tmp/rep")
     [ "$n" = 9 ] && ok "9 outputs compared" || bad "$n outputs compared, the rig has 9"
