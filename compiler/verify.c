@@ -126,18 +126,19 @@ static int class_root(int *cls, int v)
     return v;
 }
 
-/* x or -x: x's index, else -1. */
-static int signed_var_of(const Expr *e)
+/* x or -x, x a state or an algebraic variable: x's index, else -1. */
+static int signed_var_of(const FlatSystem *fs, const Expr *e)
 {
     if (e->kind == EX_NEG)
         e = e->a[0];
-    return e->kind == EX_VAR ? e->var : -1;
+    return e->kind == EX_VAR && (fs->vars[e->var].kind == VK_STATE || fs->vars[e->var].kind == VK_ALG) ? e->var : -1;
 }
 
 /*
 ** The classes of variables that are one signal up to sign: alias
 ** elimination's (alias_of) and the equations x = y, x = -y that it keeps
-** (an output that reads a state, output W: J = W_cl). cls[v] is v's class.
+** (an output that reads a state, output W: J = W_cl; not der(x) = y, not a
+** parameter's value). cls[v] is v's class.
 */
 static int *signal_classes(Arena *a, const FlatSystem *fs)
 {
@@ -148,7 +149,7 @@ static int *signal_classes(Arena *a, const FlatSystem *fs)
         if (fs->vars[i].alias_of >= 0)
             cls[class_root(cls, i)] = class_root(cls, fs->vars[i].alias_of);
     for (i = 0; i < fs->neqs; i++) {
-        int x = signed_var_of(fs->eqs[i].lhs), y = signed_var_of(fs->eqs[i].rhs);
+        int x = signed_var_of(fs, fs->eqs[i].lhs), y = signed_var_of(fs, fs->eqs[i].rhs);
         if (!fs->eqs[i].removed && x >= 0 && y >= 0)
             cls[class_root(cls, x)] = class_root(cls, y);
     }
