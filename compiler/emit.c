@@ -2936,6 +2936,75 @@ static void wout_item(Emit *em, FILE *f, int k, void *ctx)
         fprintf(f, "    wout[%d] = %s%s;\n", k, wc->w, em->field[wc->var[k]]);
 }
 
+/* d_shown: per slot of the discrete memory (not the work area), 1 if the
+   outputs read it (through the solve's steps; a held relation where one of
+   those steps contains it), 0 for the previous conditions, the next sample
+   instants and the discrete variables and relations no output reads. The runtime writes a row at an event
+   instant off the output grid only where the event changed what a row
+   shows (spool_sim_row_changed): a 1 ms PID's memory changes at every step
+   and is no reason to evaluate the outputs twice per step. */
+typedef struct HeldRead {
+    char *rel;                                    /* per held relation: read */
+    char *seen;                                   /* per node id */
+    int cap;
+} HeldRead;
+
+/* mark the held relations e reads (any node of it, operands included) */
+static void held_read(Emit *em, HeldRead *h, const Expr *e)
+{
+    int i;
+    if (!e || e->nargs == 0)
+        return;
+    if (e->id >= h->cap) {
+        int old = h->cap;
+        h->seen = arena_grow(em->a, h->seen, &h->cap, e->id + 1, 1);
+        memset(h->seen + old, 0, (size_t)(h->cap - old));
+    }
+    if (h->seen[e->id])
+        return;
+    h->seen[e->id] = 1;
+    if (e->id < em->capslot && em->held_slot[e->id] > 0)
+        h->rel[em->held_slot[e->id] - 1] = 1;
+    for (i = 0; i < e->nargs; i++)
+        held_read(em, h, e->a[i]);
+}
+
+static void emit_d_shown(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const Schedule *s = em->s;
+    const int nslot = em->nd + fs->nwhens + em->nheld;
+    char *need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    char *mask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    HeldRead h = {NULL, NULL, 0};
+    int i, j, n = 0;
+    if (!nslot)
+        return;
+    for (i = 0; i < fs->noutputs; i++) {
+        const int v = fs->outputs[i].var;
+        need[v] = 1;
+        if (fs->vars[v].alias_of >= 0)
+            need[fs->vars[v].alias_of] = 1;
+    }
+    (void)mark_needed(s, need, mask);
+    /* the held relations in the steps the outputs need, their Newton Jacobians too */
+    h.rel = arena_alloc(em->a, (size_t)em->nheld + 1);
+    for (i = 0; i < s->nsteps; i++) {
+        const SchedStep *st = &s->steps[i];
+        for (j = 0; mask[i] && j < st->n; j++)
+            held_read(em, &h, st->kind == SK_ASSIGN ? st->value[j] : st->resid[j]);
+        for (j = 0; mask[i] && st->kind == SK_NEWTON && j < st->n * st->n; j++)
+            held_read(em, &h, st->jac[j]);
+    }
+    fputs("/* the discrete memory the outputs read (spool.h) */\nstatic const unsigned char d_shown[] = {", f);
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == ROLE_D)
+            fprintf(f, "%s%d", n++ % 32 ? ", " : n > 1 ? ",\n    " : "\n    ", need[i] != 0);
+    for (i = 0; i < fs->nwhens + em->nheld; i++)
+        fprintf(f, "%s%d", n++ % 32 ? ", " : n > 1 ? ",\n    " : "\n    ", i >= fs->nwhens && h.rel[i - fs->nwhens]);
+    fprintf(f, "\n};\n\n");
+}
+
 static void emit_glue(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -3149,6 +3218,7 @@ static void emit_glue(Emit *em, FILE *f)
                    "{\n    return %s_init_check(t0, " U ", " PQ ",\n        (%s_state *)(void *)x, (%s_discrete *)(void *)d, "
                    K ", res);\n}\n\n", M, M, M, M, M, M, M, M, M);
     }
+    emit_d_shown(em, f);
     fprintf(f, "const SpoolModel %s_model = {\n", M);
     fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np + em->nq,
             em->nd + nwhen + em->nheld + em->nnewton, em->nz, nw);
@@ -3167,7 +3237,8 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "    %zu, %s_jac_pattern, g_jac_csc,\n", em->s->jac_nnz, M);
     else
         fprintf(f, "    0, NULL, NULL,\n");
-    fprintf(f, "    %d, %d  /* n_derived (of n_p), n_work (of n_d) */\n};\n", em->nq, em->nnewton);
+    fprintf(f, "    %d, %d,  /* n_derived (of n_p), n_work (of n_d) */\n", em->nq, em->nnewton);
+    fprintf(f, "    %s\n};\n", em->nd + nwhen + em->nheld ? "d_shown" : "NULL");
 #undef X
 #undef DC
 #undef K

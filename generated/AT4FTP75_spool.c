@@ -1736,6 +1736,16 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[389] = w.der_pt_turbine_b_w;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel AT4FTP75_model = {
     "AT4FTP75", 29, 0, 17, 532, 197, 77, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1746,5 +1756,6 @@ const SpoolModel AT4FTP75_model = {
     101, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    95, 5  /* n_derived (of n_p), n_work (of n_d) */
+    95, 5,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

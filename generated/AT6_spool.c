@@ -790,6 +790,13 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[195] = w.der_turbine_b_w;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 1,
+    0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel AT6_model = {
     "AT6", 9, 1, 22, 155, 101, 54, 196,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -800,5 +807,6 @@ const SpoolModel AT6_model = {
     59, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    49, 7  /* n_derived (of n_p), n_work (of n_d) */
+    49, 7,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

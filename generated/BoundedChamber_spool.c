@@ -125,5 +125,6 @@ const SpoolModel BoundedChamber_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    2, 0  /* n_derived (of n_p), n_work (of n_d) */
+    2, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

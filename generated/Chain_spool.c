@@ -836,5 +836,6 @@ const SpoolModel Chain_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     58, Chain_jac_pattern, g_jac_csc,
-    80, 0  /* n_derived (of n_p), n_work (of n_d) */
+    80, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -409,6 +409,11 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[52] = w.D_pump;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0
+};
+
 const SpoolModel ClutchRig_model = {
     "ClutchRig", 6, 1, 9, 128, 26, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -419,5 +424,6 @@ const SpoolModel ClutchRig_model = {
     16, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    35, 0  /* n_derived (of n_p), n_work (of n_d) */
+    35, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -881,6 +881,12 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[186] = w.lube_a_q;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0
+};
+
 const SpoolModel Dct_model = {
     "Dct", 19, 5, 20, 241, 35, 30, 187,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -891,5 +897,6 @@ const SpoolModel Dct_model = {
     35, sig_conds, g_event_flips,
     p_lo, p_hi,
     55, Dct_jac_pattern, g_jac_csc,
-    105, 0  /* n_derived (of n_p), n_work (of n_d) */
+    105, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

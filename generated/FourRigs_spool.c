@@ -1069,6 +1069,14 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[141] = -w.prv_4_work_q;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 0, 0,
+    0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0
+};
+
 const SpoolModel FourRigs_model = {
     "FourRigs", 21, 4, 17, 434, 98, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1079,5 +1087,6 @@ const SpoolModel FourRigs_model = {
     58, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    113, 0  /* n_derived (of n_p), n_work (of n_d) */
+    113, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -109,6 +109,11 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[5] = w.speed;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 1, 0
+};
+
 const SpoolModel Gearbox_model = {
     "Gearbox", 1, 0, 5, 1, 4, 0, 6,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -119,5 +124,6 @@ const SpoolModel Gearbox_model = {
     1, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    0, 0  /* n_derived (of n_p), n_work (of n_d) */
+    0, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -127,5 +127,6 @@ const SpoolModel Inherit_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    4, 0  /* n_derived (of n_p), n_work (of n_d) */
+    4, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

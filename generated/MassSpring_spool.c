@@ -119,5 +119,6 @@ const SpoolModel MassSpring_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    3, 0  /* n_derived (of n_p), n_work (of n_d) */
+    3, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

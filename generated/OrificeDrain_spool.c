@@ -159,5 +159,6 @@ const SpoolModel OrificeDrain_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    4, 0  /* n_derived (of n_p), n_work (of n_d) */
+    4, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -206,5 +206,6 @@ const SpoolModel SteadyStart_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    8, 0  /* n_derived (of n_p), n_work (of n_d) */
+    8, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

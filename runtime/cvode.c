@@ -570,11 +570,10 @@ static int stays_zero(Cv *c, Side *sd, double t, double *x, double *d)
 }
 
 /* What an event instant had before its event: state, discrete memory,
-   zero-crossing functions and derivatives, to tell what the event changed. */
+   zero-crossing functions and derivatives, to tell what the event changed
+   (a row shows it where spool_sim_row_changed says so). */
 typedef struct Before {
     double *x, *d, *g, *f;
-    double *y, *w;                    /* the values a row writes (outputs; all variables with --all) */
-    double *y1, *w1;                  /* the same after the event */
 } Before;
 
 static void before_event(Cv *c, double t, const double *x, double *d, Before *b)
@@ -585,20 +584,6 @@ static void before_event(Cv *c, double t, const double *x, double *d, Before *b)
     if (m->roots && m->n_z > 0)
         m->roots(t, x, d, c->u, c->s->p, b->g);   /* what CVODE holds as g at t */
     m->rhs(t, x, d, c->u, c->s->p, b->f);
-    m->eval_outputs(t, x, d, c->u, c->s->p, b->y, c->s->all ? b->w : NULL);
-}
-
-/* Did the event change what a row shows: a state, an output (or, with
-   --all, a variable)? */
-static int row_changed(Cv *c, double t, const double *x, double *d, Before *b)
-{
-    const SpoolModel *m = c->m;
-    if (memcmp(x, b->x, sizeof *x * (size_t)m->n_x) != 0)
-        return 1;
-    spool_sim_inputs(c->s, t, c->u);
-    m->eval_outputs(t, x, d, c->u, c->s->p, b->y1, c->s->all ? b->w1 : NULL);
-    return memcmp(b->y, b->y1, sizeof *b->y * (size_t)m->n_y) != 0 ||
-           (c->s->all && memcmp(b->w, b->w1, sizeof *b->w * (size_t)m->n_w) != 0);
 }
 
 /*
@@ -865,18 +850,12 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     sd.wt = NULL;
     sb.x = calloc((size_t)m->n_x + 1, sizeof *sb.x);
     sb.f = calloc((size_t)m->n_x + 1, sizeof *sb.f);
-    sb.y = calloc((size_t)m->n_y + 1, sizeof *sb.y);
-    sb.y1 = calloc((size_t)m->n_y + 1, sizeof *sb.y1);
-    sb.w = calloc((size_t)m->n_w + 1, sizeof *sb.w);
-    sb.w1 = calloc((size_t)m->n_w + 1, sizeof *sb.w1);
     sb.d = calloc((size_t)m->n_d + 1, sizeof *sb.d);
     sb.g = calloc((size_t)m->n_z + 1, sizeof *sb.g);
     if (cv_null(&c, c.u, "allocating inputs") || cv_null(&c, sd.dir, "allocating roots") ||
         cv_null(&c, sd.g, "allocating roots") || cv_null(&c, sd.f, "allocating roots") ||
         cv_null(&c, sb.x, "allocating event scratch") || cv_null(&c, sb.d, "allocating event scratch") ||
-        cv_null(&c, sb.g, "allocating event scratch") || cv_null(&c, sb.f, "allocating event scratch") ||
-        cv_null(&c, sb.y, "allocating event scratch") || cv_null(&c, sb.y1, "allocating event scratch") ||
-        cv_null(&c, sb.w, "allocating event scratch") || cv_null(&c, sb.w1, "allocating event scratch"))
+        cv_null(&c, sb.g, "allocating event scratch") || cv_null(&c, sb.f, "allocating event scratch"))
         goto done;
 
     flag = SUNContext_Create(NULL, &ctx);
@@ -1065,7 +1044,9 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                 /* rows: at a root, before and after its event; at a sample
                    instant the same only at an output time or where the event
                    changed what a row shows, none for discrete memory alone */
-                shown = root || at_out || row_changed(&c, t, x, d, &sb);
+                if (!root && !at_out)
+                    spool_sim_inputs(s, t, c.u);
+                shown = root || at_out || spool_sim_row_changed(s, t, sb.x, sb.d, x, d, c.u);
                 if (!root && !at_out && shown && spool_sim_row(s, t, sb.x, sb.d) != 0)
                     goto done;
                 if (shown && spool_sim_row(s, t, x, d) != 0)
@@ -1120,10 +1101,6 @@ done:
         N_VDestroy(y);
     if (ctx)
         SUNContext_Free(&ctx);
-    free(sb.w1);
-    free(sb.w);
-    free(sb.y1);
-    free(sb.y);
     free(sb.f);
     free(sb.g);
     free(sb.d);

@@ -192,8 +192,9 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
 
     if (check_grid(s, nstep) != 0)
         return 1;
-    /* the stages, then the state before the step and every state's largest magnitude so far */
-    k = calloc((size_t)(7 * m->n_x + 1), sizeof *k);
+    /* the stages, then the state before the step, every state's largest
+       magnitude so far, and the state and discrete memory before the event */
+    k = calloc((size_t)(8 * m->n_x + m->n_d + 1), sizeof *k);
     if (!k) {
         spool_sim_error(s, "out of memory");
         return 1;
@@ -205,7 +206,7 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         const double t = s->t0 + (double)(n - 1) * h;
         const double t1 = n == nstep ? s->stop : s->t0 + (double)n * h;
         int changed = 0, check = 1;               /* check: look for a non-finite state */
-        double *x0 = k + 5 * m->n_x, *scale = k + 6 * m->n_x;
+        double *x0 = k + 5 * m->n_x, *scale = k + 6 * m->n_x, *xe = k + 7 * m->n_x, *de = k + 8 * m->n_x;
 
         for (i = 0; i < m->n_x; i++) {
             x0[i] = x[i];
@@ -250,9 +251,15 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         if (m->event) {
             spool_sim_inputs(s, t1, s->u);
             u_at = t1;
+            memcpy(xe, x, sizeof *xe * (size_t)m->n_x);
+            memcpy(de, d, sizeof *de * (size_t)m->n_d);
             changed = spool_sim_event(s, t1, x, d, s->u);
             if (changed < 0)
                 goto done;
+            /* a row off the output grid only where the event changed what a
+               row shows, none for discrete memory alone (a 1 ms PID's) */
+            if (changed && n != next_out)
+                changed = spool_sim_row_changed(s, t1, xe, de, x, d, s->u);
         }
         if (n == next_out || changed) {
             if (spool_sim_row(s, t1, x, d) != 0)

@@ -254,6 +254,35 @@ int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u
     return -1;
 }
 
+/* Did the event at t change what a row shows? x0 and d0 are the state and
+   the discrete memory before it, x and d after, u the inputs at t. A state
+   that moved shows; discrete memory only in the slots s->ev_slots lists
+   (those the outputs read, m->d_shown; all of them with --all or without
+   the table; the work area never), and only then are the outputs (with
+   --all every variable) evaluated from d0 and from d and compared bit for
+   bit. So a 1 ms PID's memory that no output reads makes no row and costs
+   no evaluation. Both solvers' event-row policy (cvode.c at sample
+   instants, fixed.c at every step boundary). */
+int spool_sim_row_changed(SpoolSim *s, double t, const double *x0, const double *d0, const double *x, double *d,
+                          const double *u)
+{
+    const SpoolModel *m = s->m;
+    const size_t nv = (size_t)(s->all ? m->n_w : m->n_y);
+    double *before = s->ev_rows, *after = s->ev_rows + nv, *dc = s->ev_rows + 2 * nv;
+    int k;
+    if (memcmp(x, x0, sizeof *x * (size_t)m->n_x) != 0)
+        return 1;
+    for (k = 0; k < s->n_ev_slots; k++)
+        if (memcmp(&d[s->ev_slots[k]], &d0[s->ev_slots[k]], sizeof *d) != 0)
+            break;
+    if (k == s->n_ev_slots)
+        return 0;
+    memcpy(dc, d0, sizeof *dc * (size_t)m->n_d);   /* eval_outputs writes the work area */
+    m->eval_outputs(t, x, dc, u, s->p, s->all ? s->y : before, s->all ? before : NULL);
+    m->eval_outputs(t, x, d, u, s->p, s->all ? s->y : after, s->all ? after : NULL);
+    return memcmp(before, after, sizeof *before * nv) != 0;
+}
+
 double spool_sim_tout(const SpoolSim *s, long i)
 {
     if (s->times)
@@ -529,7 +558,9 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     SpoolTable table;
     SpoolWriter out, jac;
     double *p = NULL, *x = NULL, *d = NULL, *u = NULL, *y = NULL, *w = NULL, *times = NULL, *J = NULL;
-    int rc = 1, have_table = 0, have_out = 0, have_jac = 0;
+    double *ev_rows = NULL;
+    int *ev_slots = NULL;
+    int rc = 1, have_table = 0, have_out = 0, have_jac = 0, i;
 
     memset(&s, 0, sizeof s);
     s.m = m;
@@ -564,7 +595,10 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     u = vec(m->n_u);
     y = vec(m->n_y);
     w = vec(m->n_w);
-    if (!p || !x || !d || !u || !y || !w) {
+    /* spool_sim_row_changed's values before and after an event, and d before it */
+    ev_rows = vec(2 * (size_t)(s.all ? m->n_w : m->n_y) + (size_t)m->n_d);
+    ev_slots = calloc((size_t)m->n_d + 1, sizeof *ev_slots);
+    if (!p || !x || !d || !u || !y || !w || !ev_rows || !ev_slots) {
         spool_error("out of memory");
         goto done;
     }
@@ -580,6 +614,13 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     s.u = u;
     s.y = y;
     s.w = w;
+    s.ev_rows = ev_rows;
+    /* the discrete memory a row shows (spool.h, d_shown): all of it with
+       --all or without the table, never the work area */
+    s.ev_slots = ev_slots;
+    for (i = 0; i < m->n_d - m->n_work; i++)
+        if (s.all || !m->d_shown || m->d_shown[i])
+            ev_slots[s.n_ev_slots++] = i;
 
     if (o->input_csv) {
         if (spool_table_read(&table, m, o->input_csv) != 0)
@@ -653,6 +694,8 @@ done:
     if (have_table)
         spool_table_free(&table);
     free(J);
+    free(ev_slots);
+    free(ev_rows);
     free(w);
     free(y);
     free(u);

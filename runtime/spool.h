@@ -116,6 +116,11 @@ typedef struct SpoolModel {
        be set; their signals follow the tunable ones in params), and how many
        of the n_d values of d are the work area. 0 for a model without. */
     int n_derived, n_work;
+    /* n_d - n_work flags, or NULL (every slot counts): d_shown[k] is 1 if
+       the outputs (eval_outputs without w) read d[k]. An event that changed
+       only slots with 0 changed no output: the runtime writes no row for it
+       off the output grid and does not evaluate the outputs to find out. */
+    const unsigned char *d_shown;
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */

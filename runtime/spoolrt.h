@@ -101,6 +101,8 @@ typedef struct SpoolSim {
     double sample;
     long nout;
     double *u, *y, *w;                /* scratch for rows */
+    double *ev_rows;                  /* scratch for spool_sim_row_changed */
+    int *ev_slots, n_ev_slots;        /* the slots of d it compares (spool_run) */
     int all;
     /* progress */
     int progress, tty, shown;
@@ -139,6 +141,11 @@ double spool_sim_tout(const SpoolSim *s, long i);
    -1 after an error message naming the conditions that keep changing when
    the event iteration did not settle */
 int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u);
+/* 1 if the event at t, which took the state x0 and discrete memory d0 to x
+   and d (inputs u at t), changed what a row shows (a state, an output, with
+   --all a variable), else 0: the rows written at event instants */
+int spool_sim_row_changed(SpoolSim *s, double t, const double *x0, const double *d0, const double *x, double *d,
+                          const double *u);
 /* report that simulated time t has been reached */
 void spool_sim_progress(SpoolSim *s, double t);
 

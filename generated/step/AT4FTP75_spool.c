@@ -1844,6 +1844,17 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const AT4FTP75_params *)(const void *)p, (const AT4FTP75_derived *)(const void *)(p + AT4FTP75_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel AT4FTP75_model = {
     "AT4FTP75", 29, 0, 17, 594, 219, 77, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1854,5 +1865,6 @@ const SpoolModel AT4FTP75_model = {
     121, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    157, 7  /* n_derived (of n_p), n_work (of n_d) */
+    157, 7,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

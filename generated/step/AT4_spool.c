@@ -1825,6 +1825,17 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const AT4_params *)(const void *)p, (const AT4_derived *)(const void *)(p + AT4_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel AT4_model = {
     "AT4", 29, 1, 32, 594, 219, 77, 372,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1835,5 +1846,6 @@ const SpoolModel AT4_model = {
     121, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    157, 7  /* n_derived (of n_p), n_work (of n_d) */
+    157, 7,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

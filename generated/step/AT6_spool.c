@@ -849,6 +849,14 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const AT6_params *)(const void *)p, (const AT6_derived *)(const void *)(p + AT6_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 1,
+    0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0
+};
+
 const SpoolModel AT6_model = {
     "AT6", 9, 1, 22, 192, 106, 54, 196,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -859,5 +867,6 @@ const SpoolModel AT6_model = {
     63, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    86, 8  /* n_derived (of n_p), n_work (of n_d) */
+    86, 8,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

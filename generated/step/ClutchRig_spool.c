@@ -426,6 +426,11 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const ClutchRig_params *)(const void *)p, (const ClutchRig_derived *)(const void *)(p + ClutchRig_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel ClutchRig_model = {
     "ClutchRig", 6, 1, 9, 133, 30, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -436,5 +441,6 @@ const SpoolModel ClutchRig_model = {
     20, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    40, 0  /* n_derived (of n_p), n_work (of n_d) */
+    40, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

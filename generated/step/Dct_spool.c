@@ -920,6 +920,12 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const Dct_params *)(const void *)p, (const Dct_derived *)(const void *)(p + Dct_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel Dct_model = {
     "Dct", 19, 5, 20, 260, 43, 30, 187,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -930,5 +936,6 @@ const SpoolModel Dct_model = {
     43, sig_conds, g_event_flips,
     p_lo, p_hi,
     55, Dct_jac_pattern, g_jac_csc,
-    124, 0  /* n_derived (of n_p), n_work (of n_d) */
+    124, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -1114,6 +1114,14 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const FourRigs_params *)(const void *)p, (const FourRigs_derived *)(const void *)(p + FourRigs_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 0, 0,
+    0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel FourRigs_model = {
     "FourRigs", 21, 4, 17, 451, 114, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1124,5 +1132,6 @@ const SpoolModel FourRigs_model = {
     74, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    130, 0  /* n_derived (of n_p), n_work (of n_d) */
+    130, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -175,5 +175,6 @@ const SpoolModel GearPair_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    6, 0  /* n_derived (of n_p), n_work (of n_d) */
+    6, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -115,6 +115,11 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const Gearbox_params *)(const void *)p, (const Gearbox_derived *)(const void *)(p + Gearbox_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 1, 0
+};
+
 const SpoolModel Gearbox_model = {
     "Gearbox", 1, 0, 5, 1, 4, 0, 6,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -125,5 +130,6 @@ const SpoolModel Gearbox_model = {
     1, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    0, 0  /* n_derived (of n_p), n_work (of n_d) */
+    0, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -135,5 +135,6 @@ const SpoolModel Inherit_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    6, 0  /* n_derived (of n_p), n_work (of n_d) */
+    6, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

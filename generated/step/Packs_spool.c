@@ -196,5 +196,6 @@ const SpoolModel Packs_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    16, 0  /* n_derived (of n_p), n_work (of n_d) */
+    16, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -116,6 +116,11 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
         (const Robertson_params *)(const void *)p, (const Robertson_derived *)(const void *)(p + Robertson_NP));
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0
+};
+
 const SpoolModel Robertson_model = {
     "Robertson", 3, 0, 3, 0, 2, 2, 6,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -126,5 +131,6 @@ const SpoolModel Robertson_model = {
     2, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    0, 0  /* n_derived (of n_p), n_work (of n_d) */
+    0, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

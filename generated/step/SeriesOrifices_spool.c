@@ -184,5 +184,6 @@ const SpoolModel SeriesOrifices_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    7, 1  /* n_derived (of n_p), n_work (of n_d) */
+    7, 1,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -228,4 +228,30 @@ case_newton_held() {
         || bad "deviation/rows: $res; $(cat "$tmp/n.csv")"
 }
 
+# The rows of a fixed-step run whose 1 ms every changes discrete memory at
+# every step (sampled_rows.spool): with --sample 10ms, the output grid plus
+# a row at each instant where the event changed an output (lv), none where
+# it changed only the counter k no output reads (before, a row at every
+# step: 1001 of them). The instants come from the same run with a row at
+# every step (--sample 1ms); each coarse row must be that run's row at its
+# time, text for text (the same steps, so the same digits).
+case_sampled_rows() {
+    for solver in rt euler; do
+        "$spool" run "$dir/sampled_rows.spool" --solver "$solver" --step 1ms --stop 1 --sample 1ms \
+            --output "$tmp/fine.csv" --no-progress &&
+        "$spool" run "$dir/sampled_rows.spool" --solver "$solver" --step 1ms --stop 1 --sample 10ms \
+            --output "$tmp/coarse.csv" --no-progress || { bad "$solver: spool run failed"; continue; }
+        # expected: the fine rows at t0, on the 10 ms grid (10 steps) or where lv changed
+        res=$(awk -F, 'FNR == 1 { next }
+            NR == FNR { n++; if (n == 1 || (n - 1) % 10 == 0 || $3 != lv) { want[$1] = $0; nwant++; ch += n > 1 && $3 != lv }
+                        lv = $3; next }
+            { got++; if (!($1 in want) || want[$1] != $0) { print "unexpected row " $0; exit 1 } delete want[$1] }
+            END { for (t in want) { print "missing row at " t; exit 1 } print got, nwant, ch }' "$tmp/fine.csv" "$tmp/coarse.csv")
+        set -- $res
+        [ "$#" -eq 3 ] && [ "$1" -eq "$2" ] && [ "$3" -ge 20 ] \
+            && ok "$solver: $1 rows: t0, the 10 ms grid and the $3 instants lv changed, as the 1 ms run has them" \
+            || bad "$solver: $res"
+    done
+}
+
 run_case "$case"
