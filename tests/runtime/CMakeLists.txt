@@ -8,7 +8,7 @@ target_link_libraries(test_runtime PRIVATE spoolrt spoolcmp m)   # spoolcmp: the
 # one ctest entry per case; `test_runtime` alone runs them all
 set(RUNTIME_TEST_CASES
   cvode_spring cvode_events rk4_order euler_order fixed_events rt
-  input_interp input_defaults input_cvode csv_errors atomic_output cli
+  input_interp input_defaults input_cvode csv_errors row_text atomic_output cli
   every_block algebraic roberts jacobians)
 foreach(c ${RUNTIME_TEST_CASES})
   add_test(NAME runtime.${c} COMMAND test_runtime ${c})

@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "../unit/check.h"
 #include "harness.h"
+#include "spoolrt.h"
 
 #include <stdlib.h>
 #include <sys/stat.h>
@@ -332,6 +333,46 @@ static void test_csv_errors(void)
     ASSERT_HAS(err, expect);
     ASSERT(0, file_exists(out));
     ASSERT(0, count_files("never.csv"));          /* no temporary file left either */
+}
+
+/* ---------------------------------------------------------------- row text */
+
+/* Every value of a row is "%.10g" text: whole numbers below 1e10 take a
+   digits-only path in csv.c (whole_10g) and must give printf's very text,
+   -0 and the limits 9999999999 and 1e10 included; fractions, huge values,
+   NaN and infinity go through printf. Each row of the file is compared
+   with the snprintf of its values. */
+static void test_row_text(void)
+{
+    static const double v[] = {0, -0.0, 1, -1, 7, 10, 700000, -30000, 9999999999.0, -9999999999.0, 1e10,
+                               -1e10, 123456789012.0, 4503599627370496.0, 0.5, -2.5, 26.13, 1e-300, 1e300,
+                               NAN, INFINITY, -INFINITY};
+    static const SpoolSignal sig[] = {{"a", "1", ""}, {"b", "1", ""}};
+    enum { NV = sizeof v / sizeof v[0] };
+    const char *path = spath("rowtext.csv");
+    char want[NV * 2 * 40 + 64], got[sizeof want], line[128];
+    SpoolWriter w;
+    FILE *f;
+    size_t len = 0, n;
+    int i;
+
+    ASSERT(0, spool_writer_open(&w, path, sig, 2));
+    len += (size_t)snprintf(want + len, sizeof want - len, "time,a,b\n");
+    for (i = 0; i < NV; i++) {
+        const double row[2] = {v[i], -v[i]};
+        ASSERT(0, spool_writer_row(&w, v[i], row, 2));
+        snprintf(line, sizeof line, "%.10g,%.10g,%.10g\n", v[i], row[0], row[1]);
+        len += (size_t)snprintf(want + len, sizeof want - len, "%s", line);
+    }
+    ASSERT(0, spool_writer_commit(&w));
+    f = fopen(path, "r");
+    ASSERT_TRUE(f != NULL);
+    if (!f)
+        return;
+    n = fread(got, 1, sizeof got - 1, f);
+    fclose(f);
+    got[n] = '\0';
+    ASSERT_STR(want, got);
 }
 
 /* ---------------------------------------------------------------- atomic output */
@@ -778,6 +819,7 @@ static const struct {
     { "input_defaults", test_input_defaults },
     { "input_cvode", test_input_cvode },
     { "csv_errors", test_csv_errors },
+    { "row_text", test_row_text },
     { "atomic_output", test_atomic_output },
     { "cli", test_cli },
     { "every_block", test_every_block },
