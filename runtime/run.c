@@ -169,13 +169,10 @@ int spool_sim_jacobian(SpoolSim *s, double t, const double *x, double *d)
     return jacobian_row(s, t, x, d);
 }
 
-int spool_sim_row(SpoolSim *s, double t, const double *x, double *d)
+/* the row at t from s->y (with --all s->w) as evaluated for x, d */
+static int row_write(SpoolSim *s, double t, const double *x, double *d)
 {
     const SpoolModel *m = s->m;
-    if (row_limit(s, t) != 0)
-        return 1;
-    spool_sim_inputs(s, t, s->u);
-    m->eval_outputs(t, x, d, s->u, s->p, s->y, s->all ? s->w : NULL);
     if (spool_sim_finite(s, t, "state", m->states, x, m->n_x) != 0 ||
         spool_sim_finite(s, t, "output", m->outputs, s->y, m->n_y) != 0 ||
         (s->all && spool_sim_finite(s, t, "variable", m->vars, s->w, m->n_w) != 0))
@@ -189,6 +186,20 @@ int spool_sim_row(SpoolSim *s, double t, const double *x, double *d)
     s->written++;
     s->t_written = t;
     return 0;
+}
+
+int spool_sim_row(SpoolSim *s, double t, const double *x, double *d)
+{
+    if (row_limit(s, t) != 0)
+        return 1;
+    spool_sim_inputs(s, t, s->u);
+    s->m->eval_outputs(t, x, d, s->u, s->p, s->y, s->all ? s->w : NULL);
+    return row_write(s, t, x, d);
+}
+
+int spool_sim_row_evaluated(SpoolSim *s, double t, const double *x, double *d)
+{
+    return row_limit(s, t) != 0 || row_write(s, t, x, d) != 0;
 }
 
 /* The partial-output policy: a run that fails after writing rows (a NaN, an
@@ -262,13 +273,15 @@ int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u
    --all every variable) evaluated from d0 and from d and compared bit for
    bit. So a 1 ms PID's memory that no output reads makes no row and costs
    no evaluation. Both solvers' event-row policy (cvode.c at sample
-   instants, fixed.c at every step boundary). */
+   instants, fixed.c at every step boundary). 0, 1 for a state, 2 for an
+   output, with s->y (s->w) evaluated after the event for the row. */
 int spool_sim_row_changed(SpoolSim *s, double t, const double *x0, const double *d0, const double *x, double *d,
                           const double *u)
 {
     const SpoolModel *m = s->m;
     const size_t nv = (size_t)(s->all ? m->n_w : m->n_y);
-    double *before = s->ev_rows, *after = s->ev_rows + nv, *dc = s->ev_rows + 2 * nv;
+    const size_t nb = (size_t)m->n_y + (size_t)m->n_w;   /* spool_run allocates 2 nb + n_d */
+    double *before = s->ev_rows, *after = s->ev_rows + nb, *dc = s->ev_rows + 2 * nb;
     int k;
     if (memcmp(x, x0, sizeof *x * (size_t)m->n_x) != 0)
         return 1;
@@ -278,9 +291,10 @@ int spool_sim_row_changed(SpoolSim *s, double t, const double *x0, const double 
     if (k == s->n_ev_slots)
         return 0;
     memcpy(dc, d0, sizeof *dc * (size_t)m->n_d);   /* eval_outputs writes the work area */
-    m->eval_outputs(t, x, dc, u, s->p, s->all ? s->y : before, s->all ? before : NULL);
-    m->eval_outputs(t, x, d, u, s->p, s->all ? s->y : after, s->all ? after : NULL);
-    return memcmp(before, after, sizeof *before * nv) != 0;
+    m->eval_outputs(t, x, dc, u, s->p, s->all ? after : before, s->all ? before : NULL);
+    /* after the event: into the row's own vectors, for spool_sim_row_evaluated */
+    m->eval_outputs(t, x, d, u, s->p, s->y, s->all ? s->w : NULL);
+    return memcmp(before, s->all ? s->w : s->y, sizeof *before * nv) != 0 ? 2 : 0;
 }
 
 double spool_sim_tout(const SpoolSim *s, long i)
@@ -596,7 +610,7 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     y = vec(m->n_y);
     w = vec(m->n_w);
     /* spool_sim_row_changed's values before and after an event, and d before it */
-    ev_rows = vec(2 * (size_t)(s.all ? m->n_w : m->n_y) + (size_t)m->n_d);
+    ev_rows = vec(2 * ((size_t)m->n_y + (size_t)m->n_w) + (size_t)m->n_d);
     ev_slots = calloc((size_t)m->n_d + 1, sizeof *ev_slots);
     if (!p || !x || !d || !u || !y || !w || !ev_rows || !ev_slots) {
         spool_error("out of memory");

@@ -141,9 +141,14 @@ double spool_sim_tout(const SpoolSim *s, long i);
    -1 after an error message naming the conditions that keep changing when
    the event iteration did not settle */
 int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u);
-/* 1 if the event at t, which took the state x0 and discrete memory d0 to x
-   and d (inputs u at t), changed what a row shows (a state, an output, with
-   --all a variable), else 0: the rows written at event instants */
+/* the row at t for x, d whose outputs (with --all variables) are already in
+   s->y (s->w): after spool_sim_row_changed returned 2; 0, or 1 after an error */
+int spool_sim_row_evaluated(SpoolSim *s, double t, const double *x, double *d);
+/* Did the event at t, which took the state x0 and discrete memory d0 to x
+   and d (inputs u at t), change what a row shows (a state, an output, with
+   --all a variable)? 0 if not, 1 if a state moved, 2 if an output did
+   (s->y and s->w then hold the values after the event, as spool_sim_row
+   would evaluate them): the rows written at event instants */
 int spool_sim_row_changed(SpoolSim *s, double t, const double *x0, const double *d0, const double *x, double *d,
                           const double *u);
 /* report that simulated time t has been reached */
