@@ -41,6 +41,8 @@ typedef struct Emit {
     int ncore;
     char *evmask;                                 /* per step: needed by the events' conditions and actions */
     int nevent;
+    char *heldmask;                               /* per step: needed by the held relations (part of evmask) */
+    int nheldsteps;
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -1145,6 +1147,13 @@ static void compute_core(Emit *em)
     em->ncore = mark_needed(s, c.need, em->core);
     em->evmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
     em->nevent = mark_needed(s, e.need, em->evmask);
+    /* of those, the ones the held relations read: a pass whose relations
+       change stops after them (emit_event) */
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < em->nheld; i++)
+        expr_each_var(em->held[i], core_mark, &e);
+    em->heldmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->nheldsteps = mark_needed(s, e.need, em->heldmask);
     /* what the relations and conditions read, through the blocks: an event
        assignment to anything else needs no further pass */
     e.need = em->feeds = arena_alloc(em->a, (size_t)fs->nvars + 1);
@@ -2387,16 +2396,44 @@ static void emit_roots(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
-/* static NAME_solve_event: the steps the held relations, when conditions and bodies read */
+/* static NAME_solve_held: the steps the held relations read; static
+   NAME_solve_event: the other steps the when conditions and bodies read.
+   An event pass runs the first, then the rest only if no held relation
+   changed (emit_event): a pass that switches relations needs nothing more. */
 static void emit_solve_event(Emit *em, FILE *f)
 {
+    const Schedule *s = em->s;
+    char *rest;
+    int i, nrest = 0;
     if (!(em->fs->nwhens || em->nheld) || !em->nevent)
         return;
-    fputs("static ", f);
-    fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
-    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
-    emit_steps(em, f, em->s, em->evmask);
-    fprintf(f, "}\n\n");
+    rest = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    for (i = 0; i < s->nsteps; i++)
+        nrest += rest[i] = em->evmask[i] && !em->heldmask[i];
+    if (em->nheldsteps) {
+        fputs("static ", f);
+        fn_head(em, f, "void", "solve_held", arena_printf(em->a, ", %s_vars *w", em->M));
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+        emit_steps(em, f, s, em->heldmask);
+        fprintf(f, "}\n\n");
+    }
+    if (nrest) {
+        fputs("static ", f);
+        fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+        emit_steps(em, f, s, rest);
+        fprintf(f, "}\n\n");
+    }
+}
+
+/* Does NAME_solve_event exist: an event step the held relations do not read? */
+static int solve_event_rest(const Emit *em)
+{
+    int i;
+    for (i = 0; i < em->s->nsteps; i++)
+        if (em->evmask[i] && !em->heldmask[i])
+            return 1;
+    return 0;
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2440,11 +2477,13 @@ static void emit_event(Emit *em, FILE *f)
             model_args(em, 1, 1), M);
     fprintf(f, "    int changed = 0;\n    %s_vars wv, *w = &wv;\n", M);
     fprintf(f, "    (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;\n");
-    if (em->nevent)
-        fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
+    if (em->nevent && em->nheldsteps)
+        fprintf(f, "    %s_solve_held(t, x, d, wk, u, p, q, w);\n", M);
     if (em->nheld)
         fprintf(f, "    if (%s_held_update(t, x, d, wk, u, p, q, w, flip))\n"
                    "        return 3;  /* the conditions read the new branches after the next solve */\n", M);
+    if (em->nevent && solve_event_rest(em))
+        fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
     /* every condition from the same solve, before any body runs: a body

@@ -4259,7 +4259,7 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[76] = t_51ea8b - t_9d5884;
 }
 
-static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
+static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q, AT4_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
@@ -4285,21 +4285,6 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
-    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-    const double t_12908b = q->q_29*t_9a2626;
-    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
-    const double t_7375fc = q->q_30*w->veh_v;
-    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
-    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
-    w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
-    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
-    const double t_0aa882 = t_88cd78*t_9a2626;
-    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
-    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
     const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
@@ -4338,6 +4323,28 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
+static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
+    const AT4_params *p, const AT4_derived *q, AT4_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_7375fc = q->q_30*w->veh_v;
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
+    w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
     const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
     const double t_2d611c = t_a3de1b/q->q_35;
@@ -4637,7 +4644,6 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
     const double t_36d588 = q->q_51*t_c409d5;
     w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
@@ -4671,9 +4677,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     int changed = 0;
     AT4_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    AT4_solve_event(t, x, d, wk, u, p, q, w);
+    AT4_solve_held(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
+    AT4_solve_event(t, x, d, wk, u, p, q, w);
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
     const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));

@@ -4495,12 +4495,10 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[76] = t_1eb98e - t_a0c174;
 }
 
-static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
+static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
-    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
     const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
@@ -4523,21 +4521,6 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
-    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t_535fb9 = t_4901d7*q->q_29;
-    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
-    const double t_36859c = w->pt_veh_v*q->q_30;
-    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t_8022e1 = t_36859c*t_fad9df/2.0;
-    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
-    w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
-    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
-    const double t_991a4a = t_4901d7*t_09ef97;
-    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
-    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
-    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
     const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
@@ -4576,6 +4559,30 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
     const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
     w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
+static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
+    const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_36859c = w->pt_veh_v*q->q_30;
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_8022e1 = t_36859c*t_fad9df/2.0;
+    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
+    w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+    const double t_991a4a = t_4901d7*t_09ef97;
+    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
     const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
     const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
     const double t_55648a = t_a739d9/q->q_35;
@@ -4874,7 +4881,6 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:46 */
     const double t_ae7497 = q->q_51*t_5b2f84;
     w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
@@ -4908,9 +4914,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     int changed = 0;
     AT4FTP75_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
+    AT4FTP75_solve_held(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
+    AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
     const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
     const double t_e17676 = ((double)((t_5b6a41 <= 0.0) && (t >= t_1a7689)));

@@ -2676,7 +2676,7 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[53] = t_b08667 - t_e30387;
 }
 
-static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
+static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q, AT6_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
@@ -2693,31 +2693,11 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
     const double t_c49a37 = w->fd_b_w/q->q_17;
     w->veh_v = t_c49a37;  /* models/lib/powertrain.spool:110 */
-    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
-    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
-    const double t_de3246 = t_a3de1b/q->q_20;
-    const double t_7382a8 = (t_de3246*t_de3246);
-    const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
-    w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
-    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
-    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
-    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
-    const double t_32cec2 = t_69be45*w->tc_lam;
-    const double t_3c8796 = 1.0 - w->tc_lam;
-    const double t_940308 = p->tc_b_t*w->eng_flange_w;
-    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
-    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
-    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
-    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
     w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
@@ -2744,6 +2724,35 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
     w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
+    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->g = t_2677c0;  /* models/at6.spool:97 */
+}
+
+static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
+    const AT6_params *p, const AT6_derived *q, AT6_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_de3246 = t_a3de1b/q->q_20;
+    const double t_7382a8 = (t_de3246*t_de3246);
+    const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
+    w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_b2019d = q->q_22*t_9a2626;
     w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
@@ -3186,9 +3195,6 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
-    w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->g = t_2677c0;  /* models/at6.spool:97 */
     const double t_098586 = q->q_44*t_8d9d1c;
     w->ca_cap = t_098586;  /* models/lib/clutch_wet.spool:46 */
     const double t_0768c3 = q->q_45*t_a6a4e6;
@@ -3208,9 +3214,10 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     int changed = 0;
     AT6_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    AT6_solve_event(t, x, d, wk, u, p, q, w);
+    AT6_solve_held(t, x, d, wk, u, p, q, w);
     if (AT6_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
+    AT6_solve_event(t, x, d, wk, u, p, q, w);
     const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
     const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
     const double t_950e15 = ((double)((t_019e6b <= 0.0) && (t >= t_98d8a7)));

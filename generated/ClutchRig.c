@@ -570,6 +570,13 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     g[11] = t_070576;
 }
 
+static void ClutchRig_solve_held(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
 {
@@ -577,7 +584,6 @@ static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const Clut
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
 static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -587,9 +593,10 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     int changed = 0;
     ClutchRig_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    ClutchRig_solve_event(t, x, d, wk, u, p, q, w);
+    ClutchRig_solve_held(t, x, d, wk, u, p, q, w);
     if (ClutchRig_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
+    ClutchRig_solve_event(t, x, d, wk, u, p, q, w);
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:204 */

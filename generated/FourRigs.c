@@ -1665,6 +1665,13 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[44] = t_bb06f4;
 }
 
+static void FourRigs_solve_held(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
 static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
 {
@@ -1681,7 +1688,6 @@ static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRi
     w->pid_2_row = 0.0;  /* models/four_rigs.spool:37 */
     w->pid_3_row = 0.0;  /* models/four_rigs.spool:37 */
     w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
 static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
@@ -1691,9 +1697,10 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     int changed = 0;
     FourRigs_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    FourRigs_solve_event(t, x, d, wk, u, p, q, w);
+    FourRigs_solve_held(t, x, d, wk, u, p, q, w);
     if (FourRigs_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
+    FourRigs_solve_event(t, x, d, wk, u, p, q, w);
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
         double v0 = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);  /* models/lib/clutch.spool:204 */

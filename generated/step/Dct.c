@@ -1285,7 +1285,7 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[29] = t_7b4fde;
 }
 
-static void Dct_solve_event(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
+static void Dct_solve_held(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q, Dct_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
@@ -1332,7 +1332,7 @@ static int Dct_event_once(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk,
     int changed = 0;
     Dct_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    Dct_solve_event(t, x, d, wk, u, p, q, w);
+    Dct_solve_held(t, x, d, wk, u, p, q, w);
     if (Dct_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
     return changed;
