@@ -43,6 +43,8 @@ typedef struct Emit {
     int nevent;
     char *heldmask;                               /* per step: needed by the held relations (part of evmask) */
     int nheldsteps;
+    char *outmask;                                /* per step: needed by the outputs */
+    int noutsteps;
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -1086,6 +1088,31 @@ static void emit_solve(Emit *em, FILE *f, int core_only)
     fprintf(f, "}\n\n");
 }
 
+/* static NAME_solve_outputs: the steps the outputs read, in order, in parts
+   like NAME_solve; NAME_outputs_eval without the vars (each row, and the
+   runtime's test whether an event changed a row) calls it instead. Not
+   emitted when the outputs read every step. */
+static void emit_solve_outputs(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    int i, n = 0, nparts;
+    int *steps;
+    Parted pt;
+    if (em->noutsteps == s->nsteps)
+        return;
+    steps = arena_alloc(em->a, sizeof(int) * (size_t)(s->nsteps + 1));
+    pt = model_parted(em, "solve_outputs", arena_printf(em->a, "%s_vars *w", em->M), "w");
+    for (i = 0; i < s->nsteps; i++)
+        if (em->outmask[i])
+            steps[n++] = i;
+    nparts = emit_parts(em, f, &pt, n, solve_item, steps);
+    fputs("static ", f);
+    fn_head(em, f, "void", "solve_outputs", arena_printf(em->a, ", %s_vars *w", em->M));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+    emit_body(em, f, &pt, nparts, n, solve_item, steps);
+    fprintf(f, "}\n\n");
+}
+
 static const char *core_fn(const Emit *em)
 {
     return em->ncore < em->s->nsteps ? "solve_core" : "solve";
@@ -1154,6 +1181,16 @@ static void compute_core(Emit *em)
         expr_each_var(em->held[i], core_mark, &e);
     em->heldmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
     em->nheldsteps = mark_needed(s, e.need, em->heldmask);
+    /* the steps the outputs read (NAME_outputs_eval without the vars) */
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < fs->noutputs; i++) {
+        const int v = fs->outputs[i].var;
+        e.need[v] = 1;
+        if (fs->vars[v].alias_of >= 0)
+            e.need[fs->vars[v].alias_of] = 1;
+    }
+    em->outmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->noutsteps = mark_needed(s, e.need, em->outmask);
     /* what the relations and conditions read, through the blocks: an event
        assignment to anything else needs no further pass */
     e.need = em->feeds = arena_alloc(em->a, (size_t)fs->nvars + 1);
@@ -2824,7 +2861,11 @@ static void emit_outputs(Emit *em, FILE *f)
     const char *M = em->M;
     int i;
     fprintf(f, "void %s_outputs_eval(double t, %s,\n    %s_outputs *y, %s_vars *wout)\n{\n", M, model_args(em, 0, 0), M, M);
-    fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, wk, u, p, q, w);\n", M, M);
+    if (em->noutsteps < em->s->nsteps)             /* without the vars only what the outputs read */
+        fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    if (wout)\n        %s_solve(t, x, d, wk, u, p, q, w);\n"
+                   "    else\n        %s_solve_outputs(t, x, d, wk, u, p, q, w);\n", M, M, M);
+    else
+        fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, wk, u, p, q, w);\n", M, M);
     for (i = 0; i < fs->noutputs; i++) {
         fprintf(f, "    y->%s = ", sanitize(em->a, fs->outputs[i].name));
         print_var_value(em, f, fs->outputs[i].var);
@@ -2938,6 +2979,7 @@ static void emit_source_body(Emit *em, FILE *f)
     if (em->ncore < em->s->nsteps)
         emit_solve(em, f, 1);
     emit_solve(em, f, 0);
+    emit_solve_outputs(em, f);
     if (em->s->ninit)
         emit_init_newton(em, f);
     emit_held_update(em, f);
@@ -3215,7 +3257,7 @@ static void emit_glue(Emit *em, FILE *f)
         nparts = emit_parts(em, f, &pt, nw, wout_item, &wc);
         fprintf(f, "static void g_outputs(double t, const double *x, double *d, const double *u, const double *p,\n"
                    "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
-        fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, &w);\n",
+        fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, wout ? &w : NULL);\n",
                 M, ARGM, M);
         fprintf(f, "    if (!wout)\n        return;\n");
         wc.w = "w.";

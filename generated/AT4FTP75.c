@@ -1383,6 +1383,341 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
+static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
+    const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
+    w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
+    w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
+    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
+    w->pt_out_a_w = t_2440df;  /* models/lib/driveline.spool:41 */
+    w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
+    w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
+    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
+    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
+    w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:124 */
+    w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:127 */
+    w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:128 */
+    w->pt_w_output = w->pt_out_w;  /* models/at4.spool:129 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    const double t_accfe8 = t_625c26*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
+    w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_8022e1 = w->pt_veh_v*q->q_30*(d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)/2.0;
+    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
+    w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_991a4a = t_4901d7*(p->pt_veh_F_brake_max*w->pt_veh_brake);
+    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    const double t_f26410 = t_1cff85*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
+    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    const double t_6fc8a8 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
+    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    const double t_ec98c6 = t_4dfffa*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
+    w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
+    const double t_9aed1e = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    const double t_fb3ce3 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a739d9/p->pt_tc_sr_blend)*(t_55648a*t_55648a)));
+    w->pt_tc_lam = t_fb3ce3;  /* models/lib/powertrain.spool:73 */
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_2ef4bf = (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam;
+    const double t_d002df = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*t_373b2e + t_2ef4bf);
+    w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+        double r[5], J[25], dz[5];
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
+            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*t_e21b5c));
+            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_355ad4 = -t_5cf11c;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
+            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
+            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
+            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_b076cd;
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_fddd80 = -t_4e6c9b;
+            J[5] = t_fddd80;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            J[6] = t_f36dc4;
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+            J[7] = t_8ef7a3;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_986bde = -t_12372f;
+            J[8] = t_986bde;
+            J[9] = q->q_43;
+            const double t_92e37b = -t_8c8ebd;
+            J[10] = t_92e37b;
+            J[11] = t_cdba5b;
+            const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_b784b9;
+            const double t_45acb8 = -t_0e6fa0;
+            J[13] = t_45acb8;
+            J[14] = q->q_44;
+            const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+            J[15] = t_7422cc;
+            J[16] = 0.0;
+            const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+            J[17] = t_9f8a59;
+            const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_ec975f;
+            J[19] = q->q_45;
+            const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[20] = t_7e4b93;
+            const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+            J[21] = t_d1b6ee;
+            const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[22] = t_13bd6e;
+            const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_b598a6;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
+            w->pt_c1r_s -= dz[0];
+            w->pt_c123_s -= dz[1];
+            w->pt_c34_s -= dz[2];
+            w->pt_c24_s -= dz[3];
+            w->der_pt_out_a_w -= dz[4];
+        }
+        if (w->pt_c1r_s - w->pt_c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_pt_c1r_s = w->pt_c1r_s;
+        if (w->pt_c123_s - w->pt_c123_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_pt_c123_s = w->pt_c123_s;
+        if (w->pt_c34_s - w->pt_c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_pt_c34_s = w->pt_c34_s;
+        if (w->pt_c24_s - w->pt_c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_pt_c24_s = w->pt_c24_s;
+        if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
+    }
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*t_e21b5c));
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e8f718 = w->pt_c34_a_tau + w->pt_c123_a_tau;
+    w->pt_T_in = t_e8f718;  /* models/at4.spool:134 */
+    w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
+    w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:140 */
+    w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:141 */
+    w->pt_lk_C24 = d->pt_c24_locked;  /* models/at4.spool:142 */
+    w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
+    w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
+    w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
+    const double t_4bbf4a = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t_4bbf4a;  /* models/at4.spool:99 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
+    w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_5fdc92 = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;
+    w->pt_a123_P_c = t_5fdc92;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
+    const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_ec4012 = w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho)*p->pt_a34_head_A/12.566370614359172;
+    w->pt_a34_P_c = t_ec4012;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
+    const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
+    w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:258 */
+}
+
 static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, const AT4FTP75_vars *w, int *flip)
 {
@@ -6044,7 +6379,10 @@ void AT4FTP75_outputs_eval(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     AT4FTP75_outputs *y, AT4FTP75_vars *wout)
 {
     AT4FTP75_vars wv, *w = wout ? wout : &wv;
-    AT4FTP75_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        AT4FTP75_solve(t, x, d, wk, u, p, q, w);
+    else
+        AT4FTP75_solve_outputs(t, x, d, wk, u, p, q, w);
     y->v_vehicle = w->pt_v_vehicle;
     y->v_ref = w->pt_v_ref;
     y->gear = w->pt_ctl_gear_cmd;

@@ -1341,7 +1341,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     AT4FTP75_vars w;
     AT4FTP75_outputs_eval(t, (const AT4FTP75_state *)(const void *)x, (const AT4FTP75_discrete *)(const void *)d, (AT4FTP75_work *)(void *)(d + AT4FTP75_ND), (const AT4FTP75_inputs *)(const void *)u,
-        (const AT4FTP75_params *)(const void *)p, (const AT4FTP75_derived *)(const void *)(p + AT4FTP75_NP), (AT4FTP75_outputs *)(void *)y, &w);
+        (const AT4FTP75_params *)(const void *)p, (const AT4FTP75_derived *)(const void *)(p + AT4FTP75_NP), (AT4FTP75_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pt_v_ref;

@@ -54,6 +54,14 @@ static void BoundedChamber_solve(double t, const BoundedChamber_state *x, const 
     w->p_bar = x->p/100000.0;  /* examples/param_bounds.spool:13 */
 }
 
+static void BoundedChamber_solve_outputs(double t, const BoundedChamber_state *x, const BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
+    const BoundedChamber_params *p, const BoundedChamber_derived *q, BoundedChamber_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    const double t_96011d = x->p/100000.0;
+    w->p_bar = t_96011d;  /* examples/param_bounds.spool:13 */
+}
+
 void BoundedChamber_init(double t0, const BoundedChamber_inputs *u, const BoundedChamber_params *p, const BoundedChamber_derived *q, BoundedChamber_state *x,
     BoundedChamber_discrete *d, BoundedChamber_work *wk)
 {
@@ -131,7 +139,10 @@ void BoundedChamber_outputs_eval(double t, const BoundedChamber_state *x, const 
     BoundedChamber_outputs *y, BoundedChamber_vars *wout)
 {
     BoundedChamber_vars wv, *w = wout ? wout : &wv;
-    BoundedChamber_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        BoundedChamber_solve(t, x, d, wk, u, p, q, w);
+    else
+        BoundedChamber_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p_bar = w->p_bar;
 }
 

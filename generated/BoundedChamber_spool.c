@@ -108,7 +108,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     BoundedChamber_vars w;
     BoundedChamber_outputs_eval(t, (const BoundedChamber_state *)(const void *)x, (const BoundedChamber_discrete *)(const void *)d, (BoundedChamber_work *)(void *)(d + BoundedChamber_ND), (const BoundedChamber_inputs *)(const void *)u,
-        (const BoundedChamber_params *)(const void *)p, (const BoundedChamber_derived *)(const void *)(p + BoundedChamber_NP), (BoundedChamber_outputs *)(void *)y, &w);
+        (const BoundedChamber_params *)(const void *)p, (const BoundedChamber_derived *)(const void *)(p + BoundedChamber_NP), (BoundedChamber_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];

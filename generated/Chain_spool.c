@@ -658,7 +658,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Chain_vars w;
     Chain_outputs_eval(t, (const Chain_state *)(const void *)x, (const Chain_discrete *)(const void *)d, (Chain_work *)(void *)(d + Chain_ND), (const Chain_inputs *)(const void *)u,
-        (const Chain_params *)(const void *)p, (const Chain_derived *)(const void *)(p + Chain_NP), (Chain_outputs *)(void *)y, &w);
+        (const Chain_params *)(const void *)p, (const Chain_derived *)(const void *)(p + Chain_NP), (Chain_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.supply_out_p;

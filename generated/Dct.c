@@ -458,6 +458,78 @@ static void Dct_solve(double t, const Dct_state *x, const Dct_discrete *d, Dct_w
     w->tank_a_q = -(w->pump_inlet_q - w->relief_a_q - w->lube_a_q + w->prv_1_tank_q - w->bleed_1_a_q + w->prv_2_tank_q - w->bleed_2_a_q);  /* models/dct.spool:64 */
 }
 
+static void Dct_solve_outputs(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
+    const Dct_params *p, const Dct_derived *q, Dct_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->slip_energy = x->E_slip;  /* models/dct.spool:132 */
+    w->heat_air = x->E_air;  /* models/dct.spool:133 */
+    w->heat_coolant = x->E_cool;  /* models/dct.spool:134 */
+    const double t_60eb55 = (x->housing_T - p->T_start)*p->C_housing + (q->q_30*(x->clu_1_T - p->T_start) + (x->clu_2_T - p->T_start)*q->q_30 + q->q_31*(x->bell_T - p->T_start) + q->q_32*(x->sump_T - p->T_start));
+    w->heat_stored = t_60eb55;  /* models/dct.spool:135 */
+    w->T_clutch1 = x->clu_1_T;  /* models/dct.spool:139 */
+    w->T_clutch2 = x->clu_2_T;  /* models/dct.spool:140 */
+    w->T_bell = x->bell_T;  /* models/dct.spool:142 */
+    w->T_sump = x->sump_T;  /* models/dct.spool:143 */
+    w->T_housing = x->housing_T;  /* models/dct.spool:144 */
+    const double t_23caee = x->pis_1_x - p->pis_1_x_fill;
+    const double t_f4bf2b = t_23caee/p->pis_1_dx_ref;
+    const double t_f30741 = (d->rel_0 ? p->pis_1_k_pack*t_23caee*(1.0 + (t_f4bf2b*t_f4bf2b)) : 0.0);
+    const double t_19cdfc = t_f30741*q->q_33;
+    w->pis_1_T = t_19cdfc;  /* models/lib/clutch.spool:101 */
+    w->heat_1_w_slip = u->slip_1;  /* models/dct.spool:110 */
+    const double t_d9897c = -(w->pis_1_T*w->heat_1_w_slip);
+    w->heat_1_b_Q = t_d9897c;  /* models/lib/thermal.spool:92 */
+    const double t_945f63 = x->pis_2_x - p->pis_2_x_fill;
+    const double t_a9aadc = t_945f63/p->pis_2_dx_ref;
+    const double t_2743c7 = (d->rel_1 ? p->pis_2_k_pack*t_945f63*(1.0 + (t_a9aadc*t_a9aadc)) : 0.0);
+    const double t_35f2ac = t_2743c7*q->q_34;
+    w->pis_2_T = t_35f2ac;  /* models/lib/clutch.spool:101 */
+    w->heat_2_w_slip = u->slip_2;  /* models/dct.spool:110 */
+    const double t_cad0c8 = -(w->heat_2_w_slip*w->pis_2_T);
+    w->heat_2_b_Q = t_cad0c8;  /* models/lib/thermal.spool:92 */
+    const double t_077889 = -w->heat_1_b_Q - w->heat_2_b_Q;
+    w->P_slip = t_077889;  /* models/dct.spool:146 */
+    w->p1 = x->pis_1_P;  /* models/dct.spool:149 */
+    w->p2 = x->pis_2_P;  /* models/dct.spool:150 */
+    w->p_line_out = x->line_p;  /* models/dct.spool:151 */
+    w->pump_out_p = x->line_p;  /* models/lib/hydraulics.spool:49 */
+    const double t_8b11e5 = w->pump_out_p*q->q_39/sqrt(sqrt(q->q_40 + w->pump_out_p*w->pump_out_p));
+    w->lube_a_q = t_8b11e5;  /* models/lib/hydraulics.spool:62 */
+    const double t_672850 = p->rho*w->lube_a_q;
+    w->drain_m_dot = t_672850;  /* models/dct.spool:107 */
+    w->cooler_m_cool = p->m_cool;  /* models/dct.spool:117 */
+    w->skin_v = u->v;  /* models/dct.spool:118 */
+    w->housing_a_T = x->housing_T;  /* models/lib/thermal.spool:52 */
+    w->skin_air_T = q->air_T;  /* models/lib/thermal.spool:61 */
+    const double t_ad86f3 = w->skin_v*p->skin_h1 + p->skin_h0;
+    w->skin_h = t_ad86f3;  /* models/lib/thermal.spool:133 */
+    const double t_98d2dc = p->skin_A*w->skin_h*(w->housing_a_T - w->skin_air_T);
+    w->skin_surface_Q = t_98d2dc;  /* models/lib/thermal.spool:134 */
+    w->cooler_cool_in_T = q->coolant_T;  /* models/lib/thermal.spool:61 */
+    const double t_9c94d0 = p->cooler_cp_cool*w->cooler_m_cool + p->cooler_C_min;
+    w->cooler_Cc = t_9c94d0;  /* models/lib/thermal.spool:187 */
+    const double t_da2692 = w->drain_m_dot*q->cooler_cp_oil + p->cooler_C_min;
+    w->cooler_Co = t_da2692;  /* models/lib/thermal.spool:186 */
+    w->sump_a_T = x->sump_T;  /* models/lib/thermal.spool:52 */
+    const double t_c0d2c7 = w->sump_a_T - w->cooler_cool_in_T;
+    w->cooler_dT_in = t_c0d2c7;  /* models/lib/thermal.spool:188 */
+    const double t_c13842 = w->cooler_dT_in*p->cooler_UA;
+    const double t_ccc69e = 1.0/w->cooler_Co;
+    const double t_58c064 = 1.0/w->cooler_Cc;
+    const double t_cffdaf = p->cooler_UA*(t_ccc69e - t_58c064);
+    const double t_4ff4c3 = t_cffdaf*t_cffdaf;
+    const double t_7036cf = (d->rel_2 ? t_4ff4c3/6.0 + (1.0 - t_cffdaf/2.0) - t_4ff4c3*t_cffdaf/24.0 : (1.0 - exp(-t_cffdaf))*t_cffdaf/(1e-300 + t_4ff4c3));
+    const double t_b0e170 = (t_58c064 + t_ccc69e)*p->cooler_UA;
+    const double t_0e4a13 = t_b0e170*t_b0e170;
+    const double t_ba4428 = (q->q_41 ? t_c13842*t_7036cf/(1.0 + p->cooler_UA*t_7036cf/w->cooler_Cc) : t_c13842*(d->rel_4 ? t_0e4a13/6.0 + (1.0 - t_b0e170/2.0) - t_0e4a13*t_b0e170/24.0 : (1.0 - exp(-t_b0e170))*t_b0e170/(1e-300 + t_0e4a13)));
+    w->cooler_Q = t_ba4428;  /* models/lib/thermal.spool:189 */
+    const double t_e1f68b = w->cooler_Q/w->cooler_Cc + w->cooler_cool_in_T;
+    w->cooler_T_cool_out = t_e1f68b;  /* models/lib/thermal.spool:191 */
+    const double t_d4840c = w->sump_a_T - w->cooler_Q/w->cooler_Co;
+    w->cooler_T_oil_out = t_d4840c;  /* models/lib/thermal.spool:190 */
+}
+
 static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q, const Dct_vars *w, int *flip)
 {
@@ -1287,7 +1359,10 @@ void Dct_outputs_eval(double t, const Dct_state *x, const Dct_discrete *d, Dct_w
     Dct_outputs *y, Dct_vars *wout)
 {
     Dct_vars wv, *w = wout ? wout : &wv;
-    Dct_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Dct_solve(t, x, d, wk, u, p, q, w);
+    else
+        Dct_solve_outputs(t, x, d, wk, u, p, q, w);
     y->slip_energy = w->slip_energy;
     y->heat_air = w->heat_air;
     y->heat_coolant = w->heat_coolant;

@@ -922,7 +922,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     FourRigs_vars w;
     FourRigs_outputs_eval(t, (const FourRigs_state *)(const void *)x, (const FourRigs_discrete *)(const void *)d, (FourRigs_work *)(void *)(d + FourRigs_ND), (const FourRigs_inputs *)(const void *)u,
-        (const FourRigs_params *)(const void *)p, (const FourRigs_derived *)(const void *)(p + FourRigs_NP), (FourRigs_outputs *)(void *)y, &w);
+        (const FourRigs_params *)(const void *)p, (const FourRigs_derived *)(const void *)(p + FourRigs_NP), (FourRigs_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pump_inlet_p;

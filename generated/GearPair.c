@@ -66,6 +66,23 @@ static void GearPair_solve(double t, const GearPair_state *x, const GearPair_dis
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
 }
 
+static void GearPair_solve_outputs(double t, const GearPair_state *x, const GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
+    const GearPair_params *p, const GearPair_derived *q, GearPair_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->w_in = x->in_w;  /* examples/gear.spool:14 */
+    w->in_b_w = x->in_w;  /* models/lib/driveline.spool:20 */
+    const double t_b3dcf7 = w->in_b_w/p->gear_r;
+    w->gear_b_w = t_b3dcf7;  /* models/lib/driveline.spool:29 */
+    w->out_w = w->gear_b_w;  /* models/lib/driveline.spool:19 */
+    w->w_out = w->out_w;  /* examples/gear.spool:15 */
+    w->drive_flange_tau = q->q_0;  /* models/lib/driveline.spool:56 */
+    const double t_8de427 = -(-w->drive_flange_tau/p->in_J)/q->q_1;
+    w->der_gear_b_w = t_8de427;  /* models/lib/driveline.spool:29 */
+    const double t_741ac9 = -(p->out_J*w->der_gear_b_w);
+    w->gear_b_tau = t_741ac9;  /* models/lib/driveline.spool:21 */
+}
+
 void GearPair_init(double t0, const GearPair_inputs *u, const GearPair_params *p, const GearPair_derived *q, GearPair_state *x,
     GearPair_discrete *d, GearPair_work *wk)
 {
@@ -143,7 +160,10 @@ void GearPair_outputs_eval(double t, const GearPair_state *x, const GearPair_dis
     GearPair_outputs *y, GearPair_vars *wout)
 {
     GearPair_vars wv, *w = wout ? wout : &wv;
-    GearPair_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        GearPair_solve(t, x, d, wk, u, p, q, w);
+    else
+        GearPair_solve_outputs(t, x, d, wk, u, p, q, w);
     y->w_in = w->w_in;
     y->w_out = w->w_out;
     y->tau_gear = w->gear_b_tau;

@@ -129,7 +129,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     GearPair_vars w;
     GearPair_outputs_eval(t, (const GearPair_state *)(const void *)x, (const GearPair_discrete *)(const void *)d, (GearPair_work *)(void *)(d + GearPair_ND), (const GearPair_inputs *)(const void *)u,
-        (const GearPair_params *)(const void *)p, (const GearPair_derived *)(const void *)(p + GearPair_NP), (GearPair_outputs *)(void *)y, &w);
+        (const GearPair_params *)(const void *)p, (const GearPair_derived *)(const void *)(p + GearPair_NP), (GearPair_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.drive_flange_w;

@@ -98,7 +98,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Gearbox_vars w;
     Gearbox_outputs_eval(t, (const Gearbox_state *)(const void *)x, (const Gearbox_discrete *)(const void *)d, (Gearbox_work *)(void *)(d + Gearbox_ND), (const Gearbox_inputs *)(const void *)u,
-        (const Gearbox_params *)(const void *)p, (const Gearbox_derived *)(const void *)(p + Gearbox_NP), (Gearbox_outputs *)(void *)y, &w);
+        (const Gearbox_params *)(const void *)p, (const Gearbox_derived *)(const void *)(p + Gearbox_NP), (Gearbox_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];

@@ -54,6 +54,14 @@ static void MassSpring_solve(double t, const MassSpring_state *x, const MassSpri
     w->velocity = x->v;  /* examples/mass_spring.spool:15 */
 }
 
+static void MassSpring_solve_outputs(double t, const MassSpring_state *x, const MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
+    const MassSpring_params *p, const MassSpring_derived *q, MassSpring_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->position = x->x;  /* examples/mass_spring.spool:14 */
+    w->velocity = x->v;  /* examples/mass_spring.spool:15 */
+}
+
 void MassSpring_init(double t0, const MassSpring_inputs *u, const MassSpring_params *p, const MassSpring_derived *q, MassSpring_state *x,
     MassSpring_discrete *d, MassSpring_work *wk)
 {
@@ -136,7 +144,10 @@ void MassSpring_outputs_eval(double t, const MassSpring_state *x, const MassSpri
     MassSpring_outputs *y, MassSpring_vars *wout)
 {
     MassSpring_vars wv, *w = wout ? wout : &wv;
-    MassSpring_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        MassSpring_solve(t, x, d, wk, u, p, q, w);
+    else
+        MassSpring_solve_outputs(t, x, d, wk, u, p, q, w);
     y->position = w->position;
     y->velocity = w->velocity;
 }

@@ -67,6 +67,16 @@ static void OrificeDrain_solve(double t, const OrificeDrain_state *x, const Orif
     w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
 }
 
+static void OrificeDrain_solve_outputs(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
+    const OrificeDrain_params *p, const OrificeDrain_derived *q, OrificeDrain_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p = x->vol_p;  /* examples/orifice_drain.spool:14 */
+    w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    const double t_53b2df = q->q_1*w->src_out_p/sqrt(sqrt(w->src_out_p*w->src_out_p + q->q_2));
+    w->orf_a_q = t_53b2df;  /* models/lib/hydraulics.spool:62 */
+}
+
 void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDrain_params *p, const OrificeDrain_derived *q, OrificeDrain_state *x,
     OrificeDrain_discrete *d, OrificeDrain_work *wk)
 {
@@ -156,7 +166,10 @@ void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, const Orif
     OrificeDrain_outputs *y, OrificeDrain_vars *wout)
 {
     OrificeDrain_vars wv, *w = wout ? wout : &wv;
-    OrificeDrain_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        OrificeDrain_solve(t, x, d, wk, u, p, q, w);
+    else
+        OrificeDrain_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p = w->p;
     y->q = w->orf_a_q;
 }

@@ -89,6 +89,31 @@ static void Packs_solve(double t, const Packs_state *x, const Packs_discrete *d,
     w->src_out_q = -(w->c_4_a_q + (w->c_2_a_q + w->c_1_a_q + w->c_3_a_q));  /* examples/arrays.spool:29 */
 }
 
+static void Packs_solve_outputs(double t, const Packs_state *x, const Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
+    const Packs_params *p, const Packs_derived *q, Packs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p1 = x->c_1_p;  /* examples/arrays.spool:32 */
+    const double t_964291 = x->c_1_p*q->q_0;
+    w->c_1_torque = t_964291;  /* examples/arrays.spool:19 */
+    const double t_c9c782 = p->share_1*w->c_1_torque;
+    w->weighted_1 = t_c9c782;  /* examples/arrays.spool:30 */
+    const double t_fdafd3 = x->c_2_p*q->q_1;
+    w->c_2_torque = t_fdafd3;  /* examples/arrays.spool:19 */
+    const double t_bd582d = w->c_2_torque*p->share_2;
+    w->weighted_2 = t_bd582d;  /* examples/arrays.spool:30 */
+    const double t_5243bf = q->q_2*x->c_3_p;
+    w->c_3_torque = t_5243bf;  /* examples/arrays.spool:19 */
+    const double t_2b712e = p->share_3*w->c_3_torque;
+    w->weighted_3 = t_2b712e;  /* examples/arrays.spool:30 */
+    const double t_f0c1ff = x->c_4_p*q->q_3;
+    w->c_4_torque = t_f0c1ff;  /* examples/arrays.spool:19 */
+    const double t_ebc110 = w->c_4_torque*p->share_4;
+    w->weighted_4 = t_ebc110;  /* examples/arrays.spool:30 */
+    const double t_04cd8f = w->weighted_4 + (w->weighted_3 + (w->weighted_1 + w->weighted_2));
+    w->total = t_04cd8f;  /* examples/arrays.spool:34 */
+}
+
 void Packs_init(double t0, const Packs_inputs *u, const Packs_params *p, const Packs_derived *q, Packs_state *x,
     Packs_discrete *d, Packs_work *wk)
 {
@@ -187,7 +212,10 @@ void Packs_outputs_eval(double t, const Packs_state *x, const Packs_discrete *d,
     Packs_outputs *y, Packs_vars *wout)
 {
     Packs_vars wv, *w = wout ? wout : &wv;
-    Packs_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Packs_solve(t, x, d, wk, u, p, q, w);
+    else
+        Packs_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p1 = w->p1;
     y->t4 = w->c_4_torque;
     y->total = w->total;

@@ -142,7 +142,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Packs_vars w;
     Packs_outputs_eval(t, (const Packs_state *)(const void *)x, (const Packs_discrete *)(const void *)d, (Packs_work *)(void *)(d + Packs_ND), (const Packs_inputs *)(const void *)u,
-        (const Packs_params *)(const void *)p, (const Packs_derived *)(const void *)(p + Packs_NP), (Packs_outputs *)(void *)y, &w);
+        (const Packs_params *)(const void *)p, (const Packs_derived *)(const void *)(p + Packs_NP), (Packs_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.src_out_p;

@@ -49,6 +49,15 @@ static void Robertson_solve(double t, const Robertson_state *x, const Robertson_
     w->y3_out = x->y3;  /* examples/robertson.spool:17 */
 }
 
+static void Robertson_solve_outputs(double t, const Robertson_state *x, const Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
+    const Robertson_params *p, const Robertson_derived *q, Robertson_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->y1_out = x->y1;  /* examples/robertson.spool:15 */
+    w->y2_out = x->y2;  /* examples/robertson.spool:16 */
+    w->y3_out = x->y3;  /* examples/robertson.spool:17 */
+}
+
 void Robertson_init(double t0, const Robertson_inputs *u, const Robertson_params *p, const Robertson_derived *q, Robertson_state *x,
     Robertson_discrete *d, Robertson_work *wk)
 {
@@ -164,7 +173,10 @@ void Robertson_outputs_eval(double t, const Robertson_state *x, const Robertson_
     Robertson_outputs *y, Robertson_vars *wout)
 {
     Robertson_vars wv, *w = wout ? wout : &wv;
-    Robertson_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Robertson_solve(t, x, d, wk, u, p, q, w);
+    else
+        Robertson_solve_outputs(t, x, d, wk, u, p, q, w);
     y->y1_out = w->y1_out;
     y->y2_out = w->y2_out;
     y->y3_out = w->y3_out;

@@ -156,7 +156,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     SteadyStart_vars w;
     SteadyStart_outputs_eval(t, (const SteadyStart_state *)(const void *)x, (const SteadyStart_discrete *)(const void *)d, (SteadyStart_work *)(void *)(d + SteadyStart_ND), (const SteadyStart_inputs *)(const void *)u,
-        (const SteadyStart_params *)(const void *)p, (const SteadyStart_derived *)(const void *)(p + SteadyStart_NP), (SteadyStart_outputs *)(void *)y, &w);
+        (const SteadyStart_params *)(const void *)p, (const SteadyStart_derived *)(const void *)(p + SteadyStart_NP), (SteadyStart_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.src_out_p;

@@ -1214,6 +1214,362 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
+static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
+    const AT4_params *p, const AT4_derived *q, AT4_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
+    w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
+    w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
+    w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    w->v_vehicle = w->veh_v;  /* models/at4.spool:124 */
+    w->v_ref_out = u->v_ref;  /* models/at4.spool:125 */
+    w->w_engine = x->eng_w;  /* models/at4.spool:127 */
+    w->w_turbine = x->turbine_w;  /* models/at4.spool:128 */
+    w->w_output = w->out_w;  /* models/at4.spool:129 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
+    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_3c21c7 = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
+    w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_0aa882 = p->veh_F_brake_max*w->veh_brake*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
+    w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
+    const double t_0e9e79 = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
+        double r[5], J[25], dz[5];
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+            const double t_84d657 = w->der_out_a_w*p->p2_R;
+            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+            const double t_7fb115 = -(t_203708 + t_97f35e);
+            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_a83c01 = -t_97f35e;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
+            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
+            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_d00090;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            const double t_44a6f5 = -t_aa34a4;
+            J[5] = t_44a6f5;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            const double t_14db52 = t_77ecf4 - t_7c4659;
+            J[7] = t_14db52;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            const double t_9ec084 = -t_b7a51e;
+            J[8] = t_9ec084;
+            J[9] = q->q_43;
+            const double t_9636d2 = -t_9f691a;
+            J[10] = t_9636d2;
+            J[11] = t_f7a2ee;
+            const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_ea87b7;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_ee7280 = -t_3424f4/p->sun2_J;
+            J[15] = t_ee7280;
+            J[16] = 0.0;
+            const double t_30179f = -t_297a4a/p->sun2_J;
+            J[17] = t_30179f;
+            const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_ce0549;
+            J[19] = q->q_45;
+            const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[20] = t_e70e8b;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[22] = t_5d7c35;
+            const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[23] = t_418825;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
+            w->c1r_s -= dz[0];
+            w->c123_s -= dz[1];
+            w->c34_s -= dz[2];
+            w->c24_s -= dz[3];
+            w->der_out_a_w -= dz[4];
+        }
+        if (w->c1r_s - w->c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_c1r_s = w->c1r_s;
+        if (w->c123_s - w->c123_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_c123_s = w->c123_s;
+        if (w->c34_s - w->c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_c34_s = w->c34_s;
+        if (w->c24_s - w->c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_c24_s = w->c24_s;
+        if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_der_out_a_w = w->der_out_a_w;
+    }
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    const double t_bc7a52 = w->c34_a_tau + w->c123_a_tau;
+    w->T_in = t_bc7a52;  /* models/at4.spool:134 */
+    w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
+    w->lk_C123 = d->c123_locked;  /* models/at4.spool:140 */
+    w->lk_C34 = d->c34_locked;  /* models/at4.spool:141 */
+    w->lk_C24 = d->c24_locked;  /* models/at4.spool:142 */
+    w->W_engine = x->W_eng;  /* models/at4.spool:151 */
+    w->W_clutch = x->W_cl;  /* models/at4.spool:152 */
+    w->W_converter = x->W_tc;  /* models/at4.spool:153 */
+    w->W_road = x->W_rd;  /* models/at4.spool:154 */
+    w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
+    const double t_cab8c1 = (p->sun2_J*(w->sun2_w*w->sun2_w) + (p->ring1_J*(x->ring1_w*x->ring1_w) + ((x->sun1_w*x->sun1_w)*p->sun1_J + (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w)))) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;
+    w->E_kin = t_cab8c1;  /* models/at4.spool:155 */
+    w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
+    w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
+    w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
+    w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_f035be = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;
+    w->a123_P_c = t_f035be;  /* models/lib/clutch_actuator.spool:28 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_d1e37c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;
+    w->a34_P_c = t_d1e37c;  /* models/lib/clutch_actuator.spool:28 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
+    w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
+    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
+    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
+    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:256 */
+    w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:258 */
+}
+
 static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q, const AT4_vars *w, int *flip)
 {
@@ -6081,7 +6437,10 @@ void AT4_outputs_eval(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     AT4_outputs *y, AT4_vars *wout)
 {
     AT4_vars wv, *w = wout ? wout : &wv;
-    AT4_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        AT4_solve(t, x, d, wk, u, p, q, w);
+    else
+        AT4_solve_outputs(t, x, d, wk, u, p, q, w);
     y->v_vehicle = w->v_vehicle;
     y->v_ref_out = w->v_ref_out;
     y->gear = w->ctl_gear_cmd;

@@ -1442,7 +1442,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     AT4_vars w;
     AT4_outputs_eval(t, (const AT4_state *)(const void *)x, (const AT4_discrete *)(const void *)d, (AT4_work *)(void *)(d + AT4_ND), (const AT4_inputs *)(const void *)u,
-        (const AT4_params *)(const void *)p, (const AT4_derived *)(const void *)(p + AT4_NP), (AT4_outputs *)(void *)y, &w);
+        (const AT4_params *)(const void *)p, (const AT4_derived *)(const void *)(p + AT4_NP), (AT4_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.eng_flange_w;

@@ -875,6 +875,510 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->housing_flange_tau = -(w->p1_sun_tau - w->bc_a_tau - w->bd_a_tau);  /* models/at6.spool:86 */
 }
 
+static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
+    const AT6_params *p, const AT6_derived *q, AT6_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
+    w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
+    const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
+    const double t_834c7a = -(-t_dbe4e5/q->rav_ps_R*q->rav_pd_R - q->rav_pd_S*w->suns_a_w)/q->q_15;
+    w->car2_a_w = t_834c7a;  /* models/lib/ravigneaux.spool:23 */
+    const double t_9863d3 = (q->q_16*w->car2_a_w - t_dbe4e5)/q->rav_ps_R;
+    w->out_a_w = t_9863d3;  /* models/lib/driveline.spool:41 */
+    w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
+    w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_c49a37 = w->fd_b_w/q->q_17;
+    w->veh_v = t_c49a37;  /* models/lib/powertrain.spool:110 */
+    w->v_vehicle = w->veh_v;  /* models/at6.spool:108 */
+    w->v_ref_out = u->v_ref;  /* models/at6.spool:109 */
+    w->w_engine = x->eng_w;  /* models/at6.spool:111 */
+    w->w_turbine = x->turbine_w;  /* models/at6.spool:112 */
+    w->w_output = w->out_w;  /* models/at6.spool:113 */
+    w->p_A = x->aa_p;  /* models/at6.spool:114 */
+    w->p_B = x->ab_p;  /* models/at6.spool:115 */
+    w->p_E = x->ae_p;  /* models/at6.spool:116 */
+    w->p_C = x->ac_p;  /* models/at6.spool:117 */
+    w->p_D = x->ad_p;  /* models/at6.spool:118 */
+    w->lk_A = d->ca_locked;  /* models/at6.spool:119 */
+    w->lk_B = d->cb_locked;  /* models/at6.spool:120 */
+    w->lk_E = d->ce_locked;  /* models/at6.spool:121 */
+    w->lk_C = d->bc_locked;  /* models/at6.spool:122 */
+    w->lk_D = d->bd_locked;  /* models/at6.spool:123 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_6d9476 = AT6_lin1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);
+    w->eng_T_max = t_6d9476;  /* models/lib/powertrain.spool:33 */
+    const double t_94b609 = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;
+    w->eng_T_e = t_94b609;  /* models/lib/powertrain.spool:35 */
+    const double t_e86041 = p->eng_c_f0 + x->eng_w*p->eng_c_f1;
+    const double t_82708a = x->eng_w*(w->eng_T_e - t_e86041);
+    w->P_engine = t_82708a;  /* models/at6.spool:130 */
+    w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
+    w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
+    const double t_0e9e79 = w->tc_turbine_w/(d->rel_0 ? w->eng_flange_w : p->tc_w_min);
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_de3246 = t_a3de1b/q->q_20;
+    const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_de3246*t_de3246)));
+    w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_61ce73 = -(t_32cec2 + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*t_3c8796);
+    w->eng_flange_tau = t_61ce73;  /* models/lib/powertrain.spool:74 */
+    const double t_84af08 = -(t_32cec2 + t_3c8796*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    const double t_9025a1 = x->eng_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*x->turbine_w;
+    w->P_converter = t_9025a1;  /* models/at6.spool:131 */
+    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
+    w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
+    w->car1_w = w->car1_a_w;  /* models/lib/driveline.spool:19 */
+    w->car2_w = w->car2_a_w;  /* models/lib/driveline.spool:19 */
+    const double t_3d05c9 = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
+    const double t_df632b = w->car1_a_w - w->suns_a_w;
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    const double t_c3c4ff = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
+    const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    const double t_2f5045 = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
+    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:98 */
+    const double t_963c01 = w->turbine_b_w - w->car2_a_w;
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    const double t_a07001 = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
+    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_cfa780 = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
+    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_b2019d = q->q_22*t_9a2626;
+    w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
+    const double t_c0606e = w->veh_v*q->q_23*(d->rel_8 ? -w->veh_v : w->veh_v)/2.0;
+    w->veh_WR = t_c0606e;  /* models/lib/powertrain.spool:106 */
+    w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_0aa882 = p->veh_F_brake_max*w->veh_brake*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+        double r[7], J[49], dz[7];
+        int it;
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_sunl_a_w = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+            const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
+            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+            const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
+            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
+            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
+            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
+            const double t_125253 = ((double)(d->bc_locked > 0.5));
+            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+            const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
+            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
+            const double t_b74282 = -t_6f8f65;
+            const double t_2a2277 = q->rav_ps_R*t_b74282/q->rav_ps_S;
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_146b3c = t_2a2277 + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
+            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
+            const double t_da850c = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_da850c;  /* models/lib/clutch_wet.spool:48 */
+            const double t_c53880 = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_c53880;  /* models/lib/clutch_wet.spool:48 */
+            const double t_c524cd = ((double)(d->bd_locked > 0.5));
+            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+            const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
+            const double t_f16732 = -(t_2a2277 - t_6f8f65);
+            const double t_0793e7 = -(t_d8fd61 + (t_f16732 - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
+            const double t_72c317 = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_72c317;  /* models/lib/clutch_wet.spool:48 */
+            const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
+            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e446b4 = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_e446b4;  /* models/lib/clutch_wet.spool:48 */
+            const double t_dcdf77 = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
+            r[5] = t_dcdf77;  /* models/lib/driveline.spool:41 */
+            const double t_d1a92f = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;
+            r[6] = t_d1a92f;  /* models/lib/ravigneaux.spool:23 */
+            const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+            const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+            const double t_b5740b = t_944fcc*p->turbine_J;
+            const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
+            const double t_31b074 = t_64f2ea/p->suns_J;
+            const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            J[0] = t_6c7a79;
+            const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+            const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+            const double t_0652aa = t_c60172*p->turbine_J;
+            const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S/p->p1_R - t_0652aa))/p->car1_J;
+            const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+            const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
+            const double t_f4eba1 = -t_c4c542/p->suns_J;
+            const double t_dbd5e2 = t_e74c80 - t_f4eba1;
+            J[1] = t_dbd5e2;
+            const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+            const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
+            const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
+            J[2] = t_d757af;
+            const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+            const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+            const double t_3ac574 = -(q->rav_pd_S*(-t_d636d7))/q->rav_pd_R;
+            const double t_f427a3 = -t_3ac574/p->suns_J;
+            const double t_3c6728 = -t_f427a3;
+            J[3] = t_3c6728;
+            J[4] = 0.0;
+            J[5] = q->q_33;
+            J[6] = q->q_34;
+            J[7] = t_adb32a;
+            const double t_b966d1 = t_e74c80 - (t_253878 ? 0.0 : 1.0);
+            J[8] = t_b966d1;
+            J[9] = t_d757af;
+            J[10] = 0.0;
+            J[11] = 0.0;
+            J[12] = -1.0;
+            J[13] = 0.0;
+            J[14] = t_944fcc;
+            const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+            const double t_4be8c1 = t_c60172 - t_60619c;
+            J[15] = t_4be8c1;
+            const double t_e19cb0 = t_267281/p->car2_J;
+            const double t_f0a865 = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            J[16] = t_f0a865;
+            const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
+            const double t_81922f = -t_3132e3;
+            J[17] = t_81922f;
+            const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
+            const double t_9cf029 = -t_4901ff;
+            J[18] = t_9cf029;
+            J[19] = q->q_35;
+            J[20] = q->q_36;
+            J[21] = 0.0;
+            J[22] = 0.0;
+            J[23] = 0.0;
+            const double t_c99626 = -(t_125253 ? 0.0 : 1.0);
+            J[24] = t_c99626;
+            J[25] = 0.0;
+            J[26] = 1.0;
+            J[27] = 0.0;
+            J[28] = 0.0;
+            J[29] = t_60619c;
+            J[30] = t_e19cb0;
+            J[31] = t_3132e3;
+            const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+            J[32] = t_c0af93;
+            J[33] = q->q_37;
+            J[34] = q->q_38;
+            J[35] = 0.0;
+            const double t_9a5750 = q->q_16*t_60619c;
+            J[36] = t_9a5750;
+            const double t_de8532 = t_e19cb0*q->q_16;
+            J[37] = t_de8532;
+            const double t_6bcf3d = t_3132e3*q->q_16;
+            J[38] = t_6bcf3d;
+            const double t_aa1e5b = q->q_16*t_4901ff;
+            J[39] = t_aa1e5b;
+            J[40] = q->q_39;
+            J[41] = q->q_40;
+            const double t_0f39ad = q->q_31*t_31b074;
+            J[42] = t_0f39ad;
+            const double t_c19582 = q->q_31*t_f4eba1 - q->q_32*t_60619c;
+            J[43] = t_c19582;
+            const double t_6114cb = -(t_e19cb0*q->q_32);
+            J[44] = t_6114cb;
+            const double t_2eb18f = t_f427a3*q->q_31 - q->q_32*t_3132e3;
+            J[45] = t_2eb18f;
+            const double t_c2ff6a = -(q->q_32*t_4901ff);
+            J[46] = t_c2ff6a;
+            J[47] = q->q_41;
+            J[48] = q->q_42;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[7];
+        piv = 0;
+        piv = fabs(J[7]) > fabs(J[piv * 7 + 0]) ? 1 : piv;
+        piv = fabs(J[14]) > fabs(J[piv * 7 + 0]) ? 2 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 7 + 0]) ? 3 : piv;
+        piv = fabs(J[28]) > fabs(J[piv * 7 + 0]) ? 4 : piv;
+        piv = fabs(J[35]) > fabs(J[piv * 7 + 0]) ? 5 : piv;
+        piv = fabs(J[42]) > fabs(J[piv * 7 + 0]) ? 6 : piv;
+        tmp = J[0]; J[0] = J[piv * 7 + 0]; J[piv * 7 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[6]; J[6] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[7] * qd[0];
+        J[8] -= l * J[1];
+        J[9] -= l * J[2];
+        J[10] -= l * J[3];
+        J[11] -= l * J[4];
+        J[12] -= l * J[5];
+        J[13] -= l * J[6];
+        r[1] -= l * r[0];
+        l = J[14] * qd[0];
+        J[15] -= l * J[1];
+        J[16] -= l * J[2];
+        J[17] -= l * J[3];
+        J[18] -= l * J[4];
+        J[19] -= l * J[5];
+        J[20] -= l * J[6];
+        r[2] -= l * r[0];
+        l = J[21] * qd[0];
+        J[22] -= l * J[1];
+        J[23] -= l * J[2];
+        J[24] -= l * J[3];
+        J[25] -= l * J[4];
+        J[26] -= l * J[5];
+        J[27] -= l * J[6];
+        r[3] -= l * r[0];
+        l = J[28] * qd[0];
+        J[29] -= l * J[1];
+        J[30] -= l * J[2];
+        J[31] -= l * J[3];
+        J[32] -= l * J[4];
+        J[33] -= l * J[5];
+        J[34] -= l * J[6];
+        r[4] -= l * r[0];
+        l = J[35] * qd[0];
+        J[36] -= l * J[1];
+        J[37] -= l * J[2];
+        J[38] -= l * J[3];
+        J[39] -= l * J[4];
+        J[40] -= l * J[5];
+        J[41] -= l * J[6];
+        r[5] -= l * r[0];
+        l = J[42] * qd[0];
+        J[43] -= l * J[1];
+        J[44] -= l * J[2];
+        J[45] -= l * J[3];
+        J[46] -= l * J[4];
+        J[47] -= l * J[5];
+        J[48] -= l * J[6];
+        r[6] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[15]) > fabs(J[piv * 7 + 1]) ? 2 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 7 + 1]) ? 3 : piv;
+        piv = fabs(J[29]) > fabs(J[piv * 7 + 1]) ? 4 : piv;
+        piv = fabs(J[36]) > fabs(J[piv * 7 + 1]) ? 5 : piv;
+        piv = fabs(J[43]) > fabs(J[piv * 7 + 1]) ? 6 : piv;
+        tmp = J[8]; J[8] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[9]; J[9] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[10]; J[10] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[11]; J[11] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[12]; J[12] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[13]; J[13] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[8] != 0 ? J[8] : 1e-300);
+        l = J[15] * qd[1];
+        J[16] -= l * J[9];
+        J[17] -= l * J[10];
+        J[18] -= l * J[11];
+        J[19] -= l * J[12];
+        J[20] -= l * J[13];
+        r[2] -= l * r[1];
+        l = J[22] * qd[1];
+        J[23] -= l * J[9];
+        J[24] -= l * J[10];
+        J[25] -= l * J[11];
+        J[26] -= l * J[12];
+        J[27] -= l * J[13];
+        r[3] -= l * r[1];
+        l = J[29] * qd[1];
+        J[30] -= l * J[9];
+        J[31] -= l * J[10];
+        J[32] -= l * J[11];
+        J[33] -= l * J[12];
+        J[34] -= l * J[13];
+        r[4] -= l * r[1];
+        l = J[36] * qd[1];
+        J[37] -= l * J[9];
+        J[38] -= l * J[10];
+        J[39] -= l * J[11];
+        J[40] -= l * J[12];
+        J[41] -= l * J[13];
+        r[5] -= l * r[1];
+        l = J[43] * qd[1];
+        J[44] -= l * J[9];
+        J[45] -= l * J[10];
+        J[46] -= l * J[11];
+        J[47] -= l * J[12];
+        J[48] -= l * J[13];
+        r[6] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[23]) > fabs(J[piv * 7 + 2]) ? 3 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 7 + 2]) ? 4 : piv;
+        piv = fabs(J[37]) > fabs(J[piv * 7 + 2]) ? 5 : piv;
+        piv = fabs(J[44]) > fabs(J[piv * 7 + 2]) ? 6 : piv;
+        tmp = J[16]; J[16] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[17]; J[17] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[18]; J[18] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[19]; J[19] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[20]; J[20] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[16] != 0 ? J[16] : 1e-300);
+        l = J[23] * qd[2];
+        J[24] -= l * J[17];
+        J[25] -= l * J[18];
+        J[26] -= l * J[19];
+        J[27] -= l * J[20];
+        r[3] -= l * r[2];
+        l = J[30] * qd[2];
+        J[31] -= l * J[17];
+        J[32] -= l * J[18];
+        J[33] -= l * J[19];
+        J[34] -= l * J[20];
+        r[4] -= l * r[2];
+        l = J[37] * qd[2];
+        J[38] -= l * J[17];
+        J[39] -= l * J[18];
+        J[40] -= l * J[19];
+        J[41] -= l * J[20];
+        r[5] -= l * r[2];
+        l = J[44] * qd[2];
+        J[45] -= l * J[17];
+        J[46] -= l * J[18];
+        J[47] -= l * J[19];
+        J[48] -= l * J[20];
+        r[6] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[31]) > fabs(J[piv * 7 + 3]) ? 4 : piv;
+        piv = fabs(J[38]) > fabs(J[piv * 7 + 3]) ? 5 : piv;
+        piv = fabs(J[45]) > fabs(J[piv * 7 + 3]) ? 6 : piv;
+        tmp = J[24]; J[24] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[25]; J[25] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[26]; J[26] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[27]; J[27] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        l = J[31] * qd[3];
+        J[32] -= l * J[25];
+        J[33] -= l * J[26];
+        J[34] -= l * J[27];
+        r[4] -= l * r[3];
+        l = J[38] * qd[3];
+        J[39] -= l * J[25];
+        J[40] -= l * J[26];
+        J[41] -= l * J[27];
+        r[5] -= l * r[3];
+        l = J[45] * qd[3];
+        J[46] -= l * J[25];
+        J[47] -= l * J[26];
+        J[48] -= l * J[27];
+        r[6] -= l * r[3];
+        piv = 4;
+        piv = fabs(J[39]) > fabs(J[piv * 7 + 4]) ? 5 : piv;
+        piv = fabs(J[46]) > fabs(J[piv * 7 + 4]) ? 6 : piv;
+        tmp = J[32]; J[32] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[33]; J[33] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[34]; J[34] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[4]; r[4] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[4] = 1.0 / (J[32] != 0 ? J[32] : 1e-300);
+        l = J[39] * qd[4];
+        J[40] -= l * J[33];
+        J[41] -= l * J[34];
+        r[5] -= l * r[4];
+        l = J[46] * qd[4];
+        J[47] -= l * J[33];
+        J[48] -= l * J[34];
+        r[6] -= l * r[4];
+        piv = 5;
+        piv = fabs(J[47]) > fabs(J[piv * 7 + 5]) ? 6 : piv;
+        tmp = J[40]; J[40] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[41]; J[41] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[5]; r[5] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[5] = 1.0 / (J[40] != 0 ? J[40] : 1e-300);
+        l = J[47] * qd[5];
+        J[48] -= l * J[41];
+        r[6] -= l * r[5];
+        piv = 6;
+        qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
+        dz[6] = (r[6]) * qd[6];
+        dz[5] = (r[5] - J[41] * dz[6]) * qd[5];
+        dz[4] = (r[4] - J[33] * dz[5] - J[34] * dz[6]) * qd[4];
+        dz[3] = (r[3] - J[25] * dz[4] - J[26] * dz[5] - J[27] * dz[6]) * qd[3];
+        dz[2] = (r[2] - J[17] * dz[3] - J[18] * dz[4] - J[19] * dz[5] - J[20] * dz[6]) * qd[2];
+        dz[1] = (r[1] - J[9] * dz[2] - J[10] * dz[3] - J[11] * dz[4] - J[12] * dz[5] - J[13] * dz[6]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4] - J[5] * dz[5] - J[6] * dz[6]) * qd[0];
+        }
+            w->ca_s -= dz[0];
+            w->cb_s -= dz[1];
+            w->ce_s -= dz[2];
+            w->bc_s -= dz[3];
+            w->bd_s -= dz[4];
+            w->der_sunl_a_w -= dz[5];
+            w->der_out_a_w -= dz[6];
+        }
+        if (w->ca_s - w->ca_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_ca_s = w->ca_s;
+        if (w->cb_s - w->cb_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_cb_s = w->cb_s;
+        if (w->ce_s - w->ce_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_ce_s = w->ce_s;
+        if (w->bc_s - w->bc_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_bc_s = w->bc_s;
+        if (w->bd_s - w->bd_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_bd_s = w->bd_s;
+        if (w->der_sunl_a_w - w->der_sunl_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_der_sunl_a_w = w->der_sunl_a_w;
+        if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_der_out_a_w = w->der_out_a_w;
+    }
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
+    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
+    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
+    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
+    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
+    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_bdb828 = w->bd_a_tau*w->car2_w + (w->bc_a_tau*x->sunl_w + (w->ca_a_tau*(w->car1_w - x->suns_w) + w->cb_a_tau*(w->car1_w - x->sunl_w) + (x->turbine_w - w->car2_w)*w->ce_a_tau));
+    w->P_clutches = t_bdb828;  /* models/at6.spool:132 */
+    const double t_808cd1 = w->veh_v*w->veh_F_R;
+    w->P_road = t_808cd1;  /* models/at6.spool:134 */
+    const double t_76b87b = (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w) + (w->car1_w*w->car1_w)*p->car1_J + p->suns_J*(x->suns_w*x->suns_w) + (x->sunl_w*x->sunl_w)*p->sunl_J + p->car2_J*(w->car2_w*w->car2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;
+    w->E_kinetic = t_76b87b;  /* models/at6.spool:135 */
+    w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
+    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->g = t_2677c0;  /* models/at6.spool:97 */
+}
+
 static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q, const AT6_vars *w, int *flip)
 {
@@ -3882,7 +4386,10 @@ void AT6_outputs_eval(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     AT6_outputs *y, AT6_vars *wout)
 {
     AT6_vars wv, *w = wout ? wout : &wv;
-    AT6_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        AT6_solve(t, x, d, wk, u, p, q, w);
+    else
+        AT6_solve_outputs(t, x, d, wk, u, p, q, w);
     y->v_vehicle = w->v_vehicle;
     y->v_ref_out = w->v_ref_out;
     y->gear = w->g;

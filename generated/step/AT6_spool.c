@@ -642,7 +642,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     AT6_vars w;
     AT6_outputs_eval(t, (const AT6_state *)(const void *)x, (const AT6_discrete *)(const void *)d, (AT6_work *)(void *)(d + AT6_ND), (const AT6_inputs *)(const void *)u,
-        (const AT6_params *)(const void *)p, (const AT6_derived *)(const void *)(p + AT6_NP), (AT6_outputs *)(void *)y, &w);
+        (const AT6_params *)(const void *)p, (const AT6_derived *)(const void *)(p + AT6_NP), (AT6_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.eng_flange_w;

@@ -506,6 +506,13 @@ static void Chain_solve(double t, const Chain_state *x, const Chain_discrete *d,
     w->p_end = x->v_20_p;  /* examples/chain.spool:20 */
 }
 
+static void Chain_solve_outputs(double t, const Chain_state *x, const Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
+    const Chain_params *p, const Chain_derived *q, Chain_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p_end = x->v_20_p;  /* examples/chain.spool:20 */
+}
+
 void Chain_init(double t0, const Chain_inputs *u, const Chain_params *p, const Chain_derived *q, Chain_state *x,
     Chain_discrete *d, Chain_work *wk)
 {
@@ -1096,7 +1103,10 @@ void Chain_outputs_eval(double t, const Chain_state *x, const Chain_discrete *d,
     Chain_outputs *y, Chain_vars *wout)
 {
     Chain_vars wv, *w = wout ? wout : &wv;
-    Chain_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Chain_solve(t, x, d, wk, u, p, q, w);
+    else
+        Chain_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p_end = w->p_end;
 }
 

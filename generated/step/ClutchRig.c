@@ -268,6 +268,34 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
+static void ClutchRig_solve_outputs(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
+    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
+    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
+    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
+    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
+    w->D_pump = q->pump_D;  /* models/clutch_rig.spool:43 */
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:87 */
+    const double t_0a0746 = w->pump_out_p - w->prv_work_p;
+    const double t_909034 = x->prv_L*q->q_9*q->q_10;
+    const double t_8689d1 = (d->rel_1 ? t_0a0746*(q->q_11*((q->prv_d - t_909034)*(3.14159265358979*x->prv_L*q->q_9)*p->prv_Cd))/sqrt(sqrt(q->q_12 + t_0a0746*t_0a0746)) : 0.0);
+    w->prv_supply_q = t_8689d1;  /* models/lib/hydraulics.spool:166 */
+    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:237 */
+    const double t_242730 = -(d->rel_6 ? (q->prv_d + t_909034)*(q->q_9*(-3.14159265358979*x->prv_L))*p->prv_Cd*q->q_11*w->prv_work_p/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);
+    w->prv_tank_q = t_242730;  /* models/lib/hydraulics.spool:168 */
+    const double t_31cdfb = -w->prv_tank_q - w->prv_supply_q;
+    w->prv_work_q = t_31cdfb;  /* models/lib/hydraulics.spool:171 */
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    const double t_3fabf5 = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);
+    const double t_38df3f = t_3fabf5*q->q_19;
+    w->piston_T = t_38df3f;  /* models/lib/clutch.spool:101 */
+}
+
 static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q, const ClutchRig_vars *w, int *flip)
 {
@@ -780,7 +808,10 @@ void ClutchRig_outputs_eval(double t, const ClutchRig_state *x, const ClutchRig_
     ClutchRig_outputs *y, ClutchRig_vars *wout)
 {
     ClutchRig_vars wv, *w = wout ? wout : &wv;
-    ClutchRig_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        ClutchRig_solve(t, x, d, wk, u, p, q, w);
+    else
+        ClutchRig_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p_chamber = w->p_chamber;
     y->p_ref = w->p_ref;
     y->x_piston = w->x_piston;

@@ -362,7 +362,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     ClutchRig_vars w;
     ClutchRig_outputs_eval(t, (const ClutchRig_state *)(const void *)x, (const ClutchRig_discrete *)(const void *)d, (ClutchRig_work *)(void *)(d + ClutchRig_ND), (const ClutchRig_inputs *)(const void *)u,
-        (const ClutchRig_params *)(const void *)p, (const ClutchRig_derived *)(const void *)(p + ClutchRig_NP), (ClutchRig_outputs *)(void *)y, &w);
+        (const ClutchRig_params *)(const void *)p, (const ClutchRig_derived *)(const void *)(p + ClutchRig_NP), (ClutchRig_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pump_inlet_p;

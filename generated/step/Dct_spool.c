@@ -722,7 +722,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Dct_vars w;
     Dct_outputs_eval(t, (const Dct_state *)(const void *)x, (const Dct_discrete *)(const void *)d, (Dct_work *)(void *)(d + Dct_ND), (const Dct_inputs *)(const void *)u,
-        (const Dct_params *)(const void *)p, (const Dct_derived *)(const void *)(p + Dct_NP), (Dct_outputs *)(void *)y, &w);
+        (const Dct_params *)(const void *)p, (const Dct_derived *)(const void *)(p + Dct_NP), (Dct_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pump_inlet_p;

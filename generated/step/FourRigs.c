@@ -725,6 +725,62 @@ static void FourRigs_solve(double t, const FourRigs_state *x, const FourRigs_dis
     w->tank_a_q = -(w->prv_4_tank_q + (w->pump_inlet_q - w->relief_a_q + w->prv_1_tank_q + w->prv_2_tank_q + w->prv_3_tank_q));  /* models/four_rigs.spool:22 */
 }
 
+static void FourRigs_solve_outputs(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p_line_out = x->pipe_p;  /* models/four_rigs.spool:43 */
+    w->p_chamber1 = x->piston_1_P;  /* models/four_rigs.spool:44 */
+    w->p_chamber2 = x->piston_2_P;  /* models/four_rigs.spool:45 */
+    w->p_chamber3 = x->piston_3_P;  /* models/four_rigs.spool:46 */
+    w->p_chamber4 = x->piston_4_P;  /* models/four_rigs.spool:47 */
+    w->p_ref1 = u->ref_1;  /* models/four_rigs.spool:48 */
+    w->p_ref2 = u->ref_2;  /* models/four_rigs.spool:49 */
+    w->p_ref3 = u->ref_3;  /* models/four_rigs.spool:50 */
+    w->p_ref4 = u->ref_4;  /* models/four_rigs.spool:51 */
+    w->x_piston1 = x->piston_1_x;  /* models/four_rigs.spool:52 */
+    w->x_piston2 = x->piston_2_x;  /* models/four_rigs.spool:53 */
+    w->x_piston3 = x->piston_3_x;  /* models/four_rigs.spool:54 */
+    w->x_piston4 = x->piston_4_x;  /* models/four_rigs.spool:55 */
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+    w->prv_1_work_p = x->piston_1_P;  /* models/lib/clutch.spool:87 */
+    const double t_5da3c2 = q->q_13*(x->prv_1_L*q->q_12);
+    const double t_3d6e52 = w->pump_out_p - w->prv_1_work_p;
+    const double t_36c9e8 = (d->rel_1 ? p->prv_1_Cd*((q->prv_1_d - t_5da3c2)*(3.14159265358979*x->prv_1_L*q->q_12))*q->q_14*t_3d6e52/sqrt(sqrt(q->q_15 + t_3d6e52*t_3d6e52)) : 0.0);
+    w->prv_1_supply_q = t_36c9e8;  /* models/lib/hydraulics.spool:166 */
+    w->prv_2_work_p = x->piston_2_P;  /* models/lib/clutch.spool:87 */
+    const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
+    const double t_3c51a1 = w->pump_out_p - w->prv_2_work_p;
+    const double t_ab8b85 = (d->rel_2 ? q->q_18*(q->q_16*(3.14159265358979*x->prv_2_L)*(q->prv_2_d - t_34773f)*p->prv_2_Cd)*t_3c51a1/sqrt(sqrt(t_3c51a1*t_3c51a1 + q->q_19)) : 0.0);
+    w->prv_2_supply_q = t_ab8b85;  /* models/lib/hydraulics.spool:166 */
+    w->prv_3_work_p = x->piston_3_P;  /* models/lib/clutch.spool:87 */
+    const double t_9b95e2 = w->pump_out_p - w->prv_3_work_p;
+    const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
+    const double t_ba705b = (d->rel_3 ? t_9b95e2*((q->prv_3_d - t_a15de7)*(3.14159265358979*x->prv_3_L*q->q_20)*p->prv_3_Cd*q->q_22)/sqrt(sqrt(t_9b95e2*t_9b95e2 + q->q_23)) : 0.0);
+    w->prv_3_supply_q = t_ba705b;  /* models/lib/hydraulics.spool:166 */
+    w->prv_4_work_p = x->piston_4_P;  /* models/lib/clutch.spool:87 */
+    const double t_042994 = q->q_24*x->prv_4_L*q->q_25;
+    const double t_e9a327 = w->pump_out_p - w->prv_4_work_p;
+    const double t_102e2d = (d->rel_4 ? q->q_26*(3.14159265358979*x->prv_4_L*q->q_24*(q->prv_4_d - t_042994)*p->prv_4_Cd)*t_e9a327/sqrt(sqrt(q->q_27 + t_e9a327*t_e9a327)) : 0.0);
+    w->prv_4_supply_q = t_102e2d;  /* models/lib/hydraulics.spool:166 */
+    const double t_5f5833 = -(d->rel_9 ? q->q_14*(p->prv_1_Cd*(q->q_12*(-3.14159265358979*x->prv_1_L)*(q->prv_1_d + t_5da3c2)))*w->prv_1_work_p/sqrt(sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15)) : 0.0);
+    w->prv_1_tank_q = t_5f5833;  /* models/lib/hydraulics.spool:168 */
+    const double t_f35d77 = -w->prv_1_tank_q - w->prv_1_supply_q;
+    w->prv_1_work_q = t_f35d77;  /* models/lib/hydraulics.spool:171 */
+    const double t_8aff46 = -(d->rel_14 ? p->prv_2_Cd*(-3.14159265358979*x->prv_2_L*q->q_16*(t_34773f + q->prv_2_d))*q->q_18*w->prv_2_work_p/sqrt(sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19)) : 0.0);
+    w->prv_2_tank_q = t_8aff46;  /* models/lib/hydraulics.spool:168 */
+    const double t_11e7bb = -w->prv_2_tank_q - w->prv_2_supply_q;
+    w->prv_2_work_q = t_11e7bb;  /* models/lib/hydraulics.spool:171 */
+    const double t_c68bf4 = -(d->rel_19 ? w->prv_3_work_p*(q->q_22*(-3.14159265358979*x->prv_3_L*q->q_20*(q->prv_3_d + t_a15de7)*p->prv_3_Cd))/sqrt(sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23)) : 0.0);
+    w->prv_3_tank_q = t_c68bf4;  /* models/lib/hydraulics.spool:168 */
+    const double t_89df58 = -w->prv_3_tank_q - w->prv_3_supply_q;
+    w->prv_3_work_q = t_89df58;  /* models/lib/hydraulics.spool:171 */
+    const double t_95caa0 = -(d->rel_24 ? -3.14159265358979*x->prv_4_L*q->q_24*(q->prv_4_d + t_042994)*p->prv_4_Cd*q->q_26*w->prv_4_work_p/sqrt(sqrt(w->prv_4_work_p*w->prv_4_work_p + q->q_27)) : 0.0);
+    w->prv_4_tank_q = t_95caa0;  /* models/lib/hydraulics.spool:168 */
+    const double t_fbdb8d = -w->prv_4_tank_q - w->prv_4_supply_q;
+    w->prv_4_work_q = t_fbdb8d;  /* models/lib/hydraulics.spool:171 */
+}
+
 static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q, const FourRigs_vars *w, int *flip)
 {
@@ -2301,7 +2357,10 @@ void FourRigs_outputs_eval(double t, const FourRigs_state *x, const FourRigs_dis
     FourRigs_outputs *y, FourRigs_vars *wout)
 {
     FourRigs_vars wv, *w = wout ? wout : &wv;
-    FourRigs_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        FourRigs_solve(t, x, d, wk, u, p, q, w);
+    else
+        FourRigs_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p_line_out = w->p_line_out;
     y->p_chamber1 = w->p_chamber1;
     y->p_chamber2 = w->p_chamber2;

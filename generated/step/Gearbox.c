@@ -50,6 +50,18 @@ static void Gearbox_solve(double t, const Gearbox_state *x, const Gearbox_discre
     w->speed = x->v;  /* examples/gearbox.spool:22 */
 }
 
+static void Gearbox_solve_outputs(double t, const Gearbox_state *x, const Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
+    const Gearbox_params *p, const Gearbox_derived *q, Gearbox_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->n = d->ticks;  /* examples/gearbox.spool:18 */
+    w->ph = d->phase;  /* examples/gearbox.spool:19 */
+    w->g = d->gear;  /* examples/gearbox.spool:20 */
+    const double t_09b152 = 0.5*fmax(d->gear - 1.0, 0.0);
+    w->drag = t_09b152;  /* examples/gearbox.spool:21 */
+    w->speed = x->v;  /* examples/gearbox.spool:22 */
+}
+
 void Gearbox_init(double t0, const Gearbox_inputs *u, const Gearbox_params *p, const Gearbox_derived *q, Gearbox_state *x,
     Gearbox_discrete *d, Gearbox_work *wk)
 {
@@ -162,7 +174,10 @@ void Gearbox_outputs_eval(double t, const Gearbox_state *x, const Gearbox_discre
     Gearbox_outputs *y, Gearbox_vars *wout)
 {
     Gearbox_vars wv, *w = wout ? wout : &wv;
-    Gearbox_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Gearbox_solve(t, x, d, wk, u, p, q, w);
+    else
+        Gearbox_solve_outputs(t, x, d, wk, u, p, q, w);
     y->n = w->n;
     y->ph = w->ph;
     y->g = w->g;

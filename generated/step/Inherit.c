@@ -58,6 +58,14 @@ static void Inherit_solve(double t, const Inherit_state *x, const Inherit_discre
     w->plant_cmd = 0.5;  /* examples/inherit.spool:25 */
 }
 
+static void Inherit_solve_outputs(double t, const Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
+    const Inherit_params *p, const Inherit_derived *q, Inherit_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->slow_y = x->slow_y;  /* examples/inherit.spool:28 */
+    w->plant_y = x->plant_lag_y;  /* examples/inherit.spool:19 */
+}
+
 void Inherit_init(double t0, const Inherit_inputs *u, const Inherit_params *p, const Inherit_derived *q, Inherit_state *x,
     Inherit_discrete *d, Inherit_work *wk)
 {
@@ -140,7 +148,10 @@ void Inherit_outputs_eval(double t, const Inherit_state *x, const Inherit_discre
     Inherit_outputs *y, Inherit_vars *wout)
 {
     Inherit_vars wv, *w = wout ? wout : &wv;
-    Inherit_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        Inherit_solve(t, x, d, wk, u, p, q, w);
+    else
+        Inherit_solve_outputs(t, x, d, wk, u, p, q, w);
     y->fast = w->plant_y;
     y->slow_y = w->slow_y;
 }

@@ -106,7 +106,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Inherit_vars w;
     Inherit_outputs_eval(t, (const Inherit_state *)(const void *)x, (const Inherit_discrete *)(const void *)d, (Inherit_work *)(void *)(d + Inherit_ND), (const Inherit_inputs *)(const void *)u,
-        (const Inherit_params *)(const void *)p, (const Inherit_derived *)(const void *)(p + Inherit_NP), (Inherit_outputs *)(void *)y, &w);
+        (const Inherit_params *)(const void *)p, (const Inherit_derived *)(const void *)(p + Inherit_NP), (Inherit_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.plant_cmd;

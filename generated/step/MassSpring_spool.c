@@ -100,7 +100,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     MassSpring_vars w;
     MassSpring_outputs_eval(t, (const MassSpring_state *)(const void *)x, (const MassSpring_discrete *)(const void *)d, (MassSpring_work *)(void *)(d + MassSpring_ND), (const MassSpring_inputs *)(const void *)u,
-        (const MassSpring_params *)(const void *)p, (const MassSpring_derived *)(const void *)(p + MassSpring_NP), (MassSpring_outputs *)(void *)y, &w);
+        (const MassSpring_params *)(const void *)p, (const MassSpring_derived *)(const void *)(p + MassSpring_NP), (MassSpring_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];

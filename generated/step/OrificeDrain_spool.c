@@ -131,7 +131,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     OrificeDrain_vars w;
     OrificeDrain_outputs_eval(t, (const OrificeDrain_state *)(const void *)x, (const OrificeDrain_discrete *)(const void *)d, (OrificeDrain_work *)(void *)(d + OrificeDrain_ND), (const OrificeDrain_inputs *)(const void *)u,
-        (const OrificeDrain_params *)(const void *)p, (const OrificeDrain_derived *)(const void *)(p + OrificeDrain_NP), (OrificeDrain_outputs *)(void *)y, &w);
+        (const OrificeDrain_params *)(const void *)p, (const OrificeDrain_derived *)(const void *)(p + OrificeDrain_NP), (OrificeDrain_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.src_out_p;

@@ -99,7 +99,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Robertson_vars w;
     Robertson_outputs_eval(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d, (Robertson_work *)(void *)(d + Robertson_ND), (const Robertson_inputs *)(const void *)u,
-        (const Robertson_params *)(const void *)p, (const Robertson_derived *)(const void *)(p + Robertson_NP), (Robertson_outputs *)(void *)y, &w);
+        (const Robertson_params *)(const void *)p, (const Robertson_derived *)(const void *)(p + Robertson_NP), (Robertson_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];

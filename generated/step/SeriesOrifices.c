@@ -125,6 +125,72 @@ static void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, const 
     w->p_vol = x->vol_p;  /* examples/series_orifices.spool:17 */
 }
 
+static void SeriesOrifices_solve_outputs(double t, const SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
+    const SeriesOrifices_params *p, const SeriesOrifices_derived *q, SeriesOrifices_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p_vol = x->vol_p;  /* examples/series_orifices.spool:17 */
+    w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
+    w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    {   /* Newton block: o1.b.p */
+        double r[1], J[1], dz[1];
+        int it, i, c, m;
+        w->o1_b_p = wk->nw_o1_b_p;  /* warm start: the last solution */
+        for (it = 0; it < 12; it++) {
+            const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+            const double t_9451cf = t_a5dc2b*q->q_0;
+            const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+            const double t_b2b955 = sqrt(t_bd0f7b);
+            const double t_ea3d01 = t_9451cf/t_b2b955;
+            const double t_7423cf = w->o1_b_p - w->o2_b_p;
+            const double t_46a155 = t_7423cf*q->q_2;
+            const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
+            const double t_0883b0 = sqrt(t_b11ebd);
+            const double t_dd6457 = t_ea3d01 - t_46a155/t_0883b0;
+            r[0] = t_dd6457;  /* models/lib/hydraulics.spool:62 */
+            const double t_743721 = q->q_4/t_b2b955 - (-t_a5dc2b - t_a5dc2b)/(2.0*t_bd0f7b)/(2.0*t_b2b955)*t_9451cf/(t_b2b955*t_b2b955) - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/(2.0*t_b11ebd)/(2.0*t_0883b0))/(t_0883b0*t_0883b0));
+            J[0] = t_743721;
+            for (c = 0; c < 1; c++) {          /* eliminate column c */
+                int piv = c;
+                for (i = c + 1; i < 1; i++)
+                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
+                for (m = 0; m < 1; m++) {
+                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
+                }
+                for (m = 0; m < 1; m++) {
+                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
+                }
+                if (J[c * 1 + c] == 0)
+                    J[c * 1 + c] = 1e-300;
+                for (i = c + 1; i < 1; i++) {
+                    double l = J[i * 1 + c] / J[c * 1 + c];
+                    for (m = c; m < 1; m++)
+                        J[i * 1 + m] -= l * J[c * 1 + m];
+                    for (m = 0; m < 1; m++)
+                        r[i * 1 + m] -= l * r[c * 1 + m];
+                }
+            }
+            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
+                for (c = 0; c < 1; c++) {
+                    double acc = r[i * 1 + c];
+                    for (m = i + 1; m < 1; m++)
+                        acc -= J[i * 1 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 1 + i];
+                }
+            w->o1_b_p -= dz[0];
+        }
+        if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            wk->nw_o1_b_p = w->o1_b_p;
+    }
+    const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+    const double t_9451cf = t_a5dc2b*q->q_0;
+    const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+    const double t_b2b955 = sqrt(t_bd0f7b);
+    const double t_ea3d01 = t_9451cf/t_b2b955;
+    const double t_59710a = -t_ea3d01;
+    w->supply_out_q = t_59710a;  /* models/lib/hydraulics.spool:62 */
+}
+
 void SeriesOrifices_init(double t0, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p, const SeriesOrifices_derived *q, SeriesOrifices_state *x,
     SeriesOrifices_discrete *d, SeriesOrifices_work *wk)
 {
@@ -325,7 +391,10 @@ void SeriesOrifices_outputs_eval(double t, const SeriesOrifices_state *x, const 
     SeriesOrifices_outputs *y, SeriesOrifices_vars *wout)
 {
     SeriesOrifices_vars wv, *w = wout ? wout : &wv;
-    SeriesOrifices_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        SeriesOrifices_solve(t, x, d, wk, u, p, q, w);
+    else
+        SeriesOrifices_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p_node = w->o1_b_p;
     y->p_vol = w->p_vol;
     y->q = -w->supply_out_q;

@@ -145,7 +145,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     SeriesOrifices_vars w;
     SeriesOrifices_outputs_eval(t, (const SeriesOrifices_state *)(const void *)x, (const SeriesOrifices_discrete *)(const void *)d, (SeriesOrifices_work *)(void *)(d + SeriesOrifices_ND), (const SeriesOrifices_inputs *)(const void *)u,
-        (const SeriesOrifices_params *)(const void *)p, (const SeriesOrifices_derived *)(const void *)(p + SeriesOrifices_NP), (SeriesOrifices_outputs *)(void *)y, &w);
+        (const SeriesOrifices_params *)(const void *)p, (const SeriesOrifices_derived *)(const void *)(p + SeriesOrifices_NP), (SeriesOrifices_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.supply_out_p;

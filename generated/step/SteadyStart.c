@@ -87,6 +87,31 @@ static void SteadyStart_solve(double t, const SteadyStart_state *x, const Steady
     w->dy = w->der_lag_y;  /* examples/steady_start.spool:36 */
 }
 
+static void SteadyStart_solve_outputs(double t, const SteadyStart_state *x, const SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
+    const SteadyStart_params *p, const SteadyStart_derived *q, SteadyStart_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->p = x->vol_p;  /* examples/steady_start.spool:33 */
+    w->src_out_p = p->src_p;  /* models/lib/hydraulics.spool:36 */
+    w->o1_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    const double t_9b025e = w->src_out_p - w->o1_b_p;
+    const double t_fe81e1 = -(t_9b025e*q->q_0/sqrt(sqrt(t_9b025e*t_9b025e + q->q_1)));
+    w->src_out_q = t_fe81e1;  /* models/lib/hydraulics.spool:62 */
+    const double t_769909 = q->q_2*w->o1_b_p/sqrt(sqrt(w->o1_b_p*w->o1_b_p + q->q_3));
+    w->o2_a_q = t_769909;  /* models/lib/hydraulics.spool:62 */
+    const double t_6cf71b = -(w->o2_a_q + w->src_out_q);
+    w->vol_a_q = t_6cf71b;  /* examples/steady_start.spool:26 */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_7fc946 = pow(p->vol_pa/t_4c93a7, q->q_4)*p->vol_R;
+    const double t_b8e90d = (1.0 + t_7fc946)*p->vol_beta0/(1.0 + p->vol_beta0*t_7fc946/(t_4c93a7*p->vol_gamma))/p->vol_V*w->vol_a_q;
+    w->der_vol_p = t_b8e90d;  /* models/lib/hydraulics.spool:50 */
+    w->dp = w->der_vol_p;  /* examples/steady_start.spool:34 */
+    w->y = x->lag_y;  /* examples/steady_start.spool:35 */
+    const double t_f89729 = (q->q_5 - x->lag_y)/p->lag_T;
+    w->der_lag_y = t_f89729;  /* examples/steady_start.spool:15 */
+    w->dy = w->der_lag_y;  /* examples/steady_start.spool:36 */
+}
+
 static void SteadyStart_init_newton(double t, const SteadyStart_inputs *u, const SteadyStart_params *p, const SteadyStart_derived *q,
     SteadyStart_state *x, SteadyStart_discrete *d, SteadyStart_work *wk, double *res, double *dz)
 {
@@ -286,7 +311,10 @@ void SteadyStart_outputs_eval(double t, const SteadyStart_state *x, const Steady
     SteadyStart_outputs *y, SteadyStart_vars *wout)
 {
     SteadyStart_vars wv, *w = wout ? wout : &wv;
-    SteadyStart_solve(t, x, d, wk, u, p, q, w);
+    if (wout)
+        SteadyStart_solve(t, x, d, wk, u, p, q, w);
+    else
+        SteadyStart_solve_outputs(t, x, d, wk, u, p, q, w);
     y->p = w->p;
     y->dp = w->dp;
     y->y = w->y;
