@@ -41,6 +41,10 @@ typedef struct Emit {
     int ncore;
     char *evmask;                                 /* per step: needed by the events' conditions and actions */
     int nevent;
+    char *heldmask;                               /* per step: needed by the held relations (part of evmask) */
+    int nheldsteps;
+    char *outmask;                                /* per step: needed by the outputs */
+    int noutsteps;
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -1084,6 +1088,31 @@ static void emit_solve(Emit *em, FILE *f, int core_only)
     fprintf(f, "}\n\n");
 }
 
+/* static NAME_solve_outputs: the steps the outputs read, in order, in parts
+   like NAME_solve; NAME_outputs_eval without the vars (each row, and the
+   runtime's test whether an event changed a row) calls it instead. Not
+   emitted when the outputs read every step. */
+static void emit_solve_outputs(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    int i, n = 0, nparts;
+    int *steps;
+    Parted pt;
+    if (em->noutsteps == s->nsteps)
+        return;
+    steps = arena_alloc(em->a, sizeof(int) * (size_t)(s->nsteps + 1));
+    pt = model_parted(em, "solve_outputs", arena_printf(em->a, "%s_vars *w", em->M), "w");
+    for (i = 0; i < s->nsteps; i++)
+        if (em->outmask[i])
+            steps[n++] = i;
+    nparts = emit_parts(em, f, &pt, n, solve_item, steps);
+    fputs("static ", f);
+    fn_head(em, f, "void", "solve_outputs", arena_printf(em->a, ", %s_vars *w", em->M));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+    emit_body(em, f, &pt, nparts, n, solve_item, steps);
+    fprintf(f, "}\n\n");
+}
+
 static const char *core_fn(const Emit *em)
 {
     return em->ncore < em->s->nsteps ? "solve_core" : "solve";
@@ -1145,6 +1174,23 @@ static void compute_core(Emit *em)
     em->ncore = mark_needed(s, c.need, em->core);
     em->evmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
     em->nevent = mark_needed(s, e.need, em->evmask);
+    /* of those, the ones the held relations read: a pass whose relations
+       change stops after them (emit_event) */
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < em->nheld; i++)
+        expr_each_var(em->held[i], core_mark, &e);
+    em->heldmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->nheldsteps = mark_needed(s, e.need, em->heldmask);
+    /* the steps the outputs read (NAME_outputs_eval without the vars) */
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < fs->noutputs; i++) {
+        const int v = fs->outputs[i].var;
+        e.need[v] = 1;
+        if (fs->vars[v].alias_of >= 0)
+            e.need[fs->vars[v].alias_of] = 1;
+    }
+    em->outmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->noutsteps = mark_needed(s, e.need, em->outmask);
     /* what the relations and conditions read, through the blocks: an event
        assignment to anything else needs no further pass */
     e.need = em->feeds = arena_alloc(em->a, (size_t)fs->nvars + 1);
@@ -2435,16 +2481,44 @@ static void emit_roots(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
-/* static NAME_solve_event: the steps the held relations, when conditions and bodies read */
+/* static NAME_solve_held: the steps the held relations read; static
+   NAME_solve_event: the other steps the when conditions and bodies read.
+   An event pass runs the first, then the rest only if no held relation
+   changed (emit_event): a pass that switches relations needs nothing more. */
 static void emit_solve_event(Emit *em, FILE *f)
 {
+    const Schedule *s = em->s;
+    char *rest;
+    int i, nrest = 0;
     if (!(em->fs->nwhens || em->nheld) || !em->nevent)
         return;
-    fputs("static ", f);
-    fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
-    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
-    emit_steps(em, f, em->s, em->evmask);
-    fprintf(f, "}\n\n");
+    rest = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    for (i = 0; i < s->nsteps; i++)
+        nrest += rest[i] = em->evmask[i] && !em->heldmask[i];
+    if (em->nheldsteps) {
+        fputs("static ", f);
+        fn_head(em, f, "void", "solve_held", arena_printf(em->a, ", %s_vars *w", em->M));
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+        emit_steps(em, f, s, em->heldmask);
+        fprintf(f, "}\n\n");
+    }
+    if (nrest) {
+        fputs("static ", f);
+        fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+        emit_steps(em, f, s, rest);
+        fprintf(f, "}\n\n");
+    }
+}
+
+/* Does NAME_solve_event exist: an event step the held relations do not read? */
+static int solve_event_rest(const Emit *em)
+{
+    int i;
+    for (i = 0; i < em->s->nsteps; i++)
+        if (em->evmask[i] && !em->heldmask[i])
+            return 1;
+    return 0;
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2488,11 +2562,13 @@ static void emit_event(Emit *em, FILE *f)
             model_args(em, 1, 1), M);
     fprintf(f, "    int changed = 0;\n    %s_vars wv, *w = &wv;\n", M);
     fprintf(f, "    (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;\n");
-    if (em->nevent)
-        fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
+    if (em->nevent && em->nheldsteps)
+        fprintf(f, "    %s_solve_held(t, x, d, wk, u, p, q, w);\n", M);
     if (em->nheld)
         fprintf(f, "    if (%s_held_update(t, x, d, wk, u, p, q, w, flip))\n"
                    "        return 3;  /* the conditions read the new branches after the next solve */\n", M);
+    if (em->nevent && solve_event_rest(em))
+        fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
     /* every condition from the same solve, before any body runs: a body
@@ -2833,7 +2909,11 @@ static void emit_outputs(Emit *em, FILE *f)
     const char *M = em->M;
     int i;
     fprintf(f, "void %s_outputs_eval(double t, %s,\n    %s_outputs *y, %s_vars *wout)\n{\n", M, model_args(em, 0, 0), M, M);
-    fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, wk, u, p, q, w);\n", M, M);
+    if (em->noutsteps < em->s->nsteps)             /* without the vars only what the outputs read */
+        fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    if (wout)\n        %s_solve(t, x, d, wk, u, p, q, w);\n"
+                   "    else\n        %s_solve_outputs(t, x, d, wk, u, p, q, w);\n", M, M, M);
+    else
+        fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, wk, u, p, q, w);\n", M, M);
     for (i = 0; i < fs->noutputs; i++) {
         fprintf(f, "    y->%s = ", sanitize(em->a, fs->outputs[i].name));
         print_var_value(em, f, fs->outputs[i].var);
@@ -2947,6 +3027,7 @@ static void emit_source_body(Emit *em, FILE *f)
     if (em->ncore < em->s->nsteps)
         emit_solve(em, f, 1);
     emit_solve(em, f, 0);
+    emit_solve_outputs(em, f);
     if (em->s->ninit)
         emit_init_newton(em, f);
     emit_held_update(em, f);
@@ -2982,6 +3063,75 @@ static void wout_item(Emit *em, FILE *f, int k, void *ctx)
         fprintf(f, "    wout[%d] = %s%s%s;\n", k, v->alias_sign < 0 ? "-" : "", wc->w, em->field[v->alias_of]);
     else
         fprintf(f, "    wout[%d] = %s%s;\n", k, wc->w, em->field[wc->var[k]]);
+}
+
+/* d_shown: per slot of the discrete memory (not the work area), 1 if the
+   outputs read it (through the solve's steps; a held relation where one of
+   those steps contains it), 0 for the previous conditions, the next sample
+   instants and the discrete variables and relations no output reads. The runtime writes a row at an event
+   instant off the output grid only where the event changed what a row
+   shows (spool_sim_row_changed): a 1 ms PID's memory changes at every step
+   and is no reason to evaluate the outputs twice per step. */
+typedef struct HeldRead {
+    char *rel;                                    /* per held relation: read */
+    char *seen;                                   /* per node id */
+    int cap;
+} HeldRead;
+
+/* mark the held relations e reads (any node of it, operands included) */
+static void held_read(Emit *em, HeldRead *h, const Expr *e)
+{
+    int i;
+    if (!e || e->nargs == 0)
+        return;
+    if (e->id >= h->cap) {
+        int old = h->cap;
+        h->seen = arena_grow(em->a, h->seen, &h->cap, e->id + 1, 1);
+        memset(h->seen + old, 0, (size_t)(h->cap - old));
+    }
+    if (h->seen[e->id])
+        return;
+    h->seen[e->id] = 1;
+    if (e->id < em->capslot && em->held_slot[e->id] > 0)
+        h->rel[em->held_slot[e->id] - 1] = 1;
+    for (i = 0; i < e->nargs; i++)
+        held_read(em, h, e->a[i]);
+}
+
+static void emit_d_shown(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const Schedule *s = em->s;
+    const int nslot = em->nd + fs->nwhens + em->nheld;
+    char *need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    char *mask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    HeldRead h = {NULL, NULL, 0};
+    int i, j, n = 0;
+    if (!nslot)
+        return;
+    for (i = 0; i < fs->noutputs; i++) {
+        const int v = fs->outputs[i].var;
+        need[v] = 1;
+        if (fs->vars[v].alias_of >= 0)
+            need[fs->vars[v].alias_of] = 1;
+    }
+    (void)mark_needed(s, need, mask);
+    /* the held relations in the steps the outputs need, their Newton Jacobians too */
+    h.rel = arena_alloc(em->a, (size_t)em->nheld + 1);
+    for (i = 0; i < s->nsteps; i++) {
+        const SchedStep *st = &s->steps[i];
+        for (j = 0; mask[i] && j < st->n; j++)
+            held_read(em, &h, st->kind == SK_ASSIGN ? st->value[j] : st->resid[j]);
+        for (j = 0; mask[i] && st->kind == SK_NEWTON && j < st->n * st->n; j++)
+            held_read(em, &h, st->jac[j]);
+    }
+    fputs("/* the discrete memory the outputs read (spool.h) */\nstatic const unsigned char d_shown[] = {", f);
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == ROLE_D)
+            fprintf(f, "%s%d", n++ % 32 ? ", " : n > 1 ? ",\n    " : "\n    ", need[i] != 0);
+    for (i = 0; i < fs->nwhens + em->nheld; i++)
+        fprintf(f, "%s%d", n++ % 32 ? ", " : n > 1 ? ",\n    " : "\n    ", i >= fs->nwhens && h.rel[i - fs->nwhens]);
+    fprintf(f, "\n};\n\n");
 }
 
 static void emit_glue(Emit *em, FILE *f)
@@ -3155,7 +3305,7 @@ static void emit_glue(Emit *em, FILE *f)
         nparts = emit_parts(em, f, &pt, nw, wout_item, &wc);
         fprintf(f, "static void g_outputs(double t, const double *x, double *d, const double *u, const double *p,\n"
                    "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
-        fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, &w);\n",
+        fprintf(f, "    %s_outputs_eval(t, " X ", " DC ", " K ", " U ",\n        " PQ ", (%s_outputs *)(void *)y, wout ? &w : NULL);\n",
                 M, ARGM, M);
         fprintf(f, "    if (!wout)\n        return;\n");
         wc.w = "w.";
@@ -3197,6 +3347,7 @@ static void emit_glue(Emit *em, FILE *f)
                    "{\n    return %s_init_check(t0, " U ", " PQ ",\n        (%s_state *)(void *)x, (%s_discrete *)(void *)d, "
                    K ", res);\n}\n\n", M, M, M, M, M, M, M, M, M);
     }
+    emit_d_shown(em, f);
     fprintf(f, "const SpoolModel %s_model = {\n", M);
     fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np + em->nq,
             em->nd + nwhen + em->nheld + em->nnewton, em->nz, nw);
@@ -3215,7 +3366,8 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "    %zu, %s_jac_pattern, g_jac_csc,\n", em->s->jac_nnz, M);
     else
         fprintf(f, "    0, NULL, NULL,\n");
-    fprintf(f, "    %d, %d  /* n_derived (of n_p), n_work (of n_d) */\n};\n", em->nq, em->nnewton);
+    fprintf(f, "    %d, %d,  /* n_derived (of n_p), n_work (of n_d) */\n", em->nq, em->nnewton);
+    fprintf(f, "    %s\n};\n", em->nd + nwhen + em->nheld ? "d_shown" : "NULL");
 #undef X
 #undef DC
 #undef K

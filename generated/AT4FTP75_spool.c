@@ -1341,7 +1341,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     AT4FTP75_vars w;
     AT4FTP75_outputs_eval(t, (const AT4FTP75_state *)(const void *)x, (const AT4FTP75_discrete *)(const void *)d, (AT4FTP75_work *)(void *)(d + AT4FTP75_ND), (const AT4FTP75_inputs *)(const void *)u,
-        (const AT4FTP75_params *)(const void *)p, (const AT4FTP75_derived *)(const void *)(p + AT4FTP75_NP), (AT4FTP75_outputs *)(void *)y, &w);
+        (const AT4FTP75_params *)(const void *)p, (const AT4FTP75_derived *)(const void *)(p + AT4FTP75_NP), (AT4FTP75_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pt_v_ref;
@@ -1736,6 +1736,16 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[389] = w.der_pt_turbine_b_w;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+};
+
 const SpoolModel AT4FTP75_model = {
     "AT4FTP75", 29, 0, 17, 532, 197, 77, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1746,5 +1756,6 @@ const SpoolModel AT4FTP75_model = {
     101, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    95, 5  /* n_derived (of n_p), n_work (of n_d) */
+    95, 5,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

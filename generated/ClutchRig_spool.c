@@ -351,7 +351,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     ClutchRig_vars w;
     ClutchRig_outputs_eval(t, (const ClutchRig_state *)(const void *)x, (const ClutchRig_discrete *)(const void *)d, (ClutchRig_work *)(void *)(d + ClutchRig_ND), (const ClutchRig_inputs *)(const void *)u,
-        (const ClutchRig_params *)(const void *)p, (const ClutchRig_derived *)(const void *)(p + ClutchRig_NP), (ClutchRig_outputs *)(void *)y, &w);
+        (const ClutchRig_params *)(const void *)p, (const ClutchRig_derived *)(const void *)(p + ClutchRig_NP), (ClutchRig_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pump_inlet_p;
@@ -409,6 +409,11 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[52] = w.D_pump;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0
+};
+
 const SpoolModel ClutchRig_model = {
     "ClutchRig", 6, 1, 9, 128, 26, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -419,5 +424,6 @@ const SpoolModel ClutchRig_model = {
     16, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    35, 0  /* n_derived (of n_p), n_work (of n_d) */
+    35, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -922,7 +922,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     FourRigs_vars w;
     FourRigs_outputs_eval(t, (const FourRigs_state *)(const void *)x, (const FourRigs_discrete *)(const void *)d, (FourRigs_work *)(void *)(d + FourRigs_ND), (const FourRigs_inputs *)(const void *)u,
-        (const FourRigs_params *)(const void *)p, (const FourRigs_derived *)(const void *)(p + FourRigs_NP), (FourRigs_outputs *)(void *)y, &w);
+        (const FourRigs_params *)(const void *)p, (const FourRigs_derived *)(const void *)(p + FourRigs_NP), (FourRigs_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.pump_inlet_p;
@@ -1069,6 +1069,14 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[141] = -w.prv_4_work_q;
 }
 
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 0, 0,
+    0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    0, 0
+};
+
 const SpoolModel FourRigs_model = {
     "FourRigs", 21, 4, 17, 434, 98, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
@@ -1079,5 +1087,6 @@ const SpoolModel FourRigs_model = {
     58, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    113, 0  /* n_derived (of n_p), n_work (of n_d) */
+    113, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

@@ -98,7 +98,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Gearbox_vars w;
     Gearbox_outputs_eval(t, (const Gearbox_state *)(const void *)x, (const Gearbox_discrete *)(const void *)d, (Gearbox_work *)(void *)(d + Gearbox_ND), (const Gearbox_inputs *)(const void *)u,
-        (const Gearbox_params *)(const void *)p, (const Gearbox_derived *)(const void *)(p + Gearbox_NP), (Gearbox_outputs *)(void *)y, &w);
+        (const Gearbox_params *)(const void *)p, (const Gearbox_derived *)(const void *)(p + Gearbox_NP), (Gearbox_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];
@@ -108,6 +108,11 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[4] = w.drag;
     wout[5] = w.speed;
 }
+
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    1, 1, 1, 0
+};
 
 const SpoolModel Gearbox_model = {
     "Gearbox", 1, 0, 5, 1, 4, 0, 6,
@@ -119,5 +124,6 @@ const SpoolModel Gearbox_model = {
     1, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    0, 0  /* n_derived (of n_p), n_work (of n_d) */
+    0, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

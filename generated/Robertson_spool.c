@@ -99,7 +99,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     Robertson_vars w;
     Robertson_outputs_eval(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d, (Robertson_work *)(void *)(d + Robertson_ND), (const Robertson_inputs *)(const void *)u,
-        (const Robertson_params *)(const void *)p, (const Robertson_derived *)(const void *)(p + Robertson_NP), (Robertson_outputs *)(void *)y, &w);
+        (const Robertson_params *)(const void *)p, (const Robertson_derived *)(const void *)(p + Robertson_NP), (Robertson_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];
@@ -109,6 +109,11 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[4] = w.y2_out;
     wout[5] = w.y3_out;
 }
+
+/* the discrete memory the outputs read (spool.h) */
+static const unsigned char d_shown[] = {
+    0, 0
+};
 
 const SpoolModel Robertson_model = {
     "Robertson", 3, 0, 3, 0, 2, 2, 6,
@@ -120,5 +125,6 @@ const SpoolModel Robertson_model = {
     2, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    0, 0  /* n_derived (of n_p), n_work (of n_d) */
+    0, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    d_shown
 };

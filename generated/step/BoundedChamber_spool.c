@@ -109,7 +109,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     BoundedChamber_vars w;
     BoundedChamber_outputs_eval(t, (const BoundedChamber_state *)(const void *)x, (const BoundedChamber_discrete *)(const void *)d, (BoundedChamber_work *)(void *)(d + BoundedChamber_ND), (const BoundedChamber_inputs *)(const void *)u,
-        (const BoundedChamber_params *)(const void *)p, (const BoundedChamber_derived *)(const void *)(p + BoundedChamber_NP), (BoundedChamber_outputs *)(void *)y, &w);
+        (const BoundedChamber_params *)(const void *)p, (const BoundedChamber_derived *)(const void *)(p + BoundedChamber_NP), (BoundedChamber_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = x[0];
@@ -132,5 +132,6 @@ const SpoolModel BoundedChamber_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    3, 0  /* n_derived (of n_p), n_work (of n_d) */
+    3, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };

@@ -145,7 +145,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 {
     SeriesOrifices_vars w;
     SeriesOrifices_outputs_eval(t, (const SeriesOrifices_state *)(const void *)x, (const SeriesOrifices_discrete *)(const void *)d, (SeriesOrifices_work *)(void *)(d + SeriesOrifices_ND), (const SeriesOrifices_inputs *)(const void *)u,
-        (const SeriesOrifices_params *)(const void *)p, (const SeriesOrifices_derived *)(const void *)(p + SeriesOrifices_NP), (SeriesOrifices_outputs *)(void *)y, &w);
+        (const SeriesOrifices_params *)(const void *)p, (const SeriesOrifices_derived *)(const void *)(p + SeriesOrifices_NP), (SeriesOrifices_outputs *)(void *)y, wout ? &w : NULL);
     if (!wout)
         return;
     wout[0] = w.supply_out_p;
@@ -184,5 +184,6 @@ const SpoolModel SeriesOrifices_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    7, 1  /* n_derived (of n_p), n_work (of n_d) */
+    7, 1,  /* n_derived (of n_p), n_work (of n_d) */
+    NULL
 };
