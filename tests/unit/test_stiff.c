@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
 #include "check.h"
+#include "pipeline.h"
 
 #include <complex.h>
 #include <stdlib.h>
@@ -15,25 +16,10 @@ static Arena *arena;
 static char dir[512];
 static FILE *diag_out;
 
-/* parse -> check -> flatten -> alias -> index -> schedule, or NULL with the diagnostics on stderr */
+/* the schedule of src (pipeline.h) */
 static const Schedule *build(const char *src)
 {
-    Node *ast = parse_string(arena, "test.spool", src);
-    Program *prog;
-    FlatSystem *fs;
-    if (diag_errors())
-        return NULL;
-    prog = sema_check(arena, ast, "test.spool", NULL, 0);
-    if (diag_errors() || !prog)
-        return NULL;
-    fs = flat_build(arena, prog);
-    if (diag_errors() || !fs)
-        return NULL;
-    alias_eliminate(fs);                          /* the stages of spool_pipeline */
-    index_reduce(fs);
-    if (diag_errors())
-        return NULL;
-    return sched_build(fs);
+    return unit_schedule(arena, src);
 }
 
 /* index in schedule order of the state called name */

@@ -7,6 +7,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
 #include "check.h"
+#include "pipeline.h"
 
 #include <stdlib.h>
 #include <unistd.h>
@@ -14,25 +15,10 @@
 static Arena *arena;
 static char dir[512];
 
-/* parse -> check -> flatten -> alias -> index -> schedule, or NULL with the diagnostics on stderr */
+/* the schedule of src (pipeline.h) */
 static const Schedule *build(const char *src)
 {
-    Node *ast = parse_string(arena, "test.spool", src);
-    Program *prog;
-    FlatSystem *fs;
-    if (diag_errors())
-        return NULL;
-    prog = sema_check(arena, ast, "test.spool", NULL, 0);
-    if (diag_errors() || !prog)
-        return NULL;
-    fs = flat_build(arena, prog);
-    if (diag_errors() || !fs)
-        return NULL;
-    alias_eliminate(fs);
-    index_reduce(fs);
-    if (diag_errors())
-        return NULL;
-    return sched_build(fs);
+    return unit_schedule(arena, src);
 }
 
 static int signal(const VerifyResult *r, const char *name)
