@@ -1359,25 +1359,56 @@ static int assign_slots(Emit *em, const Schedule *sch)
    sum of its partials times its operands' sensitivities; a Newton block's
    unknowns solve Jb * s_z = -(partials of the residuals outside the block).
    Each partial is evaluated once and applied to every column. */
+/* Rule: the forward sensitivities live on the generated function's stack
+   (DESIGN.md §4: no malloc, no globals), sx and sw one double per column
+   for each state and each unknown, a Newton block's r and dz one for each of
+   its unknowns. Where all nx columns at once would take more than
+   EMIT_SENS_STACK doubles (256 KB), the columns are taken in chunks of ncol
+   (c0 the first of the chunk), the partials evaluated again for each chunk:
+   a 1000-state model with a Newton block would otherwise ask for over 8 MB,
+   the whole of a default stack. */
+#define EMIT_SENS_STACK 32768
+
 static void emit_jac_forward(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
-    int nx = em->nx, i, nslot;
+    int nx = em->nx, i, nslot, nc, maxn = 0;
+    size_t per_col;
     for (i = 0; i < fs->nvars; i++)
         em->col_of[i] = em->role[i] == ROLE_X ? em->order[i] : -1;
-    em->ncol = nx;
     nslot = assign_slots(em, s);
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%zu], sw[%zu];\n    int col, i, c, m;\n", em->M,
-            nx > 0 ? (size_t)nx * (size_t)nx : 1, nslot > 0 && nx > 0 ? (size_t)nslot * (size_t)nx : 1);
+    for (i = 0; i < s->nsteps; i++)
+        if (s->steps[i].kind != SK_ASSIGN && s->steps[i].n > maxn)
+            maxn = s->steps[i].n;
+    per_col = (size_t)nx + (size_t)nslot + 2 * (size_t)maxn;
+    nc = per_col * (size_t)nx <= EMIT_SENS_STACK ? nx : (int)(EMIT_SENS_STACK / per_col);
+    if (nc < 1)
+        nc = 1;
+    em->ncol = nc;
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%zu], sw[%zu];\n    int col, i, c, m%s;\n", em->M,
+            nx > 0 ? (size_t)nx * (size_t)nc : 1, nslot > 0 && nx > 0 ? (size_t)nslot * (size_t)nc : 1,
+            nc < nx ? ", c0" : "");
     fprintf(f, "    %s_%s(t, x, d, wk, u, p, q, w);\n", em->M, core_fn(em));
     fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == i %% %d;\n", (size_t)nx * (size_t)nx, nx, nx);
+    if (nc == nx) {
+        fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == i %% %d;\n", (size_t)nx * (size_t)nx, nx, nx);
+        emit_sens_steps(em, f, s, em->core);
+        for (i = 0; i < s->nstates; i++)
+            fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
+                    nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
+        fprintf(f, "    return 1;\n}\n");
+        return;
+    }
+    fprintf(f, "    for (c0 = 0; c0 < %d; c0 += %d) {  /* the columns c0 .. c0 + %d, EMIT_SENS_STACK */\n",
+            nx, nc, nc - 1);
+    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == c0 + i %% %d;\n", (size_t)nx * (size_t)nc, nc, nc);
     emit_sens_steps(em, f, s, em->core);
     for (i = 0; i < s->nstates; i++)
-        fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
-                nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
-    fprintf(f, "    return 1;\n}\n");
+        fprintf(f, "    for (col = 0; col < %d && c0 + col < %d; col++)  /* d der(%s) / d x_(c0+col) */\n"
+                   "        jac[%d + (c0 + col) * %d] = %s;\n",
+                nc, nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
+    fprintf(f, "    }\n    return 1;\n}\n");
 }
 
 static void mark_newton(Emit *em, const Schedule *sch)

@@ -11,12 +11,7 @@
 set -u
 spool=$1
 case $spool in /*) ;; *) spool=$PWD/$spool ;; esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-newton-max.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 loop() {
     echo "model Loop$1 {"
@@ -65,5 +60,4 @@ rc=$?
     && grep -q '^init65\.spool:[0-9]*:[0-9]*: error: 65 initial equations, more than the 64 the generated code solves in one Newton iteration' erri65 \
     && ok "65 initial equations: an error at the first, exit 1, nothing written" || bad "65 initial equations: exit $rc, $(cat erri65)"
 
-echo "$pass passed, $fail failed"
-[ "$fail" = 0 ]
+verdict
