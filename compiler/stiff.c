@@ -763,12 +763,26 @@ double stiff_rr_bound(const StiffResult *r, const int *group)
         diag_note(NO_SPAN, "the %d reduced states are more than %d: the step has no run-time validity indicator "
                   "for them (status bit 1 never reports their quasi-steady equations; docs/numerics.md §8)",
                   r->rr_n, RR_MAX);
-    if (!group || r->nsteps == 0 || r->rr_n < 1 || r->rr_n > RR_MAX || !(r->rr_det_min > 0) ||
-        !isfinite(r->rr_det_min))
+    if (!group)
         return 0;
     for (i = 0; i < r->n; i++)
         m += group[i] == GROUP_REDUCED;
-    return m == r->rr_n ? RR_MARGIN * r->rr_det_min : 0;
+    if (m == 0 || r->rr_n > RR_MAX)
+        return 0;
+    /* a reduced set without its bound is said, not left silent */
+    if (r->nsteps == 0 || m != r->rr_n) {
+        diag_note(NO_SPAN, "the %d reduced state%s %s not the set the reference run checked%s: the step has no "
+                  "run-time validity indicator for them (docs/numerics.md §8)", m, m == 1 ? "" : "s",
+                  m == 1 ? "is" : "are", r->nsteps == 0 ? " (no reference run)" : "");
+        return 0;
+    }
+    if (!(r->rr_det_min > 0) || !isfinite(r->rr_det_min)) {
+        diag_note(NO_SPAN, "(-1)^m det J_RR of the %d reduced state%s was not positive and finite along the reference "
+                  "run (smallest %g): the step has no run-time validity indicator for them (docs/numerics.md §8)",
+                  m, m == 1 ? "" : "s", r->rr_det_min);
+        return 0;
+    }
+    return RR_MARGIN * r->rr_det_min;
 }
 
 /* ------------------------------------------------------------- report */
