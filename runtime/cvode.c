@@ -1027,12 +1027,12 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                    the event just switched; kept there, the rig's integrator
                    failed its error test down to 7e-11 s steps at 2.5 ms */
                 keep = !jumped && !root && history_holds(&c, mem, &sd, t, x, d, &sb);
-                /* rows: at a root, before and after its event; at a sample
-                   instant the same only at an output time or where the event
-                   changed what a row shows, none for discrete memory alone */
-                if (!root && !at_out)
-                    spool_sim_inputs(s, t, c.u);
-                shown = root || at_out || spool_sim_row_changed(s, t, sb.x, sb.d, x, d, c.u);
+                /* rows: before and after the event where it changed what a
+                   row shows, none for discrete memory alone; at a root or an
+                   output time the row before is written already, so that
+                   instant has its one row even when nothing shown changed */
+                spool_sim_inputs(s, t, c.u);
+                shown = spool_sim_row_changed(s, t, sb.x, sb.d, x, d, c.u);
                 if (!root && !at_out && shown && spool_sim_row(s, t, sb.x, sb.d) != 0)
                     goto done;
                 if (shown && spool_sim_row(s, t, x, d) != 0)

@@ -254,4 +254,23 @@ case_sampled_rows() {
     done
 }
 
+# CVODE's rows at a root (root_rows.spool, root_shown.spool; the root at t = 0.5 s, between output times): the
+# instant has one row when its event changed nothing a row shows (a relation no output
+# reads), two when an output jumped (r: 0 before, 1 after); no two rows anywhere are equal.
+case_root_rows() {
+    for m in root_rows root_shown; do
+        "$spool" run "$dir/$m.spool" --stop 0.9 --sample 0.3 --output "$tmp/$m.csv" --no-progress ||
+            { bad "$m: spool run failed"; continue; }
+    done
+    set -- $(awk -F, 'FNR > 1 && $1 > 0.49 && $1 < 0.51 { n++ } END { print n + 0 }' "$tmp/root_rows.csv") \
+        $(awk -F, 'FNR > 1 && $1 > 0.49 && $1 < 0.51 { n++; r = r $3 } END { print n + 0, r }' "$tmp/root_shown.csv")
+    [ "${1:-}" = 1 ] && ok "root_rows: one row at the root" || bad "root_rows: ${1:-no} rows at the root"
+    [ "${2:-}" = 2 ] && [ "${3:-}" = 01 ] && ok "root_shown: two rows at the root, r 0 then 1" ||
+        bad "root_shown: ${2:-no} rows at the root, r ${3:-}"
+    for m in root_rows root_shown; do
+        d=$(awk 'FNR > 1 && $0 == prev { n++ } { prev = $0 } END { print n + 0 }' "$tmp/$m.csv")
+        [ "$d" = 0 ] && ok "$m: no two equal rows" || bad "$m: $d rows equal to the one before"
+    done
+}
+
 run_case "$case"
