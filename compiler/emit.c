@@ -44,7 +44,9 @@ typedef struct Emit {
     char *heldmask;                               /* per step: needed by the held relations (part of evmask) */
     int nheldsteps;
     char *outmask;                                /* per step: needed by the outputs */
+    char *outneed;                                /* per var: read by those steps (emit_d_shown) */
     int noutsteps;
+    int nreststeps;                               /* event steps the held relations do not read */
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -1191,6 +1193,10 @@ static void compute_core(Emit *em)
     }
     em->outmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
     em->noutsteps = mark_needed(s, e.need, em->outmask);
+    em->outneed = e.need;
+    em->nreststeps = 0;
+    for (i = 0; i < s->nsteps; i++)
+        em->nreststeps += em->evmask[i] && !em->heldmask[i];
     /* what the relations and conditions read, through the blocks: an event
        assignment to anything else needs no further pass */
     e.need = em->feeds = arena_alloc(em->a, (size_t)fs->nvars + 1);
@@ -1391,24 +1397,19 @@ static void emit_jac_forward(Emit *em, FILE *f)
             nc < nx ? ", c0" : "");
     fprintf(f, "    %s_%s(t, x, d, wk, u, p, q, w);\n", em->M, core_fn(em));
     fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    if (nc == nx) {
-        fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == i %% %d;\n", (size_t)nx * (size_t)nx, nx, nx);
-        emit_sens_steps(em, f, s, em->core);
-        for (i = 0; i < s->nstates; i++)
-            fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
-                    nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
-        fprintf(f, "    return 1;\n}\n");
-        return;
-    }
-    fprintf(f, "    for (c0 = 0; c0 < %d; c0 += %d) {  /* the columns c0 .. c0 + %d, EMIT_SENS_STACK */\n",
-            nx, nc, nc - 1);
-    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == c0 + i %% %d;\n", (size_t)nx * (size_t)nc, nc, nc);
+    if (nc < nx)
+        fprintf(f, "    for (c0 = 0; c0 < %d; c0 += %d) {  /* the columns c0 .. c0 + %d, EMIT_SENS_STACK */\n",
+                nx, nc, nc - 1);
+    /* one pass: column col is state col; in chunks, state c0 + col */
+    fprintf(f, "    for (i = 0; i < %zu; i++)\n        sx[i] = i / %d == %si %% %d;\n", (size_t)nx * (size_t)nc, nc,
+            nc < nx ? "c0 + " : "", nc);
     emit_sens_steps(em, f, s, em->core);
     for (i = 0; i < s->nstates; i++)
-        fprintf(f, "    for (col = 0; col < %d && c0 + col < %d; col++)  /* d der(%s) / d x_(c0+col) */\n"
-                   "        jac[%d + (c0 + col) * %d] = %s;\n",
-                nc, nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
-    fprintf(f, "    }\n    return 1;\n}\n");
+        fprintf(f, "    for (col = 0; col < %d%s; col++)  /* d der(%s) / d x_%s */\n        jac[%d + %s * %d] = %s;\n",
+                nc, nc < nx ? arena_printf(em->a, " && c0 + col < %d", nx) : "", fs->vars[s->states[i]].name,
+                nc < nx ? "(c0+col)" : "col", i, nc < nx ? "(c0 + col)" : "col", nx,
+                sens(em, fs->vars[s->states[i]].partner));
+    fprintf(f, "%s    return 1;\n}\n", nc < nx ? "    }\n" : "");
 }
 
 static void mark_newton(Emit *em, const Schedule *sch)
@@ -2516,40 +2517,30 @@ static void emit_roots(Emit *em, FILE *f)
    NAME_solve_event: the other steps the when conditions and bodies read.
    An event pass runs the first, then the rest only if no held relation
    changed (emit_event): a pass that switches relations needs nothing more. */
+static void emit_masked_solve(Emit *em, FILE *f, const char *name, const char *mask)
+{
+    fputs("static ", f);
+    fn_head(em, f, "void", name, arena_printf(em->a, ", %s_vars *w", em->M));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
+    emit_steps(em, f, em->s, mask);
+    fprintf(f, "}\n\n");
+}
+
 static void emit_solve_event(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     char *rest;
-    int i, nrest = 0;
+    int i;
     if (!(em->fs->nwhens || em->nheld) || !em->nevent)
+        return;
+    if (em->nheldsteps)
+        emit_masked_solve(em, f, "solve_held", em->heldmask);
+    if (!em->nreststeps)
         return;
     rest = arena_alloc(em->a, (size_t)s->nsteps + 1);
     for (i = 0; i < s->nsteps; i++)
-        nrest += rest[i] = em->evmask[i] && !em->heldmask[i];
-    if (em->nheldsteps) {
-        fputs("static ", f);
-        fn_head(em, f, "void", "solve_held", arena_printf(em->a, ", %s_vars *w", em->M));
-        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
-        emit_steps(em, f, s, em->heldmask);
-        fprintf(f, "}\n\n");
-    }
-    if (nrest) {
-        fputs("static ", f);
-        fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
-        fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
-        emit_steps(em, f, s, rest);
-        fprintf(f, "}\n\n");
-    }
-}
-
-/* Does NAME_solve_event exist: an event step the held relations do not read? */
-static int solve_event_rest(const Emit *em)
-{
-    int i;
-    for (i = 0; i < em->s->nsteps; i++)
-        if (em->evmask[i] && !em->heldmask[i])
-            return 1;
-    return 0;
+        rest[i] = em->evmask[i] && !em->heldmask[i];
+    emit_masked_solve(em, f, "solve_event", rest);
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2598,7 +2589,7 @@ static void emit_event(Emit *em, FILE *f)
     if (em->nheld)
         fprintf(f, "    if (%s_held_update(t, x, d, wk, u, p, q, w, flip))\n"
                    "        return 3;  /* the conditions read the new branches after the next solve */\n", M);
-    if (em->nevent && solve_event_rest(em))
+    if (em->nevent && em->nreststeps)
         fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
@@ -3134,19 +3125,11 @@ static void emit_d_shown(Emit *em, FILE *f)
     const FlatSystem *fs = em->fs;
     const Schedule *s = em->s;
     const int nslot = em->nd + fs->nwhens + em->nheld;
-    char *need = arena_alloc(em->a, (size_t)fs->nvars + 1);
-    char *mask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    const char *need = em->outneed, *mask = em->outmask;   /* compute_core's */
     HeldRead h = {NULL, NULL, 0};
     int i, j, n = 0;
     if (!nslot)
         return;
-    for (i = 0; i < fs->noutputs; i++) {
-        const int v = fs->outputs[i].var;
-        need[v] = 1;
-        if (fs->vars[v].alias_of >= 0)
-            need[fs->vars[v].alias_of] = 1;
-    }
-    (void)mark_needed(s, need, mask);
     /* the held relations in the steps the outputs need, their Newton Jacobians too */
     h.rel = arena_alloc(em->a, (size_t)em->nheld + 1);
     for (i = 0; i < s->nsteps; i++) {

@@ -271,8 +271,8 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
                 changed = spool_sim_row_changed(s, t1, xe, de, x, d, s->u);
         }
         if (n == next_out || changed) {
-            /* 2: spool_sim_row_changed has evaluated this row's outputs */
-            if ((changed == 2 && n != next_out ? spool_sim_row_evaluated(s, t1, x, d) : spool_sim_row(s, t1, x, d)) != 0)
+            /* 2 (only off the grid): spool_sim_row_changed has evaluated this row's outputs */
+            if ((changed == 2 ? spool_sim_row_evaluated(s, t1, x, d) : spool_sim_row(s, t1, x, d)) != 0)
                 goto done;
         }
         if (n == next_out)
