@@ -123,42 +123,42 @@ void AT4_params_default(AT4_params *p)
     p->veh_F_brake_max = 12000.0;  /* models/lib/powertrain.spool:94 */
     p->veh_v_eps = 0.05;  /* models/lib/powertrain.spool:95 */
     p->veh_v0 = 0.0;  /* models/lib/powertrain.spool:96 */
-    p->c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c1r_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:28 */
-    p->c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c123_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:28 */
-    p->c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c34_n = 10.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:28 */
-    p->c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c24_n = 20.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:28 */
-    p->c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
+    p->c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c1r_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:34 */
+    p->c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c123_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:34 */
+    p->c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c34_n = 10.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:34 */
+    p->c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c24_n = 20.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:34 */
+    p->c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
     p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
     p->line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
@@ -524,10 +524,10 @@ void AT4_params_default(AT4_params *p)
 void AT4_params_derive(const AT4_params *p, AT4_derived *q)
 {
     (void)p; (void)q;
-    q->c1r_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c123_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
+    q->c1r_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c123_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
     const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
     q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
@@ -656,7 +656,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
     w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
     w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
@@ -668,15 +668,15 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
     w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
     w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:98 */
-    w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
@@ -693,28 +693,28 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir);
             const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
-            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
-            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - (p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e))/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0)));
+            const double t_07d029 = (-(t_38d0ff + t_84da3a) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (-t_84da3a - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            r[1] = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:54 */
+            r[2] = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:54 */
+            r[3] = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:54 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
@@ -884,33 +884,33 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-    const double t_1b5340 = t_a21e39 - t_97f35e;
-    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+    const double t_9a4a9e = t_f1c716 - t_84da3a;
+    const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir);
     const double t_84d657 = w->der_out_a_w*p->p2_R;
-    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    w->der_ring1_a_w = (p->p2_S*(-(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_002719)/q->q_39*p->p2_S/p->p2_R + t_8814e1)/p->sun2_J) + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
     const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
-    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
-    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_f6bcd6 = t_f1c716 + (w->der_ring1_a_w*p->ring1_J - t_84da3a);
+    w->p2_ring_tau = -(t_47d33d - (-t_f6bcd6*p->p1_S/p->p1_R - t_f6bcd6))/q->q_39;  /* models/at4.spool:83 */
     const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
-    const double t_a83c01 = -t_97f35e;
-    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
+    const double t_6d823f = -t_84da3a;
+    w->p1_ring_tau = -(t_a72ce2 + (t_6d823f - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_f1c716);  /* models/at4.spool:80 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
-    const double t_7fb115 = -(t_203708 + t_97f35e);
-    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0)));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_38d0ff);  /* models/at4.spool:79 */
+    const double t_7028af = -(t_38d0ff + t_84da3a);
+    w->turbine_b_tau = t_7028af;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -926,38 +926,38 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
     const double t_ed9359 = w->eng_T_e - w->eng_T_f;
     w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:52 */
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:52 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:52 */
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:52 */
     w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_16 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a1r_supply_q = (d->rel_17 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_supply_q = (d->rel_18 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_supply_q = (d->rel_19 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a24_supply_q = (d->rel_20 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
     const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
@@ -967,17 +967,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a1r_prv_F_stop = (d->rel_21 ? (d->rel_22 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_23 ? (d->rel_24 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a1r_tank_q = -(d->rel_25 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a1r_piston_Pf = (d->rel_26 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
     const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
     w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:95 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a1r_piston_F_seat = (d->rel_27 ? (d->rel_28 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
     w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
@@ -987,17 +987,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a123_prv_F_stop = (d->rel_29 ? (d->rel_30 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_31 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_32 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
-    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a123_tank_q = -(d->rel_33 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a123_piston_Pf = (d->rel_34 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
     w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:95 */
-    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a123_piston_F_seat = (d->rel_35 ? q->q_80*x->a123_piston_x*(d->rel_36 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
     w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
@@ -1007,17 +1007,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a34_prv_F_stop = (d->rel_37 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_38 ? 1.0 + t_4004cc : 0.0) : (d->rel_39 ? (d->rel_40 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
-    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a34_tank_q = -(d->rel_41 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a34_piston_Pf = (d->rel_42 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
     w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a34_piston_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
@@ -1027,17 +1027,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a24_prv_F_stop = (d->rel_45 ? (d->rel_46 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_47 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_48 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
-    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a24_tank_q = -(d->rel_49 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a24_piston_Pf = (d->rel_50 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
     w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a24_piston_F_seat = (d->rel_51 ? (d->rel_52 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
@@ -1063,8 +1063,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
-    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
+    w->sun2_a_tau = -(t_f081e0 + t_8814e1);  /* models/at4.spool:81 */
     const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
     w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
@@ -1077,11 +1077,11 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
-    w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_turbine_b_w = w->der_turbine_w;  /* models/lib/driveline.spool:20 */
-    w->der_c123_w_rel = w->der_turbine_b_w - w->der_sun1_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_c1r_w_rel = w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_c123_w_rel = w->der_turbine_b_w - w->der_sun1_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_c1r_w_rel = w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_out_b_w = w->der_out_a_w;  /* models/lib/driveline.spool:20 */
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
@@ -1173,7 +1173,7 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_12908b = q->q_29*t_9a2626;
     w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
@@ -1193,20 +1193,20 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
     const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
     w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
     const double t_9cc642 = t_e0afff*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
     w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
     const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
     const double t_0dc57f = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
     w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_0e9e79 = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);
@@ -1228,43 +1228,43 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
             const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
+            const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+            const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
             const double t_84d657 = w->der_out_a_w*p->p2_R;
-            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
-            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_e45b65 = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_e45b65;  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-            const double t_7fb115 = -(t_203708 + t_97f35e);
-            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
-            const double t_a83c01 = -t_97f35e;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
-            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
-            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
-            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5));
+            const double t_7028af = -(t_38d0ff + t_84da3a);
+            const double t_07d029 = (t_7028af - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_6d823f = -t_84da3a;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_1fcb55 = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_1fcb55;  /* models/lib/clutch_wet.spool:54 */
+            const double t_90e2a4 = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_90e2a4;  /* models/lib/clutch_wet.spool:54 */
+            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_0f23e2;  /* models/lib/clutch_wet.spool:54 */
+            const double t_efb236 = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);
+            r[4] = t_efb236;  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
@@ -1446,20 +1446,20 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     }
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5));
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     const double t_bc7a52 = w->c34_a_tau + w->c123_a_tau;
     w->T_in = t_bc7a52;  /* models/at4.spool:134 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
@@ -1613,475 +1613,414 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[43] = 1;
     }
-    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
-    c = t_6d0c37;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t_67a72c = ((double)(w->c1r_F > 0.0));
-    c = t_67a72c;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
-    c = t_0d6284;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t_446cfc = ((double)(w->c34_F > 0.0));
-    c = t_446cfc;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
-    c = t_ed0bd2;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t_9e6246 = ((double)(w->c123_F > 0.0));
-    c = t_9e6246;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
-    c = t_70c2a8;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t_c577cd;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
-    c = t_1b6b74;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
-    c = t_647c06;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
-    c = t_dc11e8;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
-    c = t_0340f2;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t_8eb221;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
-    c = t_c9687f;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
-    c = t_976e03;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
-    c = t_584aa9;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
-    c = t_4a4ed6;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
-    const double t_2748d9 = ((double)(t_575c74 > 0.0));
-    c = t_2748d9;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
-    c = t_792e05;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t_75de33;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t_c8a3b8;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
-    c = t_81330c;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
-    c = t_f7959e;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
-    c = t_bd1eaa;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
-    c = t_3d527c;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
-    const double t_8c391a = ((double)(t_40be71 > 0.0));
-    c = t_8c391a;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
-    c = t_5bc47d;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t_cf421a;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t_6ea4ba;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
-    c = t_46c035;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
-    c = t_73775c;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
-    c = t_b95f00;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
-    c = t_89b69a;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t_42d579 = ((double)(t_d21364 > 0.0));
-    c = t_42d579;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
-    c = t_961ed4;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t_92d3a1;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t_c49bcd;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
-    c = t_9d6fca;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
-    c = t_76d84e;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
-    c = t_c81c1b;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
-    c = t_2a2ce4;
+    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_33));
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
-    c = t_7a5c4b;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
-    c = t_e52b66;
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t_2e1563;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
         if (flip)
             flip[87] = 1;
     }
-    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_33));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_57 != c) {
         d->rel_57 = c;
         changed = 1;
         if (flip)
             flip[88] = 1;
     }
-    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
-    c = t_53e42e;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
-    c = ((double)(t_57530f >= q->q_34));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
-    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
-    c = ((double)(t_0dc57f > 0.0));
+    c = ((double)((x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27/p->fd_r/q->q_28 < 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
         if (flip)
             flip[91] = 1;
     }
-    c = ((double)(x->turbine_w - x->ring1_w < 0.0));
+    c = ((double)(x->line_pipe_p > q->line_relief_p_crack));
     if (d->rel_61 != c) {
         d->rel_61 = c;
         changed = 1;
         if (flip)
             flip[92] = 1;
-    }
-    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
-    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
-    c = ((double)(t_1e001a > 0.0));
-    if (d->rel_62 != c) {
-        d->rel_62 = c;
-        changed = 1;
-        if (flip)
-            flip[93] = 1;
-    }
-    c = ((double)(x->turbine_w - x->sun1_w < 0.0));
-    if (d->rel_63 != c) {
-        d->rel_63 = c;
-        changed = 1;
-        if (flip)
-            flip[94] = 1;
-    }
-    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
-    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
-    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t_9cc642 > 0.0));
-    if (d->rel_64 != c) {
-        d->rel_64 = c;
-        changed = 1;
-        if (flip)
-            flip[95] = 1;
-    }
-    c = ((double)(x->ring1_w < 0.0));
-    if (d->rel_65 != c) {
-        d->rel_65 = c;
-        changed = 1;
-        if (flip)
-            flip[96] = 1;
-    }
-    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
-    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t_6992f4 > 0.0));
-    if (d->rel_66 != c) {
-        d->rel_66 = c;
-        changed = 1;
-        if (flip)
-            flip[97] = 1;
-    }
-    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
-    if (d->rel_67 != c) {
-        d->rel_67 = c;
-        changed = 1;
-        if (flip)
-            flip[98] = 1;
-    }
-    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
-    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
-    if (d->rel_68 != c) {
-        d->rel_68 = c;
-        changed = 1;
-        if (flip)
-            flip[99] = 1;
-    }
-    c = ((double)(x->line_pipe_p > q->line_relief_p_crack));
-    if (d->rel_69 != c) {
-        d->rel_69 = c;
-        changed = 1;
-        if (flip)
-            flip[100] = 1;
     }
     return changed;
 }
@@ -2095,30 +2034,30 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     x->turbine_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->sun1_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->ring1_w = 0.0;  /* models/lib/driveline.spool:18 */
-    d->c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c1r_dir = p->c1r_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c123_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c123_dir = p->c123_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c34_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c34_dir = p->c34_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c24_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c24_dir = p->c24_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c1r_dir = p->c1r_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c123_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c123_dir = p->c123_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c34_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c34_dir = p->c34_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c24_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c24_dir = p->c24_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     x->line_pipe_p = q->line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
@@ -2292,14 +2231,6 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     d->rel_59 = 0;
     d->rel_60 = 0;
     d->rel_61 = 0;
-    d->rel_62 = 0;
-    d->rel_63 = 0;
-    d->rel_64 = 0;
-    d->rel_65 = 0;
-    d->rel_66 = 0;
-    d->rel_67 = 0;
-    d->rel_68 = 0;
-    d->rel_69 = 0;
     wk->nw_c1r_s = 0;
     wk->nw_c123_s = 0;
     wk->nw_c34_s = 0;
@@ -2323,22 +2254,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
     }
 }
 
@@ -2663,16 +2594,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2682,34 +2614,36 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu)));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu)));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
         {
-            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
         {
-            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
@@ -2727,39 +2661,40 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t_ad9dea = -t_a4f579;
-        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_ad976d = p->ring1_J*t_c43aea;
-        const double t_a162a8 = t_ad976d - t_a4f579;
-        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
+        const double t_b6cd10 = -t_0c7664;
+        const double t_a24d3e = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_a5087e = p->ring1_J*t_a24d3e;
+        const double t_6bd32e = t_a5087e - t_0c7664;
+        const double t_bc8a71 = (p->p1_S*(-t_6bd32e)/p->p1_R - t_6bd32e)/q->q_39;
         {
-            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = t_b6cd10/p->turbine_J - (-(-(t_a5087e + (t_b6cd10 - (t_bc8a71*p->p2_S/p->p2_R + t_bc8a71)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_424bc3 = -t_5727ef;
-        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_ec7939 = t_89f60e*p->ring1_J;
-        const double t_0f736d = t_ec7939 - t_5727ef;
-        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
+        const double t_e6c3b7 = -t_1bb766;
+        const double t_44b2bc = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_cdeac9 = p->ring1_J*t_44b2bc;
+        const double t_83ccd5 = t_cdeac9 - t_1bb766;
+        const double t_98116a = (-t_83ccd5*p->p1_S/p->p1_R - t_83ccd5)/q->q_39;
         {
-            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = t_e6c3b7/p->turbine_J - (-(p->p1_S*(-(t_cdeac9 + (t_e6c3b7 - (t_98116a + t_98116a*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
         {
-            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
+            const double pr = -t_dd0c24/p->turbine_J - t_dd0c24/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
         {
-            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_cac9d9/p->turbine_J - t_cac9d9/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2768,37 +2703,37 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_b872d9 = t_6c2bde*p->ring1_J;
-        const double t_8db03d = t_b872d9 + t_e86295;
-        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
+        const double t_647d99 = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_249dea = p->ring1_J*t_647d99;
+        const double t_b9ad15 = t_249dea + t_4fa56c;
+        const double t_303572 = (p->p1_S*(-t_b9ad15)/p->p1_R - t_b9ad15)/q->q_39;
         {
-            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_249dea - (t_303572 + t_303572*p->p2_S/p->p2_R) + t_4fa56c)*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_f40c2f = p->ring1_J*t_a8bcd9;
-        const double t_a0a444 = t_f40c2f + t_297868;
-        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
+        const double t_5aea5a = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_59bd3a = t_5aea5a*p->ring1_J;
+        const double t_eff2da = t_6dfc4e + t_59bd3a;
+        const double t_94339c = (p->p1_S*(-t_eff2da)/p->p1_R - t_eff2da)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6dfc4e + (t_59bd3a - (t_94339c + t_94339c*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
-        const double t_becae3 = t_483a7d*p->ring1_J;
-        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
+        const double t_95391e = -(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_2f6578 = t_95391e*p->ring1_J;
+        const double t_95e2d8 = (-t_2f6578*p->p1_S/p->p1_R - t_2f6578)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_2f6578 - (t_95e2d8*p->p2_S/p->p2_R + t_95e2d8))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
-        const double t_742482 = t_69fe08*p->ring1_J;
-        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
+        const double t_4bff4b = -(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_40953e = t_4bff4b*p->ring1_J;
+        const double t_b13a82 = (p->p1_S*(-t_40953e)/p->p1_R - t_40953e)/q->q_39;
         {
-            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_40953e - (t_b13a82*p->p2_S/p->p2_R + t_b13a82))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2841,27 +2776,27 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t_0bb324 = t_ad9dea/p->turbine_J;
+        const double t_5617cf = t_b6cd10/p->turbine_J;
         {
-            const double pr = t_0bb324 - t_c43aea;
+            const double pr = t_5617cf - t_a24d3e;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_a9ea5c = t_424bc3/p->turbine_J;
+        const double t_c93970 = t_e6c3b7/p->turbine_J;
         {
-            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_c93970 - t_44b2bc - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_4d49e3 = -t_d18456/p->turbine_J;
+        const double t_8ffef5 = -t_dd0c24/p->turbine_J;
         {
-            const double pr = t_4d49e3;
+            const double pr = t_8ffef5;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_48584f = -t_8bbc07/p->turbine_J;
+        const double t_2de9cf = -t_cac9d9/p->turbine_J;
         {
-            const double pr = t_48584f;
+            const double pr = t_2de9cf;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2872,12 +2807,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = -t_483a7d;
+            const double pr = -t_95391e;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = -t_69fe08;
+            const double pr = -t_4bff4b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2887,12 +2822,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = -t_6c2bde;
+            const double pr = -t_647d99;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = -t_a8bcd9;
+            const double pr = -t_5aea5a;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
@@ -2906,17 +2841,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        const double t_7e5df0 = t_95e2d8*p->p2_S/p->p2_R;
         {
-            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
+            const double pr = -(t_cb91ee + t_7e5df0)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_6c7c71 = t_b13a82*p->p2_S/p->p2_R;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_6c7c71 + t_9205b6)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2926,27 +2861,27 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
+        const double t_b637f6 = t_303572*p->p2_S/p->p2_R;
         {
-            const double pr = -t_c1dcfa/p->sun2_J;
+            const double pr = -t_b637f6/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
+        const double t_a069fa = t_94339c*p->p2_S/p->p2_R;
         {
-            const double pr = -t_6861e7/p->sun2_J;
+            const double pr = -t_a069fa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
+        const double t_fe7249 = t_bc8a71*p->p2_S/p->p2_R;
         {
-            const double pr = -t_8bdd87/p->sun2_J;
+            const double pr = -t_fe7249/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
+        const double t_ff5af8 = t_98116a*p->p2_S/p->p2_R;
         {
-            const double pr = -t_704c2e/p->sun2_J;
+            const double pr = -t_ff5af8/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
@@ -2960,15 +2895,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
+        const double t_bfc50e = -(-(t_2f6578 - (t_7e5df0 + t_95e2d8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
+            const double pr = -(t_bfc50e*p->p1_S + t_95391e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_8a9afe = -(-(t_40953e - (t_6c7c71 + t_b13a82))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
+            const double pr = -(t_4bff4b*p->p1_R + p->p1_S*t_8a9afe);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2978,39 +2913,39 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_dd853c = -(-(t_249dea - (t_303572 + t_b637f6) + t_4fa56c)*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
+            const double pr = -(p->p1_R*t_647d99 + t_dd853c*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
+        const double t_290b77 = -(p->p1_S*(-(t_6dfc4e + (t_59bd3a - (t_94339c + t_a069fa))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
+            const double pr = -(p->p1_S*t_290b77 + t_5aea5a*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_e1c67e = -(-(t_a5087e + (t_b6cd10 - (t_fe7249 + t_bc8a71)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
+            const double pr = -(t_e1c67e*p->p1_S + p->p1_R*t_a24d3e);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_0617e0 = -(p->p1_S*(-(t_cdeac9 + (t_e6c3b7 - (t_98116a + t_ff5af8))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
+            const double pr = -(t_0617e0*p->p1_S + p->p1_R*t_44b2bc);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_fb92cf = t_d18456/p->sun1_J;
+        const double t_09919d = t_dd0c24/p->sun1_J;
         {
-            const double pr = -(t_fb92cf*p->p1_S);
+            const double pr = -(t_09919d*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_6c41ff = t_8bbc07/p->sun1_J;
+        const double t_597315 = t_cac9d9/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_6c41ff);
+            const double pr = -(p->p1_S*t_597315);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3084,15 +3019,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         part[1] = t_7b2a94;
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
-        part[2] = t_483a7d;
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        const double t_95391e = -t_cb91ee/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_95391e;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
-        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
-        part[3] = t_69fe08;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
+        const double t_4bff4b = -t_9205b6/p->sun2_J*p->p2_S/q->q_40;
+        part[3] = t_4bff4b;
         const double t_930509 = -1.0/q->q_28/p->fd_r;
         const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         part[4] = t_2507d9;
@@ -3101,28 +3037,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
         part[6] = t_9f691a;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[7] = t_6c2bde;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[8] = t_a8bcd9;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_647d99 = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_647d99;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_5aea5a = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t_5aea5a;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         part[9] = t_c7161c;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[10] = t_c43aea;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[11] = t_89f60e;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_a24d3e = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_a24d3e;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_44b2bc = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_44b2bc;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3151,30 +3089,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
         part[3] = t_2d5cd7;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
-        part[4] = t_437e1f;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
-        part[5] = t_ab1904;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6b8ecb = (-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39;
+        part[4] = t_6b8ecb;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531bd0 = (p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39;
+        part[5] = t_531bd0;
         const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
         part[6] = t_ec0963/q->q_39;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
         part[7] = t_0bbe96;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
-        part[8] = t_c1d4dd;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
-        part[9] = t_439b80;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_fcef99 = (t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_fcef99;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_6e20c8 = (t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39;
+        part[9] = t_6e20c8;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3194,26 +3134,28 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_a5a118 = -t_be97be;
         part[0] = t_a5a118;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_38125b = -t_e86295;
-        part[1] = t_38125b;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_531889 = -t_297868;
-        part[2] = t_531889;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_cc17a9 = -t_4fa56c;
+        part[1] = t_cc17a9;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_f442b0 = -t_6dfc4e;
+        part[2] = t_f442b0;
         part[3] = -p->ring1_J;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         part[4] = t_68697b;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        part[5] = t_a4f579;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        part[6] = t_5727ef;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        part[5] = t_0c7664;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        part[6] = t_1bb766;
         const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
         part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
@@ -3233,13 +3175,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[1] = t_0c7a03;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        part[2] = t_d18456;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        part[3] = t_8bbc07;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        part[2] = t_dd0c24;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        part[3] = t_cac9d9;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3253,28 +3196,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_6a6955 = -t_68697b;
         part[0] = t_6a6955;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_ad9dea = -t_a4f579;
-        part[1] = t_ad9dea;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_424bc3 = -t_5727ef;
-        part[2] = t_424bc3;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_b6cd10 = -t_0c7664;
+        part[1] = t_b6cd10;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_e6c3b7 = -t_1bb766;
+        part[2] = t_e6c3b7;
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
         part[3] = t_60b1b6;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        const double t_3d0119 = -t_d18456;
-        part[4] = t_3d0119;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        const double t_c63e31 = -t_8bbc07;
-        part[5] = t_c63e31;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        const double t_3d857f = -t_dd0c24;
+        part[4] = t_3d857f;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        const double t_22572f = -t_cac9d9;
+        part[5] = t_22572f;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3313,13 +3258,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         part[0] = t_668325;
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t_a66b03;
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        part[1] = t_cb91ee;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
-        part[2] = t_3b3e35;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
+        part[2] = t_9205b6;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3331,13 +3277,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         part[0] = t_68697b;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        part[1] = t_a4f579;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        part[2] = t_5727ef;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        part[1] = t_0c7664;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        part[2] = t_1bb766;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3349,13 +3296,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[0] = t_0c7a03;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        part[1] = t_d18456;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        part[2] = t_8bbc07;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        part[1] = t_dd0c24;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        part[2] = t_cac9d9;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3367,13 +3315,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         part[0] = t_be97be;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        part[1] = t_e86295;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        part[2] = t_297868;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_4fa56c;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_6dfc4e;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3515,7 +3464,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        const double t_a5e48d = (d->rel_13 ? 1.0 : 0.0);
         part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
@@ -3523,7 +3472,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        const double t_ab134c = (d->rel_15 ? 1.0 : 0.0);
         part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
@@ -3531,7 +3480,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        const double t_108a9d = (d->rel_14 ? 1.0 : 0.0);
         part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
@@ -3583,7 +3532,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        part[0] = (d->rel_20 ? p->line_relief_G : 0.0);
+        part[0] = (d->rel_16 ? p->line_relief_G : 0.0);
         for (col = 0; col < 29; col++)
             sw[3567 + col] = 0
                 + part[0] * sw[3422 + col];
@@ -3609,15 +3558,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
         const double t_49c0a7 = q->a1r_prv_d - t_beb727;
         const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
-        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        part[0] = (d->rel_17 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
         const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
         const double t_00d58f = t_6849a3*t_fb7568;
         const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
-        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        part[1] = (d->rel_17 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
         const double t_48173c = 2.0*t_1cd3e1;
         const double t_4818a3 = 2.0*t_529f57;
         const double t_a1ed9d = (t_529f57*t_529f57);
-        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
+        part[2] = (d->rel_17 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3655,15 +3604,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
         const double t_a60720 = w->line_pump_out_p - w->a123_p;
         const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
-        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        part[0] = (d->rel_18 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
         const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
         const double t_550152 = t_bf865f*t_a60720;
         const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
-        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        part[1] = (d->rel_18 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
         const double t_89d422 = 2.0*t_cc772f;
         const double t_2ac648 = 2.0*t_58d4fd;
         const double t_c47196 = (t_58d4fd*t_58d4fd);
-        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
+        part[2] = (d->rel_18 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3701,15 +3650,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8cfedf = q->a34_prv_d - t_8cf75c;
         const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
         const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
-        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        part[0] = (d->rel_19 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
         const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
         const double t_2f044d = t_042d76*t_a6dcb0;
         const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
-        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        part[1] = (d->rel_19 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
         const double t_7d6186 = 2.0*t_7f0b14;
         const double t_cc347c = 2.0*t_f46bd9;
         const double t_6e759a = (t_f46bd9*t_f46bd9);
-        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
+        part[2] = (d->rel_19 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3737,15 +3686,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
         const double t_e9754d = q->a24_prv_d - t_81f094;
         const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
-        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        part[0] = (d->rel_20 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
         const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
         const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
         const double t_dc9dbf = t_39bcd8*t_832156;
-        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        part[1] = (d->rel_20 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
         const double t_0cd691 = 2.0*t_82b692;
         const double t_2a51f4 = 2.0*t_df8ec6;
         const double t_df7aaa = (t_df8ec6*t_df8ec6);
-        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
+        part[2] = (d->rel_20 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3817,13 +3766,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
-        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
-        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_2177d1 = (d->rel_22 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_24 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_21 ? t_2177d1*q->q_72 : (d->rel_23 ? t_3e5259*q->q_72 : 0.0));
         const double t_495767 = 1.0/p->a1r_prv_v_stop;
         const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
         const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
+        part[1] = (d->rel_21 ? (d->rel_22 ? t_495767 : 0.0)*t_16bc29 : (d->rel_23 ? (d->rel_24 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3852,11 +3801,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
         const double t_7a26d2 = q->q_55*q->q_54;
         const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        part[0] = -(d->rel_25 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
         const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
         const double t_bbae7c = w->a1r_p*t_bdad61;
         const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
-        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+        part[1] = -(d->rel_25 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3880,7 +3829,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_30 ? 1.0 : 0.0);
+        part[0] = (d->rel_26 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sx[261 + col];
@@ -3902,10 +3851,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_d659fd = (d->rel_28 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_27 ? t_d659fd*q->q_74 : 0.0);
         const double t_a94826 = x->a1r_piston_x*q->q_74;
-        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_27 ? t_a94826*(d->rel_28 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3973,13 +3922,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
-        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
-        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_1eaa13 = (d->rel_30 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_32 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_29 ? t_1eaa13*q->q_78 : (d->rel_31 ? t_0535e6*q->q_78 : 0.0));
         const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
         const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
         const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
+        part[1] = (d->rel_29 ? (d->rel_30 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_31 ? t_e16560*(d->rel_32 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4008,11 +3957,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
         const double t_7bd370 = t_b5f798 + q->a123_prv_d;
         const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
-        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        part[0] = -(d->rel_33 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
         const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
         const double t_6f8a40 = t_0cd90b*w->a123_p;
         const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
-        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
+        part[1] = -(d->rel_33 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4036,7 +3985,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_38 ? 1.0 : 0.0);
+        part[0] = (d->rel_34 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sx[406 + col];
@@ -4058,10 +4007,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_b23572 = (d->rel_36 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_35 ? q->q_80*t_b23572 : 0.0);
         const double t_9adbdc = q->q_80*x->a123_piston_x;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
+        part[1] = (d->rel_35 ? (d->rel_36 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4129,13 +4078,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
-        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
-        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
+        const double t_e3faf7 = (d->rel_38 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_40 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_37 ? q->q_84*t_e3faf7 : (d->rel_39 ? q->q_84*t_db82b6 : 0.0));
         const double t_0f989a = 1.0/p->a34_prv_v_stop;
         const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
         const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
-        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
+        part[1] = (d->rel_37 ? (d->rel_38 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_39 ? (d->rel_40 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4164,11 +4113,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
         const double t_f79e86 = q->a34_prv_d + t_8cf75c;
         const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
-        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        part[0] = -(d->rel_41 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
         const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
         const double t_869fb0 = t_abfc04*w->a34_p;
         const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
-        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
+        part[1] = -(d->rel_41 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4192,7 +4141,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_46 ? 1.0 : 0.0);
+        part[0] = (d->rel_42 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sx[551 + col];
@@ -4214,10 +4163,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_a4f0ad = (d->rel_44 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_43 ? t_a4f0ad*q->q_86 : 0.0);
         const double t_bf5fd2 = x->a34_piston_x*q->q_86;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
+        part[1] = (d->rel_43 ? (d->rel_44 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4285,13 +4234,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
-        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
-        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_ef818f = (d->rel_46 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_48 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_45 ? t_ef818f*q->q_90 : (d->rel_47 ? t_728406*q->q_90 : 0.0));
         const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
         const double t_002222 = 1.0/p->a24_prv_v_stop;
         const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
-        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
+        part[1] = (d->rel_45 ? t_7e19cf*(d->rel_46 ? t_002222 : 0.0) : (d->rel_47 ? (d->rel_48 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4320,11 +4269,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_d381b8 = q->q_66*q->q_67;
         const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
         const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
-        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        part[0] = -(d->rel_49 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
         const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
         const double t_64e7fb = t_6fcfbb*w->a24_p;
         const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
-        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
+        part[1] = -(d->rel_49 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4348,7 +4297,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_54 ? 1.0 : 0.0);
+        part[0] = (d->rel_50 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sx[696 + col];
@@ -4370,10 +4319,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_dc35f2 = (d->rel_52 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_51 ? t_dc35f2*q->q_92 : 0.0);
         const double t_a65020 = x->a24_piston_x*q->q_92;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
+        part[1] = (d->rel_51 ? (d->rel_52 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4504,115 +4453,111 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
     g[12] = w->c24_F;
-    g[13] = w->c24_w_rel;
-    g[14] = w->c1r_F;
-    g[15] = w->c1r_w_rel;
-    g[16] = w->c34_F;
-    g[17] = w->c34_w_rel;
-    g[18] = w->c123_F;
-    g[19] = w->c123_w_rel;
+    g[13] = w->c1r_F;
+    g[14] = w->c34_F;
+    g[15] = w->c123_F;
     const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t_188723;
-    g[21] = x->a1r_prv_L;
-    g[22] = x->a123_prv_L;
-    g[23] = x->a34_prv_L;
-    g[24] = x->a24_prv_L;
+    g[16] = t_188723;
+    g[17] = x->a1r_prv_L;
+    g[18] = x->a123_prv_L;
+    g[19] = x->a34_prv_L;
+    g[20] = x->a24_prv_L;
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t_e14143;
+    g[21] = t_e14143;
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
     const double t_572fc2 = 1.0 + t_e8f8c6;
-    g[26] = t_572fc2;
-    g[27] = x->a1r_prv_L - q->q_73;
+    g[22] = t_572fc2;
+    g[23] = x->a1r_prv_L - q->q_73;
     const double t_59feff = 1.0 - t_e8f8c6;
-    g[28] = t_59feff;
-    g[29] = x->a1r_prv_L;
+    g[24] = t_59feff;
+    g[25] = x->a1r_prv_L;
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
-    g[30] = t_575c74;
-    g[31] = x->a1r_piston_x;
+    g[26] = t_575c74;
+    g[27] = x->a1r_piston_x;
     const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t_3e67c3;
+    g[28] = t_3e67c3;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t_c23ebe;
+    g[29] = t_c23ebe;
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
     const double t_b02c0a = 1.0 + t_454850;
-    g[34] = t_b02c0a;
-    g[35] = x->a123_prv_L - q->q_79;
+    g[30] = t_b02c0a;
+    g[31] = x->a123_prv_L - q->q_79;
     const double t_59f03b = 1.0 - t_454850;
-    g[36] = t_59f03b;
-    g[37] = x->a123_prv_L;
+    g[32] = t_59f03b;
+    g[33] = x->a123_prv_L;
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
-    g[38] = t_40be71;
-    g[39] = x->a123_piston_x;
+    g[34] = t_40be71;
+    g[35] = x->a123_piston_x;
     const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t_3a69a0;
+    g[36] = t_3a69a0;
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t_130894;
+    g[37] = t_130894;
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
     const double t_649e27 = 1.0 + t_4004cc;
-    g[42] = t_649e27;
-    g[43] = x->a34_prv_L - q->q_85;
+    g[38] = t_649e27;
+    g[39] = x->a34_prv_L - q->q_85;
     const double t_7bffc2 = 1.0 - t_4004cc;
-    g[44] = t_7bffc2;
-    g[45] = x->a34_prv_L;
+    g[40] = t_7bffc2;
+    g[41] = x->a34_prv_L;
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t_d21364;
-    g[47] = x->a34_piston_x;
+    g[42] = t_d21364;
+    g[43] = x->a34_piston_x;
     const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t_874532;
+    g[44] = t_874532;
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t_9cbb6b;
+    g[45] = t_9cbb6b;
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
     const double t_ba96c4 = 1.0 + t_8f2ff3;
-    g[50] = t_ba96c4;
-    g[51] = x->a24_prv_L - q->q_91;
+    g[46] = t_ba96c4;
+    g[47] = x->a24_prv_L - q->q_91;
     const double t_b0e37d = 1.0 - t_8f2ff3;
-    g[52] = t_b0e37d;
-    g[53] = x->a24_prv_L;
+    g[48] = t_b0e37d;
+    g[49] = x->a24_prv_L;
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t_dde85c;
-    g[55] = x->a24_piston_x;
+    g[50] = t_dde85c;
+    g[51] = x->a24_piston_x;
     const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t_9d4894;
+    g[52] = t_9d4894;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
-    g[57] = t_6a5fcd;
+    g[53] = t_6a5fcd;
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t_b1a992;
-    g[59] = w->c1r_cap - p->c1r_cap_min;
+    g[54] = t - t_b1a992;
+    g[55] = w->c1r_cap - p->c1r_cap_min;
     const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
-    g[60] = t - t_488432;
+    g[56] = t - t_488432;
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t_1e4791 - t_d0e7b9;
+    g[57] = t_1e4791 - t_d0e7b9;
     const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t_35fc5b;
+    g[58] = t_35fc5b;
     const double t_023cab = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t_023cab;
-    g[64] = w->c123_cap - p->c123_cap_min;
+    g[59] = t - t_023cab;
+    g[60] = w->c123_cap - p->c123_cap_min;
     const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
-    g[65] = t - t_dfeddc;
+    g[61] = t - t_dfeddc;
     const double t_a21f37 = fabs(w->c123_a_tau);
     const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
-    g[66] = t_a21f37 - t_949a67;
+    g[62] = t_a21f37 - t_949a67;
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t_f08db4;
+    g[63] = t_f08db4;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t_778596;
-    g[69] = w->c34_cap - p->c34_cap_min;
+    g[64] = t - t_778596;
+    g[65] = w->c34_cap - p->c34_cap_min;
     const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
-    g[70] = t - t_b147e0;
+    g[66] = t - t_b147e0;
     const double t_1e62e0 = fabs(w->c34_a_tau);
     const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
-    g[71] = t_1e62e0 - t_7cb0b3;
+    g[67] = t_1e62e0 - t_7cb0b3;
     const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
-    g[72] = t_2fc277;
+    g[68] = t_2fc277;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t_d25c23;
-    g[74] = w->c24_cap - p->c24_cap_min;
+    g[69] = t - t_d25c23;
+    g[70] = w->c24_cap - p->c24_cap_min;
     const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
-    g[75] = t - t_dc02a7;
+    g[71] = t - t_dc02a7;
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t_51ea8b - t_9d5884;
+    g[72] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4638,9 +4583,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
     const double t_1e001a = t_261328*t_f9e8a0;
     w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
-    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
     const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
@@ -4650,9 +4592,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
     const double t_6992f4 = t_ecbb88*t_929977;
     w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
-    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
@@ -4662,7 +4601,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
     const double t_9cc642 = t_e0afff*t_56bb6e;
     w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
     const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
@@ -4672,8 +4610,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
     const double t_0dc57f = t_4f67e4*t_422534;
     w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
-    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
@@ -4686,6 +4622,9 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const AT4_params *p, const AT4_derived *q, AT4_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_12908b = q->q_29*t_9a2626;
     w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
@@ -4701,6 +4640,12 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
     const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
     const double t_2d611c = t_a3de1b/q->q_35;
@@ -4728,51 +4673,55 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+            const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+            const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_8814e1 = (t_678b62 ? w->c24_s : t_73953b*t_c409d5*d->c24_dir);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
             const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+            const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+            const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+            const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+            const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*t_6cbe8a*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+            const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+            const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+            const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*t_32fcd5*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
             const double t_84d657 = w->der_out_a_w*p->p2_R;
-            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
-            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_e45b65 = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_e45b65;  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
-            const double t_7fb115 = -(t_203708 + t_97f35e);
-            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
-            const double t_a83c01 = -t_97f35e;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
-            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
-            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
-            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+            const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+            const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+            const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_d476f9*t_77b9f5));
+            const double t_7028af = -(t_38d0ff + t_84da3a);
+            const double t_07d029 = (t_7028af - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_6d823f = -t_84da3a;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_1fcb55 = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_1fcb55;  /* models/lib/clutch_wet.spool:54 */
+            const double t_90e2a4 = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_90e2a4;  /* models/lib/clutch_wet.spool:54 */
+            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_0f23e2;  /* models/lib/clutch_wet.spool:54 */
+            const double t_efb236 = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);
+            r[4] = t_efb236;  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_a5a118 = -t_be97be;
             const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
@@ -4957,29 +4906,33 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+    const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+    const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : t_73953b*t_c409d5*d->c24_dir);
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+    const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+    const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*t_32fcd5*d->c34_dir);
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+    const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+    const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_d476f9*t_77b9f5));
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+    const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+    const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*t_6cbe8a*d->c1r_dir);
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -4993,13 +4946,13 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_b3be5c = q->q_48*t_617f1a;
-    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:52 */
     const double t_e604e8 = q->q_49*t_77b9f5;
-    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:52 */
     const double t_4d7461 = t_d12b4e*q->q_50;
-    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:52 */
     const double t_36d588 = q->q_51*t_c409d5;
-    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:52 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
@@ -5040,58 +4993,58 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
     const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
-    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:68 */
     const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
-    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:77 */
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
     const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
     const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
-    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:83 */
     const double t_023cab = d->c123_t_released + p->c123_t_check;
     const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
     const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
-    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:68 */
     const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:77 */
     const double t_a21f37 = fabs(w->c123_a_tau);
     const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
     const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
-    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:83 */
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
     const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
-    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:68 */
     const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
-    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:77 */
     const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_1e62e0 = fabs(w->c34_a_tau);
     const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
     const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
-    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:83 */
     const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
     const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
-    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:68 */
     const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
-    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:77 */
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
     const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
-    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:83 */
     {
-    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5120,10 +5073,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_0 = c0 != 0;
     }
     {
-    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
-        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
-        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
+    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c1r_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -5134,11 +5085,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_1 = c1 != 0;
     }
     {
-    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c1r_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c1r_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5167,12 +5118,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_2 = c2 != 0;
     }
     {
-    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5201,10 +5152,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_3 = c3 != 0;
     }
     {
-    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
-        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
-        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
+    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c123_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -5215,11 +5164,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_4 = c4 != 0;
     }
     {
-    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c123_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c123_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5248,12 +5197,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_5 = c5 != 0;
     }
     {
-    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5282,10 +5231,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_6 = c6 != 0;
     }
     {
-    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
-        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
-        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
+    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c34_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5296,11 +5243,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_7 = c7 != 0;
     }
     {
-    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c34_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c34_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5329,12 +5276,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_8 = c8 != 0;
     }
     {
-    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5363,10 +5310,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_9 = c9 != 0;
     }
     {
-    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
-        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
-        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
+    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c24_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5377,11 +5322,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_10 = c10 != 0;
     }
     {
-    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c24_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c24_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;

@@ -361,42 +361,42 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_veh_F_brake_max = 12000.0;  /* models/lib/powertrain.spool:94 */
     p->pt_veh_v_eps = 0.05;  /* models/lib/powertrain.spool:95 */
     p->pt_veh_v0 = 0.0;  /* models/lib/powertrain.spool:96 */
-    p->pt_c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->pt_c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->pt_c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->pt_c1r_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->pt_c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:28 */
-    p->pt_c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->pt_c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->pt_c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->pt_c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->pt_c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->pt_c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->pt_c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->pt_c123_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->pt_c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:28 */
-    p->pt_c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->pt_c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->pt_c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->pt_c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->pt_c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->pt_c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->pt_c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->pt_c34_n = 10.0;  /* models/lib/clutch_wet.spool:27 */
-    p->pt_c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:28 */
-    p->pt_c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->pt_c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->pt_c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->pt_c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->pt_c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->pt_c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->pt_c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->pt_c24_n = 20.0;  /* models/lib/clutch_wet.spool:27 */
-    p->pt_c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:28 */
-    p->pt_c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->pt_c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->pt_c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->pt_c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
+    p->pt_c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->pt_c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->pt_c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->pt_c1r_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->pt_c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:34 */
+    p->pt_c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->pt_c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->pt_c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->pt_c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->pt_c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->pt_c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->pt_c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->pt_c123_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->pt_c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:34 */
+    p->pt_c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->pt_c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->pt_c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->pt_c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->pt_c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->pt_c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->pt_c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->pt_c34_n = 10.0;  /* models/lib/clutch_wet.spool:33 */
+    p->pt_c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:34 */
+    p->pt_c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->pt_c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->pt_c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->pt_c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->pt_c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->pt_c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->pt_c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->pt_c24_n = 20.0;  /* models/lib/clutch_wet.spool:33 */
+    p->pt_c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:34 */
+    p->pt_c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->pt_c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->pt_c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->pt_c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
     p->pt_line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
     p->pt_line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->pt_line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
@@ -762,10 +762,10 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
 void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
 {
     (void)p; (void)q;
-    q->pt_c1r_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->pt_c123_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
+    q->pt_c1r_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->pt_c123_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:29 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
     const double t_e6b082 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
     q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
@@ -893,7 +893,7 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
     w->pt_c123_F = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->pt_veh_WR = w->pt_veh_v*q->q_30*(d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
@@ -905,15 +905,15 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
     w->pt_c24_F = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_sun2_a_w = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
-    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
     w->pt_c1r_F = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*(d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);  /* models/lib/clutch.spool:98 */
-    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
     w->pt_c34_F = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
@@ -932,26 +932,26 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         for (it = 0; it < 2; it++) {
             const double t_2b76fb = w->der_pt_out_a_w*p->pt_out_J - (-(w->der_pt_out_a_w/p->pt_fd_r/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+            const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*(d->rel_13 ? w->pt_c1r_F : 0.0)*d->pt_c1r_dir);
             const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
-            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_14 ? w->pt_c34_F : 0.0)));
+            const double t_c81cc6 = t_6242ba - t_65aae5;
             const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
-            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - (p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76))/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + w->der_pt_out_a_w*p->pt_p2_R)/q->q_40;
-            r[0] = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_ab8697 = (t_639b38 ? w->pt_c24_s : (d->rel_12 ? w->pt_c24_F : 0.0)*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+            const double t_2a14ee = (w->der_pt_out_a_w*p->pt_p2_R + -(p->pt_p2_S*(-(t_2b76fb - (-t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6))/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S)/q->q_40;
+            r[0] = t_2a14ee - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
-            const double t_8308cf = (-(t_2ecf9b + t_5cf11c) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
-            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
-            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
-            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
-            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (-t_5cf11c - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
-            r[1] = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);  /* models/lib/driveline.spool:41 */
+            const double t_d204dd = (t_924339 ? w->pt_c123_s : (d->rel_15 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir);
+            const double t_4065fc = (-(t_d204dd + t_65aae5) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_4758d8 = t_2a14ee*p->pt_ring1_J;
+            const double t_46fd21 = t_6242ba + (t_4758d8 - t_65aae5);
+            const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)/p->pt_p1_R - t_46fd21))/q->q_39;
+            const double t_3c1068 = t_353f89*p->pt_p2_S/p->pt_p2_R;
+            const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (-t_65aae5 - (t_3c1068 + t_353f89)))))/p->pt_p1_R - t_d204dd)/p->pt_sun1_J;
+            r[1] = t_4065fc - t_44a81f - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:54 */
+            r[2] = t_4065fc - t_2a14ee - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:54 */
+            r[3] = -(t_3c1068 + t_ab8697)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:54 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_44a81f + t_2a14ee*p->pt_p1_R);  /* models/lib/driveline.spool:41 */
             const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
             const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             J[0] = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
@@ -1121,33 +1121,33 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+    const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*(d->rel_13 ? w->pt_c1r_F : 0.0)*d->pt_c1r_dir);
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
-    const double t_a0ac76 = t_c03099 - t_5cf11c;
-    const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+    const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_14 ? w->pt_c34_F : 0.0)));
+    const double t_c81cc6 = t_6242ba - t_65aae5;
+    const double t_7daa95 = -t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6;
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+    const double t_ab8697 = (t_639b38 ? w->pt_c24_s : (d->rel_12 ? w->pt_c24_F : 0.0)*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
     const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
-    w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
+    w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_7daa95)/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
     const double t_2426ac = t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
-    const double t_980adb = t_c03099 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_5cf11c);
-    w->pt_p2_ring_tau = -(t_2426ac - (-t_980adb*p->pt_p1_S/p->pt_p1_R - t_980adb))/q->q_39;  /* models/at4.spool:83 */
-    const double t_355ad4 = -t_5cf11c;
+    const double t_564c9e = p->pt_ring1_J*w->der_pt_ring1_a_w - t_65aae5 + t_6242ba;
+    w->pt_p2_ring_tau = -(t_2426ac - (p->pt_p1_S*(-t_564c9e)/p->pt_p1_R - t_564c9e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_2501b7 = -t_65aae5;
     const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    w->pt_p1_ring_tau = -(t_c03099 + (t_355ad4 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
+    w->pt_p1_ring_tau = -(t_6242ba + (t_2501b7 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_2ecf9b);  /* models/at4.spool:79 */
-    const double t_1e571d = -(t_2ecf9b + t_5cf11c);
-    w->pt_turbine_b_tau = t_1e571d;  /* models/at4.spool:78 */
+    const double t_d204dd = (t_924339 ? w->pt_c123_s : (d->rel_15 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir);
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_d204dd);  /* models/at4.spool:79 */
+    const double t_92ef57 = -(t_d204dd + t_65aae5);
+    w->pt_turbine_b_tau = t_92ef57;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_ab8697;  /* models/lib/clutch_wet.spool:55 */
+    w->pt_c34_a_tau = t_65aae5;  /* models/lib/clutch_wet.spool:55 */
+    w->pt_c123_a_tau = t_d204dd;  /* models/lib/clutch_wet.spool:55 */
+    w->pt_c1r_a_tau = t_6242ba;  /* models/lib/clutch_wet.spool:55 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -1163,38 +1163,38 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:123 */
     const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
     w->der_pt_eng_w = (w->pt_eng_flange_tau + t_021bdc)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
-    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-    w->pt_c123_cap = q->q_49*t_e21b5c;  /* models/lib/clutch_wet.spool:46 */
-    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    w->pt_c34_cap = q->q_50*t_07bc59;  /* models/lib/clutch_wet.spool:46 */
+    const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:52 */
+    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+    w->pt_c123_cap = q->q_49*t_e21b5c;  /* models/lib/clutch_wet.spool:52 */
+    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+    w->pt_c34_cap = q->q_50*t_07bc59;  /* models/lib/clutch_wet.spool:52 */
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    w->pt_c24_cap = q->q_51*t_5b2f84;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c24_cap = q->q_51*t_5b2f84;  /* models/lib/clutch_wet.spool:52 */
     w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pt_line_pump_Q_lk = q->q_53 + w->pt_line_pump_dP*q->pt_line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->pt_line_relief_a_q = (d->rel_16 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? q->q_56*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d - q->q_55*(q->q_54*x->pt_a1r_prv_L))*(q->q_54*(3.14159265358979*x->pt_a1r_prv_L))))*t_13edf5/sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a1r_supply_q = (d->rel_17 ? q->q_56*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d - q->q_55*(q->q_54*x->pt_a1r_prv_L))*(q->q_54*(3.14159265358979*x->pt_a1r_prv_L))))*t_13edf5/sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? (q->pt_a123_prv_d - q->q_59*(q->q_58*x->pt_a123_prv_L))*(q->q_58*(3.14159265358979*x->pt_a123_prv_L))*p->pt_a123_prv_Cd*q->q_60*t_c29fce/sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a123_supply_q = (d->rel_18 ? (q->pt_a123_prv_d - q->q_59*(q->q_58*x->pt_a123_prv_L))*(q->q_58*(3.14159265358979*x->pt_a123_prv_L))*p->pt_a123_prv_Cd*q->q_60*t_c29fce/sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho)*p->pt_a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? q->q_64*(q->q_62*(3.14159265358979*x->pt_a34_prv_L)*(q->pt_a34_prv_d - q->q_63*(q->q_62*x->pt_a34_prv_L))*p->pt_a34_prv_Cd)*t_5a4cf4/sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a34_supply_q = (d->rel_19 ? q->q_64*(q->q_62*(3.14159265358979*x->pt_a34_prv_L)*(q->pt_a34_prv_d - q->q_63*(q->q_62*x->pt_a34_prv_L))*p->pt_a34_prv_Cd)*t_5a4cf4/sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? q->q_68*(p->pt_a24_prv_Cd*(q->q_66*(3.14159265358979*x->pt_a24_prv_L)*(q->pt_a24_prv_d - q->q_67*(q->q_66*x->pt_a24_prv_L))))*t_d74171/sqrt(sqrt(q->q_69 + t_d74171*t_d74171)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a24_supply_q = (d->rel_20 ? q->q_68*(p->pt_a24_prv_Cd*(q->q_66*(3.14159265358979*x->pt_a24_prv_L)*(q->pt_a24_prv_d - q->q_67*(q->q_66*x->pt_a24_prv_L))))*t_d74171/sqrt(sqrt(q->q_69 + t_d74171*t_d74171)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a123_supply_q + w->pt_a1r_supply_q + w->pt_a34_supply_q));  /* models/at4.spool:92 */
     w->pt_line_pipe_a_q = -(w->pt_line_relief_a_q + w->pt_line_pump_out_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
     const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
@@ -1204,17 +1204,17 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(q->q_71*w->pt_a1r_prv_u + p->pt_a1r_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72*(d->rel_26 ? 1.0 + t_b6de64 : 0.0) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->pt_a1r_prv_F_stop = (d->rel_21 ? (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72*(d->rel_22 ? 1.0 + t_b6de64 : 0.0) : (d->rel_23 ? (d->rel_24 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(p->pt_a1r_prv_L0 + x->pt_a1r_prv_L) - p->pt_a1r_prv_D*x->pt_a1r_prv_v - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d + t_13164c)*(q->q_54*(-3.14159265358979*x->pt_a1r_prv_L)))*q->q_56)/sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a1r_tank_q = -(d->rel_25 ? w->pt_a1r_p*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d + t_13164c)*(q->q_54*(-3.14159265358979*x->pt_a1r_prv_L)))*q->q_56)/sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? p->pt_a1r_piston_P_c + x->pt_a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_a1r_piston_Pf = (d->rel_26 ? p->pt_a1r_piston_P_c + x->pt_a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
     const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
     w->pt_a1r_piston_F_drag = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps)*((p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)) + (t_4380ae + p->pt_a1r_piston_c_m));  /* models/lib/clutch.spool:95 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->pt_a1r_piston_F_seat = (d->rel_27 ? (d->rel_28 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
     w->der_pt_a1r_piston_v = (p->pt_a1r_piston_A*t_383d69 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - p->pt_a1r_piston_D*x->pt_a1r_piston_v - w->pt_a1r_piston_F_drag - w->pt_c1r_F + w->pt_a1r_piston_F_seat)/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
@@ -1224,17 +1224,17 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*(q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max)) : (d->rel_35 ? (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_73d738 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->pt_a123_prv_F_stop = (d->rel_29 ? (d->rel_30 ? 1.0 + t_73d738 : 0.0)*(q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max)) : (d->rel_31 ? (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78*(d->rel_32 ? 1.0 - t_73d738 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - (x->pt_a123_prv_L + p->pt_a123_prv_L0)*p->pt_a123_prv_K - x->pt_a123_prv_v*p->pt_a123_prv_D - p->pt_a123_prv_A*w->pt_a123_p))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
-    w->pt_a123_tank_q = -(d->rel_37 ? q->q_60*(p->pt_a123_prv_Cd*(q->q_58*(-3.14159265358979*x->pt_a123_prv_L)*(t_cb4e3a + q->pt_a123_prv_d)))*w->pt_a123_p/sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a123_tank_q = -(d->rel_33 ? q->q_60*(p->pt_a123_prv_Cd*(q->q_58*(-3.14159265358979*x->pt_a123_prv_L)*(t_cb4e3a + q->pt_a123_prv_d)))*w->pt_a123_p/sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? p->pt_a123_piston_P_c + x->pt_a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_a123_piston_Pf = (d->rel_34 ? p->pt_a123_piston_P_c + x->pt_a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
     const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
     w->pt_a123_piston_F_drag = ((p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)) + (t_491af9 + p->pt_a123_piston_c_m))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? x->pt_a123_piston_x*q->q_80*(d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->pt_a123_piston_F_seat = (d->rel_35 ? x->pt_a123_piston_x*q->q_80*(d->rel_36 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
     w->der_pt_a123_piston_v = (p->pt_a123_piston_A*t_a267b4 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F + w->pt_a123_piston_F_seat)/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
@@ -1244,17 +1244,17 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_a34_prv_F = (p->pt_a34_prv_imin + q->q_83*w->pt_a34_prv_u)*p->pt_a34_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*(q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max)) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->pt_a34_prv_F_stop = (d->rel_37 ? (d->rel_38 ? 1.0 + t_c1328e : 0.0)*(q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max)) : (d->rel_39 ? (d->rel_40 ? 1.0 - t_c1328e : 0.0)*((p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a34_prv_v = (w->pt_a34_prv_F - p->pt_a34_prv_K*(p->pt_a34_prv_L0 + x->pt_a34_prv_L) - p->pt_a34_prv_D*x->pt_a34_prv_v - w->pt_a34_p*p->pt_a34_prv_A + w->pt_a34_prv_F_stop)/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*((t_d14e6e + q->pt_a34_prv_d)*(q->q_62*(-3.14159265358979*x->pt_a34_prv_L))*p->pt_a34_prv_Cd*q->q_64)/sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a34_tank_q = -(d->rel_41 ? w->pt_a34_p*((t_d14e6e + q->pt_a34_prv_d)*(q->q_62*(-3.14159265358979*x->pt_a34_prv_L))*p->pt_a34_prv_Cd*q->q_64)/sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_a34_piston_Pf = (d->rel_42 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
     const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
     w->pt_a34_piston_F_drag = ((w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)) + (t_a0ff4a + p->pt_a34_piston_c_m))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(q->q_86*x->pt_a34_piston_x) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->pt_a34_piston_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(q->q_86*x->pt_a34_piston_x) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
     w->der_pt_a34_piston_v = (t_3d7c21*p->pt_a34_piston_A - (x->pt_a34_piston_x + p->pt_a34_piston_x0)*p->pt_a34_piston_K - p->pt_a34_piston_D*x->pt_a34_piston_v - w->pt_a34_piston_F_drag - w->pt_c34_F + w->pt_a34_piston_F_seat)/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
@@ -1264,17 +1264,17 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + q->q_89*w->pt_a24_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90*(d->rel_50 ? 1.0 + t_8286df : 0.0) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->pt_a24_prv_F_stop = (d->rel_45 ? (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90*(d->rel_46 ? 1.0 + t_8286df : 0.0) : (d->rel_47 ? (d->rel_48 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - p->pt_a24_prv_D*x->pt_a24_prv_v - p->pt_a24_prv_A*w->pt_a24_p))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*((t_4b4626 + q->pt_a24_prv_d)*(q->q_66*(-3.14159265358979*x->pt_a24_prv_L)))))/sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a24_tank_q = -(d->rel_49 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*((t_4b4626 + q->pt_a24_prv_d)*(q->q_66*(-3.14159265358979*x->pt_a24_prv_L)))))/sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:88 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? p->pt_a24_piston_P_c + x->pt_a24_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_a24_piston_Pf = (d->rel_50 ? p->pt_a24_piston_P_c + x->pt_a24_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
     const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
     w->pt_a24_piston_F_drag = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps)*((p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)) + (p->pt_a24_piston_c_m + t_2d6711));  /* models/lib/clutch.spool:95 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->pt_a24_piston_F_seat = (d->rel_51 ? (d->rel_52 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
     w->der_pt_a24_piston_v = (p->pt_a24_piston_A*t_9a53bb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F + w->pt_a24_piston_F_seat)/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
@@ -1300,8 +1300,8 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     const double t_1cbcdb = w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R;
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
-    w->pt_sun2_a_tau = -(t_1cbcdb + t_c434f6);  /* models/at4.spool:81 */
+    const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_5b2f84*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+    w->pt_sun2_a_tau = -(t_1cbcdb + t_ab8697);  /* models/at4.spool:81 */
     const double t_7854b9 = -(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28;
     w->pt_fd_b_tau = t_7854b9;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
@@ -1314,11 +1314,11 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
     w->pt_out_a_tau = t_89bfa7 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
-    w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_pt_turbine_b_w = w->der_pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    w->der_pt_c123_w_rel = w->der_pt_turbine_b_w - w->der_pt_sun1_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_pt_c1r_w_rel = w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_pt_c123_w_rel = w->der_pt_turbine_b_w - w->der_pt_sun1_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_pt_c1r_w_rel = w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_pt_out_b_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:20 */
     w->der_pt_sun2_a_w = w->der_pt_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
@@ -1410,7 +1410,7 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
     w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:53 */
     const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
     const double t_535fb9 = t_4901d7*q->q_29;
     w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
@@ -1430,20 +1430,20 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
     w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
     const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
     w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
-    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
     const double t_675eb8 = (d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
     const double t_6fc8a8 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
     w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
-    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
     const double t_4dfffa = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
     const double t_ec98c6 = t_4dfffa*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
     w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:53 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_9aed1e = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
@@ -1465,43 +1465,43 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
             const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
             const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
+            const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+            const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*t_2021c2*d->pt_c1r_dir);
             const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
-            const double t_a0ac76 = t_c03099 - t_5cf11c;
-            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+            const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
+            const double t_c81cc6 = t_6242ba - t_65aae5;
+            const double t_7daa95 = -t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6;
             const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
             const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
-            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
-            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
-            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
+            const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_5b2f84*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+            const double t_2a14ee = (t_a8eb14 + -(p->pt_p2_S*(-(t_2b76fb - t_7daa95)/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S)/q->q_40;
+            const double t_45bf42 = t_2a14ee - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_45bf42;  /* models/lib/clutch_wet.spool:54 */
             const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*t_e21b5c));
-            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
-            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
-            const double t_355ad4 = -t_5cf11c;
-            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
-            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
-            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
-            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
-            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
-            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
-            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
-            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
-            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
+            const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+            const double t_d204dd = (t_924339 ? w->pt_c123_s : t_e21b5c*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir);
+            const double t_92ef57 = -(t_d204dd + t_65aae5);
+            const double t_4065fc = (t_92ef57 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_4758d8 = t_2a14ee*p->pt_ring1_J;
+            const double t_2501b7 = -t_65aae5;
+            const double t_46fd21 = t_6242ba + (t_4758d8 - t_65aae5);
+            const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)/p->pt_p1_R - t_46fd21))/q->q_39;
+            const double t_3c1068 = t_353f89*p->pt_p2_S/p->pt_p2_R;
+            const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (t_2501b7 - (t_3c1068 + t_353f89)))))/p->pt_p1_R - t_d204dd)/p->pt_sun1_J;
+            const double t_64c779 = t_4065fc - t_44a81f - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_64c779;  /* models/lib/clutch_wet.spool:54 */
+            const double t_875ceb = t_4065fc - t_2a14ee - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_875ceb;  /* models/lib/clutch_wet.spool:54 */
+            const double t_c42ad7 = -(t_3c1068 + t_ab8697)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_c42ad7;  /* models/lib/clutch_wet.spool:54 */
+            const double t_2655ba = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_44a81f + t_2a14ee*p->pt_p1_R);
+            r[4] = t_2655ba;  /* models/lib/driveline.spool:41 */
             const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
             const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
@@ -1682,13 +1682,13 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
-    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+    const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59));
+    w->pt_c34_a_tau = t_65aae5;  /* models/lib/clutch_wet.spool:55 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*t_e21b5c));
-    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+    const double t_d204dd = (t_924339 ? w->pt_c123_s : t_e21b5c*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir);
+    w->pt_c123_a_tau = t_d204dd;  /* models/lib/clutch_wet.spool:55 */
     const double t_e8f718 = w->pt_c34_a_tau + w->pt_c123_a_tau;
     w->pt_T_in = t_e8f718;  /* models/at4.spool:134 */
     w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
@@ -1828,475 +1828,414 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[43] = 1;
     }
-    const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t_09daf8;
+    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
+    c = t_bfa671;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
-    c = t_bfa671;
+    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
+    c = t_b25abf;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t_bdea65;
+    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
+    c = t_9a7424;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
-    c = t_b25abf;
+    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t_c787fb;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t_13fa09;
+    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t_5067a9;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
-    c = t_9a7424;
+    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t_ae8feb;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t_6f656d;
+    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t_aff23d;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t_c787fb;
+    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t_0e5dc7;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t_5067a9;
+    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t_afd95d;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t_ae8feb;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_711e11;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t_aff23d;
+    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
+    c = t_913ee2;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t_0e5dc7;
+    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
+    c = t_b3f424;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t_afd95d;
+    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t_119c9f;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
-    c = t_711e11;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    const double t_729cb9 = ((double)(t_383d69 > 0.0));
+    c = t_729cb9;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
-    c = t_913ee2;
+    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t_7dea85;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
-    c = t_b3f424;
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t_aa84f0;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t_119c9f;
+    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t_729286;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
-    const double t_729cb9 = ((double)(t_383d69 > 0.0));
-    c = t_729cb9;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_9bf9aa;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t_7dea85;
+    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
+    c = t_96d4cb;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t_aa84f0;
+    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
+    c = t_cfb9f4;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t_729286;
+    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t_634c59;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
-    c = t_9bf9aa;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    const double t_be538e = ((double)(t_a267b4 > 0.0));
+    c = t_be538e;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
-    c = t_96d4cb;
+    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t_d14901;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
-    c = t_cfb9f4;
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t_cc43fb;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t_634c59;
+    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t_ec23d6;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
-    const double t_be538e = ((double)(t_a267b4 > 0.0));
-    c = t_be538e;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_8a3cda;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t_d14901;
+    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
+    c = t_a756f9;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t_cc43fb;
+    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
+    c = t_8ce07e;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t_ec23d6;
+    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t_2c0417;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
-    c = t_8a3cda;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
+    c = t_7423cd;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
-    c = t_a756f9;
+    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t_d74e35;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
-    c = t_8ce07e;
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t_09932a;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t_2c0417;
+    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t_bed6e6;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
-    c = t_7423cd;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_ec1ef7;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t_d74e35;
+    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
+    c = t_e468e3;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t_09932a;
+    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
+    c = t_e4ef49;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t_bed6e6;
+    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t_289b29;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
-    c = t_ec1ef7;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    const double t_8ba6e4 = ((double)(t_9a53bb > 0.0));
+    c = t_8ba6e4;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
-    c = t_e468e3;
+    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t_bf1f9d;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
-    c = t_e4ef49;
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t_c9e21b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t_289b29;
+    c = ((double)(x->pt_turbine_w/((x->pt_eng_w > p->pt_tc_w_min) ? x->pt_eng_w : p->pt_tc_w_min) <= q->q_33));
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
-    const double t_8ba6e4 = ((double)(t_9a53bb > 0.0));
-    c = t_8ba6e4;
+    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t_312e9f;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t_bf1f9d;
+    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t_f5a94c >= q->q_34));
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t_c9e21b;
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_ec98c6 > 0.0));
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
         if (flip)
             flip[87] = 1;
     }
-    c = ((double)(x->pt_turbine_w/((x->pt_eng_w > p->pt_tc_w_min) ? x->pt_eng_w : p->pt_tc_w_min) <= q->q_33));
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_accfe8 > 0.0));
     if (d->rel_57 != c) {
         d->rel_57 = c;
         changed = 1;
         if (flip)
             flip[88] = 1;
     }
-    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t_312e9f;
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    c = ((double)(t_6fc8a8 > 0.0));
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t_f5a94c >= q->q_34));
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_f26410 > 0.0));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-    const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
-    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t_ec98c6 > 0.0));
+    c = ((double)((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
         if (flip)
             flip[91] = 1;
     }
-    c = ((double)(x->pt_turbine_w - x->pt_ring1_w < 0.0));
+    c = ((double)(x->pt_line_pipe_p > q->pt_line_relief_p_crack));
     if (d->rel_61 != c) {
         d->rel_61 = c;
         changed = 1;
         if (flip)
             flip[92] = 1;
-    }
-    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-    const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
-    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t_accfe8 > 0.0));
-    if (d->rel_62 != c) {
-        d->rel_62 = c;
-        changed = 1;
-        if (flip)
-            flip[93] = 1;
-    }
-    c = ((double)(x->pt_turbine_w - x->pt_sun1_w < 0.0));
-    if (d->rel_63 != c) {
-        d->rel_63 = c;
-        changed = 1;
-        if (flip)
-            flip[94] = 1;
-    }
-    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-    const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
-    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
-    c = ((double)(t_6fc8a8 > 0.0));
-    if (d->rel_64 != c) {
-        d->rel_64 = c;
-        changed = 1;
-        if (flip)
-            flip[95] = 1;
-    }
-    c = ((double)(x->pt_ring1_w < 0.0));
-    if (d->rel_65 != c) {
-        d->rel_65 = c;
-        changed = 1;
-        if (flip)
-            flip[96] = 1;
-    }
-    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-    const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
-    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t_f26410 > 0.0));
-    if (d->rel_66 != c) {
-        d->rel_66 = c;
-        changed = 1;
-        if (flip)
-            flip[97] = 1;
-    }
-    c = ((double)((q->q_32*x->pt_ring1_w - p->pt_p2_R*((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27))/p->pt_p2_S < 0.0));
-    if (d->rel_67 != c) {
-        d->rel_67 = c;
-        changed = 1;
-        if (flip)
-            flip[98] = 1;
-    }
-    const double t_c3040d = (p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27;
-    c = ((double)(t_c3040d/p->pt_fd_r/q->q_28 < 0.0));
-    if (d->rel_68 != c) {
-        d->rel_68 = c;
-        changed = 1;
-        if (flip)
-            flip[99] = 1;
-    }
-    c = ((double)(x->pt_line_pipe_p > q->pt_line_relief_p_crack));
-    if (d->rel_69 != c) {
-        d->rel_69 = c;
-        changed = 1;
-        if (flip)
-            flip[100] = 1;
     }
     return changed;
 }
@@ -2310,30 +2249,30 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     x->pt_turbine_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->pt_sun1_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->pt_ring1_w = 0.0;  /* models/lib/driveline.spool:18 */
-    d->pt_c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->pt_c1r_dir = p->pt_c1r_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->pt_c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->pt_c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->pt_c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->pt_c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->pt_c123_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->pt_c123_dir = p->pt_c123_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->pt_c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->pt_c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->pt_c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->pt_c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->pt_c34_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->pt_c34_dir = p->pt_c34_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->pt_c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->pt_c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->pt_c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->pt_c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->pt_c24_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->pt_c24_dir = p->pt_c24_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->pt_c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->pt_c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->pt_c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->pt_c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->pt_c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->pt_c1r_dir = p->pt_c1r_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->pt_c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->pt_c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->pt_c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->pt_c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->pt_c123_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->pt_c123_dir = p->pt_c123_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->pt_c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->pt_c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->pt_c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->pt_c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->pt_c34_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->pt_c34_dir = p->pt_c34_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->pt_c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->pt_c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->pt_c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->pt_c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->pt_c24_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->pt_c24_dir = p->pt_c24_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->pt_c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->pt_c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->pt_c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->pt_c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     x->pt_line_pipe_p = q->pt_line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->pt_a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
@@ -2507,14 +2446,6 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     d->rel_59 = 0;
     d->rel_60 = 0;
     d->rel_61 = 0;
-    d->rel_62 = 0;
-    d->rel_63 = 0;
-    d->rel_64 = 0;
-    d->rel_65 = 0;
-    d->rel_66 = 0;
-    d->rel_67 = 0;
-    d->rel_68 = 0;
-    d->rel_69 = 0;
     wk->nw_pt_c1r_s = 0;
     wk->nw_pt_c123_s = 0;
     wk->nw_pt_c34_s = 0;
@@ -2538,22 +2469,22 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked <= 0.0) && (t >= p->pt_c1r_t_check + d->pt_c1r_t_released)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked <= 0.0) && (t >= p->pt_c1r_t_check + d->pt_c1r_t_released)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = ((((t >= p->pt_c1r_t_check + d->pt_c1r_t_locked) && t_6512d9) && (fabs(w->pt_c1r_a_tau) > 1.0 - d->pt_c1r_locked + w->pt_c1r_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_2 = ((((t >= p->pt_c1r_t_check + d->pt_c1r_t_locked) && t_6512d9) && (fabs(w->pt_c1r_a_tau) > 1.0 - d->pt_c1r_locked + w->pt_c1r_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_3 = (((d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t_924339 && (t >= d->pt_c123_t_locked + p->pt_c123_t_check)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((t >= d->pt_c34_t_released + p->pt_c34_t_check) && (w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_5 = (((t_924339 && (t >= d->pt_c123_t_locked + p->pt_c123_t_check)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_6 = (((t >= d->pt_c34_t_released + p->pt_c34_t_check) && (w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_7 = (((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = ((((t >= p->pt_c34_t_check + d->pt_c34_t_locked) && t_3ce48b) && (fabs(w->pt_c34_a_tau) > 1.0 - d->pt_c34_locked + w->pt_c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = ((((t >= p->pt_c34_t_check + d->pt_c34_t_locked) && t_3ce48b) && (fabs(w->pt_c34_a_tau) > 1.0 - d->pt_c34_locked + w->pt_c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_10 = (((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((fabs(w->pt_c24_a_tau) > 1.0 - d->pt_c24_locked + w->pt_c24_cap) && (t_639b38 && (t >= d->pt_c24_t_locked + p->pt_c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_11 = (((fabs(w->pt_c24_a_tau) > 1.0 - d->pt_c24_locked + w->pt_c24_cap) && (t_639b38 && (t >= d->pt_c24_t_locked + p->pt_c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
     }
 }
 
@@ -2878,16 +2809,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
         const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean;
+        const double t_f3c057 = (p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
         {
-            const double pr = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : (d->rel_12 ? 1.0 : 0.0)*t_f3c057*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+        const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
         {
-            const double pr = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_b30fb6*(-((w->pt_c24_w_rel + w->pt_c24_w_rel)/(2.0*t_18d3f4))/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2897,34 +2829,36 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
         const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)));
-        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)));
+        const double t_f9ca7a = (t_6512d9 ? 0.0 : t_c13e8d*(d->rel_13 ? 1.0 : 0.0)*d->pt_c1r_dir);
         {
-            const double pr = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_f9ca7a)/p->pt_p1_R - t_f9ca7a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+        const double t_1abbe9 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_48034a*(-((w->pt_c1r_w_rel + w->pt_c1r_w_rel)/(2.0*t_ec0f3a))/p->pt_c1r_w_mu))))))*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1abbe9)/p->pt_p1_R - t_1abbe9)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_da05d6 + p->pt_p1_S*t_da05d6/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
         {
-            const double pr = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_abaf91/p->pt_p1_R + t_abaf91)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
@@ -2942,39 +2876,40 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t_9cc14e = -t_9645c6;
-        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_abdf15 = p->pt_ring1_J*t_40b863;
-        const double t_69c2ef = t_abdf15 - t_9645c6;
-        const double t_5041bf = (-t_69c2ef*p->pt_p1_S/p->pt_p1_R - t_69c2ef)/q->q_39;
+        const double t_5be08c = -t_da05d6;
+        const double t_7a27f1 = p->pt_p2_S*(-(p->pt_p2_S*((t_da05d6 + p->pt_p1_S*t_da05d6/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_b92f65 = t_7a27f1*p->pt_ring1_J;
+        const double t_1090cf = t_b92f65 - t_da05d6;
+        const double t_dd373f = (-t_1090cf*p->pt_p1_S/p->pt_p1_R - t_1090cf)/q->q_39;
         {
-            const double pr = t_9cc14e/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_5041bf*p->pt_p2_S/p->pt_p2_R + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = t_5be08c/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_b92f65 + (t_5be08c - (t_dd373f + t_dd373f*p->pt_p2_S/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_aa344c = -t_6eb54a;
-        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        const double t_4c6819 = p->pt_ring1_J*t_355877;
-        const double t_4edf16 = t_4c6819 - t_6eb54a;
-        const double t_728bce = (p->pt_p1_S*(-t_4edf16)/p->pt_p1_R - t_4edf16)/q->q_39;
+        const double t_ff0709 = -t_abaf91;
+        const double t_19e0d4 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_abaf91/p->pt_p1_R + t_abaf91)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_c7bd05 = p->pt_ring1_J*t_19e0d4;
+        const double t_43f633 = t_c7bd05 - t_abaf91;
+        const double t_3e6f70 = (p->pt_p1_S*(-t_43f633)/p->pt_p1_R - t_43f633)/q->q_39;
         {
-            const double pr = t_aa344c/p->pt_turbine_J - (-(-(t_aa344c - (t_728bce + t_728bce*p->pt_p2_S/p->pt_p2_R) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = t_ff0709/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_ff0709 - (t_3e6f70 + t_3e6f70*p->pt_p2_S/p->pt_p2_R) + t_c7bd05))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_c81619 = (p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n);
+        const double t_06841f = (t_924339 ? 0.0 : (d->rel_15 ? 1.0 : 0.0)*t_a48a86*d->pt_c123_dir);
         {
-            const double pr = -t_245652/p->pt_turbine_J - t_245652/p->pt_sun1_J;
+            const double pr = -t_06841f/p->pt_turbine_J - t_06841f/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+        const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+        const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+        const double t_3ccded = (t_924339 ? 0.0 : t_e21b5c*(-(q->q_41*(-((w->pt_c123_w_rel + w->pt_c123_w_rel)/(2.0*t_a6f2cf))/p->pt_c123_w_mu*t_73eafe))*p->pt_c123_n*p->pt_c123_R_mean)*d->pt_c123_dir);
         {
-            const double pr = -t_e3254b/p->pt_turbine_J - t_e3254b/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_3ccded/p->pt_turbine_J - t_3ccded/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2983,37 +2918,37 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        const double t_aa9408 = p->pt_ring1_J*t_ead9cc;
-        const double t_2e100b = t_2c9b25 + t_aa9408;
-        const double t_9eaa01 = (-t_2e100b*p->pt_p1_S/p->pt_p1_R - t_2e100b)/q->q_39;
+        const double t_019e69 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_f9ca7a)/p->pt_p1_R - t_f9ca7a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_bee5c6 = t_019e69*p->pt_ring1_J;
+        const double t_f66f2b = t_bee5c6 + t_f9ca7a;
+        const double t_39101f = (p->pt_p1_S*(-t_f66f2b)/p->pt_p1_R - t_f66f2b)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_aa9408 - (p->pt_p2_S*t_9eaa01/p->pt_p2_R + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_bee5c6 - (p->pt_p2_S*t_39101f/p->pt_p2_R + t_39101f) + t_f9ca7a))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_de51e5 = p->pt_ring1_J*t_c23748;
-        const double t_44b3cf = t_14b7fb + t_de51e5;
-        const double t_885cc7 = (p->pt_p1_S*(-t_44b3cf)/p->pt_p1_R - t_44b3cf)/q->q_39;
+        const double t_e5ad67 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1abbe9)/p->pt_p1_R - t_1abbe9)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_c343fe = t_e5ad67*p->pt_ring1_J;
+        const double t_550cf0 = t_c343fe + t_1abbe9;
+        const double t_9bbb97 = (p->pt_p1_S*(-t_550cf0)/p->pt_p1_R - t_550cf0)/q->q_39;
         {
-            const double pr = -(-(-(t_de51e5 - (t_885cc7 + t_885cc7*p->pt_p2_S/p->pt_p2_R) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(-(t_c343fe - (p->pt_p2_S*t_9bbb97/p->pt_p2_R + t_9bbb97) + t_1abbe9)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_94838b = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        const double t_6b7ca5 = t_94838b*p->pt_ring1_J;
-        const double t_b9f16e = (p->pt_p1_S*(-t_6b7ca5)/p->pt_p1_R - t_6b7ca5)/q->q_39;
+        const double t_877ca9 = -(t_639b38 ? 0.0 : (d->rel_12 ? 1.0 : 0.0)*t_f3c057*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_d8f2c8 = t_877ca9*p->pt_ring1_J;
+        const double t_c9b5fd = (-t_d8f2c8*p->pt_p1_S/p->pt_p1_R - t_d8f2c8)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_6b7ca5 - (p->pt_p2_S*t_b9f16e/p->pt_p2_R + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_d8f2c8 - (t_c9b5fd + t_c9b5fd*p->pt_p2_S/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_c6140d = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        const double t_f1118c = p->pt_ring1_J*t_c6140d;
-        const double t_8264ee = (p->pt_p1_S*(-t_f1118c)/p->pt_p1_R - t_f1118c)/q->q_39;
+        const double t_2a62fd = p->pt_p2_S*(-(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_b30fb6*(-((w->pt_c24_w_rel + w->pt_c24_w_rel)/(2.0*t_18d3f4))/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J)/q->q_40;
+        const double t_835675 = p->pt_ring1_J*t_2a62fd;
+        const double t_f2ea7b = (p->pt_p1_S*(-t_835675)/p->pt_p1_R - t_835675)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_8264ee*p->pt_p2_S/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_835675 - (t_f2ea7b + p->pt_p2_S*t_f2ea7b/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3056,27 +2991,27 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t_7a069a = t_9cc14e/p->pt_turbine_J;
+        const double t_3dd07f = t_5be08c/p->pt_turbine_J;
         {
-            const double pr = t_7a069a - t_40b863;
+            const double pr = t_3dd07f - t_7a27f1;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_e3997a = t_aa344c/p->pt_turbine_J;
+        const double t_79b2e8 = t_ff0709/p->pt_turbine_J;
         {
-            const double pr = t_e3997a - t_355877 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_79b2e8 - t_19e0d4 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_a315a6 = -t_245652/p->pt_turbine_J;
+        const double t_514fc6 = -t_06841f/p->pt_turbine_J;
         {
-            const double pr = t_a315a6;
+            const double pr = t_514fc6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_b35867 = -t_e3254b/p->pt_turbine_J;
+        const double t_bdfe03 = -t_3ccded/p->pt_turbine_J;
         {
-            const double pr = t_b35867;
+            const double pr = t_bdfe03;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3087,12 +3022,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = -t_94838b;
+            const double pr = -t_877ca9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = -t_c6140d;
+            const double pr = -t_2a62fd;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3102,12 +3037,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = -t_ead9cc;
+            const double pr = -t_019e69;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = -t_c23748;
+            const double pr = -t_e5ad67;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
@@ -3121,17 +3056,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t_c12b9e = p->pt_p2_S*t_b9f16e/p->pt_p2_R;
-        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        const double t_e84441 = (t_639b38 ? 0.0 : (d->rel_12 ? 1.0 : 0.0)*t_f3c057*d->pt_c24_dir);
+        const double t_8367c9 = t_c9b5fd*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t_c12b9e + t_8f2880)/p->pt_sun2_J;
+            const double pr = -(t_e84441 + t_8367c9)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
-        const double t_9125db = t_8264ee*p->pt_p2_S/p->pt_p2_R;
+        const double t_7783fe = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_b30fb6*(-((w->pt_c24_w_rel + w->pt_c24_w_rel)/(2.0*t_18d3f4))/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_93f7b0 = p->pt_p2_S*t_f2ea7b/p->pt_p2_R;
         {
-            const double pr = -(t_5c7190 + t_9125db)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_7783fe + t_93f7b0)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3141,27 +3076,27 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_959d4a = p->pt_p2_S*t_9eaa01/p->pt_p2_R;
+        const double t_c07b06 = p->pt_p2_S*t_39101f/p->pt_p2_R;
         {
-            const double pr = -t_959d4a/p->pt_sun2_J;
+            const double pr = -t_c07b06/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_92f9b0 = t_885cc7*p->pt_p2_S/p->pt_p2_R;
+        const double t_d06c5b = p->pt_p2_S*t_9bbb97/p->pt_p2_R;
         {
-            const double pr = -t_92f9b0/p->pt_sun2_J;
+            const double pr = -t_d06c5b/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_1af2c6 = t_5041bf*p->pt_p2_S/p->pt_p2_R;
+        const double t_02c305 = t_dd373f*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_1af2c6/p->pt_sun2_J;
+            const double pr = -t_02c305/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_77765c = t_728bce*p->pt_p2_S/p->pt_p2_R;
+        const double t_0f7eed = t_3e6f70*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_77765c/p->pt_sun2_J;
+            const double pr = -t_0f7eed/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
@@ -3175,15 +3110,15 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t_c55c79 = -(p->pt_p1_S*(-(t_6b7ca5 - (t_c12b9e + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_b3935a = -(p->pt_p1_S*(-(t_d8f2c8 - (t_c9b5fd + t_8367c9)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_c55c79 + t_94838b*p->pt_p1_R);
+            const double pr = -(t_877ca9*p->pt_p1_R + p->pt_p1_S*t_b3935a);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_1c3867 = -(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_9125db)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_824b59 = -(p->pt_p1_S*(-(t_835675 - (t_f2ea7b + t_93f7b0)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_R*t_c6140d + p->pt_p1_S*t_1c3867);
+            const double pr = -(p->pt_p1_R*t_2a62fd + p->pt_p1_S*t_824b59);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3193,39 +3128,39 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_94062e = -(p->pt_p1_S*(-(t_aa9408 - (t_959d4a + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_7964ec = -(p->pt_p1_S*(-(t_bee5c6 - (t_c07b06 + t_39101f) + t_f9ca7a))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_R*t_ead9cc + p->pt_p1_S*t_94062e);
+            const double pr = -(p->pt_p1_R*t_019e69 + p->pt_p1_S*t_7964ec);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_84b2bb = -(-(t_de51e5 - (t_885cc7 + t_92f9b0) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_21a692 = -(-(t_c343fe - (t_d06c5b + t_9bbb97) + t_1abbe9)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_84b2bb + p->pt_p1_R*t_c23748);
+            const double pr = -(p->pt_p1_R*t_e5ad67 + p->pt_p1_S*t_21a692);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_c85f3f = -(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_1af2c6 + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_9628c6 = -(p->pt_p1_S*(-(t_b92f65 + (t_5be08c - (t_dd373f + t_02c305))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_R*t_40b863 + p->pt_p1_S*t_c85f3f);
+            const double pr = -(p->pt_p1_R*t_7a27f1 + p->pt_p1_S*t_9628c6);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_41acce = -(-(t_aa344c - (t_728bce + t_77765c) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_76aa69 = -(p->pt_p1_S*(-(t_ff0709 - (t_3e6f70 + t_0f7eed) + t_c7bd05))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_R*t_355877 + p->pt_p1_S*t_41acce);
+            const double pr = -(p->pt_p1_R*t_19e0d4 + p->pt_p1_S*t_76aa69);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_dca458 = t_245652/p->pt_sun1_J;
+        const double t_5f5789 = t_06841f/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_dca458);
+            const double pr = -(p->pt_p1_S*t_5f5789);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_906584 = t_e3254b/p->pt_sun1_J;
+        const double t_d7ca2b = t_3ccded/p->pt_sun1_J;
         {
-            const double pr = -(t_906584*p->pt_p1_S);
+            const double pr = -(p->pt_p1_S*t_d7ca2b);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3299,15 +3234,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         part[1] = t_0e6fa0;
-        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
-        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
-        const double t_94838b = -t_8f2880/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        part[2] = t_94838b;
+        const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+        const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+        const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
+        const double t_e84441 = (t_639b38 ? 0.0 : (d->rel_12 ? 1.0 : 0.0)*t_f3c057*d->pt_c24_dir);
+        const double t_877ca9 = -t_e84441/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[2] = t_877ca9;
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
-        const double t_c6140d = -t_5c7190/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        part[3] = t_c6140d;
+        const double t_7783fe = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_b30fb6*(-((w->pt_c24_w_rel + w->pt_c24_w_rel)/(2.0*t_18d3f4))/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_2a62fd = p->pt_p2_S*(-t_7783fe/p->pt_sun2_J)/q->q_40;
+        part[3] = t_2a62fd;
         const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
         const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
         part[4] = t_7c3ed6;
@@ -3316,28 +3252,30 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
         part[6] = t_8c8ebd;
-        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
-        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        part[7] = t_ead9cc;
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
-        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t_c23748;
+        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+        const double t_f9ca7a = (t_6512d9 ? 0.0 : t_c13e8d*(d->rel_13 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_019e69 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_f9ca7a)/p->pt_p1_R - t_f9ca7a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[7] = t_019e69;
+        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+        const double t_1abbe9 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_48034a*(-((w->pt_c1r_w_rel + w->pt_c1r_w_rel)/(2.0*t_ec0f3a))/p->pt_c1r_w_mu))))))*d->pt_c1r_dir);
+        const double t_e5ad67 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1abbe9)/p->pt_p1_R - t_1abbe9)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_e5ad67;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
         part[9] = t_472165;
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t_40b863;
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
-        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
-        part[11] = t_355877;
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_7a27f1 = p->pt_p2_S*(-(p->pt_p2_S*((t_da05d6 + p->pt_p1_S*t_da05d6/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_7a27f1;
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
+        const double t_19e0d4 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_abaf91/p->pt_p1_R + t_abaf91)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[11] = t_19e0d4;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3366,30 +3304,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
         part[3] = t_abfbd1;
-        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
-        const double t_6ee0cf = (p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39;
-        part[4] = t_6ee0cf;
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
-        const double t_3e9c8d = (p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39;
-        part[5] = t_3e9c8d;
+        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+        const double t_f9ca7a = (t_6512d9 ? 0.0 : t_c13e8d*(d->rel_13 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_186ed8 = (p->pt_p1_S*(-t_f9ca7a)/p->pt_p1_R - t_f9ca7a)/q->q_39;
+        part[4] = t_186ed8;
+        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+        const double t_1abbe9 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_48034a*(-((w->pt_c1r_w_rel + w->pt_c1r_w_rel)/(2.0*t_ec0f3a))/p->pt_c1r_w_mu))))))*d->pt_c1r_dir);
+        const double t_8765a0 = (p->pt_p1_S*(-t_1abbe9)/p->pt_p1_R - t_1abbe9)/q->q_39;
+        part[5] = t_8765a0;
         const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
         part[6] = t_a7b15e/q->q_39;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
         part[7] = t_0b0ae9;
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_94112e = (p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39;
-        part[8] = t_94112e;
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
-        const double t_3f8fe3 = (p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39;
-        part[9] = t_3f8fe3;
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_360c2b = (t_da05d6 + p->pt_p1_S*t_da05d6/p->pt_p1_R)/q->q_39;
+        part[8] = t_360c2b;
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
+        const double t_5fe481 = (p->pt_p1_S*t_abaf91/p->pt_p1_R + t_abaf91)/q->q_39;
+        part[9] = t_5fe481;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3409,26 +3349,28 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_16f405 = -t_1e7a4a;
         part[0] = t_16f405;
-        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
-        const double t_7c1812 = -t_2c9b25;
-        part[1] = t_7c1812;
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
-        const double t_b106e4 = -t_14b7fb;
-        part[2] = t_b106e4;
+        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+        const double t_f9ca7a = (t_6512d9 ? 0.0 : t_c13e8d*(d->rel_13 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_e7253c = -t_f9ca7a;
+        part[1] = t_e7253c;
+        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+        const double t_1abbe9 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_48034a*(-((w->pt_c1r_w_rel + w->pt_c1r_w_rel)/(2.0*t_ec0f3a))/p->pt_c1r_w_mu))))))*d->pt_c1r_dir);
+        const double t_234536 = -t_1abbe9;
+        part[2] = t_234536;
         part[3] = -p->pt_ring1_J;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         part[4] = t_c50277;
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
-        part[5] = t_9645c6;
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
-        part[6] = t_6eb54a;
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
+        part[5] = t_da05d6;
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
+        part[6] = t_abaf91;
         const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
         part[7] = t_fa1799;
         for (col = 0; col < 29; col++)
@@ -3448,13 +3390,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         part[1] = t_cd5e52;
-        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
-        part[2] = t_245652;
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
-        part[3] = t_e3254b;
+        const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+        const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+        const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+        const double t_06841f = (t_924339 ? 0.0 : (d->rel_15 ? 1.0 : 0.0)*t_a48a86*d->pt_c123_dir);
+        part[2] = t_06841f;
+        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+        const double t_3ccded = (t_924339 ? 0.0 : t_e21b5c*(-(q->q_41*(-((w->pt_c123_w_rel + w->pt_c123_w_rel)/(2.0*t_a6f2cf))/p->pt_c123_w_mu*t_73eafe))*p->pt_c123_n*p->pt_c123_R_mean)*d->pt_c123_dir);
+        part[3] = t_3ccded;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3468,28 +3411,30 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_c5f6c3 = -t_c50277;
         part[0] = t_c5f6c3;
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_9cc14e = -t_9645c6;
-        part[1] = t_9cc14e;
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
-        const double t_aa344c = -t_6eb54a;
-        part[2] = t_aa344c;
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_5be08c = -t_da05d6;
+        part[1] = t_5be08c;
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
+        const double t_ff0709 = -t_abaf91;
+        part[2] = t_ff0709;
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_a7ca7e = -t_cd5e52;
         part[3] = t_a7ca7e;
-        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
-        const double t_d9c6e5 = -t_245652;
-        part[4] = t_d9c6e5;
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
-        const double t_679cd1 = -t_e3254b;
-        part[5] = t_679cd1;
+        const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+        const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+        const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+        const double t_06841f = (t_924339 ? 0.0 : (d->rel_15 ? 1.0 : 0.0)*t_a48a86*d->pt_c123_dir);
+        const double t_c7dc24 = -t_06841f;
+        part[4] = t_c7dc24;
+        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+        const double t_3ccded = (t_924339 ? 0.0 : t_e21b5c*(-(q->q_41*(-((w->pt_c123_w_rel + w->pt_c123_w_rel)/(2.0*t_a6f2cf))/p->pt_c123_w_mu*t_73eafe))*p->pt_c123_n*p->pt_c123_R_mean)*d->pt_c123_dir);
+        const double t_3623fa = -t_3ccded;
+        part[5] = t_3623fa;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3528,13 +3473,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         part[0] = t_5a1892;
-        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
-        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
-        part[1] = t_8f2880;
+        const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+        const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+        const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
+        const double t_e84441 = (t_639b38 ? 0.0 : (d->rel_12 ? 1.0 : 0.0)*t_f3c057*d->pt_c24_dir);
+        part[1] = t_e84441;
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
-        part[2] = t_5c7190;
+        const double t_7783fe = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_b30fb6*(-((w->pt_c24_w_rel + w->pt_c24_w_rel)/(2.0*t_18d3f4))/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        part[2] = t_7783fe;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3546,13 +3492,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         part[0] = t_c50277;
-        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t_9645c6;
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
-        part[2] = t_6eb54a;
+        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+        const double t_da05d6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_76a6de*(d->rel_14 ? 1.0 : 0.0)));
+        part[1] = t_da05d6;
+        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+        const double t_abaf91 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(-(q->q_38*(-((w->pt_c34_w_rel + w->pt_c34_w_rel)/(2.0*t_5f4b41))/p->pt_c34_w_mu*t_5160c8))*p->pt_c34_n*p->pt_c34_R_mean*t_07bc59));
+        part[2] = t_abaf91;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3564,13 +3511,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         part[0] = t_cd5e52;
-        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
-        part[1] = t_245652;
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
-        part[2] = t_e3254b;
+        const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+        const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+        const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+        const double t_06841f = (t_924339 ? 0.0 : (d->rel_15 ? 1.0 : 0.0)*t_a48a86*d->pt_c123_dir);
+        part[1] = t_06841f;
+        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+        const double t_3ccded = (t_924339 ? 0.0 : t_e21b5c*(-(q->q_41*(-((w->pt_c123_w_rel + w->pt_c123_w_rel)/(2.0*t_a6f2cf))/p->pt_c123_w_mu*t_73eafe))*p->pt_c123_n*p->pt_c123_R_mean)*d->pt_c123_dir);
+        part[2] = t_3ccded;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3582,13 +3530,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         part[0] = t_1e7a4a;
-        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
-        part[1] = t_2c9b25;
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
-        part[2] = t_14b7fb;
+        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+        const double t_f9ca7a = (t_6512d9 ? 0.0 : t_c13e8d*(d->rel_13 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        part[1] = t_f9ca7a;
+        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+        const double t_1abbe9 = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_48034a*(-((w->pt_c1r_w_rel + w->pt_c1r_w_rel)/(2.0*t_ec0f3a))/p->pt_c1r_w_mu))))))*d->pt_c1r_dir);
+        part[2] = t_1abbe9;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3730,7 +3679,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        const double t_b3a704 = (d->rel_13 ? 1.0 : 0.0);
         part[0] = q->q_48*t_b3a704;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
@@ -3738,7 +3687,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        const double t_591df3 = (d->rel_15 ? 1.0 : 0.0);
         part[0] = t_591df3*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
@@ -3746,7 +3695,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        const double t_d00ac9 = (d->rel_14 ? 1.0 : 0.0);
         part[0] = q->q_50*t_d00ac9;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
@@ -3798,7 +3747,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        part[0] = (d->rel_20 ? p->pt_line_relief_G : 0.0);
+        part[0] = (d->rel_16 ? p->pt_line_relief_G : 0.0);
         for (col = 0; col < 29; col++)
             sw[3538 + col] = 0
                 + part[0] * sw[3393 + col];
@@ -3824,15 +3773,15 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
         const double t_726f82 = q->pt_a1r_prv_d - t_13164c;
         const double t_2e8c67 = sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5));
-        part[0] = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
+        part[0] = (d->rel_17 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
         const double t_91afdf = q->q_56*(p->pt_a1r_prv_Cd*(t_726f82*t_74d6ce));
         const double t_5c4438 = t_91afdf*t_13edf5;
         const double t_2d5ba4 = sqrt(q->q_57 + t_13edf5*t_13edf5);
-        part[1] = (d->rel_21 ? t_91afdf/t_2e8c67 - t_5c4438*((t_13edf5 + t_13edf5)/(2.0*t_2d5ba4)/(2.0*t_2e8c67))/(t_2e8c67*t_2e8c67) : 0.0);
+        part[1] = (d->rel_17 ? t_91afdf/t_2e8c67 - t_5c4438*((t_13edf5 + t_13edf5)/(2.0*t_2d5ba4)/(2.0*t_2e8c67))/(t_2e8c67*t_2e8c67) : 0.0);
         const double t_6a4254 = 2.0*t_2d5ba4;
         const double t_b3934a = 2.0*t_2e8c67;
         const double t_eb0458 = (t_2e8c67*t_2e8c67);
-        part[2] = (d->rel_21 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
+        part[2] = (d->rel_17 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3870,15 +3819,15 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_d2431d = q->q_58*(3.14159265358979*x->pt_a123_prv_L);
         const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
         const double t_b10ba2 = sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce));
-        part[0] = (d->rel_22 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-(q->q_59*q->q_58))))*t_c29fce/t_b10ba2 : 0.0);
+        part[0] = (d->rel_18 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-(q->q_59*q->q_58))))*t_c29fce/t_b10ba2 : 0.0);
         const double t_59db7b = t_45f903*t_d2431d*p->pt_a123_prv_Cd*q->q_60;
         const double t_6737ed = t_59db7b*t_c29fce;
         const double t_0baf7d = sqrt(q->q_61 + t_c29fce*t_c29fce);
-        part[1] = (d->rel_22 ? t_59db7b/t_b10ba2 - t_6737ed*((t_c29fce + t_c29fce)/(2.0*t_0baf7d)/(2.0*t_b10ba2))/(t_b10ba2*t_b10ba2) : 0.0);
+        part[1] = (d->rel_18 ? t_59db7b/t_b10ba2 - t_6737ed*((t_c29fce + t_c29fce)/(2.0*t_0baf7d)/(2.0*t_b10ba2))/(t_b10ba2*t_b10ba2) : 0.0);
         const double t_245aa1 = 2.0*t_0baf7d;
         const double t_30765a = 2.0*t_b10ba2;
         const double t_707330 = (t_b10ba2*t_b10ba2);
-        part[2] = (d->rel_22 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
+        part[2] = (d->rel_18 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3916,15 +3865,15 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_131b4f = q->pt_a34_prv_d - t_d14e6e;
         const double t_7c0943 = q->q_62*(3.14159265358979*x->pt_a34_prv_L);
         const double t_a7b323 = sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4));
-        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -(q->q_62*q->q_63)*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
+        part[0] = (d->rel_19 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -(q->q_62*q->q_63)*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
         const double t_de6138 = q->q_64*(t_7c0943*t_131b4f*p->pt_a34_prv_Cd);
         const double t_863c79 = sqrt(q->q_65 + t_5a4cf4*t_5a4cf4);
         const double t_47a820 = t_de6138*t_5a4cf4;
-        part[1] = (d->rel_23 ? t_de6138/t_a7b323 - (t_5a4cf4 + t_5a4cf4)/(2.0*t_863c79)/(2.0*t_a7b323)*t_47a820/(t_a7b323*t_a7b323) : 0.0);
+        part[1] = (d->rel_19 ? t_de6138/t_a7b323 - (t_5a4cf4 + t_5a4cf4)/(2.0*t_863c79)/(2.0*t_a7b323)*t_47a820/(t_a7b323*t_a7b323) : 0.0);
         const double t_ec2d00 = 2.0*t_863c79;
         const double t_da033c = 2.0*t_a7b323;
         const double t_dfa942 = (t_a7b323*t_a7b323);
-        part[2] = (d->rel_23 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
+        part[2] = (d->rel_19 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3952,15 +3901,15 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c74b34 = q->q_66*(3.14159265358979*x->pt_a24_prv_L);
         const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
         const double t_0bef76 = sqrt(sqrt(q->q_69 + t_d74171*t_d74171));
-        part[0] = (d->rel_24 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-(q->q_66*q->q_67)))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
+        part[0] = (d->rel_20 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-(q->q_66*q->q_67)))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
         const double t_69f96f = q->q_68*(p->pt_a24_prv_Cd*(t_c74b34*t_9993a4));
         const double t_030e9e = t_69f96f*t_d74171;
         const double t_0c35de = sqrt(q->q_69 + t_d74171*t_d74171);
-        part[1] = (d->rel_24 ? t_69f96f/t_0bef76 - t_030e9e*((t_d74171 + t_d74171)/(2.0*t_0c35de)/(2.0*t_0bef76))/(t_0bef76*t_0bef76) : 0.0);
+        part[1] = (d->rel_20 ? t_69f96f/t_0bef76 - t_030e9e*((t_d74171 + t_d74171)/(2.0*t_0c35de)/(2.0*t_0bef76))/(t_0bef76*t_0bef76) : 0.0);
         const double t_ff563d = 2.0*t_0c35de;
         const double t_f1e4d4 = 2.0*t_0bef76;
         const double t_e910da = (t_0bef76*t_0bef76);
-        part[2] = (d->rel_24 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
+        part[2] = (d->rel_20 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4032,13 +3981,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t_93cb23 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
-        const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
-        part[0] = (d->rel_25 ? q->q_72*t_93cb23 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
+        const double t_93cb23 = (d->rel_22 ? 1.0 + t_b6de64 : 0.0);
+        const double t_a9e89a = (d->rel_24 ? 1.0 - t_b6de64 : 0.0);
+        part[0] = (d->rel_21 ? q->q_72*t_93cb23 : (d->rel_23 ? t_a9e89a*q->q_72 : 0.0));
         const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
         const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
         const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
+        part[1] = (d->rel_21 ? (d->rel_22 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_23 ? t_4e13e7*(d->rel_24 ? -t_1550ae : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4067,11 +4016,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
         const double t_dfa017 = q->pt_a1r_prv_d + t_13164c;
         const double t_6c59c7 = sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
+        part[0] = -(d->rel_25 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
         const double t_e67ce9 = p->pt_a1r_prv_Cd*(t_dfa017*t_21d780)*q->q_56;
         const double t_5657c0 = sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p);
         const double t_9424ec = w->pt_a1r_p*t_e67ce9;
-        part[1] = -(d->rel_29 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
+        part[1] = -(d->rel_25 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4095,7 +4044,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = (d->rel_30 ? 1.0 : 0.0);
+        part[0] = (d->rel_26 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4350 + col] = 0
                 + part[0] * sx[261 + col];
@@ -4117,10 +4066,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? q->q_74*t_533d58 : 0.0);
+        const double t_533d58 = (d->rel_28 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_27 ? q->q_74*t_533d58 : 0.0);
         const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0)*t_054fb6 : 0.0);
+        part[1] = (d->rel_27 ? (d->rel_28 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4188,13 +4137,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t_2cf3fa = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
-        const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
-        part[0] = (d->rel_33 ? t_2cf3fa*q->q_78 : (d->rel_35 ? q->q_78*t_deab42 : 0.0));
+        const double t_2cf3fa = (d->rel_30 ? 1.0 + t_73d738 : 0.0);
+        const double t_deab42 = (d->rel_32 ? 1.0 - t_73d738 : 0.0);
+        part[0] = (d->rel_29 ? t_2cf3fa*q->q_78 : (d->rel_31 ? q->q_78*t_deab42 : 0.0));
         const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
         const double t_e52e14 = q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max);
         const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t_d915f3 : 0.0)*t_e52e14 : (d->rel_35 ? (d->rel_36 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
+        part[1] = (d->rel_29 ? (d->rel_30 ? t_d915f3 : 0.0)*t_e52e14 : (d->rel_31 ? (d->rel_32 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4223,11 +4172,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
         const double t_c6b7f6 = t_cb4e3a + q->pt_a123_prv_d;
         const double t_0fbd96 = sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p));
-        part[0] = -(d->rel_37 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
+        part[0] = -(d->rel_33 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
         const double t_dfedd3 = q->q_60*(p->pt_a123_prv_Cd*(t_a959a7*t_c6b7f6));
         const double t_2e535a = sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p);
         const double t_2143b2 = t_dfedd3*w->pt_a123_p;
-        part[1] = -(d->rel_37 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
+        part[1] = -(d->rel_33 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4251,7 +4200,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = (d->rel_38 ? 1.0 : 0.0);
+        part[0] = (d->rel_34 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4756 + col] = 0
                 + part[0] * sx[406 + col];
@@ -4273,10 +4222,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? q->q_80*t_a3ffdf : 0.0);
+        const double t_a3ffdf = (d->rel_36 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_35 ? q->q_80*t_a3ffdf : 0.0);
         const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
-        part[1] = (d->rel_39 ? t_7941a0*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_35 ? t_7941a0*(d->rel_36 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4344,13 +4293,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t_6b357f = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
-        const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
-        part[0] = (d->rel_41 ? t_6b357f*q->q_84 : (d->rel_43 ? q->q_84*t_0fac3c : 0.0));
+        const double t_6b357f = (d->rel_38 ? 1.0 + t_c1328e : 0.0);
+        const double t_0fac3c = (d->rel_40 ? 1.0 - t_c1328e : 0.0);
+        part[0] = (d->rel_37 ? t_6b357f*q->q_84 : (d->rel_39 ? q->q_84*t_0fac3c : 0.0));
         const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
         const double t_dfcc5d = q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max);
         const double t_689f1f = (p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t_6b7d8c : 0.0)*t_dfcc5d : (d->rel_43 ? (d->rel_44 ? -t_6b7d8c : 0.0)*t_689f1f : 0.0));
+        part[1] = (d->rel_37 ? (d->rel_38 ? t_6b7d8c : 0.0)*t_dfcc5d : (d->rel_39 ? (d->rel_40 ? -t_6b7d8c : 0.0)*t_689f1f : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4379,11 +4328,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
         const double t_489486 = t_d14e6e + q->pt_a34_prv_d;
         const double t_0e4e38 = sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
+        part[0] = -(d->rel_41 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
         const double t_85d079 = t_489486*t_b3a71d*p->pt_a34_prv_Cd*q->q_64;
         const double t_d5d977 = w->pt_a34_p*t_85d079;
         const double t_118830 = sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p);
-        part[1] = -(d->rel_45 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
+        part[1] = -(d->rel_41 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4407,7 +4356,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = (d->rel_46 ? 1.0 : 0.0);
+        part[0] = (d->rel_42 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5162 + col] = 0
                 + part[0] * sx[551 + col];
@@ -4429,10 +4378,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? q->q_86*t_680413 : 0.0);
+        const double t_680413 = (d->rel_44 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_43 ? q->q_86*t_680413 : 0.0);
         const double t_89db8f = q->q_86*x->pt_a34_piston_x;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0)*t_89db8f : 0.0);
+        part[1] = (d->rel_43 ? (d->rel_44 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0)*t_89db8f : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4500,13 +4449,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t_9311d9 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
-        const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
-        part[0] = (d->rel_49 ? t_9311d9*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
+        const double t_9311d9 = (d->rel_46 ? 1.0 + t_8286df : 0.0);
+        const double t_767633 = (d->rel_48 ? 1.0 - t_8286df : 0.0);
+        part[0] = (d->rel_45 ? t_9311d9*q->q_90 : (d->rel_47 ? t_767633*q->q_90 : 0.0));
         const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
         const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
         const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_51 ? (d->rel_52 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
+        part[1] = (d->rel_45 ? (d->rel_46 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_47 ? (d->rel_48 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4535,11 +4484,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_d381b8 = q->q_66*q->q_67;
         const double t_ec616e = q->q_66*(-3.14159265358979*x->pt_a24_prv_L);
         const double t_3c074f = sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p));
-        part[0] = -(d->rel_53 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
+        part[0] = -(d->rel_49 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
         const double t_7dd104 = q->q_68*(p->pt_a24_prv_Cd*(t_107abd*t_ec616e));
         const double t_94c935 = w->pt_a24_p*t_7dd104;
         const double t_3eecb3 = sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p);
-        part[1] = -(d->rel_53 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
+        part[1] = -(d->rel_49 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4563,7 +4512,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = (d->rel_54 ? 1.0 : 0.0);
+        part[0] = (d->rel_50 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5568 + col] = 0
                 + part[0] * sx[696 + col];
@@ -4585,10 +4534,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
+        const double t_720975 = (d->rel_52 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_51 ? t_720975*q->q_92 : 0.0);
         const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0)*t_95e7cf : 0.0);
+        part[1] = (d->rel_51 ? (d->rel_52 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4719,115 +4668,111 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
     g[12] = w->pt_c24_F;
-    g[13] = w->pt_c24_w_rel;
-    g[14] = w->pt_c1r_F;
-    g[15] = w->pt_c1r_w_rel;
-    g[16] = w->pt_c34_F;
-    g[17] = w->pt_c34_w_rel;
-    g[18] = w->pt_c123_F;
-    g[19] = w->pt_c123_w_rel;
+    g[13] = w->pt_c1r_F;
+    g[14] = w->pt_c34_F;
+    g[15] = w->pt_c123_F;
     const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t_da04ed;
-    g[21] = x->pt_a1r_prv_L;
-    g[22] = x->pt_a123_prv_L;
-    g[23] = x->pt_a34_prv_L;
-    g[24] = x->pt_a24_prv_L;
+    g[16] = t_da04ed;
+    g[17] = x->pt_a1r_prv_L;
+    g[18] = x->pt_a123_prv_L;
+    g[19] = x->pt_a34_prv_L;
+    g[20] = x->pt_a24_prv_L;
     const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t_aa250f;
+    g[21] = t_aa250f;
     const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
     const double t_0dd9f3 = 1.0 + t_b6de64;
-    g[26] = t_0dd9f3;
-    g[27] = x->pt_a1r_prv_L - q->q_73;
+    g[22] = t_0dd9f3;
+    g[23] = x->pt_a1r_prv_L - q->q_73;
     const double t_f1ee42 = 1.0 - t_b6de64;
-    g[28] = t_f1ee42;
-    g[29] = x->pt_a1r_prv_L;
+    g[24] = t_f1ee42;
+    g[25] = x->pt_a1r_prv_L;
     const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
-    g[30] = t_383d69;
-    g[31] = x->pt_a1r_piston_x;
+    g[26] = t_383d69;
+    g[27] = x->pt_a1r_piston_x;
     const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t_bf5ba0;
+    g[28] = t_bf5ba0;
     const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t_29f598;
+    g[29] = t_29f598;
     const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
     const double t_cfda72 = 1.0 + t_73d738;
-    g[34] = t_cfda72;
-    g[35] = x->pt_a123_prv_L - q->q_79;
+    g[30] = t_cfda72;
+    g[31] = x->pt_a123_prv_L - q->q_79;
     const double t_2e803f = 1.0 - t_73d738;
-    g[36] = t_2e803f;
-    g[37] = x->pt_a123_prv_L;
+    g[32] = t_2e803f;
+    g[33] = x->pt_a123_prv_L;
     const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
-    g[38] = t_a267b4;
-    g[39] = x->pt_a123_piston_x;
+    g[34] = t_a267b4;
+    g[35] = x->pt_a123_piston_x;
     const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t_1000cc;
+    g[36] = t_1000cc;
     const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t_f512a4;
+    g[37] = t_f512a4;
     const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
     const double t_a156f0 = 1.0 + t_c1328e;
-    g[42] = t_a156f0;
-    g[43] = x->pt_a34_prv_L - q->q_85;
+    g[38] = t_a156f0;
+    g[39] = x->pt_a34_prv_L - q->q_85;
     const double t_7a592d = 1.0 - t_c1328e;
-    g[44] = t_7a592d;
-    g[45] = x->pt_a34_prv_L;
+    g[40] = t_7a592d;
+    g[41] = x->pt_a34_prv_L;
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t_3d7c21;
-    g[47] = x->pt_a34_piston_x;
+    g[42] = t_3d7c21;
+    g[43] = x->pt_a34_piston_x;
     const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t_965f90;
+    g[44] = t_965f90;
     const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t_893bc4;
+    g[45] = t_893bc4;
     const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
     const double t_1f9ed1 = 1.0 + t_8286df;
-    g[50] = t_1f9ed1;
-    g[51] = x->pt_a24_prv_L - q->q_91;
+    g[46] = t_1f9ed1;
+    g[47] = x->pt_a24_prv_L - q->q_91;
     const double t_142b24 = 1.0 - t_8286df;
-    g[52] = t_142b24;
-    g[53] = x->pt_a24_prv_L;
+    g[48] = t_142b24;
+    g[49] = x->pt_a24_prv_L;
     const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
-    g[54] = t_9a53bb;
-    g[55] = x->pt_a24_piston_x;
+    g[50] = t_9a53bb;
+    g[51] = x->pt_a24_piston_x;
     const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t_342c1d;
+    g[52] = t_342c1d;
     const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
-    g[57] = t_5b6a41;
+    g[53] = t_5b6a41;
     const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
-    g[58] = t - t_1a7689;
-    g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
+    g[54] = t - t_1a7689;
+    g[55] = w->pt_c1r_cap - p->pt_c1r_cap_min;
     const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t_c6c35d;
+    g[56] = t - t_c6c35d;
     const double t_b09e2a = fabs(w->pt_c1r_a_tau);
     const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
-    g[61] = t_b09e2a - t_573059;
+    g[57] = t_b09e2a - t_573059;
     const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
-    g[62] = t_71d564;
+    g[58] = t_71d564;
     const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t_bd1848;
-    g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
+    g[59] = t - t_bd1848;
+    g[60] = w->pt_c123_cap - p->pt_c123_cap_min;
     const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
-    g[65] = t - t_85e5ea;
+    g[61] = t - t_85e5ea;
     const double t_ca6499 = fabs(w->pt_c123_a_tau);
     const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t_ca6499 - t_071df6;
+    g[62] = t_ca6499 - t_071df6;
     const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
-    g[67] = t_691996;
+    g[63] = t_691996;
     const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t_1b5e5b;
-    g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
+    g[64] = t - t_1b5e5b;
+    g[65] = w->pt_c34_cap - p->pt_c34_cap_min;
     const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t_e73aba;
+    g[66] = t - t_e73aba;
     const double t_02965c = fabs(w->pt_c34_a_tau);
     const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
-    g[71] = t_02965c - t_aa5868;
+    g[67] = t_02965c - t_aa5868;
     const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t_979bd7;
+    g[68] = t_979bd7;
     const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t_7482ae;
-    g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
+    g[69] = t - t_7482ae;
+    g[70] = w->pt_c24_cap - p->pt_c24_cap_min;
     const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
-    g[75] = t - t_21375d;
+    g[71] = t - t_21375d;
     const double t_1eb98e = fabs(w->pt_c24_a_tau);
     const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
-    g[76] = t_1eb98e - t_a0c174;
+    g[72] = t_1eb98e - t_a0c174;
 }
 
 static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -4853,9 +4798,6 @@ static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_6e0233 = (d->rel_1 ? t_c680d5 : 0.0);
     const double t_accfe8 = t_625c26*t_6e0233;
     w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
-    w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
     const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
@@ -4865,9 +4807,6 @@ static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_f66ba0 = (d->rel_4 ? t_222cfc : 0.0);
     const double t_f26410 = t_1cff85*t_f66ba0;
     w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
-    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
-    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
-    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
     const double t_34fc6f = (d->rel_6 ? t_f841e3 : 0.0);
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
@@ -4877,7 +4816,6 @@ static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
     const double t_6fc8a8 = t_34fc6f*t_675eb8;
     w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
-    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
     const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
@@ -4887,8 +4825,6 @@ static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_ead0d4 = (d->rel_8 ? t_44b367 : 0.0);
     const double t_ec98c6 = t_4dfffa*t_ead0d4;
     w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
-    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
@@ -4903,6 +4839,9 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
     w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
+    w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:53 */
     const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
     const double t_535fb9 = t_4901d7*q->q_29;
     w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
@@ -4918,6 +4857,12 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
     const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
     w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
+    w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:53 */
     const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
     const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
     const double t_55648a = t_a739d9/q->q_35;
@@ -4945,51 +4890,55 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
             const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
             const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+            const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+            const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+            const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+            const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+            const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_c13e8d*t_2021c2*d->pt_c1r_dir);
             const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
-            const double t_a0ac76 = t_c03099 - t_5cf11c;
-            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+            const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+            const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+            const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+            const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_76a6de*t_07bc59));
+            const double t_c81cc6 = t_6242ba - t_65aae5;
+            const double t_7daa95 = -t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6;
             const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
             const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
-            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
-            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
-            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
+            const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+            const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+            const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
+            const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_5b2f84*t_f3c057*d->pt_c24_dir);
+            const double t_2a14ee = (t_a8eb14 + -(p->pt_p2_S*(-(t_2b76fb - t_7daa95)/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S)/q->q_40;
+            const double t_45bf42 = t_2a14ee - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_45bf42;  /* models/lib/clutch_wet.spool:54 */
             const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
-            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
-            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
-            const double t_355ad4 = -t_5cf11c;
-            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
-            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
-            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
-            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
-            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
-            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
-            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
-            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
-            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
+            const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+            const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+            const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+            const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+            const double t_d204dd = (t_924339 ? w->pt_c123_s : t_e21b5c*t_a48a86*d->pt_c123_dir);
+            const double t_92ef57 = -(t_d204dd + t_65aae5);
+            const double t_4065fc = (t_92ef57 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_4758d8 = t_2a14ee*p->pt_ring1_J;
+            const double t_2501b7 = -t_65aae5;
+            const double t_46fd21 = t_6242ba + (t_4758d8 - t_65aae5);
+            const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)/p->pt_p1_R - t_46fd21))/q->q_39;
+            const double t_3c1068 = t_353f89*p->pt_p2_S/p->pt_p2_R;
+            const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (t_2501b7 - (t_3c1068 + t_353f89)))))/p->pt_p1_R - t_d204dd)/p->pt_sun1_J;
+            const double t_64c779 = t_4065fc - t_44a81f - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_64c779;  /* models/lib/clutch_wet.spool:54 */
+            const double t_875ceb = t_4065fc - t_2a14ee - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_875ceb;  /* models/lib/clutch_wet.spool:54 */
+            const double t_c42ad7 = -(t_3c1068 + t_ab8697)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_c42ad7;  /* models/lib/clutch_wet.spool:54 */
+            const double t_2655ba = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_44a81f + t_2a14ee*p->pt_p1_R);
+            r[4] = t_2655ba;  /* models/lib/driveline.spool:41 */
             const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
             const double t_16f405 = -t_1e7a4a;
             const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
@@ -5174,29 +5123,33 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
-    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+    const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+    const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
+    const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_5b2f84*t_f3c057*d->pt_c24_dir);
+    w->pt_c24_a_tau = t_ab8697;  /* models/lib/clutch_wet.spool:55 */
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
-    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
-    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+    const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+    const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+    const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_76a6de*t_07bc59));
+    w->pt_c34_a_tau = t_65aae5;  /* models/lib/clutch_wet.spool:55 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
-    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
-    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+    const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+    const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+    const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+    const double t_d204dd = (t_924339 ? w->pt_c123_s : t_e21b5c*t_a48a86*d->pt_c123_dir);
+    w->pt_c123_a_tau = t_d204dd;  /* models/lib/clutch_wet.spool:55 */
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
-    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
-    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
+    const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+    const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+    const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+    const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+    const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_c13e8d*t_2021c2*d->pt_c1r_dir);
+    w->pt_c1r_a_tau = t_6242ba;  /* models/lib/clutch_wet.spool:55 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
@@ -5209,13 +5162,13 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
     w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
     const double t_2fc9c9 = t_2021c2*q->q_48;
-    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:52 */
     const double t_917086 = q->q_49*t_e21b5c;
-    w->pt_c123_cap = t_917086;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c123_cap = t_917086;  /* models/lib/clutch_wet.spool:52 */
     const double t_18ccc2 = q->q_50*t_07bc59;
-    w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:52 */
     const double t_ae7497 = q->q_51*t_5b2f84;
-    w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:52 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
@@ -5256,58 +5209,58 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
     const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
     const double t_e17676 = ((double)((t_5b6a41 <= 0.0) && (t >= t_1a7689)));
-    const double c0 = t_e17676;  /* models/lib/clutch_wet.spool:62 */
+    const double c0 = t_e17676;  /* models/lib/clutch_wet.spool:68 */
     const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
+    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:77 */
     const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_b09e2a = fabs(w->pt_c1r_a_tau);
     const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
     const double t_ca8963 = ((double)(((t >= t_c6c35d) && t_6512d9) && (t_b09e2a > t_573059)));
-    const double c2 = t_ca8963;  /* models/lib/clutch_wet.spool:77 */
+    const double c2 = t_ca8963;  /* models/lib/clutch_wet.spool:83 */
     const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
     const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
     const double t_a0b432 = ((double)((t_71d564 <= 0.0) && (t >= t_bd1848)));
-    const double c3 = t_a0b432;  /* models/lib/clutch_wet.spool:62 */
+    const double c3 = t_a0b432;  /* models/lib/clutch_wet.spool:68 */
     const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
+    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:77 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
     const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
     const double t_ca6499 = fabs(w->pt_c123_a_tau);
     const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
     const double t_bbcca2 = ((double)((t_924339 && (t >= t_85e5ea)) && (t_ca6499 > t_071df6)));
-    const double c5 = t_bbcca2;  /* models/lib/clutch_wet.spool:77 */
+    const double c5 = t_bbcca2;  /* models/lib/clutch_wet.spool:83 */
     const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
     const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
     const double t_41512c = ((double)((t >= t_1b5e5b) && (t_691996 <= 0.0)));
-    const double c6 = t_41512c;  /* models/lib/clutch_wet.spool:62 */
+    const double c6 = t_41512c;  /* models/lib/clutch_wet.spool:68 */
     const double t_60c020 = ((double)((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)));
-    const double c7 = t_60c020;  /* models/lib/clutch_wet.spool:71 */
+    const double c7 = t_60c020;  /* models/lib/clutch_wet.spool:77 */
     const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
     const double t_02965c = fabs(w->pt_c34_a_tau);
     const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
     const double t_a28e49 = ((double)(((t >= t_e73aba) && t_3ce48b) && (t_02965c > t_aa5868)));
-    const double c8 = t_a28e49;  /* models/lib/clutch_wet.spool:77 */
+    const double c8 = t_a28e49;  /* models/lib/clutch_wet.spool:83 */
     const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
     const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
     const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
-    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
+    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:68 */
     const double t_95e763 = ((double)((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)));
-    const double c10 = t_95e763;  /* models/lib/clutch_wet.spool:71 */
+    const double c10 = t_95e763;  /* models/lib/clutch_wet.spool:77 */
     const double t_1eb98e = fabs(w->pt_c24_a_tau);
     const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
     const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
     const double t_9c7724 = ((double)((t_1eb98e > t_a0c174) && (t_639b38 && (t >= t_21375d))));
-    const double c11 = t_9c7724;  /* models/lib/clutch_wet.spool:77 */
+    const double c11 = t_9c7724;  /* models/lib/clutch_wet.spool:83 */
     {
-    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5336,10 +5289,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_0 = c0 != 0;
     }
     {
-    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t_689440 = (t_bdea65 ? -1.0 : 1.0);
-        double v0 = t_689440;  /* models/lib/clutch_wet.spool:72 */
+    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->pt_c1r_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5350,11 +5301,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_1 = c1 != 0;
     }
     {
-    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->pt_c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->pt_c1r_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->pt_c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->pt_c1r_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5383,12 +5334,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_2 = c2 != 0;
     }
     {
-    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_fde9ac = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5417,10 +5368,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_3 = c3 != 0;
     }
     {
-    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t_6a9c4c = (t_6f656d ? -1.0 : 1.0);
-        double v0 = t_6a9c4c;  /* models/lib/clutch_wet.spool:72 */
+    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->pt_c123_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5431,11 +5380,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_4 = c4 != 0;
     }
     {
-    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->pt_c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->pt_c123_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->pt_c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->pt_c123_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5464,12 +5413,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_5 = c5 != 0;
     }
     {
-    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_2d13ee = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5498,10 +5447,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_6 = c6 != 0;
     }
     {
-    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t_c3b242 = (t_13fa09 ? -1.0 : 1.0);
-        double v0 = t_c3b242;  /* models/lib/clutch_wet.spool:72 */
+    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->pt_c34_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5512,11 +5459,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_7 = c7 != 0;
     }
     {
-    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->pt_c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->pt_c34_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->pt_c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->pt_c34_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5545,12 +5492,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_8 = c8 != 0;
     }
     {
-    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_df0e80 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5579,10 +5526,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_9 = c9 != 0;
     }
     {
-    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t_02d9f8 = (t_09daf8 ? -1.0 : 1.0);
-        double v0 = t_02d9f8;  /* models/lib/clutch_wet.spool:72 */
+    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->pt_c24_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5593,11 +5538,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_10 = c10 != 0;
     }
     {
-    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->pt_c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->pt_c24_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->pt_c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->pt_c24_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;

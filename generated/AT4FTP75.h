@@ -10,9 +10,9 @@
 #define AT4FTP75_NY 17  /* outputs */
 #define AT4FTP75_NP 437  /* tunable parameters (AT4FTP75_params) */
 #define AT4FTP75_NQ 95  /* values derived from them (AT4FTP75_derived) */
-#define AT4FTP75_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
+#define AT4FTP75_ND 184  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 62 held relations */
 #define AT4FTP75_NK 5  /* solver work area (AT4FTP75_work): Newton warm starts */
-#define AT4FTP75_NZ 77  /* zero-crossing functions */
+#define AT4FTP75_NZ 73  /* zero-crossing functions */
 #define AT4FTP75_NW 211  /* algebraic variables and derivatives */
 
 /*
@@ -766,63 +766,55 @@ typedef struct AT4FTP75_discrete {
     double rel_10;  /* held relation pt.tc.sr <= (pt.tc.sr_switch - pt.tc.sr_blend), 0 or 1 */
     double rel_11;  /* held relation pt.tc.sr >= (pt.tc.sr_switch + pt.tc.sr_blend), 0 or 1 */
     double rel_12;  /* held relation pt.c24.F > 0, 0 or 1 */
-    double rel_13;  /* held relation pt.c24.w_rel < 0, 0 or 1 */
-    double rel_14;  /* held relation pt.c1r.F > 0, 0 or 1 */
-    double rel_15;  /* held relation pt.c1r.w_rel < 0, 0 or 1 */
-    double rel_16;  /* held relation pt.c34.F > 0, 0 or 1 */
-    double rel_17;  /* held relation pt.c34.w_rel < 0, 0 or 1 */
-    double rel_18;  /* held relation pt.c123.F > 0, 0 or 1 */
-    double rel_19;  /* held relation pt.c123.w_rel < 0, 0 or 1 */
-    double rel_20;  /* held relation pt.line.pump.out.p > pt.line.relief.p_crack, 0 or 1 */
-    double rel_21;  /* held relation pt.a1r.prv.L > 0, 0 or 1 */
-    double rel_22;  /* held relation pt.a123.prv.L > 0, 0 or 1 */
-    double rel_23;  /* held relation pt.a34.prv.L > 0, 0 or 1 */
-    double rel_24;  /* held relation pt.a24.prv.L > 0, 0 or 1 */
-    double rel_25;  /* held relation pt.a1r.prv.L > pt.a1r.prv.L_max, 0 or 1 */
-    double rel_26;  /* held relation 1 + pt.a1r.prv.v/pt.a1r.prv.v_stop > 0, 0 or 1 */
-    double rel_27;  /* held relation pt.a1r.prv.L < (-pt.a1r.prv.L_max), 0 or 1 */
-    double rel_28;  /* held relation 1 - pt.a1r.prv.v/pt.a1r.prv.v_stop > 0, 0 or 1 */
-    double rel_29;  /* held relation pt.a1r.prv.L < 0, 0 or 1 */
-    double rel_30;  /* held relation pt.a1r.piston.P + pt.a1r.piston.P_c > 0, 0 or 1 */
-    double rel_31;  /* held relation pt.a1r.piston.x < 0, 0 or 1 */
-    double rel_32;  /* held relation 1 - pt.a1r.piston.v/pt.a1r.piston.v_seat > 0, 0 or 1 */
-    double rel_33;  /* held relation pt.a123.prv.L > pt.a123.prv.L_max, 0 or 1 */
-    double rel_34;  /* held relation 1 + pt.a123.prv.v/pt.a123.prv.v_stop > 0, 0 or 1 */
-    double rel_35;  /* held relation pt.a123.prv.L < (-pt.a123.prv.L_max), 0 or 1 */
-    double rel_36;  /* held relation 1 - pt.a123.prv.v/pt.a123.prv.v_stop > 0, 0 or 1 */
-    double rel_37;  /* held relation pt.a123.prv.L < 0, 0 or 1 */
-    double rel_38;  /* held relation pt.a123.piston.P + pt.a123.piston.P_c > 0, 0 or 1 */
-    double rel_39;  /* held relation pt.a123.piston.x < 0, 0 or 1 */
-    double rel_40;  /* held relation 1 - pt.a123.piston.v/pt.a123.piston.v_seat > 0, 0 or 1 */
-    double rel_41;  /* held relation pt.a34.prv.L > pt.a34.prv.L_max, 0 or 1 */
-    double rel_42;  /* held relation 1 + pt.a34.prv.v/pt.a34.prv.v_stop > 0, 0 or 1 */
-    double rel_43;  /* held relation pt.a34.prv.L < (-pt.a34.prv.L_max), 0 or 1 */
-    double rel_44;  /* held relation 1 - pt.a34.prv.v/pt.a34.prv.v_stop > 0, 0 or 1 */
-    double rel_45;  /* held relation pt.a34.prv.L < 0, 0 or 1 */
-    double rel_46;  /* held relation pt.a34.piston.P + pt.a34.piston.P_c > 0, 0 or 1 */
-    double rel_47;  /* held relation pt.a34.piston.x < 0, 0 or 1 */
-    double rel_48;  /* held relation 1 - pt.a34.piston.v/pt.a34.piston.v_seat > 0, 0 or 1 */
-    double rel_49;  /* held relation pt.a24.prv.L > pt.a24.prv.L_max, 0 or 1 */
-    double rel_50;  /* held relation 1 + pt.a24.prv.v/pt.a24.prv.v_stop > 0, 0 or 1 */
-    double rel_51;  /* held relation pt.a24.prv.L < (-pt.a24.prv.L_max), 0 or 1 */
-    double rel_52;  /* held relation 1 - pt.a24.prv.v/pt.a24.prv.v_stop > 0, 0 or 1 */
-    double rel_53;  /* held relation pt.a24.prv.L < 0, 0 or 1 */
-    double rel_54;  /* held relation pt.a24.piston.P + pt.a24.piston.P_c > 0, 0 or 1 */
-    double rel_55;  /* held relation pt.a24.piston.x < 0, 0 or 1 */
-    double rel_56;  /* held relation 1 - pt.a24.piston.v/pt.a24.piston.v_seat > 0, 0 or 1 */
-    double rel_57;  /* held relation pt.turbine.w/(if pt.eng.w > pt.tc.w_min then pt.eng.w else pt.tc.w_min) <= (pt.tc.sr_switch - pt.tc.sr_blend), 0 or 1 */
-    double rel_58;  /* held relation pt.eng.w > pt.tc.w_min, 0 or 1 */
-    double rel_59;  /* held relation pt.turbine.w/(if pt.eng.w > pt.tc.w_min then pt.eng.w else pt.tc.w_min) >= (pt.tc.sr_switch + pt.tc.sr_blend), 0 or 1 */
-    double rel_60;  /* held relation (if pt.a34.piston.x > pt.a34.piston.x_fill then pt.a34.piston.k_pack*(pt.a34.piston.x - pt.a34.piston.x_fill)*(1 + ((pt.a34.piston.x - pt.a34.piston.x_fill)/pt.a34.piston.dx_ref)^2) else 0)*(if 1 + pt.a34.piston.v/pt.a34.piston.v_pack > 0 then 1 + pt.a34.piston.v/pt.a34.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_61;  /* held relation pt.turbine.w - pt.ring1.w < 0, 0 or 1 */
-    double rel_62;  /* held relation (if pt.a123.piston.x > pt.a123.piston.x_fill then pt.a123.piston.k_pack*(pt.a123.piston.x - pt.a123.piston.x_fill)*(1 + ((pt.a123.piston.x - pt.a123.piston.x_fill)/pt.a123.piston.dx_ref)^2) else 0)*(if 1 + pt.a123.piston.v/pt.a123.piston.v_pack > 0 then 1 + pt.a123.piston.v/pt.a123.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_63;  /* held relation pt.turbine.w - pt.sun1.w < 0, 0 or 1 */
-    double rel_64;  /* held relation (if pt.a1r.piston.x > pt.a1r.piston.x_fill then pt.a1r.piston.k_pack*(pt.a1r.piston.x - pt.a1r.piston.x_fill)*(1 + ((pt.a1r.piston.x - pt.a1r.piston.x_fill)/pt.a1r.piston.dx_ref)^2) else 0)*(if 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack > 0 then 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_65;  /* held relation pt.ring1.w < 0, 0 or 1 */
-    double rel_66;  /* held relation (if pt.a24.piston.x > pt.a24.piston.x_fill then pt.a24.piston.k_pack*(pt.a24.piston.x - pt.a24.piston.x_fill)*(1 + ((pt.a24.piston.x - pt.a24.piston.x_fill)/pt.a24.piston.dx_ref)^2) else 0)*(if 1 + pt.a24.piston.v/pt.a24.piston.v_pack > 0 then 1 + pt.a24.piston.v/pt.a24.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_67;  /* held relation (pt.ring1.w*(pt.p2.S + pt.p2.R) - pt.p2.R*((pt.sun1.w*pt.p1.S + pt.ring1.w*pt.p1.R)/(pt.p1.S + pt.p1.R)))/pt.p2.S < 0, 0 or 1 */
-    double rel_68;  /* held relation (pt.sun1.w*pt.p1.S + pt.ring1.w*pt.p1.R)/(pt.p1.S + pt.p1.R)/pt.fd.r/(1/pt.veh.r_r) < 0, 0 or 1 */
-    double rel_69;  /* held relation pt.line.pipe.p > pt.line.relief.p_crack, 0 or 1 */
+    double rel_13;  /* held relation pt.c1r.F > 0, 0 or 1 */
+    double rel_14;  /* held relation pt.c34.F > 0, 0 or 1 */
+    double rel_15;  /* held relation pt.c123.F > 0, 0 or 1 */
+    double rel_16;  /* held relation pt.line.pump.out.p > pt.line.relief.p_crack, 0 or 1 */
+    double rel_17;  /* held relation pt.a1r.prv.L > 0, 0 or 1 */
+    double rel_18;  /* held relation pt.a123.prv.L > 0, 0 or 1 */
+    double rel_19;  /* held relation pt.a34.prv.L > 0, 0 or 1 */
+    double rel_20;  /* held relation pt.a24.prv.L > 0, 0 or 1 */
+    double rel_21;  /* held relation pt.a1r.prv.L > pt.a1r.prv.L_max, 0 or 1 */
+    double rel_22;  /* held relation 1 + pt.a1r.prv.v/pt.a1r.prv.v_stop > 0, 0 or 1 */
+    double rel_23;  /* held relation pt.a1r.prv.L < (-pt.a1r.prv.L_max), 0 or 1 */
+    double rel_24;  /* held relation 1 - pt.a1r.prv.v/pt.a1r.prv.v_stop > 0, 0 or 1 */
+    double rel_25;  /* held relation pt.a1r.prv.L < 0, 0 or 1 */
+    double rel_26;  /* held relation pt.a1r.piston.P + pt.a1r.piston.P_c > 0, 0 or 1 */
+    double rel_27;  /* held relation pt.a1r.piston.x < 0, 0 or 1 */
+    double rel_28;  /* held relation 1 - pt.a1r.piston.v/pt.a1r.piston.v_seat > 0, 0 or 1 */
+    double rel_29;  /* held relation pt.a123.prv.L > pt.a123.prv.L_max, 0 or 1 */
+    double rel_30;  /* held relation 1 + pt.a123.prv.v/pt.a123.prv.v_stop > 0, 0 or 1 */
+    double rel_31;  /* held relation pt.a123.prv.L < (-pt.a123.prv.L_max), 0 or 1 */
+    double rel_32;  /* held relation 1 - pt.a123.prv.v/pt.a123.prv.v_stop > 0, 0 or 1 */
+    double rel_33;  /* held relation pt.a123.prv.L < 0, 0 or 1 */
+    double rel_34;  /* held relation pt.a123.piston.P + pt.a123.piston.P_c > 0, 0 or 1 */
+    double rel_35;  /* held relation pt.a123.piston.x < 0, 0 or 1 */
+    double rel_36;  /* held relation 1 - pt.a123.piston.v/pt.a123.piston.v_seat > 0, 0 or 1 */
+    double rel_37;  /* held relation pt.a34.prv.L > pt.a34.prv.L_max, 0 or 1 */
+    double rel_38;  /* held relation 1 + pt.a34.prv.v/pt.a34.prv.v_stop > 0, 0 or 1 */
+    double rel_39;  /* held relation pt.a34.prv.L < (-pt.a34.prv.L_max), 0 or 1 */
+    double rel_40;  /* held relation 1 - pt.a34.prv.v/pt.a34.prv.v_stop > 0, 0 or 1 */
+    double rel_41;  /* held relation pt.a34.prv.L < 0, 0 or 1 */
+    double rel_42;  /* held relation pt.a34.piston.P + pt.a34.piston.P_c > 0, 0 or 1 */
+    double rel_43;  /* held relation pt.a34.piston.x < 0, 0 or 1 */
+    double rel_44;  /* held relation 1 - pt.a34.piston.v/pt.a34.piston.v_seat > 0, 0 or 1 */
+    double rel_45;  /* held relation pt.a24.prv.L > pt.a24.prv.L_max, 0 or 1 */
+    double rel_46;  /* held relation 1 + pt.a24.prv.v/pt.a24.prv.v_stop > 0, 0 or 1 */
+    double rel_47;  /* held relation pt.a24.prv.L < (-pt.a24.prv.L_max), 0 or 1 */
+    double rel_48;  /* held relation 1 - pt.a24.prv.v/pt.a24.prv.v_stop > 0, 0 or 1 */
+    double rel_49;  /* held relation pt.a24.prv.L < 0, 0 or 1 */
+    double rel_50;  /* held relation pt.a24.piston.P + pt.a24.piston.P_c > 0, 0 or 1 */
+    double rel_51;  /* held relation pt.a24.piston.x < 0, 0 or 1 */
+    double rel_52;  /* held relation 1 - pt.a24.piston.v/pt.a24.piston.v_seat > 0, 0 or 1 */
+    double rel_53;  /* held relation pt.turbine.w/(if pt.eng.w > pt.tc.w_min then pt.eng.w else pt.tc.w_min) <= (pt.tc.sr_switch - pt.tc.sr_blend), 0 or 1 */
+    double rel_54;  /* held relation pt.eng.w > pt.tc.w_min, 0 or 1 */
+    double rel_55;  /* held relation pt.turbine.w/(if pt.eng.w > pt.tc.w_min then pt.eng.w else pt.tc.w_min) >= (pt.tc.sr_switch + pt.tc.sr_blend), 0 or 1 */
+    double rel_56;  /* held relation (if pt.a34.piston.x > pt.a34.piston.x_fill then pt.a34.piston.k_pack*(pt.a34.piston.x - pt.a34.piston.x_fill)*(1 + ((pt.a34.piston.x - pt.a34.piston.x_fill)/pt.a34.piston.dx_ref)^2) else 0)*(if 1 + pt.a34.piston.v/pt.a34.piston.v_pack > 0 then 1 + pt.a34.piston.v/pt.a34.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_57;  /* held relation (if pt.a123.piston.x > pt.a123.piston.x_fill then pt.a123.piston.k_pack*(pt.a123.piston.x - pt.a123.piston.x_fill)*(1 + ((pt.a123.piston.x - pt.a123.piston.x_fill)/pt.a123.piston.dx_ref)^2) else 0)*(if 1 + pt.a123.piston.v/pt.a123.piston.v_pack > 0 then 1 + pt.a123.piston.v/pt.a123.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_58;  /* held relation (if pt.a1r.piston.x > pt.a1r.piston.x_fill then pt.a1r.piston.k_pack*(pt.a1r.piston.x - pt.a1r.piston.x_fill)*(1 + ((pt.a1r.piston.x - pt.a1r.piston.x_fill)/pt.a1r.piston.dx_ref)^2) else 0)*(if 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack > 0 then 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_59;  /* held relation (if pt.a24.piston.x > pt.a24.piston.x_fill then pt.a24.piston.k_pack*(pt.a24.piston.x - pt.a24.piston.x_fill)*(1 + ((pt.a24.piston.x - pt.a24.piston.x_fill)/pt.a24.piston.dx_ref)^2) else 0)*(if 1 + pt.a24.piston.v/pt.a24.piston.v_pack > 0 then 1 + pt.a24.piston.v/pt.a24.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_60;  /* held relation (pt.sun1.w*pt.p1.S + pt.ring1.w*pt.p1.R)/(pt.p1.S + pt.p1.R)/pt.fd.r/(1/pt.veh.r_r) < 0, 0 or 1 */
+    double rel_61;  /* held relation pt.line.pipe.p > pt.line.relief.p_crack, 0 or 1 */
 } AT4FTP75_discrete;
 
 /* Solver work area: each Newton block's last solution, its next start (any values will

@@ -123,42 +123,42 @@ void AT4_params_default(AT4_params *p)
     p->veh_F_brake_max = 12000.0;  /* models/lib/powertrain.spool:94 */
     p->veh_v_eps = 0.05;  /* models/lib/powertrain.spool:95 */
     p->veh_v0 = 0.0;  /* models/lib/powertrain.spool:96 */
-    p->c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c1r_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:28 */
-    p->c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c123_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:28 */
-    p->c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c34_n = 10.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:28 */
-    p->c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->c24_n = 20.0;  /* models/lib/clutch_wet.spool:27 */
-    p->c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:28 */
-    p->c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
+    p->c1r_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c1r_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c1r_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c1r_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c1r_R_mean = 0.0648;  /* models/lib/clutch_wet.spool:34 */
+    p->c1r_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c1r_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c1r_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c1r_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c123_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c123_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c123_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c123_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c123_R_mean = 0.0466;  /* models/lib/clutch_wet.spool:34 */
+    p->c123_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c123_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c123_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c123_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c34_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c34_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c34_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c34_n = 10.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c34_R_mean = 0.0652;  /* models/lib/clutch_wet.spool:34 */
+    p->c34_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c34_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c34_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c34_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->c24_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->c24_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->c24_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->c24_n = 20.0;  /* models/lib/clutch_wet.spool:33 */
+    p->c24_R_mean = 0.0321;  /* models/lib/clutch_wet.spool:34 */
+    p->c24_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
     p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
     p->line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
@@ -524,10 +524,10 @@ void AT4_params_default(AT4_params *p)
 void AT4_params_derive(const AT4_params *p, AT4_derived *q)
 {
     (void)p; (void)q;
-    q->c1r_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c123_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
+    q->c1r_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c123_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
     const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
     q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
@@ -723,7 +723,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
     w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
     w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
@@ -735,15 +735,15 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
     w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
     w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:98 */
-    w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
@@ -760,28 +760,28 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir);
             const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
-            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
-            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - (p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e))/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0)));
+            const double t_07d029 = (-(t_38d0ff + t_84da3a) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (-t_84da3a - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            r[1] = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:54 */
+            r[2] = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:54 */
+            r[3] = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:54 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
@@ -951,33 +951,33 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-    const double t_1b5340 = t_a21e39 - t_97f35e;
-    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+    const double t_9a4a9e = t_f1c716 - t_84da3a;
+    const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir);
     const double t_84d657 = w->der_out_a_w*p->p2_R;
-    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    w->der_ring1_a_w = (p->p2_S*(-(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_002719)/q->q_39*p->p2_S/p->p2_R + t_8814e1)/p->sun2_J) + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
     const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
-    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
-    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_f6bcd6 = t_f1c716 + (w->der_ring1_a_w*p->ring1_J - t_84da3a);
+    w->p2_ring_tau = -(t_47d33d - (-t_f6bcd6*p->p1_S/p->p1_R - t_f6bcd6))/q->q_39;  /* models/at4.spool:83 */
     const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
-    const double t_a83c01 = -t_97f35e;
-    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
+    const double t_6d823f = -t_84da3a;
+    w->p1_ring_tau = -(t_a72ce2 + (t_6d823f - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_f1c716);  /* models/at4.spool:80 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
-    const double t_7fb115 = -(t_203708 + t_97f35e);
-    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0)));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_38d0ff);  /* models/at4.spool:79 */
+    const double t_7028af = -(t_38d0ff + t_84da3a);
+    w->turbine_b_tau = t_7028af;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -993,38 +993,38 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
     const double t_ed9359 = w->eng_T_e - w->eng_T_f;
     w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:52 */
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:52 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:52 */
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:52 */
     w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_16 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a1r_supply_q = (d->rel_17 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_supply_q = (d->rel_18 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_supply_q = (d->rel_19 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a24_supply_q = (d->rel_20 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
     const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
@@ -1034,17 +1034,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a1r_prv_F_stop = (d->rel_21 ? (d->rel_22 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_23 ? (d->rel_24 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a1r_tank_q = -(d->rel_25 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a1r_piston_Pf = (d->rel_26 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
     const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
     w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:95 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a1r_piston_F_seat = (d->rel_27 ? (d->rel_28 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
     w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
@@ -1054,17 +1054,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a123_prv_F_stop = (d->rel_29 ? (d->rel_30 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_31 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_32 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
-    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a123_tank_q = -(d->rel_33 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a123_piston_Pf = (d->rel_34 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
     w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:95 */
-    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a123_piston_F_seat = (d->rel_35 ? q->q_80*x->a123_piston_x*(d->rel_36 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
     w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
@@ -1074,17 +1074,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a34_prv_F_stop = (d->rel_37 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_38 ? 1.0 + t_4004cc : 0.0) : (d->rel_39 ? (d->rel_40 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
-    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a34_tank_q = -(d->rel_41 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a34_piston_Pf = (d->rel_42 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
     w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a34_piston_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
@@ -1094,17 +1094,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->a24_prv_F_stop = (d->rel_45 ? (d->rel_46 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_47 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_48 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
-    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a24_tank_q = -(d->rel_49 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
-    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    w->a24_piston_Pf = (d->rel_50 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
     w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
+    w->a24_piston_F_seat = (d->rel_51 ? (d->rel_52 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
@@ -1130,8 +1130,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
-    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
+    w->sun2_a_tau = -(t_f081e0 + t_8814e1);  /* models/at4.spool:81 */
     const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
     w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
@@ -1144,11 +1144,11 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
-    w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_turbine_b_w = w->der_turbine_w;  /* models/lib/driveline.spool:20 */
-    w->der_c123_w_rel = w->der_turbine_b_w - w->der_sun1_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_c1r_w_rel = w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_c123_w_rel = w->der_turbine_b_w - w->der_sun1_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_c1r_w_rel = w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_out_b_w = w->der_out_a_w;  /* models/lib/driveline.spool:20 */
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
@@ -1240,7 +1240,7 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_12908b = q->q_29*t_9a2626;
     w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
@@ -1260,20 +1260,20 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
     const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
     w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
     const double t_9cc642 = t_e0afff*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
     w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
     const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
     const double t_0dc57f = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
     w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_0e9e79 = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);
@@ -1295,43 +1295,43 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
             const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
+            const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+            const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
             const double t_84d657 = w->der_out_a_w*p->p2_R;
-            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
-            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_e45b65 = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_e45b65;  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-            const double t_7fb115 = -(t_203708 + t_97f35e);
-            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
-            const double t_a83c01 = -t_97f35e;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
-            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
-            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
-            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5));
+            const double t_7028af = -(t_38d0ff + t_84da3a);
+            const double t_07d029 = (t_7028af - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_6d823f = -t_84da3a;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_1fcb55 = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_1fcb55;  /* models/lib/clutch_wet.spool:54 */
+            const double t_90e2a4 = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_90e2a4;  /* models/lib/clutch_wet.spool:54 */
+            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_0f23e2;  /* models/lib/clutch_wet.spool:54 */
+            const double t_efb236 = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);
+            r[4] = t_efb236;  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
@@ -1513,20 +1513,20 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     }
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir);
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir);
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5));
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*t_617f1a));
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir);
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     const double t_bc7a52 = w->c34_a_tau + w->c123_a_tau;
     w->T_in = t_bc7a52;  /* models/at4.spool:134 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
@@ -1680,632 +1680,571 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[43] = 1;
     }
-    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
-    c = t_6d0c37;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t_67a72c = ((double)(w->c1r_F > 0.0));
-    c = t_67a72c;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
-    c = t_0d6284;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t_446cfc = ((double)(w->c34_F > 0.0));
-    c = t_446cfc;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
-    c = t_ed0bd2;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t_9e6246 = ((double)(w->c123_F > 0.0));
-    c = t_9e6246;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
-    c = t_70c2a8;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t_c577cd;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
-    c = t_1b6b74;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
-    c = t_647c06;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
-    c = t_dc11e8;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
-    c = t_0340f2;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t_8eb221;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
-    c = t_c9687f;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
-    c = t_976e03;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
-    c = t_584aa9;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
-    c = t_4a4ed6;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
-    const double t_2748d9 = ((double)(t_575c74 > 0.0));
-    c = t_2748d9;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
-    c = t_792e05;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t_75de33;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t_c8a3b8;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
-    c = t_81330c;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
-    c = t_f7959e;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
-    c = t_bd1eaa;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
-    c = t_3d527c;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
-    const double t_8c391a = ((double)(t_40be71 > 0.0));
-    c = t_8c391a;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
-    c = t_5bc47d;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t_cf421a;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t_6ea4ba;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
-    c = t_46c035;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
-    c = t_73775c;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
-    c = t_b95f00;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
-    c = t_89b69a;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t_42d579 = ((double)(t_d21364 > 0.0));
-    c = t_42d579;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
-    c = t_961ed4;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t_92d3a1;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t_c49bcd;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
-    c = t_9d6fca;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
-    c = t_76d84e;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
-    c = t_c81c1b;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
-    c = t_2a2ce4;
+    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_33));
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
-    c = t_7a5c4b;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
-    c = t_e52b66;
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t_2e1563;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
         if (flip)
             flip[87] = 1;
     }
-    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_33));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_57 != c) {
         d->rel_57 = c;
         changed = 1;
         if (flip)
             flip[88] = 1;
     }
-    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
-    c = t_53e42e;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
-    c = ((double)(t_57530f >= q->q_34));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
-    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
-    c = ((double)(t_0dc57f > 0.0));
+    c = ((double)((x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27/p->fd_r/q->q_28 < 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
         if (flip)
             flip[91] = 1;
     }
-    c = ((double)(x->turbine_w - x->ring1_w < 0.0));
+    c = ((double)(x->line_pipe_p > q->line_relief_p_crack));
     if (d->rel_61 != c) {
         d->rel_61 = c;
         changed = 1;
         if (flip)
             flip[92] = 1;
     }
-    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
-    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
-    c = ((double)(t_1e001a > 0.0));
+    c = ((double)(1.0 + q->q_96*x->a123_piston_v > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
         if (flip)
             flip[93] = 1;
     }
-    c = ((double)(x->turbine_w - x->sun1_w < 0.0));
+    c = ((double)(1.0 + x->a24_piston_v*q->q_100 > 0.0));
     if (d->rel_63 != c) {
         d->rel_63 = c;
         changed = 1;
         if (flip)
             flip[94] = 1;
     }
-    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
-    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
-    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t_9cc642 > 0.0));
+    c = ((double)(1.0 + q->q_105*x->a1r_piston_v > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
         if (flip)
             flip[95] = 1;
     }
-    c = ((double)(x->ring1_w < 0.0));
+    c = ((double)(1.0 + x->a34_piston_v*q->q_107 > 0.0));
     if (d->rel_65 != c) {
         d->rel_65 = c;
         changed = 1;
         if (flip)
             flip[96] = 1;
     }
-    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
-    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t_6992f4 > 0.0));
+    c = ((double)(1.0 + x->a1r_prv_v*q->q_129 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
+    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
+    c = ((double)(1.0 - t_fb1e9f > 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
-    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
+    c = ((double)(1.0 - q->q_133*x->a1r_piston_v > 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
         if (flip)
             flip[99] = 1;
     }
-    c = ((double)(x->line_pipe_p > q->line_relief_p_crack));
+    c = ((double)(1.0 + q->q_136*x->a123_prv_v > 0.0));
     if (d->rel_69 != c) {
         d->rel_69 = c;
         changed = 1;
         if (flip)
             flip[100] = 1;
     }
-    c = ((double)(1.0 + q->q_96*x->a123_piston_v > 0.0));
+    const double t_008b00 = q->q_136*x->a123_prv_v;
+    c = ((double)(1.0 - t_008b00 > 0.0));
     if (d->rel_70 != c) {
         d->rel_70 = c;
         changed = 1;
         if (flip)
             flip[101] = 1;
     }
-    c = ((double)(1.0 + x->a24_piston_v*q->q_100 > 0.0));
+    c = ((double)(1.0 - q->q_140*x->a123_piston_v > 0.0));
     if (d->rel_71 != c) {
         d->rel_71 = c;
         changed = 1;
         if (flip)
             flip[102] = 1;
     }
-    c = ((double)(1.0 + q->q_105*x->a1r_piston_v > 0.0));
+    c = ((double)(1.0 + q->q_143*x->a34_prv_v > 0.0));
     if (d->rel_72 != c) {
         d->rel_72 = c;
         changed = 1;
         if (flip)
             flip[103] = 1;
     }
-    c = ((double)(1.0 + x->a34_piston_v*q->q_107 > 0.0));
+    const double t_939db6 = q->q_143*x->a34_prv_v;
+    c = ((double)(1.0 - t_939db6 > 0.0));
     if (d->rel_73 != c) {
         d->rel_73 = c;
         changed = 1;
         if (flip)
             flip[104] = 1;
     }
-    c = ((double)(1.0 + x->a1r_prv_v*q->q_129 > 0.0));
+    c = ((double)(1.0 - x->a34_piston_v*q->q_147 > 0.0));
     if (d->rel_74 != c) {
         d->rel_74 = c;
         changed = 1;
         if (flip)
             flip[105] = 1;
     }
-    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
-    c = ((double)(1.0 - t_fb1e9f > 0.0));
+    c = ((double)(1.0 + x->a24_prv_v*q->q_150 > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
         if (flip)
             flip[106] = 1;
     }
-    c = ((double)(1.0 - q->q_133*x->a1r_piston_v > 0.0));
+    const double t_e409f0 = x->a24_prv_v*q->q_150;
+    c = ((double)(1.0 - t_e409f0 > 0.0));
     if (d->rel_76 != c) {
         d->rel_76 = c;
         changed = 1;
         if (flip)
             flip[107] = 1;
     }
-    c = ((double)(1.0 + q->q_136*x->a123_prv_v > 0.0));
+    c = ((double)(1.0 - q->q_154*x->a24_piston_v > 0.0));
     if (d->rel_77 != c) {
         d->rel_77 = c;
         changed = 1;
         if (flip)
             flip[108] = 1;
     }
-    const double t_008b00 = q->q_136*x->a123_prv_v;
-    c = ((double)(1.0 - t_008b00 > 0.0));
+    const double t_18da06 = t_2bb1a0*q->q_106;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_859690 = 1.0 + x->a34_piston_v*q->q_107;
+    const double t_f9db3a = ((double)(t_859690 > 0.0));
+    c = ((double)((t_00b24a ? (1.0 + (t_18da06*t_18da06))*t_f21531 : 0.0)*(t_f9db3a ? t_859690 : 0.0) > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
         if (flip)
             flip[109] = 1;
     }
-    c = ((double)(1.0 - q->q_140*x->a123_piston_v > 0.0));
+    const double t_6b13e7 = q->q_95*t_7127f6;
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_4a1e7c = 1.0 + q->q_96*x->a123_piston_v;
+    const double t_3b0e79 = ((double)(t_4a1e7c > 0.0));
+    c = ((double)((t_4500fc ? (1.0 + (t_6b13e7*t_6b13e7))*t_eefa7d : 0.0)*(t_3b0e79 ? t_4a1e7c : 0.0) > 0.0));
     if (d->rel_79 != c) {
         d->rel_79 = c;
         changed = 1;
         if (flip)
             flip[110] = 1;
     }
-    c = ((double)(1.0 + q->q_143*x->a34_prv_v > 0.0));
+    const double t_615423 = 1.0 + q->q_105*x->a1r_piston_v;
+    const double t_f2e1e5 = ((double)(t_615423 > 0.0));
+    const double t_2ae8f5 = t_f857d9*q->q_104;
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    c = ((double)((t_f2e1e5 ? t_615423 : 0.0)*(t_532513 ? (1.0 + (t_2ae8f5*t_2ae8f5))*t_130aaf : 0.0) > 0.0));
     if (d->rel_80 != c) {
         d->rel_80 = c;
         changed = 1;
         if (flip)
             flip[111] = 1;
     }
-    const double t_939db6 = q->q_143*x->a34_prv_v;
-    c = ((double)(1.0 - t_939db6 > 0.0));
+    const double t_ecce48 = x->ring1_w*p->p1_R + p->p1_S*x->sun1_w;
+    c = ((double)(q->q_102*(t_ecce48*q->q_97*q->q_101) < 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
         if (flip)
             flip[112] = 1;
-    }
-    c = ((double)(1.0 - x->a34_piston_v*q->q_147 > 0.0));
-    if (d->rel_82 != c) {
-        d->rel_82 = c;
-        changed = 1;
-        if (flip)
-            flip[113] = 1;
-    }
-    c = ((double)(1.0 + x->a24_prv_v*q->q_150 > 0.0));
-    if (d->rel_83 != c) {
-        d->rel_83 = c;
-        changed = 1;
-        if (flip)
-            flip[114] = 1;
-    }
-    const double t_e409f0 = x->a24_prv_v*q->q_150;
-    c = ((double)(1.0 - t_e409f0 > 0.0));
-    if (d->rel_84 != c) {
-        d->rel_84 = c;
-        changed = 1;
-        if (flip)
-            flip[115] = 1;
-    }
-    c = ((double)(1.0 - q->q_154*x->a24_piston_v > 0.0));
-    if (d->rel_85 != c) {
-        d->rel_85 = c;
-        changed = 1;
-        if (flip)
-            flip[116] = 1;
-    }
-    const double t_18da06 = t_2bb1a0*q->q_106;
-    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-    const double t_859690 = 1.0 + x->a34_piston_v*q->q_107;
-    const double t_f9db3a = ((double)(t_859690 > 0.0));
-    c = ((double)((t_00b24a ? (1.0 + (t_18da06*t_18da06))*t_f21531 : 0.0)*(t_f9db3a ? t_859690 : 0.0) > 0.0));
-    if (d->rel_86 != c) {
-        d->rel_86 = c;
-        changed = 1;
-        if (flip)
-            flip[117] = 1;
-    }
-    const double t_6b13e7 = q->q_95*t_7127f6;
-    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
-    const double t_4a1e7c = 1.0 + q->q_96*x->a123_piston_v;
-    const double t_3b0e79 = ((double)(t_4a1e7c > 0.0));
-    c = ((double)((t_4500fc ? (1.0 + (t_6b13e7*t_6b13e7))*t_eefa7d : 0.0)*(t_3b0e79 ? t_4a1e7c : 0.0) > 0.0));
-    if (d->rel_87 != c) {
-        d->rel_87 = c;
-        changed = 1;
-        if (flip)
-            flip[118] = 1;
-    }
-    const double t_615423 = 1.0 + q->q_105*x->a1r_piston_v;
-    const double t_f2e1e5 = ((double)(t_615423 > 0.0));
-    const double t_2ae8f5 = t_f857d9*q->q_104;
-    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
-    c = ((double)((t_f2e1e5 ? t_615423 : 0.0)*(t_532513 ? (1.0 + (t_2ae8f5*t_2ae8f5))*t_130aaf : 0.0) > 0.0));
-    if (d->rel_88 != c) {
-        d->rel_88 = c;
-        changed = 1;
-        if (flip)
-            flip[119] = 1;
-    }
-    const double t_ecce48 = x->ring1_w*p->p1_R + p->p1_S*x->sun1_w;
-    c = ((double)(q->q_102*(t_ecce48*q->q_97*q->q_101) < 0.0));
-    if (d->rel_89 != c) {
-        d->rel_89 = c;
-        changed = 1;
-        if (flip)
-            flip[120] = 1;
     }
     return changed;
 }
@@ -2319,30 +2258,30 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     x->turbine_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->sun1_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->ring1_w = 0.0;  /* models/lib/driveline.spool:18 */
-    d->c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c1r_dir = p->c1r_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c123_locked = 1.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c123_dir = p->c123_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c34_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c34_dir = p->c34_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    d->c24_locked = 0.0;  /* models/lib/clutch_wet.spool:37 */
-    d->c24_dir = p->c24_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->c1r_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c1r_dir = p->c1r_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c1r_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c1r_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c1r_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c1r_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c123_locked = 1.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c123_dir = p->c123_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c123_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c123_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c123_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c123_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c34_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c34_dir = p->c34_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c34_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c34_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c34_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c34_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    d->c24_locked = 0.0;  /* models/lib/clutch_wet.spool:43 */
+    d->c24_dir = p->c24_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->c24_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->c24_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->c24_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->c24_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     x->line_pipe_p = q->line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
@@ -2536,14 +2475,6 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     d->rel_79 = 0;
     d->rel_80 = 0;
     d->rel_81 = 0;
-    d->rel_82 = 0;
-    d->rel_83 = 0;
-    d->rel_84 = 0;
-    d->rel_85 = 0;
-    d->rel_86 = 0;
-    d->rel_87 = 0;
-    d->rel_88 = 0;
-    d->rel_89 = 0;
     wk->nw_der_out_w = 0;
     wk->nw_c1r_s = 0;
     wk->nw_c123_s = 0;
@@ -2569,22 +2500,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
     }
 }
 
@@ -2920,16 +2851,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
@@ -2939,34 +2871,36 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu)));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu)));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
         {
-            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
         {
-            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            const double pr = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
@@ -2984,39 +2918,40 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t_ad9dea = -t_a4f579;
-        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_ad976d = p->ring1_J*t_c43aea;
-        const double t_a162a8 = t_ad976d - t_a4f579;
-        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
+        const double t_b6cd10 = -t_0c7664;
+        const double t_a24d3e = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_a5087e = p->ring1_J*t_a24d3e;
+        const double t_6bd32e = t_a5087e - t_0c7664;
+        const double t_bc8a71 = (p->p1_S*(-t_6bd32e)/p->p1_R - t_6bd32e)/q->q_39;
         {
-            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = t_b6cd10/p->turbine_J - (-(-(t_a5087e + (t_b6cd10 - (t_bc8a71*p->p2_S/p->p2_R + t_bc8a71)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_424bc3 = -t_5727ef;
-        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_ec7939 = t_89f60e*p->ring1_J;
-        const double t_0f736d = t_ec7939 - t_5727ef;
-        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
+        const double t_e6c3b7 = -t_1bb766;
+        const double t_44b2bc = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_cdeac9 = p->ring1_J*t_44b2bc;
+        const double t_83ccd5 = t_cdeac9 - t_1bb766;
+        const double t_98116a = (-t_83ccd5*p->p1_S/p->p1_R - t_83ccd5)/q->q_39;
         {
-            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = t_e6c3b7/p->turbine_J - (-(p->p1_S*(-(t_cdeac9 + (t_e6c3b7 - (t_98116a + t_98116a*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
         {
-            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
+            const double pr = -t_dd0c24/p->turbine_J - t_dd0c24/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
         {
-            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_cac9d9/p->turbine_J - t_cac9d9/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3025,37 +2960,37 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_b872d9 = t_6c2bde*p->ring1_J;
-        const double t_8db03d = t_b872d9 + t_e86295;
-        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
+        const double t_647d99 = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_249dea = p->ring1_J*t_647d99;
+        const double t_b9ad15 = t_249dea + t_4fa56c;
+        const double t_303572 = (p->p1_S*(-t_b9ad15)/p->p1_R - t_b9ad15)/q->q_39;
         {
-            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_249dea - (t_303572 + t_303572*p->p2_S/p->p2_R) + t_4fa56c)*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        const double t_f40c2f = p->ring1_J*t_a8bcd9;
-        const double t_a0a444 = t_f40c2f + t_297868;
-        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
+        const double t_5aea5a = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_59bd3a = t_5aea5a*p->ring1_J;
+        const double t_eff2da = t_6dfc4e + t_59bd3a;
+        const double t_94339c = (p->p1_S*(-t_eff2da)/p->p1_R - t_eff2da)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6dfc4e + (t_59bd3a - (t_94339c + t_94339c*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
-        const double t_becae3 = t_483a7d*p->ring1_J;
-        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
+        const double t_95391e = -(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_2f6578 = t_95391e*p->ring1_J;
+        const double t_95e2d8 = (-t_2f6578*p->p1_S/p->p1_R - t_2f6578)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_2f6578 - (t_95e2d8*p->p2_S/p->p2_R + t_95e2d8))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
-        const double t_742482 = t_69fe08*p->ring1_J;
-        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
+        const double t_4bff4b = -(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_40953e = t_4bff4b*p->ring1_J;
+        const double t_b13a82 = (p->p1_S*(-t_40953e)/p->p1_R - t_40953e)/q->q_39;
         {
-            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_40953e - (t_b13a82*p->p2_S/p->p2_R + t_b13a82))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3098,27 +3033,27 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t_0bb324 = t_ad9dea/p->turbine_J;
+        const double t_5617cf = t_b6cd10/p->turbine_J;
         {
-            const double pr = t_0bb324 - t_c43aea;
+            const double pr = t_5617cf - t_a24d3e;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_a9ea5c = t_424bc3/p->turbine_J;
+        const double t_c93970 = t_e6c3b7/p->turbine_J;
         {
-            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_c93970 - t_44b2bc - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_4d49e3 = -t_d18456/p->turbine_J;
+        const double t_8ffef5 = -t_dd0c24/p->turbine_J;
         {
-            const double pr = t_4d49e3;
+            const double pr = t_8ffef5;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_48584f = -t_8bbc07/p->turbine_J;
+        const double t_2de9cf = -t_cac9d9/p->turbine_J;
         {
-            const double pr = t_48584f;
+            const double pr = t_2de9cf;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3129,12 +3064,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = -t_483a7d;
+            const double pr = -t_95391e;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = -t_69fe08;
+            const double pr = -t_4bff4b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3144,12 +3079,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = -t_6c2bde;
+            const double pr = -t_647d99;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = -t_a8bcd9;
+            const double pr = -t_5aea5a;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
@@ -3163,17 +3098,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        const double t_7e5df0 = t_95e2d8*p->p2_S/p->p2_R;
         {
-            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
+            const double pr = -(t_cb91ee + t_7e5df0)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_6c7c71 = t_b13a82*p->p2_S/p->p2_R;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_6c7c71 + t_9205b6)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3183,27 +3118,27 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
+        const double t_b637f6 = t_303572*p->p2_S/p->p2_R;
         {
-            const double pr = -t_c1dcfa/p->sun2_J;
+            const double pr = -t_b637f6/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
+        const double t_a069fa = t_94339c*p->p2_S/p->p2_R;
         {
-            const double pr = -t_6861e7/p->sun2_J;
+            const double pr = -t_a069fa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
+        const double t_fe7249 = t_bc8a71*p->p2_S/p->p2_R;
         {
-            const double pr = -t_8bdd87/p->sun2_J;
+            const double pr = -t_fe7249/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
+        const double t_ff5af8 = t_98116a*p->p2_S/p->p2_R;
         {
-            const double pr = -t_704c2e/p->sun2_J;
+            const double pr = -t_ff5af8/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
@@ -3217,15 +3152,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
+        const double t_bfc50e = -(-(t_2f6578 - (t_7e5df0 + t_95e2d8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
+            const double pr = -(t_bfc50e*p->p1_S + t_95391e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_8a9afe = -(-(t_40953e - (t_6c7c71 + t_b13a82))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
+            const double pr = -(t_4bff4b*p->p1_R + p->p1_S*t_8a9afe);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
@@ -3235,39 +3170,39 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_dd853c = -(-(t_249dea - (t_303572 + t_b637f6) + t_4fa56c)*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
+            const double pr = -(p->p1_R*t_647d99 + t_dd853c*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
+        const double t_290b77 = -(p->p1_S*(-(t_6dfc4e + (t_59bd3a - (t_94339c + t_a069fa))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
+            const double pr = -(p->p1_S*t_290b77 + t_5aea5a*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_e1c67e = -(-(t_a5087e + (t_b6cd10 - (t_fe7249 + t_bc8a71)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
+            const double pr = -(t_e1c67e*p->p1_S + p->p1_R*t_a24d3e);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
+        const double t_0617e0 = -(p->p1_S*(-(t_cdeac9 + (t_e6c3b7 - (t_98116a + t_ff5af8))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
+            const double pr = -(t_0617e0*p->p1_S + p->p1_R*t_44b2bc);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_fb92cf = t_d18456/p->sun1_J;
+        const double t_09919d = t_dd0c24/p->sun1_J;
         {
-            const double pr = -(t_fb92cf*p->p1_S);
+            const double pr = -(t_09919d*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_6c41ff = t_8bbc07/p->sun1_J;
+        const double t_597315 = t_cac9d9/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_6c41ff);
+            const double pr = -(p->p1_S*t_597315);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
@@ -3341,15 +3276,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         part[1] = t_7b2a94;
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
-        part[2] = t_483a7d;
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        const double t_95391e = -t_cb91ee/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_95391e;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
-        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
-        part[3] = t_69fe08;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
+        const double t_4bff4b = -t_9205b6/p->sun2_J*p->p2_S/q->q_40;
+        part[3] = t_4bff4b;
         const double t_930509 = -1.0/q->q_28/p->fd_r;
         const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         part[4] = t_2507d9;
@@ -3358,28 +3294,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
         part[6] = t_9f691a;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[7] = t_6c2bde;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[8] = t_a8bcd9;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_647d99 = -((-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_647d99;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_5aea5a = p->p2_S*(-((p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t_5aea5a;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         part[9] = t_c7161c;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[10] = t_c43aea;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
-        part[11] = t_89f60e;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_a24d3e = -((t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_a24d3e;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_44b2bc = -((t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_44b2bc;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3408,30 +3346,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
         part[3] = t_2d5cd7;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
-        part[4] = t_437e1f;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
-        part[5] = t_ab1904;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6b8ecb = (-t_4fa56c*p->p1_S/p->p1_R - t_4fa56c)/q->q_39;
+        part[4] = t_6b8ecb;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531bd0 = (p->p1_S*(-t_6dfc4e)/p->p1_R - t_6dfc4e)/q->q_39;
+        part[5] = t_531bd0;
         const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
         part[6] = t_ec0963/q->q_39;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
         part[7] = t_0bbe96;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
-        part[8] = t_c1d4dd;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
-        part[9] = t_439b80;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_fcef99 = (t_0c7664 + t_0c7664*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_fcef99;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_6e20c8 = (t_1bb766 + t_1bb766*p->p1_S/p->p1_R)/q->q_39;
+        part[9] = t_6e20c8;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3451,26 +3391,28 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_a5a118 = -t_be97be;
         part[0] = t_a5a118;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        const double t_38125b = -t_e86295;
-        part[1] = t_38125b;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        const double t_531889 = -t_297868;
-        part[2] = t_531889;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_cc17a9 = -t_4fa56c;
+        part[1] = t_cc17a9;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_f442b0 = -t_6dfc4e;
+        part[2] = t_f442b0;
         part[3] = -p->ring1_J;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         part[4] = t_68697b;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        part[5] = t_a4f579;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        part[6] = t_5727ef;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        part[5] = t_0c7664;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        part[6] = t_1bb766;
         const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
         part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
@@ -3490,13 +3432,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[1] = t_0c7a03;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        part[2] = t_d18456;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        part[3] = t_8bbc07;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        part[2] = t_dd0c24;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        part[3] = t_cac9d9;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3510,28 +3453,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_6a6955 = -t_68697b;
         part[0] = t_6a6955;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        const double t_ad9dea = -t_a4f579;
-        part[1] = t_ad9dea;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        const double t_424bc3 = -t_5727ef;
-        part[2] = t_424bc3;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        const double t_b6cd10 = -t_0c7664;
+        part[1] = t_b6cd10;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        const double t_e6c3b7 = -t_1bb766;
+        part[2] = t_e6c3b7;
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
         part[3] = t_60b1b6;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        const double t_3d0119 = -t_d18456;
-        part[4] = t_3d0119;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        const double t_c63e31 = -t_8bbc07;
-        part[5] = t_c63e31;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        const double t_3d857f = -t_dd0c24;
+        part[4] = t_3d857f;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        const double t_22572f = -t_cac9d9;
+        part[5] = t_22572f;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3571,13 +3516,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         part[0] = t_668325;
-        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t_a66b03;
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+        const double t_cb91ee = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_73953b));
+        part[1] = t_cb91ee;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
-        part[2] = t_3b3e35;
+        const double t_9205b6 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(t_475d22*(-((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185))/p->c24_w_mu))))*p->c24_R_mean*t_c409d5));
+        part[2] = t_9205b6;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3589,13 +3535,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         part[0] = t_68697b;
-        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
-        part[1] = t_a4f579;
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
-        part[2] = t_5727ef;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+        const double t_0c7664 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_14 ? 1.0 : 0.0)*t_32fcd5));
+        part[1] = t_0c7664;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_1bb766 = (t_8c5ebf ? 0.0 : t_d12b4e*(p->c34_n*(-(q->q_38*(t_d9460f*(-((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b))/p->c34_w_mu))))*p->c34_R_mean)*d->c34_dir);
+        part[2] = t_1bb766;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3607,13 +3554,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[0] = t_0c7a03;
-        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
-        part[1] = t_d18456;
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
-        part[2] = t_8bbc07;
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+        const double t_dd0c24 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_d476f9*(d->rel_15 ? 1.0 : 0.0)));
+        part[1] = t_dd0c24;
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_cac9d9 = (t_e4b1b8 ? 0.0 : d->c123_dir*(-(q->q_41*(-((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806))/p->c123_w_mu*t_9a567d))*p->c123_n*p->c123_R_mean*t_77b9f5));
+        part[2] = t_cac9d9;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3625,13 +3573,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         part[0] = t_be97be;
-        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
-        part[1] = t_e86295;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
-        part[2] = t_297868;
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+        const double t_4fa56c = (t_4a7a45 ? 0.0 : t_6cbe8a*(d->rel_13 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_4fa56c;
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_6dfc4e = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21))/p->c1r_w_mu*t_9e0cc8)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_6dfc4e;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3773,7 +3722,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        const double t_a5e48d = (d->rel_13 ? 1.0 : 0.0);
         part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
@@ -3781,7 +3730,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        const double t_ab134c = (d->rel_15 ? 1.0 : 0.0);
         part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
@@ -3789,7 +3738,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        const double t_108a9d = (d->rel_14 ? 1.0 : 0.0);
         part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
@@ -3841,7 +3790,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        part[0] = (d->rel_20 ? p->line_relief_G : 0.0);
+        part[0] = (d->rel_16 ? p->line_relief_G : 0.0);
         for (col = 0; col < 29; col++)
             sw[3567 + col] = 0
                 + part[0] * sw[3422 + col];
@@ -3867,15 +3816,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
         const double t_49c0a7 = q->a1r_prv_d - t_beb727;
         const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
-        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        part[0] = (d->rel_17 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
         const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
         const double t_00d58f = t_6849a3*t_fb7568;
         const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
-        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        part[1] = (d->rel_17 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
         const double t_48173c = 2.0*t_1cd3e1;
         const double t_4818a3 = 2.0*t_529f57;
         const double t_a1ed9d = (t_529f57*t_529f57);
-        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
+        part[2] = (d->rel_17 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3913,15 +3862,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
         const double t_a60720 = w->line_pump_out_p - w->a123_p;
         const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
-        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        part[0] = (d->rel_18 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
         const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
         const double t_550152 = t_bf865f*t_a60720;
         const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
-        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        part[1] = (d->rel_18 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
         const double t_89d422 = 2.0*t_cc772f;
         const double t_2ac648 = 2.0*t_58d4fd;
         const double t_c47196 = (t_58d4fd*t_58d4fd);
-        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
+        part[2] = (d->rel_18 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3959,15 +3908,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8cfedf = q->a34_prv_d - t_8cf75c;
         const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
         const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
-        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        part[0] = (d->rel_19 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
         const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
         const double t_2f044d = t_042d76*t_a6dcb0;
         const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
-        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        part[1] = (d->rel_19 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
         const double t_7d6186 = 2.0*t_7f0b14;
         const double t_cc347c = 2.0*t_f46bd9;
         const double t_6e759a = (t_f46bd9*t_f46bd9);
-        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
+        part[2] = (d->rel_19 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3995,15 +3944,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
         const double t_e9754d = q->a24_prv_d - t_81f094;
         const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
-        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        part[0] = (d->rel_20 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
         const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
         const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
         const double t_dc9dbf = t_39bcd8*t_832156;
-        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        part[1] = (d->rel_20 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
         const double t_0cd691 = 2.0*t_82b692;
         const double t_2a51f4 = 2.0*t_df8ec6;
         const double t_df7aaa = (t_df8ec6*t_df8ec6);
-        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
+        part[2] = (d->rel_20 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4075,13 +4024,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
-        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
-        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_2177d1 = (d->rel_22 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_24 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_21 ? t_2177d1*q->q_72 : (d->rel_23 ? t_3e5259*q->q_72 : 0.0));
         const double t_495767 = 1.0/p->a1r_prv_v_stop;
         const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
         const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
+        part[1] = (d->rel_21 ? (d->rel_22 ? t_495767 : 0.0)*t_16bc29 : (d->rel_23 ? (d->rel_24 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4110,11 +4059,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
         const double t_7a26d2 = q->q_55*q->q_54;
         const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        part[0] = -(d->rel_25 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
         const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
         const double t_bbae7c = w->a1r_p*t_bdad61;
         const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
-        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+        part[1] = -(d->rel_25 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4138,7 +4087,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_30 ? 1.0 : 0.0);
+        part[0] = (d->rel_26 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sx[261 + col];
@@ -4162,11 +4111,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_d659fd = (d->rel_28 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_27 ? t_d659fd*q->q_74 : 0.0);
         const double t_a94826 = x->a1r_piston_x*q->q_74;
         const double t_e158bc = 1.0/p->a1r_piston_v_seat;
-        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -t_e158bc : 0.0) : 0.0);
+        part[1] = (d->rel_27 ? t_a94826*(d->rel_28 ? -t_e158bc : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4235,13 +4184,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
-        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
-        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_1eaa13 = (d->rel_30 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_32 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_29 ? t_1eaa13*q->q_78 : (d->rel_31 ? t_0535e6*q->q_78 : 0.0));
         const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
         const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
         const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
+        part[1] = (d->rel_29 ? (d->rel_30 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_31 ? t_e16560*(d->rel_32 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4270,11 +4219,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
         const double t_7bd370 = t_b5f798 + q->a123_prv_d;
         const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
-        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        part[0] = -(d->rel_33 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
         const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
         const double t_6f8a40 = t_0cd90b*w->a123_p;
         const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
-        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
+        part[1] = -(d->rel_33 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4298,7 +4247,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_38 ? 1.0 : 0.0);
+        part[0] = (d->rel_34 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sx[406 + col];
@@ -4322,11 +4271,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_b23572 = (d->rel_36 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_35 ? q->q_80*t_b23572 : 0.0);
         const double t_b8c6c2 = 1.0/p->a123_piston_v_seat;
         const double t_9adbdc = q->q_80*x->a123_piston_x;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t_b8c6c2 : 0.0)*t_9adbdc : 0.0);
+        part[1] = (d->rel_35 ? (d->rel_36 ? -t_b8c6c2 : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4395,13 +4344,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
-        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
-        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
+        const double t_e3faf7 = (d->rel_38 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_40 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_37 ? q->q_84*t_e3faf7 : (d->rel_39 ? q->q_84*t_db82b6 : 0.0));
         const double t_0f989a = 1.0/p->a34_prv_v_stop;
         const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
         const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
-        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
+        part[1] = (d->rel_37 ? (d->rel_38 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_39 ? (d->rel_40 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4430,11 +4379,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
         const double t_f79e86 = q->a34_prv_d + t_8cf75c;
         const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
-        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        part[0] = -(d->rel_41 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
         const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
         const double t_869fb0 = t_abfc04*w->a34_p;
         const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
-        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
+        part[1] = -(d->rel_41 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4458,7 +4407,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_46 ? 1.0 : 0.0);
+        part[0] = (d->rel_42 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sx[551 + col];
@@ -4482,11 +4431,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_a4f0ad = (d->rel_44 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_43 ? t_a4f0ad*q->q_86 : 0.0);
         const double t_cfc2b5 = 1.0/p->a34_piston_v_seat;
         const double t_bf5fd2 = x->a34_piston_x*q->q_86;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t_cfc2b5 : 0.0)*t_bf5fd2 : 0.0);
+        part[1] = (d->rel_43 ? (d->rel_44 ? -t_cfc2b5 : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4555,13 +4504,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
-        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
-        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_ef818f = (d->rel_46 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_48 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_45 ? t_ef818f*q->q_90 : (d->rel_47 ? t_728406*q->q_90 : 0.0));
         const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
         const double t_002222 = 1.0/p->a24_prv_v_stop;
         const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
-        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
+        part[1] = (d->rel_45 ? t_7e19cf*(d->rel_46 ? t_002222 : 0.0) : (d->rel_47 ? (d->rel_48 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4590,11 +4539,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_d381b8 = q->q_66*q->q_67;
         const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
         const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
-        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        part[0] = -(d->rel_49 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
         const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
         const double t_64e7fb = t_6fcfbb*w->a24_p;
         const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
-        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
+        part[1] = -(d->rel_49 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4618,7 +4567,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = (d->rel_54 ? 1.0 : 0.0);
+        part[0] = (d->rel_50 ? 1.0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sx[696 + col];
@@ -4642,11 +4591,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_dc35f2 = (d->rel_52 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_51 ? t_dc35f2*q->q_92 : 0.0);
         const double t_8a1088 = 1.0/p->a24_piston_v_seat;
         const double t_a65020 = x->a24_piston_x*q->q_92;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t_8a1088 : 0.0)*t_a65020 : 0.0);
+        part[1] = (d->rel_51 ? (d->rel_52 ? -t_8a1088 : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4778,115 +4727,111 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
     g[12] = w->c24_F;
-    g[13] = w->c24_w_rel;
-    g[14] = w->c1r_F;
-    g[15] = w->c1r_w_rel;
-    g[16] = w->c34_F;
-    g[17] = w->c34_w_rel;
-    g[18] = w->c123_F;
-    g[19] = w->c123_w_rel;
+    g[13] = w->c1r_F;
+    g[14] = w->c34_F;
+    g[15] = w->c123_F;
     const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t_188723;
-    g[21] = x->a1r_prv_L;
-    g[22] = x->a123_prv_L;
-    g[23] = x->a34_prv_L;
-    g[24] = x->a24_prv_L;
+    g[16] = t_188723;
+    g[17] = x->a1r_prv_L;
+    g[18] = x->a123_prv_L;
+    g[19] = x->a34_prv_L;
+    g[20] = x->a24_prv_L;
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t_e14143;
+    g[21] = t_e14143;
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
     const double t_572fc2 = 1.0 + t_e8f8c6;
-    g[26] = t_572fc2;
-    g[27] = x->a1r_prv_L - q->q_73;
+    g[22] = t_572fc2;
+    g[23] = x->a1r_prv_L - q->q_73;
     const double t_59feff = 1.0 - t_e8f8c6;
-    g[28] = t_59feff;
-    g[29] = x->a1r_prv_L;
+    g[24] = t_59feff;
+    g[25] = x->a1r_prv_L;
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
-    g[30] = t_575c74;
-    g[31] = x->a1r_piston_x;
+    g[26] = t_575c74;
+    g[27] = x->a1r_piston_x;
     const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t_3e67c3;
+    g[28] = t_3e67c3;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t_c23ebe;
+    g[29] = t_c23ebe;
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
     const double t_b02c0a = 1.0 + t_454850;
-    g[34] = t_b02c0a;
-    g[35] = x->a123_prv_L - q->q_79;
+    g[30] = t_b02c0a;
+    g[31] = x->a123_prv_L - q->q_79;
     const double t_59f03b = 1.0 - t_454850;
-    g[36] = t_59f03b;
-    g[37] = x->a123_prv_L;
+    g[32] = t_59f03b;
+    g[33] = x->a123_prv_L;
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
-    g[38] = t_40be71;
-    g[39] = x->a123_piston_x;
+    g[34] = t_40be71;
+    g[35] = x->a123_piston_x;
     const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t_3a69a0;
+    g[36] = t_3a69a0;
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t_130894;
+    g[37] = t_130894;
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
     const double t_649e27 = 1.0 + t_4004cc;
-    g[42] = t_649e27;
-    g[43] = x->a34_prv_L - q->q_85;
+    g[38] = t_649e27;
+    g[39] = x->a34_prv_L - q->q_85;
     const double t_7bffc2 = 1.0 - t_4004cc;
-    g[44] = t_7bffc2;
-    g[45] = x->a34_prv_L;
+    g[40] = t_7bffc2;
+    g[41] = x->a34_prv_L;
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t_d21364;
-    g[47] = x->a34_piston_x;
+    g[42] = t_d21364;
+    g[43] = x->a34_piston_x;
     const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t_874532;
+    g[44] = t_874532;
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t_9cbb6b;
+    g[45] = t_9cbb6b;
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
     const double t_ba96c4 = 1.0 + t_8f2ff3;
-    g[50] = t_ba96c4;
-    g[51] = x->a24_prv_L - q->q_91;
+    g[46] = t_ba96c4;
+    g[47] = x->a24_prv_L - q->q_91;
     const double t_b0e37d = 1.0 - t_8f2ff3;
-    g[52] = t_b0e37d;
-    g[53] = x->a24_prv_L;
+    g[48] = t_b0e37d;
+    g[49] = x->a24_prv_L;
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t_dde85c;
-    g[55] = x->a24_piston_x;
+    g[50] = t_dde85c;
+    g[51] = x->a24_piston_x;
     const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t_9d4894;
+    g[52] = t_9d4894;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
-    g[57] = t_6a5fcd;
+    g[53] = t_6a5fcd;
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t_b1a992;
-    g[59] = w->c1r_cap - p->c1r_cap_min;
+    g[54] = t - t_b1a992;
+    g[55] = w->c1r_cap - p->c1r_cap_min;
     const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
-    g[60] = t - t_488432;
+    g[56] = t - t_488432;
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t_1e4791 - t_d0e7b9;
+    g[57] = t_1e4791 - t_d0e7b9;
     const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t_35fc5b;
+    g[58] = t_35fc5b;
     const double t_023cab = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t_023cab;
-    g[64] = w->c123_cap - p->c123_cap_min;
+    g[59] = t - t_023cab;
+    g[60] = w->c123_cap - p->c123_cap_min;
     const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
-    g[65] = t - t_dfeddc;
+    g[61] = t - t_dfeddc;
     const double t_a21f37 = fabs(w->c123_a_tau);
     const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
-    g[66] = t_a21f37 - t_949a67;
+    g[62] = t_a21f37 - t_949a67;
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t_f08db4;
+    g[63] = t_f08db4;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t_778596;
-    g[69] = w->c34_cap - p->c34_cap_min;
+    g[64] = t - t_778596;
+    g[65] = w->c34_cap - p->c34_cap_min;
     const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
-    g[70] = t - t_b147e0;
+    g[66] = t - t_b147e0;
     const double t_1e62e0 = fabs(w->c34_a_tau);
     const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
-    g[71] = t_1e62e0 - t_7cb0b3;
+    g[67] = t_1e62e0 - t_7cb0b3;
     const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
-    g[72] = t_2fc277;
+    g[68] = t_2fc277;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t_d25c23;
-    g[74] = w->c24_cap - p->c24_cap_min;
+    g[69] = t - t_d25c23;
+    g[70] = w->c24_cap - p->c24_cap_min;
     const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
-    g[75] = t - t_dc02a7;
+    g[71] = t - t_dc02a7;
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t_51ea8b - t_9d5884;
+    g[72] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4912,9 +4857,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
     const double t_1e001a = t_261328*t_f9e8a0;
     w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
-    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
     const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
@@ -4924,9 +4866,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
     const double t_6992f4 = t_ecbb88*t_929977;
     w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
-    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
@@ -4936,7 +4875,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
     const double t_9cc642 = t_e0afff*t_56bb6e;
     w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
     const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
@@ -4946,8 +4884,6 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
     const double t_0dc57f = t_4f67e4*t_422534;
     w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:98 */
-    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
@@ -4960,6 +4896,9 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const AT4_params *p, const AT4_derived *q, AT4_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_12908b = q->q_29*t_9a2626;
     w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
@@ -4975,6 +4914,12 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
     const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
     const double t_2d611c = t_a3de1b/q->q_35;
@@ -5002,51 +4947,55 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+            const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+            const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_8814e1 = (t_678b62 ? w->c24_s : t_73953b*t_c409d5*d->c24_dir);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
             const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+            const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+            const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+            const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+            const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+            const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*t_6cbe8a*d->c1r_dir);
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
-            const double t_1b5340 = t_a21e39 - t_97f35e;
-            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+            const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+            const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+            const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+            const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*t_32fcd5*d->c34_dir);
+            const double t_9a4a9e = t_f1c716 - t_84da3a;
+            const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
             const double t_84d657 = w->der_out_a_w*p->p2_R;
-            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
-            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_e45b65 = t_d03157 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_e45b65;  /* models/lib/clutch_wet.spool:54 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
-            const double t_7fb115 = -(t_203708 + t_97f35e);
-            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
-            const double t_a83c01 = -t_97f35e;
-            const double t_61b3f2 = p->ring1_J*t_a87434;
-            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
-            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
-            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
-            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
-            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
-            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
-            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
-            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+            const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+            const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+            const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+            const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_d476f9*t_77b9f5));
+            const double t_7028af = -(t_38d0ff + t_84da3a);
+            const double t_07d029 = (t_7028af - w->tc_turbine_tau)/p->turbine_J;
+            const double t_c9486c = p->ring1_J*t_d03157;
+            const double t_6d823f = -t_84da3a;
+            const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
+            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_1fcb55 = t_07d029 - t_97c012 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_1fcb55;  /* models/lib/clutch_wet.spool:54 */
+            const double t_90e2a4 = t_07d029 - t_d03157 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_90e2a4;  /* models/lib/clutch_wet.spool:54 */
+            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_0f23e2;  /* models/lib/clutch_wet.spool:54 */
+            const double t_efb236 = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);
+            r[4] = t_efb236;  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_a5a118 = -t_be97be;
             const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
@@ -5231,29 +5180,33 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+    const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+    const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
-    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8814e1 = (t_678b62 ? w->c24_s : t_73953b*t_c409d5*d->c24_dir);
+    w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
-    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+    const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+    const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+    const double t_84da3a = (t_8c5ebf ? w->c34_s : t_d12b4e*t_32fcd5*d->c34_dir);
+    w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
-    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
-    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+    const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+    const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_38d0ff = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_d476f9*t_77b9f5));
+    w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
-    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+    const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+    const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+    const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_617f1a*t_6cbe8a*d->c1r_dir);
+    w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -5267,13 +5220,13 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_b3be5c = q->q_48*t_617f1a;
-    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:52 */
     const double t_e604e8 = q->q_49*t_77b9f5;
-    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:52 */
     const double t_4d7461 = t_d12b4e*q->q_50;
-    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:52 */
     const double t_36d588 = q->q_51*t_c409d5;
-    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:52 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
@@ -5314,58 +5267,58 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
     const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
-    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:68 */
     const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
-    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:77 */
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
     const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
     const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
-    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:83 */
     const double t_023cab = d->c123_t_released + p->c123_t_check;
     const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
     const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
-    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:68 */
     const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:77 */
     const double t_a21f37 = fabs(w->c123_a_tau);
     const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
     const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
-    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:83 */
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
     const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
-    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:68 */
     const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
-    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:77 */
     const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_1e62e0 = fabs(w->c34_a_tau);
     const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
     const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
-    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:83 */
     const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
     const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
-    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:68 */
     const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
-    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:77 */
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
     const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
-    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:83 */
     {
-    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5394,10 +5347,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_0 = c0 != 0;
     }
     {
-    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
-        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
-        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
+    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c1r_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -5408,11 +5359,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_1 = c1 != 0;
     }
     {
-    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c1r_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c1r_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c1r_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5441,12 +5392,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_2 = c2 != 0;
     }
     {
-    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5475,10 +5426,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_3 = c3 != 0;
     }
     {
-    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
-        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
-        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
+    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c123_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -5489,11 +5438,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_4 = c4 != 0;
     }
     {
-    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c123_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c123_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c123_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5522,12 +5471,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_5 = c5 != 0;
     }
     {
-    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5556,10 +5505,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_6 = c6 != 0;
     }
     {
-    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
-        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
-        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
+    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c34_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5570,11 +5517,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_7 = c7 != 0;
     }
     {
-    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c34_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c34_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c34_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5603,12 +5550,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_8 = c8 != 0;
     }
     {
-    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5637,10 +5584,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_9 = c9 != 0;
     }
     {
-    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
-        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
-        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
+    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->c24_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5651,11 +5596,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_10 = c10 != 0;
     }
     {
-    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->c24_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->c24_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->c24_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -6488,11 +6433,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
     const double t_9f59bb = (d->rel_0 ? t_2eec73*t_eefa7d : 0.0);
     const double t_4a1e7c = 1.0 + q->q_96*x->a123_piston_v;
-    const double t_4aa3d2 = (d->rel_70 ? t_4a1e7c : 0.0);
+    const double t_4aa3d2 = (d->rel_62 ? t_4a1e7c : 0.0);
     const double t_00641e = t_9f59bb*t_4aa3d2;
     w->c123_F = t_00641e;  /* models/lib/clutch.spool:98 */
     const double ds_3_0 = t_4aa3d2*(d->rel_0 ? t_2eec73*p->a123_piston_k_pack + 2.0*t_6b13e7*q->q_95*t_eefa7d : 0.0);  /* d c123.F / d a123.piston.x */
-    const double ds_3_1 = t_9f59bb*(d->rel_70 ? q->q_96 : 0.0);  /* d c123.F / d a123.piston.v */
+    const double ds_3_1 = t_9f59bb*(d->rel_62 ? q->q_96 : 0.0);  /* d c123.F / d a123.piston.v */
     sw[0] = ds_3_0;
     sw[1] = ds_3_1;
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
@@ -6502,7 +6447,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_5_0 = 1.0;  /* d sun1.a.w / d sun1.w */
     sw[3] = ds_5_0;
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
     const double ds_6_0 = 1.0;  /* d c123.w_rel / d turbine.b.w */
     const double ds_6_1 = -1.0;  /* d c123.w_rel / d sun1.a.w */
     sw[4] = ds_6_0*sw[2];
@@ -6522,7 +6467,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_9_1 = -p->p2_R*q->q_98;  /* d sun2.a.w / d out.a.w */
     sw[9] = ds_9_1*sw[7];
     sw[10] = ds_9_0*sw[6] + ds_9_1*sw[8];
-    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double ds_11_0 = 1.0;  /* d c24.w_rel / d sun2.a.w */
     sw[11] = ds_11_0*sw[9];
     sw[12] = ds_11_0*sw[10];
@@ -6532,10 +6477,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_023156 = p->a24_piston_k_pack*t_0f5474;
     const double t_ba7fb8 = (d->rel_3 ? t_f58b1f*t_023156 : 0.0);
     const double t_beaefb = 1.0 + x->a24_piston_v*q->q_100;
-    const double t_f77f56 = (d->rel_71 ? t_beaefb : 0.0);
+    const double t_f77f56 = (d->rel_63 ? t_beaefb : 0.0);
     w->c24_F = t_ba7fb8*t_f77f56;  /* models/lib/clutch.spool:98 */
     const double ds_12_0 = (d->rel_3 ? 2.0*t_91a12c*q->q_99*t_023156 + p->a24_piston_k_pack*t_f58b1f : 0.0)*t_f77f56;  /* d c24.F / d a24.piston.x */
-    const double ds_12_1 = t_ba7fb8*(d->rel_71 ? q->q_100 : 0.0);  /* d c24.F / d a24.piston.v */
+    const double ds_12_1 = t_ba7fb8*(d->rel_63 ? q->q_100 : 0.0);  /* d c24.F / d a24.piston.v */
     sw[13] = ds_12_0;
     sw[14] = ds_12_1;
     w->fd_b_w = w->out_a_w*q->q_101;  /* models/lib/driveline.spool:29 */
@@ -6576,7 +6521,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[25] = ds_21_0*sw[23] + ds_21_1*sw[19] + ds_21_2*sw[21];
     sw[26] = ds_21_0*sw[24] + ds_21_1*sw[20] + ds_21_2*sw[22];
     const double t_615423 = 1.0 + q->q_105*x->a1r_piston_v;
-    const double t_3377f6 = (d->rel_72 ? t_615423 : 0.0);
+    const double t_3377f6 = (d->rel_64 ? t_615423 : 0.0);
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_2ae8f5 = t_f857d9*q->q_104;
     const double t_45282f = 1.0 + (t_2ae8f5*t_2ae8f5);
@@ -6585,10 +6530,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_72110d = t_3377f6*t_cda562;
     w->c1r_F = t_72110d;  /* models/lib/clutch.spool:98 */
     const double ds_24_0 = t_3377f6*(d->rel_5 ? 2.0*t_2ae8f5*q->q_104*t_130aaf + t_45282f*p->a1r_piston_k_pack : 0.0);  /* d c1r.F / d a1r.piston.x */
-    const double ds_24_1 = (d->rel_72 ? q->q_105 : 0.0)*t_cda562;  /* d c1r.F / d a1r.piston.v */
+    const double ds_24_1 = (d->rel_64 ? q->q_105 : 0.0)*t_cda562;  /* d c1r.F / d a1r.piston.v */
     sw[27] = ds_24_0;
     sw[28] = ds_24_1;
-    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double ds_25_0 = 1.0;  /* d c1r.w_rel / d ring1.a.w */
     sw[29] = ds_25_0*sw[6];
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
@@ -6597,15 +6542,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
     const double t_777499 = (d->rel_7 ? t_c0c415*t_f21531 : 0.0);
     const double t_859690 = 1.0 + x->a34_piston_v*q->q_107;
-    const double t_5fd86e = (d->rel_73 ? t_859690 : 0.0);
+    const double t_5fd86e = (d->rel_65 ? t_859690 : 0.0);
     const double t_d79ce2 = t_777499*t_5fd86e;
     w->c34_F = t_d79ce2;  /* models/lib/clutch.spool:98 */
     const double ds_26_0 = t_5fd86e*(d->rel_7 ? t_c0c415*p->a34_piston_k_pack + q->q_106*(2.0*t_18da06)*t_f21531 : 0.0);  /* d c34.F / d a34.piston.x */
-    const double ds_26_1 = t_777499*(d->rel_73 ? q->q_107 : 0.0);  /* d c34.F / d a34.piston.v */
+    const double ds_26_1 = t_777499*(d->rel_65 ? q->q_107 : 0.0);  /* d c34.F / d a34.piston.v */
     sw[30] = ds_26_0;
     sw[31] = ds_26_1;
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     const double ds_27_0 = 1.0;  /* d c34.w_rel / d turbine.b.w */
     const double ds_27_1 = -1.0;  /* d c34.w_rel / d ring1.a.w */
     sw[32] = ds_27_0*sw[2];
@@ -6653,104 +6598,105 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
         w->der_sun1_a_w = 0.0;
         w->der_out_w = 0.0;
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
-        const double t_f67458 = p->c1r_n*(p->c1r_mu_1 - t_7c7a6c*q->q_37)*p->c1r_R_mean;
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_5f6272 = (t_4a7a45 ? w->c1r_s : t_f67458*t_617f1a*d->c1r_dir);
+        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+        const double t_235ea7 = -t_70be21;
+        const double t_21f5bd = exp(t_235ea7*q->q_111);
+        const double t_3cd4be = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_21f5bd));
+        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+        const double t_aeaa42 = (t_4a7a45 ? w->c1r_s : t_3cd4be*t_617f1a*d->c1r_dir);
         const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_703cfc = exp(t_2c5269*q->q_114);
-        const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
-        const double t_9d6036 = (t_8c5ebf ? w->c34_s : t_d12b4e*t_ab9a17*d->c34_dir);
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_cad16a = exp(t_bad736*q->q_115);
-        const double t_e940f4 = (p->c123_mu_1 - t_cad16a*q->q_41)*p->c123_n*p->c123_R_mean;
-        const double t_f657b7 = t_77b9f5*t_e940f4*d->c123_dir;
+        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+        const double t_d95c36 = -t_245a4b;
+        const double t_9e3ed3 = exp(t_d95c36*q->q_114);
+        const double t_710c84 = p->c34_n*(p->c34_mu_1 - q->q_38*t_9e3ed3)*p->c34_R_mean;
+        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+        const double t_ca66fe = (t_8c5ebf ? w->c34_s : t_710c84*t_d12b4e*d->c34_dir);
+        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+        const double t_fe9960 = -t_f57806;
+        const double t_c51401 = exp(q->q_115*t_fe9960);
+        const double t_54358a = (p->c123_mu_1 - q->q_41*t_c51401)*p->c123_n*p->c123_R_mean;
+        const double t_912ab2 = d->c123_dir*(t_77b9f5*t_54358a);
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
         const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
         const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
-        const double t_33dd97 = -(q->q_113*(-(t_9d6036 + (t_e4b1b8 ? 0.0 : t_f657b7)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
-        const double t_c8000a = (t_e4b1b8 ? t_33dd97 : t_f657b7);
-        const double t_d81af9 = t_2974e8 - t_c8000a;
-        const double t_c38fd9 = q->q_112*(p->p1_R*(-t_d81af9));
+        const double t_c0a6b5 = -(q->q_113*(-(t_ca66fe + (t_e4b1b8 ? 0.0 : t_912ab2)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+        const double t_9f67d8 = (t_e4b1b8 ? t_c0a6b5 : t_912ab2);
+        const double t_3bbbbc = t_2974e8 - t_9f67d8;
+        const double t_7799a2 = q->q_112*(-t_3bbbbc*p->p1_R);
         const double t_d35064 = p->out_J*w->der_out_w;
         const double t_cd1428 = q->q_101*w->der_out_w;
-        const double t_9009c5 = t_d35064 - -(t_cd1428*q->q_102*p->veh_M + w->veh_F_R)*q->q_102*q->q_101 - (t_c38fd9 - t_d81af9);
-        const double t_47d539 = -t_9009c5*p->p2_S*q->q_117;
-        const double t_2384c7 = -(t_5f6272 + (t_c38fd9 - t_9d6036 - (t_47d539 - t_9009c5)))*q->q_110;
-        r[0] = t_2384c7 - (t_4a7a45 ? q->q_118*(-w->c1r_w_rel) : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-        r[12] = q->q_113*(-(t_9d6036 + t_c8000a) - w->tc_turbine_tau) - t_2384c7 - (t_8c5ebf ? -w->c34_w_rel*q->q_119 : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_a27032 = t_d35064 - -(t_cd1428*q->q_102*p->veh_M + w->veh_F_R)*q->q_102*q->q_101 - (t_7799a2 - t_3bbbbc);
+        const double t_af0615 = -t_a27032*p->p2_S*q->q_117;
+        const double t_280f65 = -(t_aeaa42 + (t_7799a2 - t_ca66fe - (t_af0615 - t_a27032)))*q->q_110;
+        r[0] = t_280f65 - (t_4a7a45 ? q->q_118*(-w->c1r_w_rel) : w->c1r_s);  /* models/lib/clutch_wet.spool:54 */
+        r[12] = (-(t_ca66fe + t_9f67d8) - w->tc_turbine_tau)*q->q_113 - t_280f65 - (t_8c5ebf ? -w->c34_w_rel*q->q_119 : w->c34_s);  /* models/lib/clutch_wet.spool:54 */
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_e3a494 = (t_678b62 ? -w->c24_w_rel*q->q_120 : w->c24_s);
         const double t_ea2c99 = t_e3a494*p->sun2_J;
-        const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
-        const double t_973a09 = exp(t_691ee6*q->q_121);
-        const double t_7053b5 = (p->c24_mu_1 - q->q_36*t_973a09)*p->c24_n*p->c24_R_mean;
+        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+        const double t_4fa226 = -t_a62185;
+        const double t_916947 = exp(q->q_121*t_4fa226);
+        const double t_246673 = p->c24_n*(p->c24_mu_1 - q->q_36*t_916947)*p->c24_R_mean;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        r[24] = -(t_47d539 + t_ea2c99) - (t_678b62 ? w->c24_s : d->c24_dir*(t_7053b5*t_c409d5));  /* models/lib/clutch_wet.spool:49 */
-        r[36] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + p->p1_R*t_2384c7);  /* models/lib/driveline.spool:41 */
-        r[48] = q->q_32*t_2384c7 - (w->der_out_w*p->p2_R + t_e3a494*p->p2_S);  /* models/lib/driveline.spool:41 */
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_4fd65b = (t_4a7a45 ? 0.0 : t_f67458*t_a5e48d*d->c1r_dir);
-        const double t_c01386 = -t_4fd65b;
-        const double t_bc9fcd = t_c01386*q->q_110;
-        const double ds_34_0 = t_bc9fcd;  /* d r0 / d c1r.F */
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        const double t_a5292b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_n*(-(q->q_37*(q->q_111*t_53ec19*t_7c7a6c)))*p->c1r_R_mean)));
-        const double t_e8b2f5 = -t_a5292b;
-        const double t_e7e32a = q->q_110*t_e8b2f5;
-        const double ds_34_1 = t_e7e32a - (t_4a7a45 ? -q->q_118 : 0.0);  /* d r0 / d c1r.w_rel */
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
-        const double t_9b21a2 = -t_32340d;
-        const double t_6da06b = -(t_9b21a2*q->q_113)/t_5397ff;
-        const double t_8d7df0 = (t_e4b1b8 ? t_6da06b : 0.0);
-        const double t_dd1fca = t_8d7df0*p->p1_R*q->q_112;
-        const double t_2488cb = t_8d7df0 + t_dd1fca;
-        const double t_b3dfd7 = t_2488cb*p->p2_S*q->q_117;
-        const double t_824d76 = -(t_dd1fca - t_32340d - (t_b3dfd7 + t_2488cb))*q->q_110;
-        const double ds_34_2 = t_824d76;  /* d r0 / d c34.F */
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_2e9061 = (t_8c5ebf ? 0.0 : d->c34_dir*(-(q->q_38*(q->q_114*t_a33e20*t_703cfc))*p->c34_n*p->c34_R_mean*t_d12b4e));
-        const double t_361503 = -t_2e9061;
-        const double t_04c08a = -(t_361503*q->q_113)/t_5397ff;
-        const double t_2e6757 = (t_e4b1b8 ? t_04c08a : 0.0);
-        const double t_3b07f2 = q->q_112*(t_2e6757*p->p1_R);
-        const double t_a59ca2 = t_2e6757 + t_3b07f2;
-        const double t_c95461 = t_a59ca2*p->p2_S*q->q_117;
-        const double t_e29150 = -(t_3b07f2 - t_2e9061 - (t_c95461 + t_a59ca2))*q->q_110;
-        const double ds_34_3 = t_e29150;  /* d r0 / d c34.w_rel */
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4a95f8 = t_e940f4*t_ab134c*d->c123_dir;
-        const double t_d9138f = (t_e4b1b8 ? 0.0 : t_4a95f8);
-        const double t_d86ab5 = -t_d9138f;
-        const double t_593e7d = -(q->q_113*t_d86ab5)/t_5397ff;
-        const double t_8e5e8d = (t_e4b1b8 ? t_593e7d : t_4a95f8);
-        const double t_5fc47c = q->q_112*(t_8e5e8d*p->p1_R);
-        const double t_c151a5 = t_5fc47c + t_8e5e8d;
-        const double t_a93c4b = p->p2_S*t_c151a5*q->q_117;
-        const double t_294c78 = -(t_5fc47c - (t_a93c4b + t_c151a5))*q->q_110;
-        const double ds_34_4 = t_294c78;  /* d r0 / d c123.F */
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_b01128 = p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))*t_77b9f5*d->c123_dir;
-        const double t_274610 = (t_e4b1b8 ? 0.0 : t_b01128);
-        const double t_cd9364 = -t_274610;
-        const double t_f5d947 = -(t_cd9364*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
-        const double t_1cb9f2 = (t_e4b1b8 ? t_f5d947 : t_b01128);
-        const double t_3f4065 = t_1cb9f2*p->p1_R*q->q_112;
-        const double t_5e7802 = t_1cb9f2 + t_3f4065;
-        const double t_66e844 = q->q_117*(t_5e7802*p->p2_S);
-        const double t_1aa17c = q->q_110*(-(t_3f4065 - (t_66e844 + t_5e7802)));
-        const double ds_34_5 = t_1aa17c;  /* d r0 / d c123.w_rel */
+        r[24] = -(t_af0615 + t_ea2c99) - (t_678b62 ? w->c24_s : d->c24_dir*(t_246673*t_c409d5));  /* models/lib/clutch_wet.spool:55 */
+        r[36] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + t_280f65*p->p1_R);  /* models/lib/driveline.spool:41 */
+        r[48] = t_280f65*q->q_32 - (w->der_out_w*p->p2_R + t_e3a494*p->p2_S);  /* models/lib/driveline.spool:41 */
+        const double t_a5e48d = (d->rel_13 ? 1.0 : 0.0);
+        const double t_1d0942 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_3cd4be*t_a5e48d));
+        const double t_626f02 = -t_1d0942;
+        const double t_a6ec7d = q->q_110*t_626f02;
+        const double ds_34_0 = t_a6ec7d;  /* d r0 / d c1r.F */
+        const double t_cf7693 = -((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21));
+        const double t_5ea12a = (t_4a7a45 ? 0.0 : p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_21f5bd*(q->q_111*t_cf7693)))))*t_617f1a*d->c1r_dir);
+        const double t_cf66c6 = -t_5ea12a;
+        const double t_806926 = q->q_110*t_cf66c6;
+        const double ds_34_1 = t_806926 - (t_4a7a45 ? -q->q_118 : 0.0);  /* d r0 / d c1r.w_rel */
+        const double t_108a9d = (d->rel_14 ? 1.0 : 0.0);
+        const double t_ea1548 = (t_8c5ebf ? 0.0 : t_108a9d*t_710c84*d->c34_dir);
+        const double t_1f262a = -t_ea1548;
+        const double t_9b0efd = -(q->q_113*t_1f262a)/t_5397ff;
+        const double t_d8b5b1 = (t_e4b1b8 ? t_9b0efd : 0.0);
+        const double t_a8c663 = q->q_112*(t_d8b5b1*p->p1_R);
+        const double t_e13e60 = t_d8b5b1 + t_a8c663;
+        const double t_a6066d = t_e13e60*p->p2_S*q->q_117;
+        const double t_f806b8 = -(t_a8c663 - t_ea1548 - (t_a6066d + t_e13e60))*q->q_110;
+        const double ds_34_2 = t_f806b8;  /* d r0 / d c34.F */
+        const double t_da0871 = -((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b));
+        const double t_641eac = (t_8c5ebf ? 0.0 : t_d12b4e*(-(q->q_38*(t_9e3ed3*(t_da0871*q->q_114)))*p->c34_n*p->c34_R_mean)*d->c34_dir);
+        const double t_9e57e1 = -t_641eac;
+        const double t_5fb391 = -(t_9e57e1*q->q_113)/t_5397ff;
+        const double t_cb4a05 = (t_e4b1b8 ? t_5fb391 : 0.0);
+        const double t_fff97d = q->q_112*(t_cb4a05*p->p1_R);
+        const double t_3e79c7 = t_fff97d + t_cb4a05;
+        const double t_3fa967 = q->q_117*(t_3e79c7*p->p2_S);
+        const double t_c60ce2 = -(t_fff97d - t_641eac - (t_3fa967 + t_3e79c7))*q->q_110;
+        const double ds_34_3 = t_c60ce2;  /* d r0 / d c34.w_rel */
+        const double t_ab134c = (d->rel_15 ? 1.0 : 0.0);
+        const double t_4c38dc = t_54358a*t_ab134c*d->c123_dir;
+        const double t_979e8f = (t_e4b1b8 ? 0.0 : t_4c38dc);
+        const double t_1c6939 = -t_979e8f;
+        const double t_e8bea8 = -(q->q_113*t_1c6939)/t_5397ff;
+        const double t_072ce9 = (t_e4b1b8 ? t_e8bea8 : t_4c38dc);
+        const double t_91a768 = q->q_112*(t_072ce9*p->p1_R);
+        const double t_40f3d4 = t_072ce9 + t_91a768;
+        const double t_50d05e = t_40f3d4*p->p2_S*q->q_117;
+        const double t_454ec6 = -(t_91a768 - (t_50d05e + t_40f3d4))*q->q_110;
+        const double ds_34_4 = t_454ec6;  /* d r0 / d c123.F */
+        const double t_ed2b57 = -((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806));
+        const double t_2d5d99 = d->c123_dir*(-(q->q_41*(t_ed2b57*q->q_115*t_c51401))*p->c123_n*p->c123_R_mean*t_77b9f5);
+        const double t_8d443c = (t_e4b1b8 ? 0.0 : t_2d5d99);
+        const double t_8f1ded = -t_8d443c;
+        const double t_a97f9e = -(t_8f1ded*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+        const double t_4fa550 = (t_e4b1b8 ? t_a97f9e : t_2d5d99);
+        const double t_37ef3d = q->q_112*(t_4fa550*p->p1_R);
+        const double t_f8b2ea = t_4fa550 + t_37ef3d;
+        const double t_d3edf3 = q->q_117*(t_f8b2ea*p->p2_S);
+        const double t_f5cf60 = q->q_110*(-(t_37ef3d - (t_f8b2ea + t_d3edf3)));
+        const double ds_34_5 = t_f5cf60;  /* d r0 / d c123.w_rel */
         const double t_3b9375 = q->q_113/t_5397ff;
         const double t_f2293d = (t_e4b1b8 ? t_3b9375 : 0.0);
         const double t_edf79b = t_f2293d*p->p1_R*q->q_112;
@@ -6762,41 +6708,40 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
         const double t_25e414 = q->q_117*(t_44552b*p->p2_S);
         const double t_83eb06 = q->q_110*(t_44552b + t_25e414);
         const double ds_34_7 = t_83eb06;  /* d r0 / d veh.F_R */
-        const double ds_34_8 = -(t_8d7df0 + t_32340d)*q->q_113 - t_824d76;  /* d r1 / d c34.F */
-        const double ds_34_9 = -(t_2e6757 + t_2e9061)*q->q_113 - t_e29150 - (t_8c5ebf ? -q->q_119 : 0.0);  /* d r1 / d c34.w_rel */
-        const double ds_34_10 = -t_8e5e8d*q->q_113 - t_294c78;  /* d r1 / d c123.F */
-        const double ds_34_11 = -t_1cb9f2*q->q_113 - t_1aa17c;  /* d r1 / d c123.w_rel */
+        const double ds_34_8 = q->q_113*(-(t_ea1548 + t_d8b5b1)) - t_f806b8;  /* d r1 / d c34.F */
+        const double ds_34_9 = q->q_113*(-(t_cb4a05 + t_641eac)) - t_c60ce2 - (t_8c5ebf ? -q->q_119 : 0.0);  /* d r1 / d c34.w_rel */
+        const double ds_34_10 = -t_072ce9*q->q_113 - t_454ec6;  /* d r1 / d c123.F */
+        const double ds_34_11 = -t_4fa550*q->q_113 - t_f5cf60;  /* d r1 / d c123.w_rel */
         const double ds_34_12 = (-t_f2293d - 1.0)*q->q_113 - t_8c6514;  /* d r1 / d tc.turbine.tau */
-        const double ds_34_13 = -t_bc9fcd;  /* d r1 / d c1r.F */
-        const double ds_34_14 = -t_e7e32a;  /* d r1 / d c1r.w_rel */
+        const double ds_34_13 = -t_a6ec7d;  /* d r1 / d c1r.F */
+        const double ds_34_14 = -t_806926;  /* d r1 / d c1r.w_rel */
         const double ds_34_15 = -t_83eb06;  /* d r1 / d veh.F_R */
         const double ds_34_16 = -t_25e414;  /* d r2 / d veh.F_R */
-        const double ds_34_17 = -t_b3dfd7;  /* d r2 / d c34.F */
-        const double ds_34_18 = -t_c95461;  /* d r2 / d c34.w_rel */
-        const double ds_34_19 = -t_a93c4b;  /* d r2 / d c123.F */
-        const double ds_34_20 = -t_66e844;  /* d r2 / d c123.w_rel */
+        const double ds_34_17 = -t_a6066d;  /* d r2 / d c34.F */
+        const double ds_34_18 = -t_3fa967;  /* d r2 / d c34.w_rel */
+        const double ds_34_19 = -t_50d05e;  /* d r2 / d c123.F */
+        const double ds_34_20 = -t_d3edf3;  /* d r2 / d c123.w_rel */
         const double ds_34_21 = -t_8e4760;  /* d r2 / d tc.turbine.tau */
         const double t_ed43f3 = (t_678b62 ? -q->q_120 : 0.0);
         const double t_f4eac2 = -(p->sun2_J*t_ed43f3);
-        const double t_8bf133 = (d->rel_13 ? -1.0 : 1.0);
-        const double t_606fe8 = -t_8bf133;
-        const double ds_34_22 = t_f4eac2 - (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_121*t_606fe8*t_973a09*q->q_36))*p->c24_R_mean*t_c409d5));  /* d r2 / d c24.w_rel */
+        const double t_4ce580 = -((w->c24_w_rel + w->c24_w_rel)/(2.0*t_a62185));
+        const double ds_34_22 = t_f4eac2 - (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(t_4ce580*q->q_121*t_916947*q->q_36))*p->c24_R_mean*t_c409d5));  /* d r2 / d c24.w_rel */
         const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
-        const double ds_34_23 = -(t_678b62 ? 0.0 : d->c24_dir*(t_91ae6d*t_7053b5));  /* d r2 / d c24.F */
-        const double ds_34_24 = -(t_bc9fcd*p->p1_R);  /* d r3 / d c1r.F */
-        const double ds_34_25 = -(t_e7e32a*p->p1_R);  /* d r3 / d c1r.w_rel */
-        const double ds_34_26 = -(t_824d76*p->p1_R);  /* d r3 / d c34.F */
-        const double ds_34_27 = -(p->p1_R*t_e29150);  /* d r3 / d c34.w_rel */
-        const double ds_34_28 = -(t_294c78*p->p1_R);  /* d r3 / d c123.F */
-        const double ds_34_29 = -(t_1aa17c*p->p1_R);  /* d r3 / d c123.w_rel */
+        const double ds_34_23 = -(t_678b62 ? 0.0 : t_91ae6d*t_246673*d->c24_dir);  /* d r2 / d c24.F */
+        const double ds_34_24 = -(p->p1_R*t_a6ec7d);  /* d r3 / d c1r.F */
+        const double ds_34_25 = -(p->p1_R*t_806926);  /* d r3 / d c1r.w_rel */
+        const double ds_34_26 = -(p->p1_R*t_f806b8);  /* d r3 / d c34.F */
+        const double ds_34_27 = -(p->p1_R*t_c60ce2);  /* d r3 / d c34.w_rel */
+        const double ds_34_28 = -(p->p1_R*t_454ec6);  /* d r3 / d c123.F */
+        const double ds_34_29 = -(t_f5cf60*p->p1_R);  /* d r3 / d c123.w_rel */
         const double ds_34_30 = -(t_8c6514*p->p1_R);  /* d r3 / d tc.turbine.tau */
         const double ds_34_31 = -(p->p1_R*t_83eb06);  /* d r3 / d veh.F_R */
-        const double ds_34_32 = q->q_32*t_bc9fcd;  /* d r4 / d c1r.F */
-        const double ds_34_33 = q->q_32*t_e7e32a;  /* d r4 / d c1r.w_rel */
-        const double ds_34_34 = t_824d76*q->q_32;  /* d r4 / d c34.F */
-        const double ds_34_35 = q->q_32*t_e29150;  /* d r4 / d c34.w_rel */
-        const double ds_34_36 = q->q_32*t_294c78;  /* d r4 / d c123.F */
-        const double ds_34_37 = q->q_32*t_1aa17c;  /* d r4 / d c123.w_rel */
+        const double ds_34_32 = q->q_32*t_a6ec7d;  /* d r4 / d c1r.F */
+        const double ds_34_33 = q->q_32*t_806926;  /* d r4 / d c1r.w_rel */
+        const double ds_34_34 = q->q_32*t_f806b8;  /* d r4 / d c34.F */
+        const double ds_34_35 = q->q_32*t_c60ce2;  /* d r4 / d c34.w_rel */
+        const double ds_34_36 = q->q_32*t_454ec6;  /* d r4 / d c123.F */
+        const double ds_34_37 = q->q_32*t_f5cf60;  /* d r4 / d c123.w_rel */
         const double ds_34_38 = t_8c6514*q->q_32;  /* d r4 / d tc.turbine.tau */
         const double ds_34_39 = q->q_32*t_83eb06;  /* d r4 / d veh.F_R */
         const double ds_34_40 = -(t_ed43f3*p->p2_S);  /* d r4 / d c24.w_rel */
@@ -7281,51 +7226,51 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
             wk->nw_der_out_w = w->der_out_w;
     }
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-    const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-    const double t_703cfc = exp(t_2c5269*q->q_114);
-    const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
-    const double t_9d6036 = (t_8c5ebf ? w->c34_s : t_d12b4e*t_ab9a17*d->c34_dir);
+    const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+    const double t_d95c36 = -t_245a4b;
+    const double t_9e3ed3 = exp(t_d95c36*q->q_114);
+    const double t_710c84 = p->c34_n*(p->c34_mu_1 - q->q_38*t_9e3ed3)*p->c34_R_mean;
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_ca66fe = (t_8c5ebf ? w->c34_s : t_710c84*t_d12b4e*d->c34_dir);
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-    const double t_cad16a = exp(t_bad736*q->q_115);
-    const double t_e940f4 = (p->c123_mu_1 - t_cad16a*q->q_41)*p->c123_n*p->c123_R_mean;
-    const double t_f657b7 = t_77b9f5*t_e940f4*d->c123_dir;
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+    const double t_fe9960 = -t_f57806;
+    const double t_c51401 = exp(q->q_115*t_fe9960);
+    const double t_54358a = (p->c123_mu_1 - q->q_41*t_c51401)*p->c123_n*p->c123_R_mean;
+    const double t_912ab2 = d->c123_dir*(t_77b9f5*t_54358a);
     const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
     const double t_60b1b6 = -t_0c7a03;
     const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
     const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
-    const double t_33dd97 = -(q->q_113*(-(t_9d6036 + (t_e4b1b8 ? 0.0 : t_f657b7)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
-    w->c123_s = t_33dd97;  /* models/lib/clutch_wet.spool:48 */
+    const double t_c0a6b5 = -(q->q_113*(-(t_ca66fe + (t_e4b1b8 ? 0.0 : t_912ab2)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+    w->c123_s = t_c0a6b5;  /* models/lib/clutch_wet.spool:54 */
     const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
     const double t_6a6955 = -t_68697b;
     const double t_8e8729 = -(t_6a6955*q->q_113)/t_5397ff;
     const double ds_35_0 = t_8e8729;  /* d c123.s / d c34.s */
-    const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-    const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
-    const double t_9b21a2 = -t_32340d;
-    const double t_6da06b = -(t_9b21a2*q->q_113)/t_5397ff;
-    const double ds_35_1 = t_6da06b;  /* d c123.s / d c34.F */
-    const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-    const double t_a33e20 = -t_005aad;
-    const double t_2e9061 = (t_8c5ebf ? 0.0 : d->c34_dir*(-(q->q_38*(q->q_114*t_a33e20*t_703cfc))*p->c34_n*p->c34_R_mean*t_d12b4e));
-    const double t_361503 = -t_2e9061;
-    const double t_04c08a = -(t_361503*q->q_113)/t_5397ff;
-    const double ds_35_2 = t_04c08a;  /* d c123.s / d c34.w_rel */
-    const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-    const double t_4a95f8 = t_e940f4*t_ab134c*d->c123_dir;
-    const double t_d9138f = (t_e4b1b8 ? 0.0 : t_4a95f8);
-    const double t_d86ab5 = -t_d9138f;
-    const double t_593e7d = -(q->q_113*t_d86ab5)/t_5397ff;
-    const double ds_35_3 = t_593e7d;  /* d c123.s / d c123.F */
-    const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-    const double t_75614a = -t_9d4ef5;
-    const double t_b01128 = p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))*t_77b9f5*d->c123_dir;
-    const double t_274610 = (t_e4b1b8 ? 0.0 : t_b01128);
-    const double t_cd9364 = -t_274610;
-    const double t_f5d947 = -(t_cd9364*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
-    const double ds_35_4 = t_f5d947;  /* d c123.s / d c123.w_rel */
+    const double t_108a9d = (d->rel_14 ? 1.0 : 0.0);
+    const double t_ea1548 = (t_8c5ebf ? 0.0 : t_108a9d*t_710c84*d->c34_dir);
+    const double t_1f262a = -t_ea1548;
+    const double t_9b0efd = -(q->q_113*t_1f262a)/t_5397ff;
+    const double ds_35_1 = t_9b0efd;  /* d c123.s / d c34.F */
+    const double t_da0871 = -((w->c34_w_rel + w->c34_w_rel)/(2.0*t_245a4b));
+    const double t_641eac = (t_8c5ebf ? 0.0 : t_d12b4e*(-(q->q_38*(t_9e3ed3*(t_da0871*q->q_114)))*p->c34_n*p->c34_R_mean)*d->c34_dir);
+    const double t_9e57e1 = -t_641eac;
+    const double t_5fb391 = -(t_9e57e1*q->q_113)/t_5397ff;
+    const double ds_35_2 = t_5fb391;  /* d c123.s / d c34.w_rel */
+    const double t_ab134c = (d->rel_15 ? 1.0 : 0.0);
+    const double t_4c38dc = t_54358a*t_ab134c*d->c123_dir;
+    const double t_979e8f = (t_e4b1b8 ? 0.0 : t_4c38dc);
+    const double t_1c6939 = -t_979e8f;
+    const double t_e8bea8 = -(q->q_113*t_1c6939)/t_5397ff;
+    const double ds_35_3 = t_e8bea8;  /* d c123.s / d c123.F */
+    const double t_ed2b57 = -((w->c123_w_rel + w->c123_w_rel)/(2.0*t_f57806));
+    const double t_2d5d99 = d->c123_dir*(-(q->q_41*(t_ed2b57*q->q_115*t_c51401))*p->c123_n*p->c123_R_mean*t_77b9f5);
+    const double t_8d443c = (t_e4b1b8 ? 0.0 : t_2d5d99);
+    const double t_8f1ded = -t_8d443c;
+    const double t_a97f9e = -(t_8f1ded*q->q_113 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+    const double ds_35_4 = t_a97f9e;  /* d c123.s / d c123.w_rel */
     const double t_3b9375 = q->q_113/t_5397ff;
     const double ds_35_5 = t_3b9375;  /* d c123.s / d tc.turbine.tau */
     const double t_a591bf = 1.0/t_5397ff;
@@ -7371,10 +7316,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_d35064 = p->out_J*w->der_out_w;
     const double t_0a8115 = -(w->der_veh_v*p->veh_M + w->veh_F_R);
     const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
-    const double t_3552a1 = (t_e4b1b8 ? w->c123_s : t_f657b7);
-    const double t_364b9b = t_2974e8 - t_3552a1;
-    const double t_75a4e2 = q->q_112*(-t_364b9b*p->p1_R);
-    w->p2_ring_tau = -(t_d35064 - t_0a8115*q->q_102*q->q_101 - (t_75a4e2 - t_364b9b));  /* models/at4.spool:83 */
+    const double t_dd31d8 = (t_e4b1b8 ? w->c123_s : t_912ab2);
+    const double t_7bda61 = t_2974e8 - t_dd31d8;
+    const double t_586910 = p->p1_R*(-t_7bda61)*q->q_112;
+    w->p2_ring_tau = -(t_d35064 - t_0a8115*q->q_102*q->q_101 - (t_586910 - t_7bda61));  /* models/at4.spool:83 */
     const double ds_38_0 = -p->out_J;  /* d p2.ring.tau / d der(out.w) */
     const double t_44552b = -q->q_102*q->q_101;
     const double ds_38_1 = t_44552b;  /* d p2.ring.tau / d veh.F_R */
@@ -7383,10 +7328,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_38_3 = t_9d264e - p->sun1_J;  /* d p2.ring.tau / d der(sun1.a.w) */
     const double t_e3bfd9 = t_0c7a03*p->p1_R*q->q_112;
     const double ds_38_4 = t_e3bfd9 + t_0c7a03;  /* d p2.ring.tau / d c123.s */
-    const double t_077d30 = t_d9138f*p->p1_R*q->q_112;
-    const double ds_38_5 = t_d9138f + t_077d30;  /* d p2.ring.tau / d c123.F */
-    const double t_9bf920 = q->q_112*(t_274610*p->p1_R);
-    const double ds_38_6 = t_9bf920 + t_274610;  /* d p2.ring.tau / d c123.w_rel */
+    const double t_a06f84 = q->q_112*(t_979e8f*p->p1_R);
+    const double ds_38_5 = t_979e8f + t_a06f84;  /* d p2.ring.tau / d c123.F */
+    const double t_b517fc = q->q_112*(p->p1_R*t_8d443c);
+    const double ds_38_6 = t_b517fc + t_8d443c;  /* d p2.ring.tau / d c123.w_rel */
     sw[126] = ds_38_0*sw[82] + ds_38_2*sw[115] + ds_38_3*sw[71] + ds_38_4*sw[93] + ds_38_6*sw[4];
     sw[127] = ds_38_0*sw[83] + ds_38_1*sw[25] + ds_38_2*sw[116] + ds_38_3*sw[72] + ds_38_4*sw[94] + ds_38_6*sw[5];
     sw[128] = ds_38_0*sw[84] + ds_38_1*sw[26] + ds_38_2*sw[117] + ds_38_3*sw[73] + ds_38_4*sw[95];
@@ -7424,31 +7369,31 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[146] = ds_39_1*sw[69] + ds_39_2*sw[135];
     sw[147] = ds_39_1*sw[70] + ds_39_2*sw[136];
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-    const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
-    const double t_f67458 = p->c1r_n*(p->c1r_mu_1 - t_7c7a6c*q->q_37)*p->c1r_R_mean;
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t_5f6272 = (t_4a7a45 ? w->c1r_s : t_f67458*t_617f1a*d->c1r_dir);
-    w->ring1_a_tau = -(t_5f6272 + (t_75a4e2 - t_9d6036 - (w->p2_ring_tau + t_6670ef)));  /* models/at4.spool:80 */
+    const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+    const double t_235ea7 = -t_70be21;
+    const double t_21f5bd = exp(t_235ea7*q->q_111);
+    const double t_3cd4be = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_21f5bd));
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_aeaa42 = (t_4a7a45 ? w->c1r_s : t_3cd4be*t_617f1a*d->c1r_dir);
+    w->ring1_a_tau = -(t_586910 - t_ca66fe - (w->p2_ring_tau + t_6670ef) + t_aeaa42);  /* models/at4.spool:80 */
     const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
     const double t_a5a118 = -t_be97be;
     const double ds_40_0 = t_a5a118;  /* d ring1.a.tau / d c1r.s */
-    const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-    const double t_4fd65b = (t_4a7a45 ? 0.0 : t_f67458*t_a5e48d*d->c1r_dir);
-    const double t_c01386 = -t_4fd65b;
-    const double ds_40_1 = t_c01386;  /* d ring1.a.tau / d c1r.F */
-    const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-    const double t_53ec19 = -t_24fd05;
-    const double t_a5292b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_n*(-(q->q_37*(q->q_111*t_53ec19*t_7c7a6c)))*p->c1r_R_mean)));
-    const double t_e8b2f5 = -t_a5292b;
-    const double ds_40_2 = t_e8b2f5;  /* d ring1.a.tau / d c1r.w_rel */
+    const double t_a5e48d = (d->rel_13 ? 1.0 : 0.0);
+    const double t_1d0942 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_3cd4be*t_a5e48d));
+    const double t_626f02 = -t_1d0942;
+    const double ds_40_1 = t_626f02;  /* d ring1.a.tau / d c1r.F */
+    const double t_cf7693 = -((w->c1r_w_rel + w->c1r_w_rel)/(2.0*t_70be21));
+    const double t_5ea12a = (t_4a7a45 ? 0.0 : p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_21f5bd*(q->q_111*t_cf7693)))))*t_617f1a*d->c1r_dir);
+    const double t_cf66c6 = -t_5ea12a;
+    const double ds_40_2 = t_cf66c6;  /* d ring1.a.tau / d c1r.w_rel */
     const double ds_40_3 = -t_9d264e;  /* d ring1.a.tau / d der(sun1.a.w) */
     const double ds_40_4 = -t_e3bfd9;  /* d ring1.a.tau / d c123.s */
-    const double ds_40_5 = -t_077d30;  /* d ring1.a.tau / d c123.F */
-    const double ds_40_6 = -t_9bf920;  /* d ring1.a.tau / d c123.w_rel */
+    const double ds_40_5 = -t_a06f84;  /* d ring1.a.tau / d c123.F */
+    const double ds_40_6 = -t_b517fc;  /* d ring1.a.tau / d c123.w_rel */
     const double ds_40_7 = t_68697b;  /* d ring1.a.tau / d c34.s */
-    const double ds_40_8 = t_32340d;  /* d ring1.a.tau / d c34.F */
-    const double ds_40_9 = t_2e9061;  /* d ring1.a.tau / d c34.w_rel */
+    const double ds_40_8 = t_ea1548;  /* d ring1.a.tau / d c34.F */
+    const double ds_40_9 = t_641eac;  /* d ring1.a.tau / d c34.w_rel */
     const double ds_40_10 = 1.0 + t_4b695f;  /* d ring1.a.tau / d p2.ring.tau */
     sw[148] = ds_40_0*sw[38] + ds_40_3*sw[71] + ds_40_4*sw[93] + ds_40_6*sw[4] + ds_40_7*sw[49] + ds_40_9*sw[32] + ds_40_10*sw[126];
     sw[149] = ds_40_0*sw[39] + ds_40_3*sw[72] + ds_40_4*sw[94] + ds_40_6*sw[5] + ds_40_7*sw[50] + ds_40_10*sw[127];
@@ -7461,13 +7406,13 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[156] = ds_40_0*sw[46] + ds_40_3*sw[79] + ds_40_4*sw[101] + ds_40_7*sw[57] + ds_40_8*sw[31] + ds_40_10*sw[134];
     sw[157] = ds_40_0*sw[47] + ds_40_3*sw[80] + ds_40_4*sw[102] + ds_40_7*sw[58] + ds_40_10*sw[135];
     sw[158] = ds_40_0*sw[48] + ds_40_3*sw[81] + ds_40_4*sw[103] + ds_40_7*sw[59] + ds_40_10*sw[136];
-    w->turbine_b_tau = -(t_3552a1 + t_9d6036);  /* models/at4.spool:78 */
+    w->turbine_b_tau = -(t_ca66fe + t_dd31d8);  /* models/at4.spool:78 */
     const double ds_42_0 = t_6a6955;  /* d turbine.b.tau / d c34.s */
-    const double ds_42_1 = t_9b21a2;  /* d turbine.b.tau / d c34.F */
-    const double ds_42_2 = t_361503;  /* d turbine.b.tau / d c34.w_rel */
+    const double ds_42_1 = t_1f262a;  /* d turbine.b.tau / d c34.F */
+    const double ds_42_2 = t_9e57e1;  /* d turbine.b.tau / d c34.w_rel */
     const double ds_42_3 = t_60b1b6;  /* d turbine.b.tau / d c123.s */
-    const double ds_42_4 = t_d86ab5;  /* d turbine.b.tau / d c123.F */
-    const double ds_42_5 = t_cd9364;  /* d turbine.b.tau / d c123.w_rel */
+    const double ds_42_4 = t_1c6939;  /* d turbine.b.tau / d c123.F */
+    const double ds_42_5 = t_8f1ded;  /* d turbine.b.tau / d c123.w_rel */
     sw[159] = ds_42_0*sw[49] + ds_42_2*sw[32] + ds_42_3*sw[93] + ds_42_5*sw[4];
     sw[160] = ds_42_0*sw[50] + ds_42_3*sw[94] + ds_42_5*sw[5];
     sw[161] = ds_42_0*sw[51] + ds_42_2*sw[33] + ds_42_3*sw[95];
@@ -7520,10 +7465,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[200] = ds_58_0*sw[79];
     sw[201] = ds_58_0*sw[80];
     sw[202] = ds_58_0*sw[81];
-    w->c34_a_tau = t_9d6036;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_ca66fe;  /* models/lib/clutch_wet.spool:55 */
     const double ds_60_0 = t_68697b;  /* d c34.a.tau / d c34.s */
-    const double ds_60_1 = t_32340d;  /* d c34.a.tau / d c34.F */
-    const double ds_60_2 = t_2e9061;  /* d c34.a.tau / d c34.w_rel */
+    const double ds_60_1 = t_ea1548;  /* d c34.a.tau / d c34.F */
+    const double ds_60_2 = t_641eac;  /* d c34.a.tau / d c34.w_rel */
     sw[203] = ds_60_0*sw[49] + ds_60_2*sw[32];
     sw[204] = ds_60_0*sw[50];
     sw[205] = ds_60_0*sw[51] + ds_60_2*sw[33];
@@ -7535,10 +7480,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[211] = ds_60_0*sw[57] + ds_60_1*sw[31];
     sw[212] = ds_60_0*sw[58];
     sw[213] = ds_60_0*sw[59];
-    w->c123_a_tau = t_3552a1;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_dd31d8;  /* models/lib/clutch_wet.spool:55 */
     const double ds_61_0 = t_0c7a03;  /* d c123.a.tau / d c123.s */
-    const double ds_61_1 = t_d9138f;  /* d c123.a.tau / d c123.F */
-    const double ds_61_2 = t_274610;  /* d c123.a.tau / d c123.w_rel */
+    const double ds_61_1 = t_979e8f;  /* d c123.a.tau / d c123.F */
+    const double ds_61_2 = t_8d443c;  /* d c123.a.tau / d c123.w_rel */
     sw[214] = ds_61_0*sw[93] + ds_61_2*sw[4];
     sw[215] = ds_61_0*sw[94] + ds_61_2*sw[5];
     sw[216] = ds_61_0*sw[95];
@@ -7550,10 +7495,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[222] = ds_61_0*sw[101];
     sw[223] = ds_61_0*sw[102];
     sw[224] = ds_61_0*sw[103];
-    w->c1r_a_tau = t_5f6272;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_aeaa42;  /* models/lib/clutch_wet.spool:55 */
     const double ds_62_0 = t_be97be;  /* d c1r.a.tau / d c1r.s */
-    const double ds_62_1 = t_4fd65b;  /* d c1r.a.tau / d c1r.F */
-    const double ds_62_2 = t_a5292b;  /* d c1r.a.tau / d c1r.w_rel */
+    const double ds_62_1 = t_1d0942;  /* d c1r.a.tau / d c1r.F */
+    const double ds_62_2 = t_5ea12a;  /* d c1r.a.tau / d c1r.w_rel */
     sw[225] = ds_62_0*sw[38];
     sw[226] = ds_62_0*sw[39];
     sw[227] = ds_62_0*sw[40] + ds_62_2*sw[29];
@@ -7625,7 +7570,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_b7b32b = -t_81c81a;
     w->line_pump_out_q = t_b7b32b;  /* models/lib/hydraulics.spool:97 */
     const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
-    const double t_350782 = (d->rel_20 ? t_188723*p->line_relief_G : 0.0);
+    const double t_350782 = (d->rel_16 ? t_188723*p->line_relief_G : 0.0);
     w->line_relief_a_q = t_350782;  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     const double ds_109_0 = 1.0;  /* d a1r.head.piston.p / d a1r.piston.P */
@@ -7641,15 +7586,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_00d58f = t_6849a3*t_fb7568;
     const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
     const double t_529f57 = sqrt(t_1cd3e1);
-    const double t_f69368 = (d->rel_21 ? t_00d58f/t_529f57 : 0.0);
+    const double t_f69368 = (d->rel_17 ? t_00d58f/t_529f57 : 0.0);
     w->a1r_supply_q = t_f69368;  /* models/lib/hydraulics.spool:166 */
     const double t_7a26d2 = q->q_55*q->q_54;
-    const double t_ad6b31 = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-t_7a26d2) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+    const double t_ad6b31 = (d->rel_17 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-t_7a26d2) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
     const double ds_111_0 = t_ad6b31;  /* d a1r.supply.q / d a1r.prv.L */
     const double t_48173c = 2.0*t_1cd3e1;
     const double t_4818a3 = 2.0*t_529f57;
     const double t_a1ed9d = (t_529f57*t_529f57);
-    const double t_3d5f83 = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
+    const double t_3d5f83 = (d->rel_17 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
     const double ds_111_1 = t_3d5f83;  /* d a1r.supply.q / d a1r.p */
     sw[251] = ds_111_0;
     sw[252] = ds_111_1*sw[250];
@@ -7676,15 +7621,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_550152 = t_bf865f*t_a60720;
     const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
     const double t_58d4fd = sqrt(t_cc772f);
-    const double t_37ecef = (d->rel_22 ? t_550152/t_58d4fd : 0.0);
+    const double t_37ecef = (d->rel_18 ? t_550152/t_58d4fd : 0.0);
     w->a123_supply_q = t_37ecef;  /* models/lib/hydraulics.spool:166 */
     const double t_15ffbf = q->q_59*q->q_58;
-    const double t_18157d = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-t_15ffbf)))*t_a60720/t_58d4fd : 0.0);
+    const double t_18157d = (d->rel_18 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-t_15ffbf)))*t_a60720/t_58d4fd : 0.0);
     const double ds_115_0 = t_18157d;  /* d a123.supply.q / d a123.prv.L */
     const double t_89d422 = 2.0*t_cc772f;
     const double t_2ac648 = 2.0*t_58d4fd;
     const double t_c47196 = (t_58d4fd*t_58d4fd);
-    const double t_aa2d95 = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
+    const double t_aa2d95 = (d->rel_18 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
     const double ds_115_1 = t_aa2d95;  /* d a123.supply.q / d a123.p */
     sw[257] = ds_115_1*sw[255];
     sw[258] = ds_115_0;
@@ -7712,15 +7657,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_2f044d = t_042d76*t_a6dcb0;
     const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
     const double t_f46bd9 = sqrt(t_7f0b14);
-    const double t_20a74b = (d->rel_23 ? t_2f044d/t_f46bd9 : 0.0);
+    const double t_20a74b = (d->rel_19 ? t_2f044d/t_f46bd9 : 0.0);
     w->a34_supply_q = t_20a74b;  /* models/lib/hydraulics.spool:166 */
     const double t_a95cf1 = q->q_62*q->q_63;
-    const double t_737026 = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-t_a95cf1))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+    const double t_737026 = (d->rel_19 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-t_a95cf1))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
     const double ds_119_0 = t_737026;  /* d a34.supply.q / d a34.prv.L */
     const double t_7d6186 = 2.0*t_7f0b14;
     const double t_cc347c = 2.0*t_f46bd9;
     const double t_6e759a = (t_f46bd9*t_f46bd9);
-    const double t_38b56e = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
+    const double t_38b56e = (d->rel_19 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
     const double ds_119_1 = t_38b56e;  /* d a34.supply.q / d a34.p */
     sw[264] = ds_119_1*sw[262];
     sw[265] = ds_119_0;
@@ -7739,15 +7684,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_dc9dbf = t_39bcd8*t_832156;
     const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
     const double t_df8ec6 = sqrt(t_82b692);
-    const double t_f89338 = (d->rel_24 ? t_dc9dbf/t_df8ec6 : 0.0);
+    const double t_f89338 = (d->rel_20 ? t_dc9dbf/t_df8ec6 : 0.0);
     w->a24_supply_q = t_f89338;  /* models/lib/hydraulics.spool:166 */
     const double t_d381b8 = q->q_66*q->q_67;
-    const double t_50c663 = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-t_d381b8) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+    const double t_50c663 = (d->rel_20 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-t_d381b8) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
     const double ds_123_0 = t_50c663;  /* d a24.supply.q / d a24.prv.L */
     const double t_0cd691 = 2.0*t_82b692;
     const double t_2a51f4 = 2.0*t_df8ec6;
     const double t_df7aaa = (t_df8ec6*t_df8ec6);
-    const double t_c16f5b = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
+    const double t_c16f5b = (d->rel_20 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
     const double ds_123_1 = t_c16f5b;  /* d a24.supply.q / d a24.p */
     sw[269] = ds_123_0;
     sw[270] = ds_123_1*sw[268];
@@ -7774,13 +7719,13 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_16bc29 = t_e14143*q->q_72;
     const double t_fb1e9f = x->a1r_prv_v*q->q_129;
     const double t_47540d = 1.0 + t_fb1e9f;
-    const double t_ca61c1 = (d->rel_74 ? t_47540d : 0.0);
+    const double t_ca61c1 = (d->rel_66 ? t_47540d : 0.0);
     const double t_245ca0 = 1.0 - t_fb1e9f;
-    const double t_d19799 = (d->rel_75 ? t_245ca0 : 0.0);
+    const double t_d19799 = (d->rel_67 ? t_245ca0 : 0.0);
     const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
-    w->a1r_prv_F_stop = (d->rel_25 ? t_16bc29*t_ca61c1 : (d->rel_27 ? t_d19799*t_5d437a : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double ds_130_0 = (d->rel_25 ? q->q_72*t_ca61c1 : (d->rel_27 ? q->q_72*t_d19799 : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.L */
-    const double ds_130_1 = (d->rel_25 ? t_16bc29*(d->rel_74 ? q->q_129 : 0.0) : (d->rel_27 ? (d->rel_75 ? -q->q_129 : 0.0)*t_5d437a : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.v */
+    w->a1r_prv_F_stop = (d->rel_21 ? t_16bc29*t_ca61c1 : (d->rel_23 ? t_d19799*t_5d437a : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_130_0 = (d->rel_21 ? q->q_72*t_ca61c1 : (d->rel_23 ? q->q_72*t_d19799 : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.L */
+    const double ds_130_1 = (d->rel_21 ? t_16bc29*(d->rel_66 ? q->q_129 : 0.0) : (d->rel_23 ? (d->rel_67 ? -q->q_129 : 0.0)*t_5d437a : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.v */
     sw[272] = ds_130_0;
     sw[273] = ds_130_1;
     const double t_af9e07 = w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop;
@@ -7798,11 +7743,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_bbae7c = w->a1r_p*t_bdad61;
     const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
     const double t_672192 = sqrt(t_03d0a0);
-    const double t_fe8b6a = -(d->rel_29 ? t_bbae7c/t_672192 : 0.0);
+    const double t_fe8b6a = -(d->rel_25 ? t_bbae7c/t_672192 : 0.0);
     w->a1r_tank_q = t_fe8b6a;  /* models/lib/hydraulics.spool:168 */
-    const double t_69ef4d = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+    const double t_69ef4d = -(d->rel_25 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
     const double ds_132_0 = t_69ef4d;  /* d a1r.tank.q / d a1r.prv.L */
-    const double t_3662ce = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+    const double t_3662ce = -(d->rel_25 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
     const double ds_132_1 = t_3662ce;  /* d a1r.tank.q / d a1r.p */
     sw[277] = ds_132_0;
     sw[278] = ds_132_1*sw[250];
@@ -7816,9 +7761,9 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_134_0 = 1.0;  /* d der(a1r.piston.x) / d a1r.piston.v */
     sw[281] = ds_134_0;
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
-    const double t_cd19ae = (d->rel_30 ? t_575c74 : 0.0);
+    const double t_cd19ae = (d->rel_26 ? t_575c74 : 0.0);
     w->a1r_piston_Pf = t_cd19ae;  /* models/lib/clutch.spool:94 */
-    const double t_8d6d98 = (d->rel_30 ? 1.0 : 0.0);
+    const double t_8d6d98 = (d->rel_26 ? 1.0 : 0.0);
     const double ds_135_0 = t_8d6d98;  /* d a1r.piston.Pf / d a1r.piston.P */
     sw[282] = ds_135_0;
     const double t_603c7a = tanh(q->q_132*x->a1r_piston_v);
@@ -7835,11 +7780,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[283] = ds_136_1;
     sw[284] = ds_136_0*sw[282];
     const double t_46a170 = 1.0 - q->q_133*x->a1r_piston_v;
-    const double t_22eb82 = (d->rel_76 ? t_46a170 : 0.0);
+    const double t_22eb82 = (d->rel_68 ? t_46a170 : 0.0);
     const double t_a94826 = x->a1r_piston_x*q->q_74;
-    w->a1r_piston_F_seat = (d->rel_31 ? t_22eb82*t_a94826 : 0.0);  /* models/lib/clutch.spool:99 */
-    const double ds_137_0 = (d->rel_31 ? q->q_74*t_22eb82 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.x */
-    const double ds_137_1 = (d->rel_31 ? (d->rel_76 ? -q->q_133 : 0.0)*t_a94826 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.v */
+    w->a1r_piston_F_seat = (d->rel_27 ? t_22eb82*t_a94826 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_137_0 = (d->rel_27 ? q->q_74*t_22eb82 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.x */
+    const double ds_137_1 = (d->rel_27 ? (d->rel_68 ? -q->q_133 : 0.0)*t_a94826 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.v */
     sw[285] = ds_137_0;
     sw[286] = ds_137_1;
     const double t_9735ba = t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat;
@@ -7882,13 +7827,13 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_af8433 = t_c23ebe*q->q_78;
     const double t_008b00 = q->q_136*x->a123_prv_v;
     const double t_28f155 = 1.0 + t_008b00;
-    const double t_01c24b = (d->rel_77 ? t_28f155 : 0.0);
+    const double t_01c24b = (d->rel_69 ? t_28f155 : 0.0);
     const double t_e52ea0 = 1.0 - t_008b00;
-    const double t_51296c = (d->rel_78 ? t_e52ea0 : 0.0);
+    const double t_51296c = (d->rel_70 ? t_e52ea0 : 0.0);
     const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
-    w->a123_prv_F_stop = (d->rel_33 ? t_af8433*t_01c24b : (d->rel_35 ? t_51296c*t_e16560 : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double ds_144_0 = (d->rel_33 ? t_01c24b*q->q_78 : (d->rel_35 ? t_51296c*q->q_78 : 0.0));  /* d a123.prv.F_stop / d a123.prv.L */
-    const double ds_144_1 = (d->rel_33 ? t_af8433*(d->rel_77 ? q->q_136 : 0.0) : (d->rel_35 ? t_e16560*(d->rel_78 ? -q->q_136 : 0.0) : 0.0));  /* d a123.prv.F_stop / d a123.prv.v */
+    w->a123_prv_F_stop = (d->rel_29 ? t_af8433*t_01c24b : (d->rel_31 ? t_51296c*t_e16560 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_144_0 = (d->rel_29 ? t_01c24b*q->q_78 : (d->rel_31 ? t_51296c*q->q_78 : 0.0));  /* d a123.prv.F_stop / d a123.prv.L */
+    const double ds_144_1 = (d->rel_29 ? t_af8433*(d->rel_69 ? q->q_136 : 0.0) : (d->rel_31 ? t_e16560*(d->rel_70 ? -q->q_136 : 0.0) : 0.0));  /* d a123.prv.F_stop / d a123.prv.v */
     sw[294] = ds_144_0;
     sw[295] = ds_144_1;
     const double t_9de443 = w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop;
@@ -7907,11 +7852,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_6f8a40 = t_0cd90b*w->a123_p;
     const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
     const double t_3e7cc4 = sqrt(t_d1ee7b);
-    const double t_64b336 = -(d->rel_37 ? t_6f8a40/t_3e7cc4 : 0.0);
+    const double t_64b336 = -(d->rel_33 ? t_6f8a40/t_3e7cc4 : 0.0);
     w->a123_tank_q = t_64b336;  /* models/lib/hydraulics.spool:168 */
-    const double t_3ca25a = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+    const double t_3ca25a = -(d->rel_33 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
     const double ds_146_0 = t_3ca25a;  /* d a123.tank.q / d a123.prv.L */
-    const double t_3114af = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
+    const double t_3114af = -(d->rel_33 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
     const double ds_146_1 = t_3114af;  /* d a123.tank.q / d a123.p */
     sw[300] = ds_146_1*sw[255];
     sw[301] = ds_146_0;
@@ -7927,9 +7872,9 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_148_0 = 1.0;  /* d der(a123.piston.x) / d a123.piston.v */
     sw[306] = ds_148_0;
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
-    const double t_1f6a0c = (d->rel_38 ? t_40be71 : 0.0);
+    const double t_1f6a0c = (d->rel_34 ? t_40be71 : 0.0);
     w->a123_piston_Pf = t_1f6a0c;  /* models/lib/clutch.spool:94 */
-    const double t_b2b191 = (d->rel_38 ? 1.0 : 0.0);
+    const double t_b2b191 = (d->rel_34 ? 1.0 : 0.0);
     const double ds_149_0 = t_b2b191;  /* d a123.piston.Pf / d a123.piston.P */
     sw[307] = ds_149_0;
     const double t_e5acfb = tanh(q->q_139*x->a123_piston_v);
@@ -7947,10 +7892,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[309] = ds_150_0*sw[307];
     const double t_9adbdc = q->q_80*x->a123_piston_x;
     const double t_a7fd19 = 1.0 - q->q_140*x->a123_piston_v;
-    const double t_0e9d08 = (d->rel_79 ? t_a7fd19 : 0.0);
-    w->a123_piston_F_seat = (d->rel_39 ? t_9adbdc*t_0e9d08 : 0.0);  /* models/lib/clutch.spool:99 */
-    const double ds_151_0 = (d->rel_39 ? q->q_80*t_0e9d08 : 0.0);  /* d a123.piston.F_seat / d a123.piston.x */
-    const double ds_151_1 = (d->rel_39 ? (d->rel_79 ? -q->q_140 : 0.0)*t_9adbdc : 0.0);  /* d a123.piston.F_seat / d a123.piston.v */
+    const double t_0e9d08 = (d->rel_71 ? t_a7fd19 : 0.0);
+    w->a123_piston_F_seat = (d->rel_35 ? t_9adbdc*t_0e9d08 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_151_0 = (d->rel_35 ? q->q_80*t_0e9d08 : 0.0);  /* d a123.piston.F_seat / d a123.piston.x */
+    const double ds_151_1 = (d->rel_35 ? (d->rel_71 ? -q->q_140 : 0.0)*t_9adbdc : 0.0);  /* d a123.piston.F_seat / d a123.piston.v */
     sw[310] = ds_151_0;
     sw[311] = ds_151_1;
     const double t_33a9e3 = p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat;
@@ -7992,15 +7937,15 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[319] = ds_157_0;
     const double t_939db6 = q->q_143*x->a34_prv_v;
     const double t_1cd160 = 1.0 + t_939db6;
-    const double t_8947cf = (d->rel_80 ? t_1cd160 : 0.0);
+    const double t_8947cf = (d->rel_72 ? t_1cd160 : 0.0);
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
     const double t_63bd74 = t_130894*q->q_84;
     const double t_ac4ae1 = 1.0 - t_939db6;
-    const double t_e96d1a = (d->rel_81 ? t_ac4ae1 : 0.0);
+    const double t_e96d1a = (d->rel_73 ? t_ac4ae1 : 0.0);
     const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
-    w->a34_prv_F_stop = (d->rel_41 ? t_8947cf*t_63bd74 : (d->rel_43 ? t_e96d1a*t_396e4e : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double ds_158_0 = (d->rel_41 ? q->q_84*t_8947cf : (d->rel_43 ? q->q_84*t_e96d1a : 0.0));  /* d a34.prv.F_stop / d a34.prv.L */
-    const double ds_158_1 = (d->rel_41 ? t_63bd74*(d->rel_80 ? q->q_143 : 0.0) : (d->rel_43 ? (d->rel_81 ? -q->q_143 : 0.0)*t_396e4e : 0.0));  /* d a34.prv.F_stop / d a34.prv.v */
+    w->a34_prv_F_stop = (d->rel_37 ? t_8947cf*t_63bd74 : (d->rel_39 ? t_e96d1a*t_396e4e : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_158_0 = (d->rel_37 ? q->q_84*t_8947cf : (d->rel_39 ? q->q_84*t_e96d1a : 0.0));  /* d a34.prv.F_stop / d a34.prv.L */
+    const double ds_158_1 = (d->rel_37 ? t_63bd74*(d->rel_72 ? q->q_143 : 0.0) : (d->rel_39 ? (d->rel_73 ? -q->q_143 : 0.0)*t_396e4e : 0.0));  /* d a34.prv.F_stop / d a34.prv.v */
     sw[320] = ds_158_0;
     sw[321] = ds_158_1;
     const double t_7ae4aa = w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop;
@@ -8019,11 +7964,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_869fb0 = t_abfc04*w->a34_p;
     const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
     const double t_709487 = sqrt(t_6d008a);
-    const double t_b4ff94 = -(d->rel_45 ? t_869fb0/t_709487 : 0.0);
+    const double t_b4ff94 = -(d->rel_41 ? t_869fb0/t_709487 : 0.0);
     w->a34_tank_q = t_b4ff94;  /* models/lib/hydraulics.spool:168 */
-    const double t_5bf4bb = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+    const double t_5bf4bb = -(d->rel_41 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
     const double ds_160_0 = t_5bf4bb;  /* d a34.tank.q / d a34.prv.L */
-    const double t_d3ced2 = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
+    const double t_d3ced2 = -(d->rel_41 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
     const double ds_160_1 = t_d3ced2;  /* d a34.tank.q / d a34.p */
     sw[326] = ds_160_1*sw[262];
     sw[327] = ds_160_0;
@@ -8039,9 +7984,9 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_162_0 = 1.0;  /* d der(a34.piston.x) / d a34.piston.v */
     sw[332] = ds_162_0;
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t_5d50df = (d->rel_46 ? t_d21364 : 0.0);
+    const double t_5d50df = (d->rel_42 ? t_d21364 : 0.0);
     w->a34_piston_Pf = t_5d50df;  /* models/lib/clutch.spool:94 */
-    const double t_5d99f9 = (d->rel_46 ? 1.0 : 0.0);
+    const double t_5d99f9 = (d->rel_42 ? 1.0 : 0.0);
     const double ds_163_0 = t_5d99f9;  /* d a34.piston.Pf / d a34.piston.P */
     sw[333] = ds_163_0;
     const double t_1a8a25 = tanh(x->a34_piston_v*q->q_146);
@@ -8059,10 +8004,10 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[335] = ds_164_0*sw[333];
     const double t_bf5fd2 = x->a34_piston_x*q->q_86;
     const double t_ca6d7c = 1.0 - x->a34_piston_v*q->q_147;
-    const double t_026514 = (d->rel_82 ? t_ca6d7c : 0.0);
-    w->a34_piston_F_seat = (d->rel_47 ? t_bf5fd2*t_026514 : 0.0);  /* models/lib/clutch.spool:99 */
-    const double ds_165_0 = (d->rel_47 ? q->q_86*t_026514 : 0.0);  /* d a34.piston.F_seat / d a34.piston.x */
-    const double ds_165_1 = (d->rel_47 ? t_bf5fd2*(d->rel_82 ? -q->q_147 : 0.0) : 0.0);  /* d a34.piston.F_seat / d a34.piston.v */
+    const double t_026514 = (d->rel_74 ? t_ca6d7c : 0.0);
+    w->a34_piston_F_seat = (d->rel_43 ? t_bf5fd2*t_026514 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_165_0 = (d->rel_43 ? q->q_86*t_026514 : 0.0);  /* d a34.piston.F_seat / d a34.piston.x */
+    const double ds_165_1 = (d->rel_43 ? t_bf5fd2*(d->rel_74 ? -q->q_147 : 0.0) : 0.0);  /* d a34.piston.F_seat / d a34.piston.v */
     sw[336] = ds_165_0;
     sw[337] = ds_165_1;
     const double t_de14e1 = w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F);
@@ -8106,13 +8051,13 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_7e19cf = t_9cbb6b*q->q_90;
     const double t_e409f0 = x->a24_prv_v*q->q_150;
     const double t_3e72d1 = 1.0 + t_e409f0;
-    const double t_a901ee = (d->rel_83 ? t_3e72d1 : 0.0);
+    const double t_a901ee = (d->rel_75 ? t_3e72d1 : 0.0);
     const double t_c41c3c = 1.0 - t_e409f0;
-    const double t_ccf292 = (d->rel_84 ? t_c41c3c : 0.0);
+    const double t_ccf292 = (d->rel_76 ? t_c41c3c : 0.0);
     const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
-    w->a24_prv_F_stop = (d->rel_49 ? t_7e19cf*t_a901ee : (d->rel_51 ? t_ccf292*t_e0dc23 : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double ds_172_0 = (d->rel_49 ? q->q_90*t_a901ee : (d->rel_51 ? t_ccf292*q->q_90 : 0.0));  /* d a24.prv.F_stop / d a24.prv.L */
-    const double ds_172_1 = (d->rel_49 ? (d->rel_83 ? q->q_150 : 0.0)*t_7e19cf : (d->rel_51 ? (d->rel_84 ? -q->q_150 : 0.0)*t_e0dc23 : 0.0));  /* d a24.prv.F_stop / d a24.prv.v */
+    w->a24_prv_F_stop = (d->rel_45 ? t_7e19cf*t_a901ee : (d->rel_47 ? t_ccf292*t_e0dc23 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_172_0 = (d->rel_45 ? q->q_90*t_a901ee : (d->rel_47 ? t_ccf292*q->q_90 : 0.0));  /* d a24.prv.F_stop / d a24.prv.L */
+    const double ds_172_1 = (d->rel_45 ? (d->rel_75 ? q->q_150 : 0.0)*t_7e19cf : (d->rel_47 ? (d->rel_76 ? -q->q_150 : 0.0)*t_e0dc23 : 0.0));  /* d a24.prv.F_stop / d a24.prv.v */
     sw[346] = ds_172_0;
     sw[347] = ds_172_1;
     const double t_378e97 = w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop;
@@ -8130,11 +8075,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double t_64e7fb = t_6fcfbb*w->a24_p;
     const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
     const double t_741cfa = sqrt(t_f852ee);
-    const double t_3fba95 = -(d->rel_53 ? t_64e7fb/t_741cfa : 0.0);
+    const double t_3fba95 = -(d->rel_49 ? t_64e7fb/t_741cfa : 0.0);
     w->a24_tank_q = t_3fba95;  /* models/lib/hydraulics.spool:168 */
-    const double t_676fa6 = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+    const double t_676fa6 = -(d->rel_49 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
     const double ds_174_0 = t_676fa6;  /* d a24.tank.q / d a24.prv.L */
-    const double t_0575f5 = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
+    const double t_0575f5 = -(d->rel_49 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
     const double ds_174_1 = t_0575f5;  /* d a24.tank.q / d a24.p */
     sw[351] = ds_174_0;
     sw[352] = ds_174_1*sw[268];
@@ -8148,9 +8093,9 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     const double ds_176_0 = 1.0;  /* d der(a24.piston.x) / d a24.piston.v */
     sw[355] = ds_176_0;
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    const double t_5167e6 = (d->rel_54 ? t_dde85c : 0.0);
+    const double t_5167e6 = (d->rel_50 ? t_dde85c : 0.0);
     w->a24_piston_Pf = t_5167e6;  /* models/lib/clutch.spool:94 */
-    const double t_671122 = (d->rel_54 ? 1.0 : 0.0);
+    const double t_671122 = (d->rel_50 ? 1.0 : 0.0);
     const double ds_177_0 = t_671122;  /* d a24.piston.Pf / d a24.piston.P */
     sw[356] = ds_177_0;
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
@@ -8167,11 +8112,11 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[357] = ds_178_1;
     sw[358] = ds_178_0*sw[356];
     const double t_de0f66 = 1.0 - q->q_154*x->a24_piston_v;
-    const double t_bed958 = (d->rel_85 ? t_de0f66 : 0.0);
+    const double t_bed958 = (d->rel_77 ? t_de0f66 : 0.0);
     const double t_a65020 = x->a24_piston_x*q->q_92;
-    w->a24_piston_F_seat = (d->rel_55 ? t_bed958*t_a65020 : 0.0);  /* models/lib/clutch.spool:99 */
-    const double ds_179_0 = (d->rel_55 ? t_bed958*q->q_92 : 0.0);  /* d a24.piston.F_seat / d a24.piston.x */
-    const double ds_179_1 = (d->rel_55 ? (d->rel_85 ? -q->q_154 : 0.0)*t_a65020 : 0.0);  /* d a24.piston.F_seat / d a24.piston.v */
+    w->a24_piston_F_seat = (d->rel_51 ? t_bed958*t_a65020 : 0.0);  /* models/lib/clutch.spool:99 */
+    const double ds_179_0 = (d->rel_51 ? t_bed958*q->q_92 : 0.0);  /* d a24.piston.F_seat / d a24.piston.x */
+    const double ds_179_1 = (d->rel_51 ? (d->rel_77 ? -q->q_154 : 0.0)*t_a65020 : 0.0);  /* d a24.piston.F_seat / d a24.piston.v */
     sw[359] = ds_179_0;
     sw[360] = ds_179_1;
     const double t_4eb766 = t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat;

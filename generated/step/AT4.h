@@ -10,9 +10,9 @@
 #define AT4_NY 32  /* outputs */
 #define AT4_NP 437  /* tunable parameters (AT4_params) */
 #define AT4_NQ 157  /* values derived from them (AT4_derived) */
-#define AT4_ND 212  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 90 held relations */
+#define AT4_ND 204  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 82 held relations */
 #define AT4_NK 7  /* solver work area (AT4_work): Newton warm starts */
-#define AT4_NZ 77  /* zero-crossing functions */
+#define AT4_NZ 73  /* zero-crossing functions */
 #define AT4_NW 212  /* algebraic variables and derivatives */
 #define AT4_STEP 0.001  /* fixed step of AT4_step, s */
 
@@ -846,83 +846,75 @@ typedef struct AT4_discrete {
     double rel_10;  /* held relation tc.sr <= (tc.sr_switch - tc.sr_blend), 0 or 1 */
     double rel_11;  /* held relation tc.sr >= (tc.sr_switch + tc.sr_blend), 0 or 1 */
     double rel_12;  /* held relation c24.F > 0, 0 or 1 */
-    double rel_13;  /* held relation c24.w_rel < 0, 0 or 1 */
-    double rel_14;  /* held relation c1r.F > 0, 0 or 1 */
-    double rel_15;  /* held relation c1r.w_rel < 0, 0 or 1 */
-    double rel_16;  /* held relation c34.F > 0, 0 or 1 */
-    double rel_17;  /* held relation c34.w_rel < 0, 0 or 1 */
-    double rel_18;  /* held relation c123.F > 0, 0 or 1 */
-    double rel_19;  /* held relation c123.w_rel < 0, 0 or 1 */
-    double rel_20;  /* held relation line.pump.out.p > line.relief.p_crack, 0 or 1 */
-    double rel_21;  /* held relation a1r.prv.L > 0, 0 or 1 */
-    double rel_22;  /* held relation a123.prv.L > 0, 0 or 1 */
-    double rel_23;  /* held relation a34.prv.L > 0, 0 or 1 */
-    double rel_24;  /* held relation a24.prv.L > 0, 0 or 1 */
-    double rel_25;  /* held relation a1r.prv.L > a1r.prv.L_max, 0 or 1 */
-    double rel_26;  /* held relation 1 + a1r.prv.v/a1r.prv.v_stop > 0, 0 or 1 */
-    double rel_27;  /* held relation a1r.prv.L < (-a1r.prv.L_max), 0 or 1 */
-    double rel_28;  /* held relation 1 - a1r.prv.v/a1r.prv.v_stop > 0, 0 or 1 */
-    double rel_29;  /* held relation a1r.prv.L < 0, 0 or 1 */
-    double rel_30;  /* held relation a1r.piston.P + a1r.piston.P_c > 0, 0 or 1 */
-    double rel_31;  /* held relation a1r.piston.x < 0, 0 or 1 */
-    double rel_32;  /* held relation 1 - a1r.piston.v/a1r.piston.v_seat > 0, 0 or 1 */
-    double rel_33;  /* held relation a123.prv.L > a123.prv.L_max, 0 or 1 */
-    double rel_34;  /* held relation 1 + a123.prv.v/a123.prv.v_stop > 0, 0 or 1 */
-    double rel_35;  /* held relation a123.prv.L < (-a123.prv.L_max), 0 or 1 */
-    double rel_36;  /* held relation 1 - a123.prv.v/a123.prv.v_stop > 0, 0 or 1 */
-    double rel_37;  /* held relation a123.prv.L < 0, 0 or 1 */
-    double rel_38;  /* held relation a123.piston.P + a123.piston.P_c > 0, 0 or 1 */
-    double rel_39;  /* held relation a123.piston.x < 0, 0 or 1 */
-    double rel_40;  /* held relation 1 - a123.piston.v/a123.piston.v_seat > 0, 0 or 1 */
-    double rel_41;  /* held relation a34.prv.L > a34.prv.L_max, 0 or 1 */
-    double rel_42;  /* held relation 1 + a34.prv.v/a34.prv.v_stop > 0, 0 or 1 */
-    double rel_43;  /* held relation a34.prv.L < (-a34.prv.L_max), 0 or 1 */
-    double rel_44;  /* held relation 1 - a34.prv.v/a34.prv.v_stop > 0, 0 or 1 */
-    double rel_45;  /* held relation a34.prv.L < 0, 0 or 1 */
-    double rel_46;  /* held relation a34.piston.P + a34.piston.P_c > 0, 0 or 1 */
-    double rel_47;  /* held relation a34.piston.x < 0, 0 or 1 */
-    double rel_48;  /* held relation 1 - a34.piston.v/a34.piston.v_seat > 0, 0 or 1 */
-    double rel_49;  /* held relation a24.prv.L > a24.prv.L_max, 0 or 1 */
-    double rel_50;  /* held relation 1 + a24.prv.v/a24.prv.v_stop > 0, 0 or 1 */
-    double rel_51;  /* held relation a24.prv.L < (-a24.prv.L_max), 0 or 1 */
-    double rel_52;  /* held relation 1 - a24.prv.v/a24.prv.v_stop > 0, 0 or 1 */
-    double rel_53;  /* held relation a24.prv.L < 0, 0 or 1 */
-    double rel_54;  /* held relation a24.piston.P + a24.piston.P_c > 0, 0 or 1 */
-    double rel_55;  /* held relation a24.piston.x < 0, 0 or 1 */
-    double rel_56;  /* held relation 1 - a24.piston.v/a24.piston.v_seat > 0, 0 or 1 */
-    double rel_57;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) <= (tc.sr_switch - tc.sr_blend), 0 or 1 */
-    double rel_58;  /* held relation eng.w > tc.w_min, 0 or 1 */
-    double rel_59;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend), 0 or 1 */
-    double rel_60;  /* held relation (if a34.piston.x > a34.piston.x_fill then a34.piston.k_pack*(a34.piston.x - a34.piston.x_fill)*(1 + ((a34.piston.x - a34.piston.x_fill)/a34.piston.dx_ref)^2) else 0)*(if 1 + a34.piston.v/a34.piston.v_pack > 0 then 1 + a34.piston.v/a34.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_61;  /* held relation turbine.w - ring1.w < 0, 0 or 1 */
-    double rel_62;  /* held relation (if a123.piston.x > a123.piston.x_fill then a123.piston.k_pack*(a123.piston.x - a123.piston.x_fill)*(1 + ((a123.piston.x - a123.piston.x_fill)/a123.piston.dx_ref)^2) else 0)*(if 1 + a123.piston.v/a123.piston.v_pack > 0 then 1 + a123.piston.v/a123.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_63;  /* held relation turbine.w - sun1.w < 0, 0 or 1 */
-    double rel_64;  /* held relation (if a1r.piston.x > a1r.piston.x_fill then a1r.piston.k_pack*(a1r.piston.x - a1r.piston.x_fill)*(1 + ((a1r.piston.x - a1r.piston.x_fill)/a1r.piston.dx_ref)^2) else 0)*(if 1 + a1r.piston.v/a1r.piston.v_pack > 0 then 1 + a1r.piston.v/a1r.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_65;  /* held relation ring1.w < 0, 0 or 1 */
-    double rel_66;  /* held relation (if a24.piston.x > a24.piston.x_fill then a24.piston.k_pack*(a24.piston.x - a24.piston.x_fill)*(1 + ((a24.piston.x - a24.piston.x_fill)/a24.piston.dx_ref)^2) else 0)*(if 1 + a24.piston.v/a24.piston.v_pack > 0 then 1 + a24.piston.v/a24.piston.v_pack else 0) > 0, 0 or 1 */
-    double rel_67;  /* held relation (ring1.w*(p2.S + p2.R) - p2.R*((sun1.w*p1.S + ring1.w*p1.R)/(p1.S + p1.R)))/p2.S < 0, 0 or 1 */
-    double rel_68;  /* held relation (sun1.w*p1.S + ring1.w*p1.R)/(p1.S + p1.R)/fd.r/(1/veh.r_r) < 0, 0 or 1 */
-    double rel_69;  /* held relation line.pipe.p > line.relief.p_crack, 0 or 1 */
-    double rel_70;  /* held relation 1 + a123.piston.v*(1/a123.piston.v_pack) > 0, 0 or 1 */
-    double rel_71;  /* held relation 1 + a24.piston.v*(1/a24.piston.v_pack) > 0, 0 or 1 */
-    double rel_72;  /* held relation 1 + a1r.piston.v*(1/a1r.piston.v_pack) > 0, 0 or 1 */
-    double rel_73;  /* held relation 1 + a34.piston.v*(1/a34.piston.v_pack) > 0, 0 or 1 */
-    double rel_74;  /* held relation 1 + a1r.prv.v*(1/a1r.prv.v_stop) > 0, 0 or 1 */
-    double rel_75;  /* held relation 1 - a1r.prv.v*(1/a1r.prv.v_stop) > 0, 0 or 1 */
-    double rel_76;  /* held relation 1 - a1r.piston.v*(1/a1r.piston.v_seat) > 0, 0 or 1 */
-    double rel_77;  /* held relation 1 + a123.prv.v*(1/a123.prv.v_stop) > 0, 0 or 1 */
-    double rel_78;  /* held relation 1 - a123.prv.v*(1/a123.prv.v_stop) > 0, 0 or 1 */
-    double rel_79;  /* held relation 1 - a123.piston.v*(1/a123.piston.v_seat) > 0, 0 or 1 */
-    double rel_80;  /* held relation 1 + a34.prv.v*(1/a34.prv.v_stop) > 0, 0 or 1 */
-    double rel_81;  /* held relation 1 - a34.prv.v*(1/a34.prv.v_stop) > 0, 0 or 1 */
-    double rel_82;  /* held relation 1 - a34.piston.v*(1/a34.piston.v_seat) > 0, 0 or 1 */
-    double rel_83;  /* held relation 1 + a24.prv.v*(1/a24.prv.v_stop) > 0, 0 or 1 */
-    double rel_84;  /* held relation 1 - a24.prv.v*(1/a24.prv.v_stop) > 0, 0 or 1 */
-    double rel_85;  /* held relation 1 - a24.piston.v*(1/a24.piston.v_seat) > 0, 0 or 1 */
-    double rel_86;  /* held relation (if a34.piston.x > a34.piston.x_fill then a34.piston.k_pack*(a34.piston.x - a34.piston.x_fill)*(1 + ((a34.piston.x - a34.piston.x_fill)*(1/a34.piston.dx_ref))^2) else 0)*(if 1 + a34.piston.v*(1/a34.piston.v_pack) > 0 then 1 + a34.piston.v*(1/a34.piston.v_pack) else 0) > 0, 0 or 1 */
-    double rel_87;  /* held relation (if a123.piston.x > a123.piston.x_fill then a123.piston.k_pack*(a123.piston.x - a123.piston.x_fill)*(1 + ((a123.piston.x - a123.piston.x_fill)*(1/a123.piston.dx_ref))^2) else 0)*(if 1 + a123.piston.v*(1/a123.piston.v_pack) > 0 then 1 + a123.piston.v*(1/a123.piston.v_pack) else 0) > 0, 0 or 1 */
-    double rel_88;  /* held relation (if a1r.piston.x > a1r.piston.x_fill then a1r.piston.k_pack*(a1r.piston.x - a1r.piston.x_fill)*(1 + ((a1r.piston.x - a1r.piston.x_fill)*(1/a1r.piston.dx_ref))^2) else 0)*(if 1 + a1r.piston.v*(1/a1r.piston.v_pack) > 0 then 1 + a1r.piston.v*(1/a1r.piston.v_pack) else 0) > 0, 0 or 1 */
-    double rel_89;  /* held relation (1/(1/veh.r_r))*((1/fd.r)*((sun1.w*p1.S + ring1.w*p1.R)*(1/(p1.S + p1.R)))) < 0, 0 or 1 */
+    double rel_13;  /* held relation c1r.F > 0, 0 or 1 */
+    double rel_14;  /* held relation c34.F > 0, 0 or 1 */
+    double rel_15;  /* held relation c123.F > 0, 0 or 1 */
+    double rel_16;  /* held relation line.pump.out.p > line.relief.p_crack, 0 or 1 */
+    double rel_17;  /* held relation a1r.prv.L > 0, 0 or 1 */
+    double rel_18;  /* held relation a123.prv.L > 0, 0 or 1 */
+    double rel_19;  /* held relation a34.prv.L > 0, 0 or 1 */
+    double rel_20;  /* held relation a24.prv.L > 0, 0 or 1 */
+    double rel_21;  /* held relation a1r.prv.L > a1r.prv.L_max, 0 or 1 */
+    double rel_22;  /* held relation 1 + a1r.prv.v/a1r.prv.v_stop > 0, 0 or 1 */
+    double rel_23;  /* held relation a1r.prv.L < (-a1r.prv.L_max), 0 or 1 */
+    double rel_24;  /* held relation 1 - a1r.prv.v/a1r.prv.v_stop > 0, 0 or 1 */
+    double rel_25;  /* held relation a1r.prv.L < 0, 0 or 1 */
+    double rel_26;  /* held relation a1r.piston.P + a1r.piston.P_c > 0, 0 or 1 */
+    double rel_27;  /* held relation a1r.piston.x < 0, 0 or 1 */
+    double rel_28;  /* held relation 1 - a1r.piston.v/a1r.piston.v_seat > 0, 0 or 1 */
+    double rel_29;  /* held relation a123.prv.L > a123.prv.L_max, 0 or 1 */
+    double rel_30;  /* held relation 1 + a123.prv.v/a123.prv.v_stop > 0, 0 or 1 */
+    double rel_31;  /* held relation a123.prv.L < (-a123.prv.L_max), 0 or 1 */
+    double rel_32;  /* held relation 1 - a123.prv.v/a123.prv.v_stop > 0, 0 or 1 */
+    double rel_33;  /* held relation a123.prv.L < 0, 0 or 1 */
+    double rel_34;  /* held relation a123.piston.P + a123.piston.P_c > 0, 0 or 1 */
+    double rel_35;  /* held relation a123.piston.x < 0, 0 or 1 */
+    double rel_36;  /* held relation 1 - a123.piston.v/a123.piston.v_seat > 0, 0 or 1 */
+    double rel_37;  /* held relation a34.prv.L > a34.prv.L_max, 0 or 1 */
+    double rel_38;  /* held relation 1 + a34.prv.v/a34.prv.v_stop > 0, 0 or 1 */
+    double rel_39;  /* held relation a34.prv.L < (-a34.prv.L_max), 0 or 1 */
+    double rel_40;  /* held relation 1 - a34.prv.v/a34.prv.v_stop > 0, 0 or 1 */
+    double rel_41;  /* held relation a34.prv.L < 0, 0 or 1 */
+    double rel_42;  /* held relation a34.piston.P + a34.piston.P_c > 0, 0 or 1 */
+    double rel_43;  /* held relation a34.piston.x < 0, 0 or 1 */
+    double rel_44;  /* held relation 1 - a34.piston.v/a34.piston.v_seat > 0, 0 or 1 */
+    double rel_45;  /* held relation a24.prv.L > a24.prv.L_max, 0 or 1 */
+    double rel_46;  /* held relation 1 + a24.prv.v/a24.prv.v_stop > 0, 0 or 1 */
+    double rel_47;  /* held relation a24.prv.L < (-a24.prv.L_max), 0 or 1 */
+    double rel_48;  /* held relation 1 - a24.prv.v/a24.prv.v_stop > 0, 0 or 1 */
+    double rel_49;  /* held relation a24.prv.L < 0, 0 or 1 */
+    double rel_50;  /* held relation a24.piston.P + a24.piston.P_c > 0, 0 or 1 */
+    double rel_51;  /* held relation a24.piston.x < 0, 0 or 1 */
+    double rel_52;  /* held relation 1 - a24.piston.v/a24.piston.v_seat > 0, 0 or 1 */
+    double rel_53;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) <= (tc.sr_switch - tc.sr_blend), 0 or 1 */
+    double rel_54;  /* held relation eng.w > tc.w_min, 0 or 1 */
+    double rel_55;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend), 0 or 1 */
+    double rel_56;  /* held relation (if a34.piston.x > a34.piston.x_fill then a34.piston.k_pack*(a34.piston.x - a34.piston.x_fill)*(1 + ((a34.piston.x - a34.piston.x_fill)/a34.piston.dx_ref)^2) else 0)*(if 1 + a34.piston.v/a34.piston.v_pack > 0 then 1 + a34.piston.v/a34.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_57;  /* held relation (if a123.piston.x > a123.piston.x_fill then a123.piston.k_pack*(a123.piston.x - a123.piston.x_fill)*(1 + ((a123.piston.x - a123.piston.x_fill)/a123.piston.dx_ref)^2) else 0)*(if 1 + a123.piston.v/a123.piston.v_pack > 0 then 1 + a123.piston.v/a123.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_58;  /* held relation (if a1r.piston.x > a1r.piston.x_fill then a1r.piston.k_pack*(a1r.piston.x - a1r.piston.x_fill)*(1 + ((a1r.piston.x - a1r.piston.x_fill)/a1r.piston.dx_ref)^2) else 0)*(if 1 + a1r.piston.v/a1r.piston.v_pack > 0 then 1 + a1r.piston.v/a1r.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_59;  /* held relation (if a24.piston.x > a24.piston.x_fill then a24.piston.k_pack*(a24.piston.x - a24.piston.x_fill)*(1 + ((a24.piston.x - a24.piston.x_fill)/a24.piston.dx_ref)^2) else 0)*(if 1 + a24.piston.v/a24.piston.v_pack > 0 then 1 + a24.piston.v/a24.piston.v_pack else 0) > 0, 0 or 1 */
+    double rel_60;  /* held relation (sun1.w*p1.S + ring1.w*p1.R)/(p1.S + p1.R)/fd.r/(1/veh.r_r) < 0, 0 or 1 */
+    double rel_61;  /* held relation line.pipe.p > line.relief.p_crack, 0 or 1 */
+    double rel_62;  /* held relation 1 + a123.piston.v*(1/a123.piston.v_pack) > 0, 0 or 1 */
+    double rel_63;  /* held relation 1 + a24.piston.v*(1/a24.piston.v_pack) > 0, 0 or 1 */
+    double rel_64;  /* held relation 1 + a1r.piston.v*(1/a1r.piston.v_pack) > 0, 0 or 1 */
+    double rel_65;  /* held relation 1 + a34.piston.v*(1/a34.piston.v_pack) > 0, 0 or 1 */
+    double rel_66;  /* held relation 1 + a1r.prv.v*(1/a1r.prv.v_stop) > 0, 0 or 1 */
+    double rel_67;  /* held relation 1 - a1r.prv.v*(1/a1r.prv.v_stop) > 0, 0 or 1 */
+    double rel_68;  /* held relation 1 - a1r.piston.v*(1/a1r.piston.v_seat) > 0, 0 or 1 */
+    double rel_69;  /* held relation 1 + a123.prv.v*(1/a123.prv.v_stop) > 0, 0 or 1 */
+    double rel_70;  /* held relation 1 - a123.prv.v*(1/a123.prv.v_stop) > 0, 0 or 1 */
+    double rel_71;  /* held relation 1 - a123.piston.v*(1/a123.piston.v_seat) > 0, 0 or 1 */
+    double rel_72;  /* held relation 1 + a34.prv.v*(1/a34.prv.v_stop) > 0, 0 or 1 */
+    double rel_73;  /* held relation 1 - a34.prv.v*(1/a34.prv.v_stop) > 0, 0 or 1 */
+    double rel_74;  /* held relation 1 - a34.piston.v*(1/a34.piston.v_seat) > 0, 0 or 1 */
+    double rel_75;  /* held relation 1 + a24.prv.v*(1/a24.prv.v_stop) > 0, 0 or 1 */
+    double rel_76;  /* held relation 1 - a24.prv.v*(1/a24.prv.v_stop) > 0, 0 or 1 */
+    double rel_77;  /* held relation 1 - a24.piston.v*(1/a24.piston.v_seat) > 0, 0 or 1 */
+    double rel_78;  /* held relation (if a34.piston.x > a34.piston.x_fill then a34.piston.k_pack*(a34.piston.x - a34.piston.x_fill)*(1 + ((a34.piston.x - a34.piston.x_fill)*(1/a34.piston.dx_ref))^2) else 0)*(if 1 + a34.piston.v*(1/a34.piston.v_pack) > 0 then 1 + a34.piston.v*(1/a34.piston.v_pack) else 0) > 0, 0 or 1 */
+    double rel_79;  /* held relation (if a123.piston.x > a123.piston.x_fill then a123.piston.k_pack*(a123.piston.x - a123.piston.x_fill)*(1 + ((a123.piston.x - a123.piston.x_fill)*(1/a123.piston.dx_ref))^2) else 0)*(if 1 + a123.piston.v*(1/a123.piston.v_pack) > 0 then 1 + a123.piston.v*(1/a123.piston.v_pack) else 0) > 0, 0 or 1 */
+    double rel_80;  /* held relation (if a1r.piston.x > a1r.piston.x_fill then a1r.piston.k_pack*(a1r.piston.x - a1r.piston.x_fill)*(1 + ((a1r.piston.x - a1r.piston.x_fill)*(1/a1r.piston.dx_ref))^2) else 0)*(if 1 + a1r.piston.v*(1/a1r.piston.v_pack) > 0 then 1 + a1r.piston.v*(1/a1r.piston.v_pack) else 0) > 0, 0 or 1 */
+    double rel_81;  /* held relation (1/(1/veh.r_r))*((1/fd.r)*((sun1.w*p1.S + ring1.w*p1.R)*(1/(p1.S + p1.R)))) < 0, 0 or 1 */
 } AT4_discrete;
 
 /* Solver work area: each Newton block's last solution, its next start (any values will

@@ -12,7 +12,7 @@ typedef char AT4FTP75_check_x[sizeof(AT4FTP75_state) == 29 * sizeof(double) ? 1 
 typedef char AT4FTP75_check_p[sizeof(AT4FTP75_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_y[sizeof(AT4FTP75_outputs) == 17 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_q[sizeof(AT4FTP75_derived) == 157 * sizeof(double) ? 1 : -1];
-typedef char AT4FTP75_check_d[sizeof(AT4FTP75_discrete) == 212 * sizeof(double) ? 1 : -1];
+typedef char AT4FTP75_check_d[sizeof(AT4FTP75_discrete) == 204 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_k[sizeof(AT4FTP75_work) == 7 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -1267,18 +1267,18 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"when pt.c1r.locked + pt.c1r.w_rel*pt.c1r.dir <= 0 && time >= pt.c1r.t_released + pt.c1r.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when pt.c1r.cap > pt.c1r.cap_min && pt.c1r.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when pt.c1r.locked > 0.5 && time >= pt.c1r.t_check + pt.c1r.t_locked && abs(pt.c1r.a.tau) > pt.c1r.cap + (1 - pt.c1r.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when pt.c123.locked + pt.c123.w_rel*pt.c123.dir <= 0 && time >= pt.c123.t_released + pt.c123.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when pt.c123.cap > pt.c123.cap_min && pt.c123.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when pt.c123.locked > 0.5 && time >= pt.c123.t_check + pt.c123.t_locked && abs(pt.c123.a.tau) > pt.c123.cap + (1 - pt.c123.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when pt.c34.locked + pt.c34.w_rel*pt.c34.dir <= 0 && time >= pt.c34.t_released + pt.c34.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when pt.c34.cap > pt.c34.cap_min && pt.c34.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when pt.c34.locked > 0.5 && time >= pt.c34.t_check + pt.c34.t_locked && abs(pt.c34.a.tau) > pt.c34.cap + (1 - pt.c34.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when pt.c24.locked + pt.c24.w_rel*pt.c24.dir <= 0 && time >= pt.c24.t_released + pt.c24.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when pt.c24.cap > pt.c24.cap_min && pt.c24.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when pt.c24.locked > 0.5 && time >= pt.c24.t_check + pt.c24.t_locked && abs(pt.c24.a.tau) > pt.c24.cap + (1 - pt.c24.locked)", "", "models/lib/clutch_wet.spool:77"},
+    {"when pt.c1r.locked + pt.c1r.w_rel*pt.c1r.dir <= 0 && time >= pt.c1r.t_released + pt.c1r.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when pt.c1r.cap > pt.c1r.cap_min && pt.c1r.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when pt.c1r.locked > 0.5 && time >= pt.c1r.t_check + pt.c1r.t_locked && abs(pt.c1r.a.tau) > pt.c1r.cap + (1 - pt.c1r.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when pt.c123.locked + pt.c123.w_rel*pt.c123.dir <= 0 && time >= pt.c123.t_released + pt.c123.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when pt.c123.cap > pt.c123.cap_min && pt.c123.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when pt.c123.locked > 0.5 && time >= pt.c123.t_check + pt.c123.t_locked && abs(pt.c123.a.tau) > pt.c123.cap + (1 - pt.c123.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when pt.c34.locked + pt.c34.w_rel*pt.c34.dir <= 0 && time >= pt.c34.t_released + pt.c34.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when pt.c34.cap > pt.c34.cap_min && pt.c34.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when pt.c34.locked > 0.5 && time >= pt.c34.t_check + pt.c34.t_locked && abs(pt.c34.a.tau) > pt.c34.cap + (1 - pt.c34.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when pt.c24.locked + pt.c24.w_rel*pt.c24.dir <= 0 && time >= pt.c24.t_released + pt.c24.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when pt.c24.cap > pt.c24.cap_min && pt.c24.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when pt.c24.locked > 0.5 && time >= pt.c24.t_check + pt.c24.t_locked && abs(pt.c24.a.tau) > pt.c24.cap + (1 - pt.c24.locked)", "", "models/lib/clutch_wet.spool:83"},
     {"every 0.001 s", "", "models/lib/clutch.spool:202"},
     {"every 0.001 s", "", "models/lib/clutch.spool:219"},
     {"every 0.001 s", "", "models/lib/clutch.spool:224"},
@@ -1311,13 +1311,9 @@ static const SpoolSignal sig_conds[] = {
     {"relation pt.tc.sr <= (pt.tc.sr_switch - pt.tc.sr_blend)", "", ""},
     {"relation pt.tc.sr >= (pt.tc.sr_switch + pt.tc.sr_blend)", "", ""},
     {"relation pt.c24.F > 0", "", ""},
-    {"relation pt.c24.w_rel < 0", "", ""},
     {"relation pt.c1r.F > 0", "", ""},
-    {"relation pt.c1r.w_rel < 0", "", ""},
     {"relation pt.c34.F > 0", "", ""},
-    {"relation pt.c34.w_rel < 0", "", ""},
     {"relation pt.c123.F > 0", "", ""},
-    {"relation pt.c123.w_rel < 0", "", ""},
     {"relation pt.line.pump.out.p > pt.line.relief.p_crack", "", ""},
     {"relation pt.a1r.prv.L > 0", "", ""},
     {"relation pt.a123.prv.L > 0", "", ""},
@@ -1359,13 +1355,9 @@ static const SpoolSignal sig_conds[] = {
     {"relation pt.eng.w > pt.tc.w_min", "", ""},
     {"relation pt.turbine.w/(if pt.eng.w > pt.tc.w_min then pt.eng.w else pt.tc.w_min) >= (pt.tc.sr_switch + pt.tc.sr_blend)", "", ""},
     {"relation (if pt.a34.piston.x > pt.a34.piston.x_fill then pt.a34.piston.k_pack*(pt.a34.piston.x - pt.a34.piston.x_fill)*(1 + ((pt.a34.piston.x - pt.a34.piston.x_fill)/pt.a34.piston.dx_ref)^2) else 0)*(if 1 + pt.a34.piston.v/pt.a34.piston.v_pack > 0 then 1 + pt.a34.piston.v/pt.a34.piston.v_pack else 0) > 0", "", ""},
-    {"relation pt.turbine.w - pt.ring1.w < 0", "", ""},
     {"relation (if pt.a123.piston.x > pt.a123.piston.x_fill then pt.a123.piston.k_pack*(pt.a123.piston.x - pt.a123.piston.x_fill)*(1 + ((pt.a123.piston.x - pt.a123.piston.x_fill)/pt.a123.piston.dx_ref)^2) else 0)*(if 1 + pt.a123.piston.v/pt.a123.piston.v_pack > 0 then 1 + pt.a123.piston.v/pt.a123.piston.v_pack else 0) > 0", "", ""},
-    {"relation pt.turbine.w - pt.sun1.w < 0", "", ""},
     {"relation (if pt.a1r.piston.x > pt.a1r.piston.x_fill then pt.a1r.piston.k_pack*(pt.a1r.piston.x - pt.a1r.piston.x_fill)*(1 + ((pt.a1r.piston.x - pt.a1r.piston.x_fill)/pt.a1r.piston.dx_ref)^2) else 0)*(if 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack > 0 then 1 + pt.a1r.piston.v/pt.a1r.piston.v_pack else 0) > 0", "", ""},
-    {"relation pt.ring1.w < 0", "", ""},
     {"relation (if pt.a24.piston.x > pt.a24.piston.x_fill then pt.a24.piston.k_pack*(pt.a24.piston.x - pt.a24.piston.x_fill)*(1 + ((pt.a24.piston.x - pt.a24.piston.x_fill)/pt.a24.piston.dx_ref)^2) else 0)*(if 1 + pt.a24.piston.v/pt.a24.piston.v_pack > 0 then 1 + pt.a24.piston.v/pt.a24.piston.v_pack else 0) > 0", "", ""},
-    {"relation (pt.ring1.w*(pt.p2.S + pt.p2.R) - pt.p2.R*((pt.sun1.w*pt.p1.S + pt.ring1.w*pt.p1.R)/(pt.p1.S + pt.p1.R)))/pt.p2.S < 0", "", ""},
     {"relation (pt.sun1.w*pt.p1.S + pt.ring1.w*pt.p1.R)/(pt.p1.S + pt.p1.R)/pt.fd.r/(1/pt.veh.r_r) < 0", "", ""},
     {"relation pt.line.pipe.p > pt.line.relief.p_crack", "", ""},
     {"relation 1 + pt.a123.piston.v*(1/pt.a123.piston.v_pack) > 0", "", ""},
@@ -1850,19 +1842,19 @@ static const unsigned char d_shown[] = {
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
     1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
-    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
 };
 
 const SpoolModel AT4FTP75_model = {
-    "AT4FTP75", 29, 0, 17, 594, 219, 77, 390,
+    "AT4FTP75", 29, 0, 17, 594, 211, 73, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, g_step,
     0, NULL, NULL, NULL,
-    121, sig_conds, g_event_flips,
+    113, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
     157, 7,  /* n_derived (of n_p), n_work (of n_d) */

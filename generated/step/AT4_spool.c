@@ -13,7 +13,7 @@ typedef char AT4_check_p[sizeof(AT4_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_u[sizeof(AT4_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_y[sizeof(AT4_outputs) == 32 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_q[sizeof(AT4_derived) == 157 * sizeof(double) ? 1 : -1];
-typedef char AT4_check_d[sizeof(AT4_discrete) == 212 * sizeof(double) ? 1 : -1];
+typedef char AT4_check_d[sizeof(AT4_discrete) == 204 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_k[sizeof(AT4_work) == 7 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -1266,18 +1266,18 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"when c1r.locked + c1r.w_rel*c1r.dir <= 0 && time >= c1r.t_released + c1r.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when c1r.cap > c1r.cap_min && c1r.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when c1r.locked > 0.5 && time >= c1r.t_check + c1r.t_locked && abs(c1r.a.tau) > c1r.cap + (1 - c1r.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when c123.locked + c123.w_rel*c123.dir <= 0 && time >= c123.t_released + c123.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when c123.cap > c123.cap_min && c123.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when c123.locked > 0.5 && time >= c123.t_check + c123.t_locked && abs(c123.a.tau) > c123.cap + (1 - c123.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when c34.locked + c34.w_rel*c34.dir <= 0 && time >= c34.t_released + c34.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when c34.cap > c34.cap_min && c34.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when c34.locked > 0.5 && time >= c34.t_check + c34.t_locked && abs(c34.a.tau) > c34.cap + (1 - c34.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when c24.locked + c24.w_rel*c24.dir <= 0 && time >= c24.t_released + c24.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when c24.cap > c24.cap_min && c24.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when c24.locked > 0.5 && time >= c24.t_check + c24.t_locked && abs(c24.a.tau) > c24.cap + (1 - c24.locked)", "", "models/lib/clutch_wet.spool:77"},
+    {"when c1r.locked + c1r.w_rel*c1r.dir <= 0 && time >= c1r.t_released + c1r.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when c1r.cap > c1r.cap_min && c1r.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when c1r.locked > 0.5 && time >= c1r.t_check + c1r.t_locked && abs(c1r.a.tau) > c1r.cap + (1 - c1r.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when c123.locked + c123.w_rel*c123.dir <= 0 && time >= c123.t_released + c123.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when c123.cap > c123.cap_min && c123.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when c123.locked > 0.5 && time >= c123.t_check + c123.t_locked && abs(c123.a.tau) > c123.cap + (1 - c123.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when c34.locked + c34.w_rel*c34.dir <= 0 && time >= c34.t_released + c34.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when c34.cap > c34.cap_min && c34.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when c34.locked > 0.5 && time >= c34.t_check + c34.t_locked && abs(c34.a.tau) > c34.cap + (1 - c34.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when c24.locked + c24.w_rel*c24.dir <= 0 && time >= c24.t_released + c24.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when c24.cap > c24.cap_min && c24.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when c24.locked > 0.5 && time >= c24.t_check + c24.t_locked && abs(c24.a.tau) > c24.cap + (1 - c24.locked)", "", "models/lib/clutch_wet.spool:83"},
     {"every 0.001 s", "", "models/lib/clutch.spool:202"},
     {"every 0.001 s", "", "models/lib/clutch.spool:219"},
     {"every 0.001 s", "", "models/lib/clutch.spool:224"},
@@ -1310,13 +1310,9 @@ static const SpoolSignal sig_conds[] = {
     {"relation tc.sr <= (tc.sr_switch - tc.sr_blend)", "", ""},
     {"relation tc.sr >= (tc.sr_switch + tc.sr_blend)", "", ""},
     {"relation c24.F > 0", "", ""},
-    {"relation c24.w_rel < 0", "", ""},
     {"relation c1r.F > 0", "", ""},
-    {"relation c1r.w_rel < 0", "", ""},
     {"relation c34.F > 0", "", ""},
-    {"relation c34.w_rel < 0", "", ""},
     {"relation c123.F > 0", "", ""},
-    {"relation c123.w_rel < 0", "", ""},
     {"relation line.pump.out.p > line.relief.p_crack", "", ""},
     {"relation a1r.prv.L > 0", "", ""},
     {"relation a123.prv.L > 0", "", ""},
@@ -1358,13 +1354,9 @@ static const SpoolSignal sig_conds[] = {
     {"relation eng.w > tc.w_min", "", ""},
     {"relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend)", "", ""},
     {"relation (if a34.piston.x > a34.piston.x_fill then a34.piston.k_pack*(a34.piston.x - a34.piston.x_fill)*(1 + ((a34.piston.x - a34.piston.x_fill)/a34.piston.dx_ref)^2) else 0)*(if 1 + a34.piston.v/a34.piston.v_pack > 0 then 1 + a34.piston.v/a34.piston.v_pack else 0) > 0", "", ""},
-    {"relation turbine.w - ring1.w < 0", "", ""},
     {"relation (if a123.piston.x > a123.piston.x_fill then a123.piston.k_pack*(a123.piston.x - a123.piston.x_fill)*(1 + ((a123.piston.x - a123.piston.x_fill)/a123.piston.dx_ref)^2) else 0)*(if 1 + a123.piston.v/a123.piston.v_pack > 0 then 1 + a123.piston.v/a123.piston.v_pack else 0) > 0", "", ""},
-    {"relation turbine.w - sun1.w < 0", "", ""},
     {"relation (if a1r.piston.x > a1r.piston.x_fill then a1r.piston.k_pack*(a1r.piston.x - a1r.piston.x_fill)*(1 + ((a1r.piston.x - a1r.piston.x_fill)/a1r.piston.dx_ref)^2) else 0)*(if 1 + a1r.piston.v/a1r.piston.v_pack > 0 then 1 + a1r.piston.v/a1r.piston.v_pack else 0) > 0", "", ""},
-    {"relation ring1.w < 0", "", ""},
     {"relation (if a24.piston.x > a24.piston.x_fill then a24.piston.k_pack*(a24.piston.x - a24.piston.x_fill)*(1 + ((a24.piston.x - a24.piston.x_fill)/a24.piston.dx_ref)^2) else 0)*(if 1 + a24.piston.v/a24.piston.v_pack > 0 then 1 + a24.piston.v/a24.piston.v_pack else 0) > 0", "", ""},
-    {"relation (ring1.w*(p2.S + p2.R) - p2.R*((sun1.w*p1.S + ring1.w*p1.R)/(p1.S + p1.R)))/p2.S < 0", "", ""},
     {"relation (sun1.w*p1.S + ring1.w*p1.R)/(p1.S + p1.R)/fd.r/(1/veh.r_r) < 0", "", ""},
     {"relation line.pipe.p > line.relief.p_crack", "", ""},
     {"relation 1 + a123.piston.v*(1/a123.piston.v_pack) > 0", "", ""},
@@ -1831,19 +1823,19 @@ static const unsigned char d_shown[] = {
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
     1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1,
-    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
 };
 
 const SpoolModel AT4_model = {
-    "AT4", 29, 1, 32, 594, 219, 77, 372,
+    "AT4", 29, 1, 32, 594, 211, 73, 372,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, g_step,
     0, NULL, NULL, NULL,
-    121, sig_conds, g_event_flips,
+    113, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
     157, 7,  /* n_derived (of n_p), n_work (of n_d) */

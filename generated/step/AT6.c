@@ -141,66 +141,66 @@ void AT6_params_default(AT6_params *p)
     p->veh_F_brake_max = 12000.0;  /* models/lib/powertrain.spool:94 */
     p->veh_v_eps = 0.05;  /* models/lib/powertrain.spool:95 */
     p->veh_v0 = 0.0;  /* models/lib/powertrain.spool:96 */
-    p->ca_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->ca_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->ca_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->ca_n = 14.0;  /* models/lib/clutch_wet.spool:27 */
-    p->ca_R_mean = 0.07;  /* models/lib/clutch_wet.spool:28 */
-    p->ca_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->ca_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->ca_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->ca_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->cb_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->cb_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->cb_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->cb_n = 10.0;  /* models/lib/clutch_wet.spool:27 */
-    p->cb_R_mean = 0.065;  /* models/lib/clutch_wet.spool:28 */
-    p->cb_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->cb_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->cb_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->cb_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->ce_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->ce_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->ce_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->ce_n = 12.0;  /* models/lib/clutch_wet.spool:27 */
-    p->ce_R_mean = 0.07;  /* models/lib/clutch_wet.spool:28 */
-    p->ce_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->ce_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->ce_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->ce_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->bc_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->bc_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->bc_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->bc_n = 10.0;  /* models/lib/clutch_wet.spool:27 */
-    p->bc_R_mean = 0.08;  /* models/lib/clutch_wet.spool:28 */
-    p->bc_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->bc_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->bc_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->bc_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->bd_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:24 */
-    p->bd_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:25 */
-    p->bd_w_mu = 20.0;  /* models/lib/clutch_wet.spool:26 */
-    p->bd_n = 20.0;  /* models/lib/clutch_wet.spool:27 */
-    p->bd_R_mean = 0.09;  /* models/lib/clutch_wet.spool:28 */
-    p->bd_T_lock = 0.001;  /* models/lib/clutch_wet.spool:29 */
-    p->bd_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
-    p->bd_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
-    p->bd_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->aa_A = 0.00628;  /* models/lib/clutch_wet.spool:90 */
-    p->aa_F_spring = 962.6;  /* models/lib/clutch_wet.spool:91 */
-    p->aa_T_p = 0.05;  /* models/lib/clutch_wet.spool:92 */
-    p->ab_A = 0.00628;  /* models/lib/clutch_wet.spool:90 */
-    p->ab_F_spring = 962.6;  /* models/lib/clutch_wet.spool:91 */
-    p->ab_T_p = 0.05;  /* models/lib/clutch_wet.spool:92 */
-    p->ae_A = 0.00628;  /* models/lib/clutch_wet.spool:90 */
-    p->ae_F_spring = 962.6;  /* models/lib/clutch_wet.spool:91 */
-    p->ae_T_p = 0.05;  /* models/lib/clutch_wet.spool:92 */
-    p->ac_A = 0.00628;  /* models/lib/clutch_wet.spool:90 */
-    p->ac_F_spring = 962.6;  /* models/lib/clutch_wet.spool:91 */
-    p->ac_T_p = 0.05;  /* models/lib/clutch_wet.spool:92 */
-    p->ad_A = 0.00628;  /* models/lib/clutch_wet.spool:90 */
-    p->ad_F_spring = 962.6;  /* models/lib/clutch_wet.spool:91 */
-    p->ad_T_p = 0.05;  /* models/lib/clutch_wet.spool:92 */
+    p->ca_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->ca_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->ca_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->ca_n = 14.0;  /* models/lib/clutch_wet.spool:33 */
+    p->ca_R_mean = 0.07;  /* models/lib/clutch_wet.spool:34 */
+    p->ca_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->ca_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->ca_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->ca_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->cb_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->cb_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->cb_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->cb_n = 10.0;  /* models/lib/clutch_wet.spool:33 */
+    p->cb_R_mean = 0.065;  /* models/lib/clutch_wet.spool:34 */
+    p->cb_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->cb_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->cb_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->cb_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->ce_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->ce_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->ce_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->ce_n = 12.0;  /* models/lib/clutch_wet.spool:33 */
+    p->ce_R_mean = 0.07;  /* models/lib/clutch_wet.spool:34 */
+    p->ce_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->ce_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->ce_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->ce_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->bc_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->bc_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->bc_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->bc_n = 10.0;  /* models/lib/clutch_wet.spool:33 */
+    p->bc_R_mean = 0.08;  /* models/lib/clutch_wet.spool:34 */
+    p->bc_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->bc_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->bc_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->bc_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->bd_mu_0 = 0.1;  /* models/lib/clutch_wet.spool:30 */
+    p->bd_mu_1 = 0.12;  /* models/lib/clutch_wet.spool:31 */
+    p->bd_w_mu = 20.0;  /* models/lib/clutch_wet.spool:32 */
+    p->bd_n = 20.0;  /* models/lib/clutch_wet.spool:33 */
+    p->bd_R_mean = 0.09;  /* models/lib/clutch_wet.spool:34 */
+    p->bd_T_lock = 0.001;  /* models/lib/clutch_wet.spool:35 */
+    p->bd_t_check = 1e-06;  /* models/lib/clutch_wet.spool:36 */
+    p->bd_dir0 = 1.0;  /* models/lib/clutch_wet.spool:37 */
+    p->bd_cap_min = 0.1;  /* models/lib/clutch_wet.spool:38 */
+    p->aa_A = 0.00628;  /* models/lib/clutch_wet.spool:96 */
+    p->aa_F_spring = 962.6;  /* models/lib/clutch_wet.spool:97 */
+    p->aa_T_p = 0.05;  /* models/lib/clutch_wet.spool:98 */
+    p->ab_A = 0.00628;  /* models/lib/clutch_wet.spool:96 */
+    p->ab_F_spring = 962.6;  /* models/lib/clutch_wet.spool:97 */
+    p->ab_T_p = 0.05;  /* models/lib/clutch_wet.spool:98 */
+    p->ae_A = 0.00628;  /* models/lib/clutch_wet.spool:96 */
+    p->ae_F_spring = 962.6;  /* models/lib/clutch_wet.spool:97 */
+    p->ae_T_p = 0.05;  /* models/lib/clutch_wet.spool:98 */
+    p->ac_A = 0.00628;  /* models/lib/clutch_wet.spool:96 */
+    p->ac_F_spring = 962.6;  /* models/lib/clutch_wet.spool:97 */
+    p->ac_T_p = 0.05;  /* models/lib/clutch_wet.spool:98 */
+    p->ad_A = 0.00628;  /* models/lib/clutch_wet.spool:96 */
+    p->ad_F_spring = 962.6;  /* models/lib/clutch_wet.spool:97 */
+    p->ad_T_p = 0.05;  /* models/lib/clutch_wet.spool:98 */
     p->drv_Kp = 0.5;  /* models/lib/powertrain.spool:126 */
     p->drv_Ki = 0.1;  /* models/lib/powertrain.spool:127 */
     p->sch_t_hold = 1.5;  /* models/lib/shift6.spool:29 */
@@ -214,16 +214,16 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->rav_ps_R = p->rav_R;  /* models/lib/driveline.spool:37 */
     q->rav_pd_S = p->rav_S_s;  /* models/lib/ravigneaux.spool:18 */
     q->rav_pd_R = p->rav_R;  /* models/lib/ravigneaux.spool:19 */
-    q->ca_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->cb_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->ce_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->bc_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->bd_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->aa_p0 = ((q->gear0 < 4.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:93 */
-    q->ab_p0 = p->p_line*(((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 < 5.5) && (q->gear0 > 4.5)) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
-    q->ae_p0 = ((q->gear0 > 3.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:93 */
-    q->ac_p0 = p->p_line*(((q->gear0 < 2.5) && (q->gear0 > 1.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
-    q->ad_p0 = p->p_line*((q->gear0 < 1.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
+    q->ca_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->cb_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->ce_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->bc_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->bd_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:29 */
+    q->aa_p0 = ((q->gear0 < 4.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:99 */
+    q->ab_p0 = p->p_line*(((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 < 5.5) && (q->gear0 > 4.5)) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:99 */
+    q->ae_p0 = ((q->gear0 > 3.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:99 */
+    q->ac_p0 = p->p_line*(((q->gear0 < 2.5) && (q->gear0 > 1.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:99 */
+    q->ad_p0 = p->p_line*((q->gear0 < 1.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:99 */
     q->q_15 = (q->rav_ps_R + q->rav_ps_S)/q->rav_ps_R*q->rav_pd_R - (q->rav_pd_R - q->rav_pd_S);
     const double t_ce909b = q->rav_ps_R + q->rav_ps_S;
     q->q_16 = t_ce909b;
@@ -359,16 +359,16 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->tc_turbine_tau = -(t_32cec2 + t_3c8796*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->car1_a_w = p->p1_R*w->turbine_b_w/q->q_21;  /* models/lib/driveline.spool:41 */
-    w->ca_F = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
-    w->ca_w_rel = w->car1_a_w - w->suns_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->cb_F = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
-    w->cb_w_rel = w->car1_a_w - w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->ce_F = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
-    w->ce_w_rel = w->turbine_b_w - w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->bc_F = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
-    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->bd_F = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
-    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->ca_F = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);  /* models/lib/clutch_wet.spool:104 */
+    w->ca_w_rel = w->car1_a_w - w->suns_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->cb_F = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);  /* models/lib/clutch_wet.spool:104 */
+    w->cb_w_rel = w->car1_a_w - w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->ce_F = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);  /* models/lib/clutch_wet.spool:104 */
+    w->ce_w_rel = w->turbine_b_w - w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->bc_F = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);  /* models/lib/clutch_wet.spool:104 */
+    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->bd_F = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);  /* models/lib/clutch_wet.spool:104 */
+    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->veh_RR = q->q_22*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
     w->veh_WR = w->veh_v*q->q_23*(d->rel_8 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
@@ -387,31 +387,31 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : (d->rel_11 ? w->ca_F : 0.0)*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
-            const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*(d->rel_13 ? w->ce_F : 0.0)*d->ce_dir);
-            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
             const double t_253878 = ((double)(d->cb_locked > 0.5));
-            const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*(d->rel_9 ? w->cb_F : 0.0)*d->cb_dir);
-            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
-            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
-            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
+            const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*(d->rel_9 ? w->cb_F : 0.0)));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_c7cd41 = (t_c1e0fe ? w->ca_s : (d->rel_10 ? w->ca_F : 0.0)*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir);
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*(d->rel_11 ? w->ce_F : 0.0)));
+            const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
+            const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
+            const double t_2ce1c7 = t_96d05e + (w->tc_turbine_tau + t_46c58d*p->turbine_J);
+            const double t_f11c36 = -(t_480c5e + (t_c7cd41 - (-t_2ce1c7*p->p1_S/p->p1_R - t_2ce1c7)))/p->car1_J;
             const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
-            const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
-            const double t_146b3c = t_2a2277 + (p->out_J*w->der_out_a_w - (-(w->der_out_a_w/p->fd_r/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
-            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
-            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
-            r[0] = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_ae4598 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir) + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
+            const double t_745d1a = -t_ae4598*q->rav_ps_R/q->rav_ps_S;
+            const double t_0c47d6 = t_745d1a + (p->out_J*w->der_out_a_w - (-(w->der_out_a_w/p->fd_r/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)/q->rav_pd_R;
+            const double t_d843ef = -(t_3eefb7 - t_c7cd41)/p->suns_J;
+            r[0] = t_f11c36 - t_d843ef - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:54 */
+            r[1] = t_f11c36 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_c524cd = ((double)(d->bd_locked > 0.5));
-            const double t_0793e7 = -((t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)))))) + (-(t_2a2277 - t_6f8f65) - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
-            r[2] = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
-            r[5] = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);  /* models/lib/driveline.spool:41 */
-            r[6] = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;  /* models/lib/ravigneaux.spool:23 */
+            const double t_65bedd = -((t_c524cd ? w->bd_s : p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*(d->rel_13 ? w->bd_F : 0.0)*d->bd_dir) + (-(t_745d1a - t_ae4598) - (t_3eefb7 - t_0c47d6) - t_96d05e))/p->car2_J;
+            r[2] = t_46c58d - t_65bedd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:54 */
+            r[3] = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:54 */
+            r[4] = t_65bedd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:54 */
+            r[5] = q->q_16*t_65bedd - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);  /* models/lib/driveline.spool:41 */
+            r[6] = t_d843ef*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_65bedd;  /* models/lib/ravigneaux.spool:23 */
             const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
             const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
             const double t_b5740b = t_944fcc*p->turbine_J;
@@ -720,59 +720,59 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : (d->rel_11 ? w->ca_F : 0.0)*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
-    const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*(d->rel_13 ? w->ce_F : 0.0)*d->ce_dir);
-    const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*(d->rel_9 ? w->cb_F : 0.0)*d->cb_dir);
-    const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
-    w->der_turbine_b_w = t_6cb34f;  /* models/lib/driveline.spool:41 */
+    const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*(d->rel_9 ? w->cb_F : 0.0)));
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_c7cd41 = (t_c1e0fe ? w->ca_s : (d->rel_10 ? w->ca_F : 0.0)*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir);
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*(d->rel_11 ? w->ce_F : 0.0)));
+    const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
+    const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
+    w->der_turbine_b_w = t_46c58d;  /* models/lib/driveline.spool:41 */
     const double t_5dac79 = w->der_out_a_w/p->fd_r;
     w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
-    const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-    w->rav_pd_ring_tau = -(t_2a2277 + (t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
-    w->suns_a_tau = -(-(w->rav_pd_ring_tau*q->rav_pd_S)/q->rav_pd_R - t_5c21f6);  /* models/at6.spool:83 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_ae4598 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir) + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
+    const double t_745d1a = -t_ae4598*q->rav_ps_R/q->rav_ps_S;
+    w->rav_pd_ring_tau = -(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r) + t_745d1a);  /* models/lib/ravigneaux.spool:48 */
+    w->suns_a_tau = -(-(w->rav_pd_ring_tau*q->rav_pd_S)/q->rav_pd_R - t_c7cd41);  /* models/at6.spool:83 */
     w->der_suns_w = w->suns_a_tau/p->suns_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = w->der_turbine_b_w;  /* models/lib/driveline.spool:20 */
     w->der_sunl_w = w->der_sunl_a_w;  /* models/lib/driveline.spool:19 */
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
-    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
-    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
-    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
-    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
-    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
-    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_0107a0 = (t_c524cd ? w->bd_s : p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*(d->rel_13 ? w->bd_F : 0.0)*d->bd_dir);
+    w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
+    const double t_32a963 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir);
+    w->bc_a_tau = t_32a963;  /* models/lib/clutch_wet.spool:55 */
+    w->ce_a_tau = t_96d05e;  /* models/lib/clutch_wet.spool:55 */
+    w->cb_a_tau = t_480c5e;  /* models/lib/clutch_wet.spool:55 */
+    w->ca_a_tau = t_c7cd41;  /* models/lib/clutch_wet.spool:55 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     w->g = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
-    w->aa_p_ref = p->p_line*(d->rel_19 ? 1.0 : 0.0);  /* models/at6.spool:98 */
-    w->ab_p_ref = p->p_line*((d->rel_21 && d->rel_20) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));  /* models/at6.spool:99 */
-    w->ae_p_ref = p->p_line*(d->rel_24 ? 1.0 : 0.0);  /* models/at6.spool:100 */
-    w->ac_p_ref = p->p_line*((d->rel_26 && d->rel_25) ? 1.0 : (d->rel_27 ? 1.0 : 0.0));  /* models/at6.spool:101 */
-    w->ad_p_ref = p->p_line*(d->rel_28 ? 1.0 : 0.0);  /* models/at6.spool:102 */
+    w->aa_p_ref = p->p_line*(d->rel_14 ? 1.0 : 0.0);  /* models/at6.spool:98 */
+    w->ab_p_ref = p->p_line*((d->rel_16 && d->rel_15) ? 1.0 : ((d->rel_17 && d->rel_18) ? 1.0 : 0.0));  /* models/at6.spool:99 */
+    w->ae_p_ref = p->p_line*(d->rel_19 ? 1.0 : 0.0);  /* models/at6.spool:100 */
+    w->ac_p_ref = p->p_line*((d->rel_21 && d->rel_20) ? 1.0 : (d->rel_22 ? 1.0 : 0.0));  /* models/at6.spool:101 */
+    w->ad_p_ref = p->p_line*(d->rel_23 ? 1.0 : 0.0);  /* models/at6.spool:102 */
     w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_eng_w = (w->eng_T_e - w->eng_T_f + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    w->ca_cap = q->q_44*t_8d9d1c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    w->ca_cap = q->q_44*t_8d9d1c;  /* models/lib/clutch_wet.spool:52 */
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    w->cb_cap = q->q_45*t_a6a4e6;  /* models/lib/clutch_wet.spool:46 */
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    w->ce_cap = q->q_46*t_934ee0;  /* models/lib/clutch_wet.spool:46 */
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    w->bc_cap = q->q_47*t_be725a;  /* models/lib/clutch_wet.spool:46 */
-    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    w->bd_cap = q->q_48*t_d70a16;  /* models/lib/clutch_wet.spool:46 */
-    w->der_aa_p = (w->aa_p_ref - x->aa_p)/p->aa_T_p;  /* models/lib/clutch_wet.spool:97 */
-    w->der_ab_p = (w->ab_p_ref - x->ab_p)/p->ab_T_p;  /* models/lib/clutch_wet.spool:97 */
-    w->der_ae_p = (w->ae_p_ref - x->ae_p)/p->ae_T_p;  /* models/lib/clutch_wet.spool:97 */
-    w->der_ac_p = (w->ac_p_ref - x->ac_p)/p->ac_T_p;  /* models/lib/clutch_wet.spool:97 */
-    w->der_ad_p = (w->ad_p_ref - x->ad_p)/p->ad_T_p;  /* models/lib/clutch_wet.spool:97 */
+    w->cb_cap = q->q_45*t_a6a4e6;  /* models/lib/clutch_wet.spool:52 */
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    w->ce_cap = q->q_46*t_934ee0;  /* models/lib/clutch_wet.spool:52 */
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    w->bc_cap = q->q_47*t_be725a;  /* models/lib/clutch_wet.spool:52 */
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    w->bd_cap = q->q_48*t_d70a16;  /* models/lib/clutch_wet.spool:52 */
+    w->der_aa_p = (w->aa_p_ref - x->aa_p)/p->aa_T_p;  /* models/lib/clutch_wet.spool:103 */
+    w->der_ab_p = (w->ab_p_ref - x->ab_p)/p->ab_T_p;  /* models/lib/clutch_wet.spool:103 */
+    w->der_ae_p = (w->ae_p_ref - x->ae_p)/p->ae_T_p;  /* models/lib/clutch_wet.spool:103 */
+    w->der_ac_p = (w->ac_p_ref - x->ac_p)/p->ac_T_p;  /* models/lib/clutch_wet.spool:103 */
+    w->der_ad_p = (w->ad_p_ref - x->ad_p)/p->ad_T_p;  /* models/lib/clutch_wet.spool:103 */
 }
 
 static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -806,33 +806,33 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->car1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->car2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->suns_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_32a963 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir);
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
-    const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
-    const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
-    const double t_f16732 = -(t_2a2277 - t_6f8f65);
+    const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6));
+    const double t_ae4598 = t_32a963 + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
+    const double t_745d1a = -t_ae4598*q->rav_ps_R/q->rav_ps_S;
+    const double t_fe452d = -(t_745d1a - t_ae4598);
     const double t_e74777 = -(w->rav_pd_ring_tau*q->rav_pd_S)/q->rav_pd_R;
-    w->rav_carrier_tau = t_f16732 - (w->rav_pd_ring_tau + t_e74777);  /* models/lib/ravigneaux.spool:47 */
-    const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
+    w->rav_carrier_tau = t_fe452d - (w->rav_pd_ring_tau + t_e74777);  /* models/lib/ravigneaux.spool:47 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
-    w->car2_a_tau = -(t_d8fd61 + (w->rav_carrier_tau - t_9c4305));  /* models/at6.spool:85 */
-    const double t_b74282 = -t_6f8f65;
-    w->rav_sun_l_tau = t_b74282;  /* models/at6.spool:84 */
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0));
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    const double t_0107a0 = (t_c524cd ? w->bd_s : p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir);
+    w->car2_a_tau = -(w->rav_carrier_tau - t_96d05e + t_0107a0);  /* models/at6.spool:85 */
+    const double t_b09385 = -t_ae4598;
+    w->rav_sun_l_tau = t_b09385;  /* models/at6.spool:84 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
-    const double t_1a86ce = w->der_turbine_b_w*p->turbine_J + w->tc_turbine_tau + t_9c4305;
-    w->car1_a_tau = -(t_5c21f6 - (-t_1a86ce*p->p1_S/p->p1_R - t_1a86ce) + t_d9d03f);  /* models/at6.spool:82 */
-    const double t_4cfeba = -t_1a86ce;
-    w->p1_ring_tau = t_4cfeba;  /* models/at6.spool:80 */
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir);
+    const double t_f8a1b5 = w->der_turbine_b_w*p->turbine_J + w->tc_turbine_tau + t_96d05e;
+    w->car1_a_tau = -(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_f8a1b5)/p->p1_R - t_f8a1b5)));  /* models/at6.spool:82 */
+    const double t_edee23 = -t_f8a1b5;
+    w->p1_ring_tau = t_edee23;  /* models/at6.spool:80 */
     const double t_23dcd3 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17;
     w->fd_b_tau = t_23dcd3;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
@@ -851,11 +851,11 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->der_car1_w = w->car1_a_tau/p->car1_J;  /* models/lib/driveline.spool:21 */
     const double t_429e61 = w->der_turbine_b_w*p->turbine_J + w->tc_turbine_tau;
     w->turbine_b_tau = t_429e61;  /* models/lib/driveline.spool:21 */
-    w->der_bd_w_rel = w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_bc_w_rel = w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_ce_w_rel = w->der_turbine_b_w - w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_cb_w_rel = w->der_car1_w - w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->der_ca_w_rel = w->der_car1_w - w->der_suns_w;  /* models/lib/clutch_wet.spool:47 */
+    w->der_bd_w_rel = w->der_car2_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_bc_w_rel = w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_ce_w_rel = w->der_turbine_b_w - w->der_car2_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_cb_w_rel = w->der_car1_w - w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->der_ca_w_rel = w->der_car1_w - w->der_suns_w;  /* models/lib/clutch_wet.spool:53 */
     w->der_car1_a_w = w->der_car1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_b_w = w->der_out_a_w;  /* models/lib/driveline.spool:20 */
     w->der_suns_a_w = w->der_suns_w;  /* models/lib/driveline.spool:19 */
@@ -938,23 +938,23 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
     w->car1_w = w->car1_a_w;  /* models/lib/driveline.spool:19 */
     w->car2_w = w->car2_a_w;  /* models/lib/driveline.spool:19 */
     const double t_3d05c9 = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
-    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:104 */
     const double t_df632b = w->car1_a_w - w->suns_a_w;
-    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:53 */
     const double t_c3c4ff = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
-    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:104 */
     const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
-    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:53 */
     const double t_2f5045 = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
-    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:98 */
+    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:104 */
     const double t_963c01 = w->turbine_b_w - w->car2_a_w;
-    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:53 */
     const double t_a07001 = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
-    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
-    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:104 */
+    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_cfa780 = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);
-    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
-    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:104 */
+    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_b2019d = q->q_22*t_9a2626;
     w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
@@ -978,49 +978,49 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
-            const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
-            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
             const double t_253878 = ((double)(d->cb_locked > 0.5));
             const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
-            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
-            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
-            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
+            const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+            const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir);
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+            const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0));
+            const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
+            const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
+            const double t_2ce1c7 = t_96d05e + (w->tc_turbine_tau + t_46c58d*p->turbine_J);
+            const double t_f11c36 = -(t_480c5e + (t_c7cd41 - (-t_2ce1c7*p->p1_S/p->p1_R - t_2ce1c7)))/p->car1_J;
             const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-            const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
-            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
-            const double t_b74282 = -t_6f8f65;
-            const double t_2a2277 = q->rav_ps_R*t_b74282/q->rav_ps_S;
+            const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+            const double t_32a963 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir);
+            const double t_ae4598 = t_32a963 + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
+            const double t_b09385 = -t_ae4598;
+            const double t_745d1a = t_b09385*q->rav_ps_R/q->rav_ps_S;
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_146b3c = t_2a2277 + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
-            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
-            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
-            const double t_da850c = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
-            r[0] = t_da850c;  /* models/lib/clutch_wet.spool:48 */
-            const double t_c53880 = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
-            r[1] = t_c53880;  /* models/lib/clutch_wet.spool:48 */
+            const double t_0c47d6 = t_745d1a + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)/q->rav_pd_R;
+            const double t_d843ef = -(t_3eefb7 - t_c7cd41)/p->suns_J;
+            const double t_ff8cd5 = t_f11c36 - t_d843ef - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_ff8cd5;  /* models/lib/clutch_wet.spool:54 */
+            const double t_190c37 = t_f11c36 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_190c37;  /* models/lib/clutch_wet.spool:54 */
             const double t_c524cd = ((double)(d->bd_locked > 0.5));
-            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
-            const double t_f16732 = -(t_2a2277 - t_6f8f65);
-            const double t_0793e7 = -(t_d8fd61 + (t_f16732 - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
-            const double t_72c317 = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
-            r[2] = t_72c317;  /* models/lib/clutch_wet.spool:48 */
+            const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+            const double t_0107a0 = (t_c524cd ? w->bd_s : p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir);
+            const double t_fe452d = -(t_745d1a - t_ae4598);
+            const double t_65bedd = -(t_0107a0 + (t_fe452d - (t_3eefb7 - t_0c47d6) - t_96d05e))/p->car2_J;
+            const double t_f49038 = t_46c58d - t_65bedd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_f49038;  /* models/lib/clutch_wet.spool:54 */
             const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
-            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e446b4 = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
-            r[4] = t_e446b4;  /* models/lib/clutch_wet.spool:48 */
-            const double t_dcdf77 = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
-            r[5] = t_dcdf77;  /* models/lib/driveline.spool:41 */
-            const double t_d1a92f = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;
-            r[6] = t_d1a92f;  /* models/lib/ravigneaux.spool:23 */
+            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:54 */
+            const double t_e2176a = t_65bedd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_e2176a;  /* models/lib/clutch_wet.spool:54 */
+            const double t_c3fc48 = q->q_16*t_65bedd - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
+            r[5] = t_c3fc48;  /* models/lib/driveline.spool:41 */
+            const double t_fd659c = t_d843ef*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_65bedd;
+            r[6] = t_fd659c;  /* models/lib/ravigneaux.spool:23 */
             const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
             const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
             const double t_b5740b = t_944fcc*p->turbine_J;
@@ -1349,25 +1349,25 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
-    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    const double t_0107a0 = (t_c524cd ? w->bd_s : p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir);
+    w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
-    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_32a963 = (t_125253 ? w->bc_s : (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir);
+    w->bc_a_tau = t_32a963;  /* models/lib/clutch_wet.spool:55 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
-    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0));
+    w->ce_a_tau = t_96d05e;  /* models/lib/clutch_wet.spool:55 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
-    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
+    const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6));
+    w->cb_a_tau = t_480c5e;  /* models/lib/clutch_wet.spool:55 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
-    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir);
+    w->ca_a_tau = t_c7cd41;  /* models/lib/clutch_wet.spool:55 */
     const double t_bdb828 = w->bd_a_tau*w->car2_w + (w->bc_a_tau*x->sunl_w + (w->ca_a_tau*(w->car1_w - x->suns_w) + w->cb_a_tau*(w->car1_w - x->sunl_w) + (x->turbine_w - w->car2_w)*w->ce_a_tau));
     w->P_clutches = t_bdb828;  /* models/at6.spool:132 */
     const double t_808cd1 = w->veh_v*w->veh_F_R;
@@ -1465,283 +1465,189 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[27] = 1;
     }
-    const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
-    c = t_6f32f8;
+    const double t_63e44b = ((double)(w->ca_F > 0.0));
+    c = t_63e44b;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[28] = 1;
     }
-    const double t_63e44b = ((double)(w->ca_F > 0.0));
-    c = t_63e44b;
+    const double t_8e4d2e = ((double)(w->ce_F > 0.0));
+    c = t_8e4d2e;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[29] = 1;
     }
-    const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
-    c = t_fe953a;
+    const double t_0808c9 = ((double)(w->bc_F > 0.0));
+    c = t_0808c9;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[30] = 1;
     }
-    const double t_8e4d2e = ((double)(w->ce_F > 0.0));
-    c = t_8e4d2e;
+    const double t_49fbd0 = ((double)(w->bd_F > 0.0));
+    c = t_49fbd0;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t_462531 = ((double)(w->ce_w_rel < 0.0));
-    c = t_462531;
+    const double t_c0b09e = ((double)(w->g < 4.5));
+    c = t_c0b09e;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t_0808c9 = ((double)(w->bc_F > 0.0));
-    c = t_0808c9;
+    const double t_b05e37 = ((double)(w->g > 2.5));
+    c = t_b05e37;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
-    c = t_7a436c;
+    const double t_cec4da = ((double)(w->g < 3.5));
+    c = t_cec4da;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t_49fbd0 = ((double)(w->bd_F > 0.0));
-    c = t_49fbd0;
+    const double t_41dae8 = ((double)(w->g > 4.5));
+    c = t_41dae8;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
-    c = t_ca739f;
+    const double t_b89b11 = ((double)(w->g < 5.5));
+    c = t_b89b11;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t_c0b09e = ((double)(w->g < 4.5));
-    c = t_c0b09e;
+    const double t_d9f028 = ((double)(w->g > 3.5));
+    c = t_d9f028;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t_b05e37 = ((double)(w->g > 2.5));
-    c = t_b05e37;
+    const double t_b94d2d = ((double)(w->g > 1.5));
+    c = t_b94d2d;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t_cec4da = ((double)(w->g < 3.5));
-    c = t_cec4da;
+    const double t_86fabd = ((double)(w->g < 2.5));
+    c = t_86fabd;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t_41dae8 = ((double)(w->g > 4.5));
-    c = t_41dae8;
+    const double t_370df7 = ((double)(w->g > 5.5));
+    c = t_370df7;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t_b89b11 = ((double)(w->g < 5.5));
-    c = t_b89b11;
+    const double t_08a407 = ((double)(w->g < 1.5));
+    c = t_08a407;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t_d9f028 = ((double)(w->g > 3.5));
-    c = t_d9f028;
+    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_18));
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t_b94d2d = ((double)(w->g > 1.5));
-    c = t_b94d2d;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t_86fabd = ((double)(w->g < 2.5));
-    c = t_86fabd;
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_19));
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t_370df7 = ((double)(w->g > 5.5));
-    c = t_370df7;
+    const double t_c3c4ff = (t_b6c150 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
+    c = ((double)(t_c3c4ff > 0.0));
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t_08a407 = ((double)(w->g < 1.5));
-    c = t_08a407;
+    const double t_3d05c9 = (t_606c27 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
+    c = ((double)(t_3d05c9 > 0.0));
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    c = ((double)(x->turbine_w/((x->eng_w > p->tc_w_min) ? x->eng_w : p->tc_w_min) <= q->q_18));
+    const double t_2f5045 = (t_ed17cb ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
+    c = ((double)(t_2f5045 > 0.0));
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
-    c = t_53e42e;
+    const double t_a05765 = q->rav_ps_S*x->sunl_w;
+    c = ((double)((q->q_16*(-(q->rav_pd_R*(-t_a05765/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15) - t_a05765)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
-    c = ((double)(t_57530f >= q->q_19));
+    const double t_a07001 = (t_898273 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
+    c = ((double)(t_a07001 > 0.0));
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t_c3c4ff = (t_b6c150 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
-    c = ((double)(t_c3c4ff > 0.0));
+    const double t_9c3758 = -t_a05765;
+    const double t_5cde86 = q->rav_pd_S*x->suns_w;
+    c = ((double)(q->q_54*(q->q_53*(q->q_52*(-(t_9c3758*q->q_53*q->rav_pd_R - t_5cde86))*q->q_16 - t_a05765))*q->q_55 < 0.0));
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
-    }
-    c = ((double)(p->p1_R*x->turbine_w/q->q_21 - x->sunl_w < 0.0));
-    if (d->rel_33 != c) {
-        d->rel_33 = c;
-        changed = 1;
-        if (flip)
-            flip[51] = 1;
-    }
-    const double t_3d05c9 = (t_606c27 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
-    c = ((double)(t_3d05c9 > 0.0));
-    if (d->rel_34 != c) {
-        d->rel_34 = c;
-        changed = 1;
-        if (flip)
-            flip[52] = 1;
-    }
-    const double t_e8f561 = p->p1_R*x->turbine_w/q->q_21;
-    c = ((double)(t_e8f561 - x->suns_w < 0.0));
-    if (d->rel_35 != c) {
-        d->rel_35 = c;
-        changed = 1;
-        if (flip)
-            flip[53] = 1;
-    }
-    const double t_2f5045 = (t_ed17cb ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
-    c = ((double)(t_2f5045 > 0.0));
-    if (d->rel_36 != c) {
-        d->rel_36 = c;
-        changed = 1;
-        if (flip)
-            flip[54] = 1;
-    }
-    c = ((double)(x->turbine_w - (-(q->rav_pd_R*(-(q->rav_ps_S*x->sunl_w)/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15) < 0.0));
-    if (d->rel_37 != c) {
-        d->rel_37 = c;
-        changed = 1;
-        if (flip)
-            flip[55] = 1;
-    }
-    const double t_a05765 = q->rav_ps_S*x->sunl_w;
-    const double t_2d9fe4 = -(q->rav_pd_R*(-t_a05765/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15;
-    c = ((double)((q->q_16*t_2d9fe4 - t_a05765)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
-    if (d->rel_38 != c) {
-        d->rel_38 = c;
-        changed = 1;
-        if (flip)
-            flip[56] = 1;
-    }
-    const double t_a07001 = (t_898273 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
-    c = ((double)(t_a07001 > 0.0));
-    if (d->rel_39 != c) {
-        d->rel_39 = c;
-        changed = 1;
-        if (flip)
-            flip[57] = 1;
-    }
-    c = ((double)(x->sunl_w < 0.0));
-    if (d->rel_40 != c) {
-        d->rel_40 = c;
-        changed = 1;
-        if (flip)
-            flip[58] = 1;
-    }
-    const double t_9c3758 = -t_a05765;
-    const double t_5cde86 = q->rav_pd_S*x->suns_w;
-    c = ((double)(x->turbine_w - q->q_52*(-(t_9c3758*q->q_53*q->rav_pd_R - t_5cde86)) < 0.0));
-    if (d->rel_41 != c) {
-        d->rel_41 = c;
-        changed = 1;
-        if (flip)
-            flip[59] = 1;
-    }
-    const double t_3f0c7a = p->p1_R*x->turbine_w;
-    c = ((double)(q->q_51*t_3f0c7a - x->sunl_w < 0.0));
-    if (d->rel_42 != c) {
-        d->rel_42 = c;
-        changed = 1;
-        if (flip)
-            flip[60] = 1;
-    }
-    const double t_cb3bf0 = q->q_51*t_3f0c7a;
-    c = ((double)(t_cb3bf0 - x->suns_w < 0.0));
-    if (d->rel_43 != c) {
-        d->rel_43 = c;
-        changed = 1;
-        if (flip)
-            flip[61] = 1;
-    }
-    const double t_aa27cb = q->q_52*(-(t_9c3758*q->q_53*q->rav_pd_R - t_5cde86));
-    c = ((double)(q->q_54*(q->q_53*(t_aa27cb*q->q_16 - t_a05765))*q->q_55 < 0.0));
-    if (d->rel_44 != c) {
-        d->rel_44 = c;
-        changed = 1;
-        if (flip)
-            flip[62] = 1;
     }
     return changed;
 }
@@ -1756,45 +1662,45 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     x->suns_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->sunl_w = 0.0;  /* models/lib/driveline.spool:18 */
     const double t_bfad7f = ((q->gear0 < 4.5) ? 1.0 : 0.0);
-    d->ca_locked = t_bfad7f;  /* models/lib/clutch_wet.spool:37 */
-    d->ca_dir = p->ca_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->ca_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->ca_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->ca_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->ca_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->ca_locked = t_bfad7f;  /* models/lib/clutch_wet.spool:43 */
+    d->ca_dir = p->ca_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->ca_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->ca_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->ca_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->ca_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     const double t_bc2b01 = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 < 5.5) && (q->gear0 > 4.5)) ? 1.0 : 0.0));
-    d->cb_locked = t_bc2b01;  /* models/lib/clutch_wet.spool:37 */
-    d->cb_dir = p->cb_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->cb_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->cb_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->cb_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->cb_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->cb_locked = t_bc2b01;  /* models/lib/clutch_wet.spool:43 */
+    d->cb_dir = p->cb_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->cb_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->cb_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->cb_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->cb_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     const double t_381cf4 = ((q->gear0 > 3.5) ? 1.0 : 0.0);
-    d->ce_locked = t_381cf4;  /* models/lib/clutch_wet.spool:37 */
-    d->ce_dir = p->ce_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->ce_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->ce_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->ce_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->ce_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->ce_locked = t_381cf4;  /* models/lib/clutch_wet.spool:43 */
+    d->ce_dir = p->ce_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->ce_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->ce_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->ce_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->ce_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     const double t_312013 = (((q->gear0 < 2.5) && (q->gear0 > 1.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
-    d->bc_locked = t_312013;  /* models/lib/clutch_wet.spool:37 */
-    d->bc_dir = p->bc_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->bc_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->bc_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->bc_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->bc_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
+    d->bc_locked = t_312013;  /* models/lib/clutch_wet.spool:43 */
+    d->bc_dir = p->bc_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->bc_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->bc_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->bc_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->bc_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
     const double t_680039 = ((q->gear0 < 1.5) ? 1.0 : 0.0);
-    d->bd_locked = t_680039;  /* models/lib/clutch_wet.spool:37 */
-    d->bd_dir = p->bd_dir0;  /* models/lib/clutch_wet.spool:38 */
-    d->bd_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
-    d->bd_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
-    d->bd_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
-    d->bd_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    x->aa_p = q->aa_p0;  /* models/lib/clutch_wet.spool:95 */
-    x->ab_p = q->ab_p0;  /* models/lib/clutch_wet.spool:95 */
-    x->ae_p = q->ae_p0;  /* models/lib/clutch_wet.spool:95 */
-    x->ac_p = q->ac_p0;  /* models/lib/clutch_wet.spool:95 */
-    x->ad_p = q->ad_p0;  /* models/lib/clutch_wet.spool:95 */
+    d->bd_locked = t_680039;  /* models/lib/clutch_wet.spool:43 */
+    d->bd_dir = p->bd_dir0;  /* models/lib/clutch_wet.spool:44 */
+    d->bd_t_locked = -1.0;  /* models/lib/clutch_wet.spool:45 */
+    d->bd_t_released = -1.0;  /* models/lib/clutch_wet.spool:46 */
+    d->bd_n_lock = 0.0;  /* models/lib/clutch_wet.spool:47 */
+    d->bd_n_release = 0.0;  /* models/lib/clutch_wet.spool:48 */
+    x->aa_p = q->aa_p0;  /* models/lib/clutch_wet.spool:101 */
+    x->ab_p = q->ab_p0;  /* models/lib/clutch_wet.spool:101 */
+    x->ae_p = q->ae_p0;  /* models/lib/clutch_wet.spool:101 */
+    x->ac_p = q->ac_p0;  /* models/lib/clutch_wet.spool:101 */
+    x->ad_p = q->ad_p0;  /* models/lib/clutch_wet.spool:101 */
     d->drv_integ = 0.0;  /* models/lib/powertrain.spool:132 */
     d->drv_u = 0.0;  /* models/lib/powertrain.spool:133 */
     d->sch_cmd = 1.0;  /* models/lib/shift6.spool:33 */
@@ -1836,18 +1742,6 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     d->rel_30 = 0;
     d->rel_31 = 0;
     d->rel_32 = 0;
-    d->rel_33 = 0;
-    d->rel_34 = 0;
-    d->rel_35 = 0;
-    d->rel_36 = 0;
-    d->rel_37 = 0;
-    d->rel_38 = 0;
-    d->rel_39 = 0;
-    d->rel_40 = 0;
-    d->rel_41 = 0;
-    d->rel_42 = 0;
-    d->rel_43 = 0;
-    d->rel_44 = 0;
     wk->nw_ca_s = 0;
     wk->nw_cb_s = 0;
     wk->nw_ce_s = 0;
@@ -1874,26 +1768,26 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     {
     AT6_vars wv, *w = &wv;
     AT6_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->ca_dir*w->ca_w_rel + d->ca_locked <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((d->ca_locked < 0.5) && (w->ca_cap > p->ca_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((d->ca_dir*w->ca_w_rel + d->ca_locked <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_1 = (((d->ca_locked < 0.5) && (w->ca_cap > p->ca_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    d->when_pre_2 = (((fabs(w->ca_a_tau) > 1.0 - d->ca_locked + w->ca_cap) && ((t >= d->ca_t_locked + p->ca_t_check) && t_c1e0fe)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((t >= d->cb_t_released + p->cb_t_check) && (d->cb_dir*w->cb_w_rel + d->cb_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_4 = (((d->cb_locked < 0.5) && (w->cb_cap > p->cb_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_2 = (((fabs(w->ca_a_tau) > 1.0 - d->ca_locked + w->ca_cap) && ((t >= d->ca_t_locked + p->ca_t_check) && t_c1e0fe)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_3 = (((t >= d->cb_t_released + p->cb_t_check) && (d->cb_dir*w->cb_w_rel + d->cb_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_4 = (((d->cb_locked < 0.5) && (w->cb_cap > p->cb_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > 1.0 - d->cb_locked + w->cb_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->ce_dir*w->ce_w_rel + d->ce_locked <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > 1.0 - d->cb_locked + w->cb_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_6 = (((d->ce_dir*w->ce_w_rel + d->ce_locked <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_7 = (((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    d->when_pre_8 = (((t_e528ae && (t >= d->ce_t_locked + p->ce_t_check)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((t >= p->bc_t_check + d->bc_t_released) && (d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((d->bc_locked < 0.5) && (w->bc_cap > p->bc_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = (((t_e528ae && (t >= d->ce_t_locked + p->ce_t_check)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_9 = (((t >= p->bc_t_check + d->bc_t_released) && (d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_10 = (((d->bc_locked < 0.5) && (w->bc_cap > p->bc_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    d->when_pre_11 = ((((t >= d->bc_t_locked + p->bc_t_check) && t_125253) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_12 = (((d->bd_locked + d->bd_dir*w->bd_w_rel <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_13 = (((d->bd_locked < 0.5) && (w->bd_cap > p->bd_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_11 = ((((t >= d->bc_t_locked + p->bc_t_check) && t_125253) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
+    d->when_pre_12 = (((d->bd_locked + d->bd_dir*w->bd_w_rel <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:68 */
+    d->when_pre_13 = (((d->bd_locked < 0.5) && (w->bd_cap > p->bd_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    d->when_pre_14 = (((fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked)) && ((t >= d->bd_t_locked + p->bd_t_check) && t_c524cd)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_14 = (((fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked)) && ((t >= d->bd_t_locked + p->bd_t_check) && t_c524cd)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:83 */
     }
 }
 
@@ -2238,56 +2132,59 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         for (col = 0; col < 9; col++)
             r[0 * 9 + col] = 0;
         const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25));
-        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
-        const double t_137b07 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28*p->turbine_J;
+        const double t_3f0726 = p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean;
+        const double t_9581ba = (t_253878 ? 0.0 : t_3f0726*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_de7422 = -(-t_9581ba/p->car1_J*q->q_21)/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_ebe889 - (p->p1_S*(-t_137b07)/p->p1_R - t_137b07))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_ebe889/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(t_9581ba - (p->p1_S*(-t_de7422)/p->p1_R - t_de7422))/p->car1_J - (-(-(q->rav_pd_S*(-(t_9581ba*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+        const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
-        const double t_97f2b5 = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28*p->turbine_J;
+        const double t_f7e0ac = (t_253878 ? 0.0 : p->cb_n*(-(-((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c))/p->cb_w_mu*t_23e81a*q->q_25))*p->cb_R_mean*t_a6a4e6*d->cb_dir);
+        const double t_32a8a6 = -(-t_f7e0ac/p->car1_J*q->q_21)/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_8bd1f1 - (-t_97f2b5*p->p1_S/p->p1_R - t_97f2b5))/p->car1_J - (-(-(-(q->rav_ps_R*t_8bd1f1/q->rav_ps_S)*q->rav_pd_S)/q->rav_pd_R)/p->suns_J);
+            const double pr = -(t_f7e0ac - (-t_32a8a6*p->p1_S/p->p1_R - t_32a8a6))/p->car1_J - (-(-(q->rav_pd_S*(-(t_f7e0ac*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[387 + col];
         }
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_83c474 = (p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean;
-        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
-        const double t_176e3c = p->turbine_J*(-(-t_2f3e03/p->car1_J*q->q_21)/q->q_28);
+        const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean;
+        const double t_a1110d = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_10 ? 1.0 : 0.0)*t_39f9f7));
+        const double t_5cfc0a = -(-t_a1110d/p->car1_J*q->q_21)/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_2f3e03 - (p->p1_S*(-t_176e3c)/p->p1_R - t_176e3c))/p->car1_J - t_2f3e03/p->suns_J;
+            const double pr = -(t_a1110d - (p->p1_S*(-t_5cfc0a)/p->p1_R - t_5cfc0a))/p->car1_J - t_a1110d/p->suns_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
-        const double t_6087a2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28*p->turbine_J;
+        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+        const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+        const double t_0be55b = (t_c1e0fe ? 0.0 : d->ca_dir*(p->ca_n*(-(t_cb3e80*(-((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b))/p->ca_w_mu)*q->q_26))*p->ca_R_mean*t_8d9d1c));
+        const double t_7dab61 = -(q->q_21*(-t_0be55b/p->car1_J))/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_882dd2 - (-t_6087a2*p->p1_S/p->p1_R - t_6087a2))/p->car1_J - t_882dd2/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
+            const double pr = -(t_0be55b - (p->p1_S*(-t_7dab61)/p->p1_R - t_7dab61))/p->car1_J - t_0be55b/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[360 + col];
         }
         const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)));
-        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
-        const double t_5e66c1 = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28*p->turbine_J + t_aeac59;
+        const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27));
+        const double t_1775bf = (t_e528ae ? 0.0 : d->ce_dir*(t_4528ac*(d->rel_11 ? 1.0 : 0.0)));
+        const double t_451864 = -((-t_1775bf*p->p1_S/p->p1_R - t_1775bf)/p->car1_J*q->q_21)/q->q_28*p->turbine_J + t_1775bf;
         {
-            const double pr = (-t_5e66c1*p->p1_S/p->p1_R - t_5e66c1)/p->car1_J;
+            const double pr = (-t_451864*p->p1_S/p->p1_R - t_451864)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
-        const double t_c46e70 = t_432404 + -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28*p->turbine_J;
+        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+        const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+        const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+        const double t_e24dc9 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(-((w->ce_w_rel + w->ce_w_rel)/(2.0*t_5b5d18))/p->ce_w_mu*t_d35e66*q->q_27))))*d->ce_dir);
+        const double t_7cf606 = p->turbine_J*(-((-t_e24dc9*p->p1_S/p->p1_R - t_e24dc9)/p->car1_J*q->q_21)/q->q_28) + t_e24dc9;
         {
-            const double pr = (-t_c46e70*p->p1_S/p->p1_R - t_c46e70)/p->car1_J;
+            const double pr = (p->p1_S*(-t_7cf606)/p->p1_R - t_7cf606)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[414 + col];
         }
@@ -2298,16 +2195,17 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
                 r[0 * 9 + col] -= pr * sw[288 + col];
         }
         const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n);
+        const double t_b6349d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean;
         {
-            const double pr = -(-(-(q->rav_pd_S*(-(-(t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(-(-(-(-(t_125253 ? 0.0 : t_b6349d*(d->rel_12 ? 1.0 : 0.0)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)*q->rav_pd_S)/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+        const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+        const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
         {
-            const double pr = -(-(-(q->rav_pd_S*(-(-(t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(-(t_125253 ? 0.0 : t_be725a*(-(t_f92941*(-((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327))/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[441 + col];
         }
@@ -2348,39 +2246,39 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         J[6] = q->q_34;
         for (col = 0; col < 9; col++)
             r[1 * 9 + col] = 0;
-        const double t_414029 = -(t_ebe889 - (p->p1_S*(-t_137b07)/p->p1_R - t_137b07))/p->car1_J;
+        const double t_c54aed = -(t_9581ba - (p->p1_S*(-t_de7422)/p->p1_R - t_de7422))/p->car1_J;
         {
-            const double pr = t_414029;
+            const double pr = t_c54aed;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_2b19c8 = -(t_8bd1f1 - (-t_97f2b5*p->p1_S/p->p1_R - t_97f2b5))/p->car1_J;
+        const double t_e44f79 = -(t_f7e0ac - (-t_32a8a6*p->p1_S/p->p1_R - t_32a8a6))/p->car1_J;
         {
-            const double pr = t_2b19c8 - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
+            const double pr = t_e44f79 - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t_bd5e92 = -(t_2f3e03 - (p->p1_S*(-t_176e3c)/p->p1_R - t_176e3c))/p->car1_J;
+        const double t_167e0b = -(t_a1110d - (p->p1_S*(-t_5cfc0a)/p->p1_R - t_5cfc0a))/p->car1_J;
         {
-            const double pr = t_bd5e92;
+            const double pr = t_167e0b;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_9953e2 = -(t_882dd2 - (-t_6087a2*p->p1_S/p->p1_R - t_6087a2))/p->car1_J;
+        const double t_ad6613 = -(t_0be55b - (p->p1_S*(-t_7dab61)/p->p1_R - t_7dab61))/p->car1_J;
         {
-            const double pr = t_9953e2;
+            const double pr = t_ad6613;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t_544b98 = (-t_5e66c1*p->p1_S/p->p1_R - t_5e66c1)/p->car1_J;
+        const double t_12dfc0 = (-t_451864*p->p1_S/p->p1_R - t_451864)/p->car1_J;
         {
-            const double pr = t_544b98;
+            const double pr = t_12dfc0;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_49f3b9 = (-t_c46e70*p->p1_S/p->p1_R - t_c46e70)/p->car1_J;
+        const double t_64485e = (p->p1_S*(-t_7cf606)/p->p1_R - t_7cf606)/p->car1_J;
         {
-            const double pr = t_49f3b9;
+            const double pr = t_64485e;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[414 + col];
         }
@@ -2400,31 +2298,31 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         J[13] = 0.0;
         for (col = 0; col < 9; col++)
             r[2 * 9 + col] = 0;
-        const double t_3eabe7 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28;
-        const double t_deabb3 = q->rav_ps_R*t_ebe889/q->rav_ps_S;
-        const double t_dae08f = -(q->rav_pd_S*(-t_deabb3))/q->rav_pd_R;
+        const double t_171d8f = -(-t_9581ba/p->car1_J*q->q_21)/q->q_28;
+        const double t_bc044e = t_9581ba*q->rav_ps_R/q->rav_ps_S;
+        const double t_e7b8bb = -(q->rav_pd_S*(-t_bc044e))/q->rav_pd_R;
         {
-            const double pr = t_3eabe7 - (-(-(t_deabb3 + t_ebe889) - (t_dae08f - t_deabb3))/p->car2_J);
+            const double pr = t_171d8f - (-(-(t_9581ba + t_bc044e) - (t_e7b8bb - t_bc044e))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_192a1f = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28;
-        const double t_d0bb39 = q->rav_ps_R*t_8bd1f1/q->rav_ps_S;
-        const double t_d88a12 = -(-t_d0bb39*q->rav_pd_S)/q->rav_pd_R;
+        const double t_96131c = -(-t_f7e0ac/p->car1_J*q->q_21)/q->q_28;
+        const double t_a9a9f8 = t_f7e0ac*q->rav_ps_R/q->rav_ps_S;
+        const double t_a88dea = -(q->rav_pd_S*(-t_a9a9f8))/q->rav_pd_R;
         {
-            const double pr = t_192a1f - (-(-(t_d0bb39 + t_8bd1f1) - (t_d88a12 - t_d0bb39))/p->car2_J);
+            const double pr = t_96131c - (-(-(t_f7e0ac + t_a9a9f8) - (t_a88dea - t_a9a9f8))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t_678b48 = -(-t_2f3e03/p->car1_J*q->q_21)/q->q_28;
+        const double t_f3952f = -(-t_a1110d/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_678b48;
+            const double pr = t_f3952f;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_7ec6b2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28;
+        const double t_ead9d9 = -(q->q_21*(-t_0be55b/p->car1_J))/q->q_28;
         {
-            const double pr = t_7ec6b2;
+            const double pr = t_ead9d9;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[360 + col];
         }
@@ -2434,45 +2332,46 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t_7f75cb = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28;
+        const double t_2fe89c = -((-t_1775bf*p->p1_S/p->p1_R - t_1775bf)/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_7f75cb - t_aeac59/p->car2_J;
+            const double pr = t_2fe89c - t_1775bf/p->car2_J;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_10dd86 = -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28;
+        const double t_06fc2c = -((-t_e24dc9*p->p1_S/p->p1_R - t_e24dc9)/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_10dd86 - t_432404/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
+            const double pr = t_06fc2c - t_e24dc9/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[414 + col];
         }
         const double t_c524cd = ((double)(d->bd_locked > 0.5));
-        const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)));
+        const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n);
         {
-            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_08cd28*(d->rel_13 ? 1.0 : 0.0)))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[450 + col];
         }
-        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+        const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+        const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+        const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
         {
-            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : t_d70a16*(p->bd_R_mean*(-(q->q_30*(t_3de8cd*(-((w->bd_w_rel + w->bd_w_rel)/(2.0*t_9c95be))/p->bd_w_mu)))*p->bd_n))*d->bd_dir)/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
-        const double t_600bdb = -t_a803f4*q->rav_ps_R/q->rav_ps_S;
-        const double t_e912b9 = -(q->rav_pd_S*(-t_600bdb))/q->rav_pd_R;
+        const double t_518b7e = (t_125253 ? 0.0 : t_b6349d*(d->rel_12 ? 1.0 : 0.0)*d->bc_dir);
+        const double t_17f002 = -t_518b7e*q->rav_ps_R/q->rav_ps_S;
+        const double t_54e072 = -(-t_17f002*q->rav_pd_S)/q->rav_pd_R;
         {
-            const double pr = -(-(-(t_600bdb - t_a803f4) - (t_e912b9 - t_600bdb))/p->car2_J);
+            const double pr = -(-(-(t_17f002 - t_518b7e) - (t_54e072 - t_17f002))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
-        const double t_1a9442 = -t_99d7e1*q->rav_ps_R/q->rav_ps_S;
-        const double t_1407c3 = -(q->rav_pd_S*(-t_1a9442))/q->rav_pd_R;
+        const double t_c9dba3 = (t_125253 ? 0.0 : t_be725a*(-(t_f92941*(-((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327))/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        const double t_2cf181 = -t_c9dba3*q->rav_ps_R/q->rav_ps_S;
+        const double t_8aee63 = -(q->rav_pd_S*(-t_2cf181))/q->rav_pd_R;
         {
-            const double pr = -(-(-(t_1a9442 - t_99d7e1) - (t_1407c3 - t_1a9442))/p->car2_J);
+            const double pr = -(-(-(t_2cf181 - t_c9dba3) - (t_8aee63 - t_2cf181))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[441 + col];
         }
@@ -2515,39 +2414,39 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         J[27] = 0.0;
         for (col = 0; col < 9; col++)
             r[4 * 9 + col] = 0;
-        const double t_9fca1b = -(t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J;
+        const double t_23b07f = -(t_c524cd ? 0.0 : d->bd_dir*(t_08cd28*(d->rel_13 ? 1.0 : 0.0)))/p->car2_J;
         {
-            const double pr = t_9fca1b;
+            const double pr = t_23b07f;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[450 + col];
         }
-        const double t_6645cf = -(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))))/p->car2_J;
+        const double t_fcca4d = -(t_c524cd ? 0.0 : t_d70a16*(p->bd_R_mean*(-(q->q_30*(t_3de8cd*(-((w->bd_w_rel + w->bd_w_rel)/(2.0*t_9c95be))/p->bd_w_mu)))*p->bd_n))*d->bd_dir)/p->car2_J;
         {
-            const double pr = t_6645cf - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
+            const double pr = t_fcca4d - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t_e57d73 = -(-(t_600bdb - t_a803f4) - (t_e912b9 - t_600bdb))/p->car2_J;
+        const double t_15fd58 = -(-(t_17f002 - t_518b7e) - (t_54e072 - t_17f002))/p->car2_J;
         {
-            const double pr = t_e57d73;
+            const double pr = t_15fd58;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_754612 = -(-(t_1a9442 - t_99d7e1) - (t_1407c3 - t_1a9442))/p->car2_J;
+        const double t_71520d = -(-(t_2cf181 - t_c9dba3) - (t_8aee63 - t_2cf181))/p->car2_J;
         {
-            const double pr = t_754612;
+            const double pr = t_71520d;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t_750abf = -(-(t_deabb3 + t_ebe889) - (t_dae08f - t_deabb3))/p->car2_J;
+        const double t_8169c2 = -(-(t_9581ba + t_bc044e) - (t_e7b8bb - t_bc044e))/p->car2_J;
         {
-            const double pr = t_750abf;
+            const double pr = t_8169c2;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_db53ec = -(-(t_d0bb39 + t_8bd1f1) - (t_d88a12 - t_d0bb39))/p->car2_J;
+        const double t_a0c537 = -(-(t_f7e0ac + t_a9a9f8) - (t_a88dea - t_a9a9f8))/p->car2_J;
         {
-            const double pr = t_db53ec;
+            const double pr = t_a0c537;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[387 + col];
         }
@@ -2557,15 +2456,15 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t_eb06dc = t_aeac59/p->car2_J;
+        const double t_130080 = t_1775bf/p->car2_J;
         {
-            const double pr = t_eb06dc;
+            const double pr = t_130080;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_d174ef = t_432404/p->car2_J;
+        const double t_666821 = t_e24dc9/p->car2_J;
         {
-            const double pr = t_d174ef;
+            const double pr = t_666821;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[414 + col];
         }
@@ -2580,32 +2479,32 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         for (col = 0; col < 9; col++)
             r[5 * 9 + col] = 0;
         {
-            const double pr = t_9fca1b*q->q_16;
+            const double pr = t_23b07f*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = q->q_16*t_6645cf;
+            const double pr = t_fcca4d*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = t_e57d73*q->q_16;
+            const double pr = t_15fd58*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[432 + col];
         }
         {
-            const double pr = q->q_16*t_754612;
+            const double pr = t_71520d*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = t_750abf*q->q_16;
+            const double pr = t_8169c2*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[378 + col];
         }
         {
-            const double pr = q->q_16*t_db53ec;
+            const double pr = t_a0c537*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[387 + col];
         }
@@ -2615,12 +2514,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
                 r[5 * 9 + col] -= pr * sw[522 + col];
         }
         {
-            const double pr = t_eb06dc*q->q_16;
+            const double pr = t_130080*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = t_d174ef*q->q_16;
+            const double pr = t_666821*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[414 + col];
         }
@@ -2637,27 +2536,27 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         J[41] = q->q_40;
         for (col = 0; col < 9; col++)
             r[6 * 9 + col] = 0;
-        const double t_ee7a06 = -t_e912b9/p->suns_J;
+        const double t_c575d5 = -t_54e072/p->suns_J;
         {
-            const double pr = q->q_31*t_ee7a06 - t_e57d73*q->q_32;
+            const double pr = q->q_31*t_c575d5 - t_15fd58*q->q_32;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_ccdddb = -t_1407c3/p->suns_J;
+        const double t_f3b142 = -t_8aee63/p->suns_J;
         {
-            const double pr = t_ccdddb*q->q_31 - q->q_32*t_754612;
+            const double pr = q->q_31*t_f3b142 - q->q_32*t_71520d;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t_4bdada = -t_dae08f/p->suns_J;
+        const double t_8579b1 = -t_e7b8bb/p->suns_J;
         {
-            const double pr = q->q_31*t_4bdada - t_750abf*q->q_32;
+            const double pr = q->q_31*t_8579b1 - q->q_32*t_8169c2;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_c040cc = -t_d88a12/p->suns_J;
+        const double t_f1f638 = -t_a88dea/p->suns_J;
         {
-            const double pr = q->q_31*t_c040cc - q->q_32*t_db53ec;
+            const double pr = t_f1f638*q->q_31 - q->q_32*t_a0c537;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[387 + col];
         }
@@ -2667,35 +2566,35 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t_6e7528 = t_2f3e03/p->suns_J;
+        const double t_857f14 = t_a1110d/p->suns_J;
         {
-            const double pr = q->q_31*t_6e7528;
+            const double pr = q->q_31*t_857f14;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_0400cf = t_882dd2/p->suns_J;
+        const double t_50bcdc = t_0be55b/p->suns_J;
         {
-            const double pr = q->q_31*t_0400cf;
+            const double pr = q->q_31*t_50bcdc;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[360 + col];
         }
         {
-            const double pr = -(q->q_32*t_9fca1b);
+            const double pr = -(q->q_32*t_23b07f);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = -(q->q_32*t_6645cf);
+            const double pr = -(t_fcca4d*q->q_32);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = -(q->q_32*t_eb06dc);
+            const double pr = -(t_130080*q->q_32);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = -(q->q_32*t_d174ef);
+            const double pr = -(t_666821*q->q_32);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[414 + col];
         }
@@ -2759,43 +2658,46 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
         part[0] = t_c60172;
-        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
-        const double t_3eabe7 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28;
-        part[1] = t_3eabe7;
+        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+        const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+        const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
+        const double t_9581ba = (t_253878 ? 0.0 : t_3f0726*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_171d8f = -(-t_9581ba/p->car1_J*q->q_21)/q->q_28;
+        part[1] = t_171d8f;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
-        const double t_192a1f = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28;
-        part[2] = t_192a1f;
+        const double t_f7e0ac = (t_253878 ? 0.0 : p->cb_n*(-(-((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c))/p->cb_w_mu*t_23e81a*q->q_25))*p->cb_R_mean*t_a6a4e6*d->cb_dir);
+        const double t_96131c = -(-t_f7e0ac/p->car1_J*q->q_21)/q->q_28;
+        part[2] = t_96131c;
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
         part[3] = t_944fcc;
-        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
-        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
-        const double t_678b48 = -(-t_2f3e03/p->car1_J*q->q_21)/q->q_28;
-        part[4] = t_678b48;
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
-        const double t_7ec6b2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28;
-        part[5] = t_7ec6b2;
+        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+        const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+        const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+        const double t_a1110d = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_10 ? 1.0 : 0.0)*t_39f9f7));
+        const double t_f3952f = -(-t_a1110d/p->car1_J*q->q_21)/q->q_28;
+        part[4] = t_f3952f;
+        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+        const double t_0be55b = (t_c1e0fe ? 0.0 : d->ca_dir*(p->ca_n*(-(t_cb3e80*(-((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b))/p->ca_w_mu)*q->q_26))*p->ca_R_mean*t_8d9d1c));
+        const double t_ead9d9 = -(q->q_21*(-t_0be55b/p->car1_J))/q->q_28;
+        part[5] = t_ead9d9;
         const double t_62120d = -(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28;
         part[6] = t_62120d;
         const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
         part[7] = t_f72f95;
-        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
-        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
-        const double t_7f75cb = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28;
-        part[8] = t_7f75cb;
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
-        const double t_10dd86 = -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28;
-        part[9] = t_10dd86;
+        const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+        const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+        const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
+        const double t_1775bf = (t_e528ae ? 0.0 : d->ce_dir*(t_4528ac*(d->rel_11 ? 1.0 : 0.0)));
+        const double t_2fe89c = -((-t_1775bf*p->p1_S/p->p1_R - t_1775bf)/p->car1_J*q->q_21)/q->q_28;
+        part[8] = t_2fe89c;
+        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+        const double t_e24dc9 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(-((w->ce_w_rel + w->ce_w_rel)/(2.0*t_5b5d18))/p->ce_w_mu*t_d35e66*q->q_27))))*d->ce_dir);
+        const double t_06fc2c = -((-t_e24dc9*p->p1_S/p->p1_R - t_e24dc9)/p->car1_J*q->q_21)/q->q_28;
+        part[9] = t_06fc2c;
         for (col = 0; col < 9; col++)
             sw[603 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2832,17 +2734,18 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
         const double t_f8c49b = -t_d636d7;
         part[0] = t_f8c49b;
-        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
-        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
-        const double t_600bdb = -t_a803f4*q->rav_ps_R/q->rav_ps_S;
-        const double t_3d084f = -t_600bdb;
-        part[1] = t_3d084f;
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
-        const double t_1a9442 = -t_99d7e1*q->rav_ps_R/q->rav_ps_S;
-        const double t_3dc1da = -t_1a9442;
-        part[2] = t_3dc1da;
+        const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+        const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+        const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
+        const double t_518b7e = (t_125253 ? 0.0 : t_b6349d*(d->rel_12 ? 1.0 : 0.0)*d->bc_dir);
+        const double t_17f002 = -t_518b7e*q->rav_ps_R/q->rav_ps_S;
+        const double t_a6df65 = -t_17f002;
+        part[1] = t_a6df65;
+        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+        const double t_c9dba3 = (t_125253 ? 0.0 : t_be725a*(-(t_f92941*(-((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327))/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        const double t_2cf181 = -t_c9dba3*q->rav_ps_R/q->rav_ps_S;
+        const double t_c7c877 = -t_2cf181;
+        part[2] = t_c7c877;
         const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
         const double t_aa949b = -t_3cff93;
         part[3] = t_aa949b;
@@ -2851,17 +2754,18 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
         const double t_a197cc = -t_596fea;
         part[4] = t_a197cc;
-        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
-        const double t_deabb3 = q->rav_ps_R*t_ebe889/q->rav_ps_S;
-        const double t_7514dc = -t_deabb3;
-        part[5] = t_7514dc;
+        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+        const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+        const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
+        const double t_9581ba = (t_253878 ? 0.0 : t_3f0726*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_bc044e = t_9581ba*q->rav_ps_R/q->rav_ps_S;
+        const double t_9b5dd7 = -t_bc044e;
+        part[5] = t_9b5dd7;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
-        const double t_d0bb39 = q->rav_ps_R*t_8bd1f1/q->rav_ps_S;
-        const double t_f19a0f = -t_d0bb39;
-        part[6] = t_f19a0f;
+        const double t_f7e0ac = (t_253878 ? 0.0 : p->cb_n*(-(-((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c))/p->cb_w_mu*t_23e81a*q->q_25))*p->cb_R_mean*t_a6a4e6*d->cb_dir);
+        const double t_a9a9f8 = t_f7e0ac*q->rav_ps_R/q->rav_ps_S;
+        const double t_1b4a00 = -t_a9a9f8;
+        part[6] = t_1b4a00;
         part[7] = -p->out_J;
         const double t_e9b72f = -1.0/q->q_17/p->fd_r;
         part[8] = t_e9b72f;
@@ -2885,13 +2789,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         part[1] = t_64f2ea;
-        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
-        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
-        part[2] = t_2f3e03;
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
-        part[3] = t_882dd2;
+        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+        const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+        const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+        const double t_a1110d = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_10 ? 1.0 : 0.0)*t_39f9f7));
+        part[2] = t_a1110d;
+        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+        const double t_0be55b = (t_c1e0fe ? 0.0 : d->ca_dir*(p->ca_n*(-(t_cb3e80*(-((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b))/p->ca_w_mu)*q->q_26))*p->ca_R_mean*t_8d9d1c));
+        part[3] = t_0be55b;
         for (col = 0; col < 9; col++)
             sw[666 + col] = 0
                 + part[0] * sw[630 + col]
@@ -2925,13 +2830,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_c524cd = ((double)(d->bd_locked > 0.5));
         const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
         part[0] = t_8cb7a5;
-        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
-        const double t_f3c2af = (t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)));
-        part[1] = t_f3c2af;
-        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t_d79da0 = (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))));
-        part[2] = t_d79da0;
+        const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+        const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
+        const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
+        const double t_531b17 = (t_c524cd ? 0.0 : d->bd_dir*(t_08cd28*(d->rel_13 ? 1.0 : 0.0)));
+        part[1] = t_531b17;
+        const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+        const double t_70cfeb = (t_c524cd ? 0.0 : t_d70a16*(p->bd_R_mean*(-(q->q_30*(t_3de8cd*(-((w->bd_w_rel + w->bd_w_rel)/(2.0*t_9c95be))/p->bd_w_mu)))*p->bd_n))*d->bd_dir);
+        part[2] = t_70cfeb;
         for (col = 0; col < 9; col++)
             sw[918 + col] = 0
                 + part[0] * sw[576 + col]
@@ -2943,13 +2849,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_125253 = ((double)(d->bc_locked > 0.5));
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
         part[0] = t_34f961;
-        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
-        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
-        part[1] = t_a803f4;
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
-        part[2] = t_99d7e1;
+        const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+        const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+        const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
+        const double t_518b7e = (t_125253 ? 0.0 : t_b6349d*(d->rel_12 ? 1.0 : 0.0)*d->bc_dir);
+        part[1] = t_518b7e;
+        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+        const double t_c9dba3 = (t_125253 ? 0.0 : t_be725a*(-(t_f92941*(-((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327))/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        part[2] = t_c9dba3;
         for (col = 0; col < 9; col++)
             sw[927 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2961,13 +2868,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         part[0] = t_267281;
-        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
-        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
-        part[1] = t_aeac59;
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
-        part[2] = t_432404;
+        const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+        const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+        const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
+        const double t_1775bf = (t_e528ae ? 0.0 : d->ce_dir*(t_4528ac*(d->rel_11 ? 1.0 : 0.0)));
+        part[1] = t_1775bf;
+        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+        const double t_e24dc9 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(-((w->ce_w_rel + w->ce_w_rel)/(2.0*t_5b5d18))/p->ce_w_mu*t_d35e66*q->q_27))))*d->ce_dir);
+        part[2] = t_e24dc9;
         for (col = 0; col < 9; col++)
             sw[936 + col] = 0
                 + part[0] * sw[558 + col]
@@ -2979,13 +2887,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_253878 = ((double)(d->cb_locked > 0.5));
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         part[0] = t_f7c2a0;
-        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
-        part[1] = t_ebe889;
+        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+        const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+        const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
+        const double t_9581ba = (t_253878 ? 0.0 : t_3f0726*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        part[1] = t_9581ba;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
-        part[2] = t_8bd1f1;
+        const double t_f7e0ac = (t_253878 ? 0.0 : p->cb_n*(-(-((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c))/p->cb_w_mu*t_23e81a*q->q_25))*p->cb_R_mean*t_a6a4e6*d->cb_dir);
+        part[2] = t_f7e0ac;
         for (col = 0; col < 9; col++)
             sw[945 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2997,13 +2906,14 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         part[0] = t_64f2ea;
-        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
-        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
-        part[1] = t_2f3e03;
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
-        part[2] = t_882dd2;
+        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+        const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+        const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+        const double t_a1110d = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_10 ? 1.0 : 0.0)*t_39f9f7));
+        part[1] = t_a1110d;
+        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+        const double t_0be55b = (t_c1e0fe ? 0.0 : d->ca_dir*(p->ca_n*(-(t_cb3e80*(-((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b))/p->ca_w_mu)*q->q_26))*p->ca_R_mean*t_8d9d1c));
+        part[2] = t_0be55b;
         for (col = 0; col < 9; col++)
             sw[954 + col] = 0
                 + part[0] * sw[540 + col]
@@ -3074,7 +2984,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t_7ce178 = (d->rel_11 ? 1.0 : 0.0);
+        const double t_7ce178 = (d->rel_10 ? 1.0 : 0.0);
         part[0] = t_7ce178*q->q_44;
         for (col = 0; col < 9; col++)
             sw[1143 + col] = 0
@@ -3090,7 +3000,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t_eac669 = (d->rel_13 ? 1.0 : 0.0);
+        const double t_eac669 = (d->rel_11 ? 1.0 : 0.0);
         part[0] = q->q_46*t_eac669;
         for (col = 0; col < 9; col++)
             sw[1161 + col] = 0
@@ -3098,7 +3008,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t_f77108 = (d->rel_15 ? 1.0 : 0.0);
+        const double t_f77108 = (d->rel_12 ? 1.0 : 0.0);
         part[0] = q->q_47*t_f77108;
         for (col = 0; col < 9; col++)
             sw[1170 + col] = 0
@@ -3106,7 +3016,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t_82945d = (d->rel_17 ? 1.0 : 0.0);
+        const double t_82945d = (d->rel_13 ? 1.0 : 0.0);
         part[0] = q->q_48*t_82945d;
         for (col = 0; col < 9; col++)
             sw[1179 + col] = 0
@@ -3202,80 +3112,75 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[7] = t_281e8c;
     g[8] = w->veh_v;
     g[9] = w->cb_F;
-    g[10] = w->cb_w_rel;
-    g[11] = w->ca_F;
-    g[12] = w->ca_w_rel;
-    g[13] = w->ce_F;
-    g[14] = w->ce_w_rel;
-    g[15] = w->bc_F;
-    g[16] = w->bc_w_rel;
-    g[17] = w->bd_F;
-    g[18] = w->bd_w_rel;
-    g[19] = w->g - 4.5;
-    g[20] = w->g - 2.5;
-    g[21] = w->g - 3.5;
+    g[10] = w->ca_F;
+    g[11] = w->ce_F;
+    g[12] = w->bc_F;
+    g[13] = w->bd_F;
+    g[14] = w->g - 4.5;
+    g[15] = w->g - 2.5;
+    g[16] = w->g - 3.5;
     const double t_089c62 = w->g - 4.5;
-    g[22] = t_089c62;
-    g[23] = w->g - 5.5;
+    g[17] = t_089c62;
+    g[18] = w->g - 5.5;
     const double t_c218e6 = w->g - 3.5;
-    g[24] = t_c218e6;
-    g[25] = w->g - 1.5;
+    g[19] = t_c218e6;
+    g[20] = w->g - 1.5;
     const double t_8f39e9 = w->g - 2.5;
-    g[26] = t_8f39e9;
+    g[21] = t_8f39e9;
     const double t_348e25 = w->g - 5.5;
-    g[27] = t_348e25;
+    g[22] = t_348e25;
     const double t_589a0b = w->g - 1.5;
-    g[28] = t_589a0b;
+    g[23] = t_589a0b;
     const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
-    g[29] = t_019e6b;
+    g[24] = t_019e6b;
     const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
-    g[30] = t - t_98d8a7;
-    g[31] = w->ca_cap - p->ca_cap_min;
+    g[25] = t - t_98d8a7;
+    g[26] = w->ca_cap - p->ca_cap_min;
     const double t_681045 = d->ca_t_locked + p->ca_t_check;
-    g[32] = t - t_681045;
+    g[27] = t - t_681045;
     const double t_683b37 = fabs(w->ca_a_tau);
     const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
-    g[33] = t_683b37 - t_bc9378;
+    g[28] = t_683b37 - t_bc9378;
     const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
-    g[34] = t_6207a9;
+    g[29] = t_6207a9;
     const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
-    g[35] = t - t_8bddc8;
-    g[36] = w->cb_cap - p->cb_cap_min;
+    g[30] = t - t_8bddc8;
+    g[31] = w->cb_cap - p->cb_cap_min;
     const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
-    g[37] = t - t_6c8d5c;
+    g[32] = t - t_6c8d5c;
     const double t_089d86 = fabs(w->cb_a_tau);
     const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
-    g[38] = t_089d86 - t_466be6;
+    g[33] = t_089d86 - t_466be6;
     const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
-    g[39] = t_404c12;
+    g[34] = t_404c12;
     const double t_deaf3e = d->ce_t_released + p->ce_t_check;
-    g[40] = t - t_deaf3e;
-    g[41] = w->ce_cap - p->ce_cap_min;
+    g[35] = t - t_deaf3e;
+    g[36] = w->ce_cap - p->ce_cap_min;
     const double t_25228f = d->ce_t_locked + p->ce_t_check;
-    g[42] = t - t_25228f;
+    g[37] = t - t_25228f;
     const double t_cde828 = fabs(w->ce_a_tau);
     const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
-    g[43] = t_cde828 - t_faa38f;
+    g[38] = t_cde828 - t_faa38f;
     const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    g[44] = t_4b9c01;
+    g[39] = t_4b9c01;
     const double t_317cc4 = p->bc_t_check + d->bc_t_released;
-    g[45] = t - t_317cc4;
-    g[46] = w->bc_cap - p->bc_cap_min;
+    g[40] = t - t_317cc4;
+    g[41] = w->bc_cap - p->bc_cap_min;
     const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
-    g[47] = t - t_0d9695;
+    g[42] = t - t_0d9695;
     const double t_c635e1 = fabs(w->bc_a_tau);
     const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
-    g[48] = t_c635e1 - t_048d7e;
+    g[43] = t_c635e1 - t_048d7e;
     const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
-    g[49] = t_38ba5a;
+    g[44] = t_38ba5a;
     const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
-    g[50] = t - t_7f1fd4;
-    g[51] = w->bd_cap - p->bd_cap_min;
+    g[45] = t - t_7f1fd4;
+    g[46] = w->bd_cap - p->bd_cap_min;
     const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
-    g[52] = t - t_28fd4d;
+    g[47] = t - t_28fd4d;
     const double t_b08667 = fabs(w->bd_a_tau);
     const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
-    g[53] = t_b08667 - t_e30387;
+    g[48] = t_b08667 - t_e30387;
 }
 
 static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -3300,32 +3205,21 @@ static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, 
     const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
-    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
-    w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
     const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
     const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
-    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
-    const double t_df632b = w->car1_a_w - w->suns_a_w;
-    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:104 */
     const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
     const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
-    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
-    const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
-    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:104 */
     const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
     const double t_2f5045 = (d->rel_5 ? t_c2f294 : 0.0);
-    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:98 */
-    const double t_963c01 = w->turbine_b_w - w->car2_a_w;
-    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:104 */
     const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
     const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
-    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
-    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:104 */
     const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
     const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
-    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
-    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:104 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
     w->g = t_2677c0;  /* models/at6.spool:97 */
@@ -3355,6 +3249,17 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
     const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
     w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
+    w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
+    const double t_df632b = w->car1_a_w - w->suns_a_w;
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:53 */
+    const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:53 */
+    const double t_963c01 = w->turbine_b_w - w->car2_a_w;
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:53 */
+    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
+    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     const double t_b2019d = q->q_22*t_9a2626;
     w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
@@ -3381,59 +3286,64 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-            const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
-            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_83c474*d->ca_dir);
-            const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
-            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t_9c4305 = (t_e528ae ? w->ce_s : t_6f58c3*t_934ee0*d->ce_dir);
-            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
             const double t_253878 = ((double)(d->cb_locked > 0.5));
-            const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+            const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+            const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+            const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
             const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t_d9d03f = (t_253878 ? w->cb_s : t_e14e86*t_a6a4e6*d->cb_dir);
-            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
-            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
-            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
+            const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(t_3f0726*t_a6a4e6));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+            const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+            const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+            const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+            const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_39f9f7*d->ca_dir);
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+            const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+            const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
+            const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+            const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(t_4528ac*t_934ee0));
+            const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
+            const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
+            const double t_2ce1c7 = t_96d05e + (w->tc_turbine_tau + t_46c58d*p->turbine_J);
+            const double t_f11c36 = -(t_480c5e + (t_c7cd41 - (-t_2ce1c7*p->p1_S/p->p1_R - t_2ce1c7)))/p->car1_J;
             const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
-            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-            const double t_525535 = (t_125253 ? w->bc_s : t_39f295*t_be725a*d->bc_dir);
-            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
-            const double t_b74282 = -t_6f8f65;
-            const double t_2a2277 = q->rav_ps_R*t_b74282/q->rav_ps_S;
+            const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+            const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+            const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
+            const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+            const double t_32a963 = (t_125253 ? w->bc_s : t_b6349d*t_be725a*d->bc_dir);
+            const double t_ae4598 = t_32a963 + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
+            const double t_b09385 = -t_ae4598;
+            const double t_745d1a = t_b09385*q->rav_ps_R/q->rav_ps_S;
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_146b3c = t_2a2277 + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
-            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
-            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
-            const double t_da850c = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
-            r[0] = t_da850c;  /* models/lib/clutch_wet.spool:48 */
-            const double t_c53880 = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
-            r[1] = t_c53880;  /* models/lib/clutch_wet.spool:48 */
+            const double t_0c47d6 = t_745d1a + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)/q->rav_pd_R;
+            const double t_d843ef = -(t_3eefb7 - t_c7cd41)/p->suns_J;
+            const double t_ff8cd5 = t_f11c36 - t_d843ef - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_ff8cd5;  /* models/lib/clutch_wet.spool:54 */
+            const double t_190c37 = t_f11c36 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_190c37;  /* models/lib/clutch_wet.spool:54 */
             const double t_c524cd = ((double)(d->bd_locked > 0.5));
-            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
-            const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_498850));
-            const double t_f16732 = -(t_2a2277 - t_6f8f65);
-            const double t_0793e7 = -(t_d8fd61 + (t_f16732 - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
-            const double t_72c317 = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
-            r[2] = t_72c317;  /* models/lib/clutch_wet.spool:48 */
+            const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+            const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
+            const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
+            const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+            const double t_0107a0 = (t_c524cd ? w->bd_s : t_08cd28*t_d70a16*d->bd_dir);
+            const double t_fe452d = -(t_745d1a - t_ae4598);
+            const double t_65bedd = -(t_0107a0 + (t_fe452d - (t_3eefb7 - t_0c47d6) - t_96d05e))/p->car2_J;
+            const double t_f49038 = t_46c58d - t_65bedd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_f49038;  /* models/lib/clutch_wet.spool:54 */
             const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
-            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
-            const double t_e446b4 = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
-            r[4] = t_e446b4;  /* models/lib/clutch_wet.spool:48 */
-            const double t_dcdf77 = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
-            r[5] = t_dcdf77;  /* models/lib/driveline.spool:41 */
-            const double t_d1a92f = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;
-            r[6] = t_d1a92f;  /* models/lib/ravigneaux.spool:23 */
+            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:54 */
+            const double t_e2176a = t_65bedd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_e2176a;  /* models/lib/clutch_wet.spool:54 */
+            const double t_c3fc48 = q->q_16*t_65bedd - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
+            r[5] = t_c3fc48;  /* models/lib/driveline.spool:41 */
+            const double t_fd659c = t_d843ef*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_65bedd;
+            r[6] = t_fd659c;  /* models/lib/ravigneaux.spool:23 */
             const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
             const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
             const double t_b5740b = t_944fcc*p->turbine_J;
@@ -3765,48 +3675,53 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
-    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_498850));
-    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
+    const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+    const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
+    const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    const double t_0107a0 = (t_c524cd ? w->bd_s : t_08cd28*t_d70a16*d->bd_dir);
+    w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    const double t_525535 = (t_125253 ? w->bc_s : t_39f295*t_be725a*d->bc_dir);
-    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
+    const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+    const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+    const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_32a963 = (t_125253 ? w->bc_s : t_b6349d*t_be725a*d->bc_dir);
+    w->bc_a_tau = t_32a963;  /* models/lib/clutch_wet.spool:55 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t_9c4305 = (t_e528ae ? w->ce_s : t_6f58c3*t_934ee0*d->ce_dir);
-    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
+    const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+    const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+    const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_96d05e = (t_e528ae ? w->ce_s : d->ce_dir*(t_4528ac*t_934ee0));
+    w->ce_a_tau = t_96d05e;  /* models/lib/clutch_wet.spool:55 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+    const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+    const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+    const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_d9d03f = (t_253878 ? w->cb_s : t_e14e86*t_a6a4e6*d->cb_dir);
-    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
+    const double t_480c5e = (t_253878 ? w->cb_s : d->cb_dir*(t_3f0726*t_a6a4e6));
+    w->cb_a_tau = t_480c5e;  /* models/lib/clutch_wet.spool:55 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
-    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_83c474*d->ca_dir);
-    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+    const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+    const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+    const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_39f9f7*d->ca_dir);
+    w->ca_a_tau = t_c7cd41;  /* models/lib/clutch_wet.spool:55 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
     const double t_098586 = q->q_44*t_8d9d1c;
-    w->ca_cap = t_098586;  /* models/lib/clutch_wet.spool:46 */
+    w->ca_cap = t_098586;  /* models/lib/clutch_wet.spool:52 */
     const double t_0768c3 = q->q_45*t_a6a4e6;
-    w->cb_cap = t_0768c3;  /* models/lib/clutch_wet.spool:46 */
+    w->cb_cap = t_0768c3;  /* models/lib/clutch_wet.spool:52 */
     const double t_680ea7 = q->q_46*t_934ee0;
-    w->ce_cap = t_680ea7;  /* models/lib/clutch_wet.spool:46 */
+    w->ce_cap = t_680ea7;  /* models/lib/clutch_wet.spool:52 */
     const double t_117607 = q->q_47*t_be725a;
-    w->bc_cap = t_117607;  /* models/lib/clutch_wet.spool:46 */
+    w->bc_cap = t_117607;  /* models/lib/clutch_wet.spool:52 */
     const double t_028ad3 = q->q_48*t_d70a16;
-    w->bd_cap = t_028ad3;  /* models/lib/clutch_wet.spool:46 */
+    w->bd_cap = t_028ad3;  /* models/lib/clutch_wet.spool:52 */
 }
 
 static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -3823,70 +3738,70 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
     const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
     const double t_950e15 = ((double)((t_019e6b <= 0.0) && (t >= t_98d8a7)));
-    const double c0 = t_950e15;  /* models/lib/clutch_wet.spool:62 */
+    const double c0 = t_950e15;  /* models/lib/clutch_wet.spool:68 */
     const double t_cd92ba = ((double)((d->ca_locked < 0.5) && (w->ca_cap > p->ca_cap_min)));
-    const double c1 = t_cd92ba;  /* models/lib/clutch_wet.spool:71 */
+    const double c1 = t_cd92ba;  /* models/lib/clutch_wet.spool:77 */
     const double t_683b37 = fabs(w->ca_a_tau);
     const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
     const double t_681045 = d->ca_t_locked + p->ca_t_check;
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
     const double t_a740f0 = ((double)((t_683b37 > t_bc9378) && ((t >= t_681045) && t_c1e0fe)));
-    const double c2 = t_a740f0;  /* models/lib/clutch_wet.spool:77 */
+    const double c2 = t_a740f0;  /* models/lib/clutch_wet.spool:83 */
     const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
     const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
     const double t_366b0d = ((double)((t >= t_8bddc8) && (t_6207a9 <= 0.0)));
-    const double c3 = t_366b0d;  /* models/lib/clutch_wet.spool:62 */
+    const double c3 = t_366b0d;  /* models/lib/clutch_wet.spool:68 */
     const double t_51adbb = ((double)((d->cb_locked < 0.5) && (w->cb_cap > p->cb_cap_min)));
-    const double c4 = t_51adbb;  /* models/lib/clutch_wet.spool:71 */
+    const double c4 = t_51adbb;  /* models/lib/clutch_wet.spool:77 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
     const double t_089d86 = fabs(w->cb_a_tau);
     const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
     const double t_0a85fd = ((double)((t_253878 && (t >= t_6c8d5c)) && (t_089d86 > t_466be6)));
-    const double c5 = t_0a85fd;  /* models/lib/clutch_wet.spool:77 */
+    const double c5 = t_0a85fd;  /* models/lib/clutch_wet.spool:83 */
     const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
     const double t_deaf3e = d->ce_t_released + p->ce_t_check;
     const double t_dffa0b = ((double)((t_404c12 <= 0.0) && (t >= t_deaf3e)));
-    const double c6 = t_dffa0b;  /* models/lib/clutch_wet.spool:62 */
+    const double c6 = t_dffa0b;  /* models/lib/clutch_wet.spool:68 */
     const double t_f355da = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
-    const double c7 = t_f355da;  /* models/lib/clutch_wet.spool:71 */
+    const double c7 = t_f355da;  /* models/lib/clutch_wet.spool:77 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
     const double t_25228f = d->ce_t_locked + p->ce_t_check;
     const double t_cde828 = fabs(w->ce_a_tau);
     const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
     const double t_eb94b1 = ((double)((t_e528ae && (t >= t_25228f)) && (t_cde828 > t_faa38f)));
-    const double c8 = t_eb94b1;  /* models/lib/clutch_wet.spool:77 */
+    const double c8 = t_eb94b1;  /* models/lib/clutch_wet.spool:83 */
     const double t_317cc4 = p->bc_t_check + d->bc_t_released;
     const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
     const double t_70f32e = ((double)((t >= t_317cc4) && (t_4b9c01 <= 0.0)));
-    const double c9 = t_70f32e;  /* models/lib/clutch_wet.spool:62 */
+    const double c9 = t_70f32e;  /* models/lib/clutch_wet.spool:68 */
     const double t_befa94 = ((double)((d->bc_locked < 0.5) && (w->bc_cap > p->bc_cap_min)));
-    const double c10 = t_befa94;  /* models/lib/clutch_wet.spool:71 */
+    const double c10 = t_befa94;  /* models/lib/clutch_wet.spool:77 */
     const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
     const double t_125253 = ((double)(d->bc_locked > 0.5));
     const double t_c635e1 = fabs(w->bc_a_tau);
     const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
     const double t_e3a78b = ((double)(((t >= t_0d9695) && t_125253) && (t_c635e1 > t_048d7e)));
-    const double c11 = t_e3a78b;  /* models/lib/clutch_wet.spool:77 */
+    const double c11 = t_e3a78b;  /* models/lib/clutch_wet.spool:83 */
     const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
     const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
     const double t_1a2033 = ((double)((t_38ba5a <= 0.0) && (t >= t_7f1fd4)));
-    const double c12 = t_1a2033;  /* models/lib/clutch_wet.spool:62 */
+    const double c12 = t_1a2033;  /* models/lib/clutch_wet.spool:68 */
     const double t_c9316c = ((double)((d->bd_locked < 0.5) && (w->bd_cap > p->bd_cap_min)));
-    const double c13 = t_c9316c;  /* models/lib/clutch_wet.spool:71 */
+    const double c13 = t_c9316c;  /* models/lib/clutch_wet.spool:77 */
     const double t_b08667 = fabs(w->bd_a_tau);
     const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
     const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
     const double t_d8c5d3 = ((double)((t_b08667 > t_e30387) && ((t >= t_28fd4d) && t_c524cd)));
-    const double c14 = t_d8c5d3;  /* models/lib/clutch_wet.spool:77 */
+    const double c14 = t_d8c5d3;  /* models/lib/clutch_wet.spool:83 */
     {
-    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_a5d0bc = ((double)(w->ca_cap > p->ca_cap_min));
-        double v0 = (t_a5d0bc ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_a5d0bc ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_a5d0bc ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_a5d0bc ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_a5d0bc ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_a5d0bc ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_a5d0bc ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_a5d0bc ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->ca_locked != v0) {
             d->ca_locked = v0;
             changed |= 3;
@@ -3915,10 +3830,8 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_0 = c0 != 0;
     }
     {
-    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
-        const double t_763cdd = (t_fe953a ? -1.0 : 1.0);
-        double v0 = t_763cdd;  /* models/lib/clutch_wet.spool:72 */
+    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->ca_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->ca_dir != v0) {
             d->ca_dir = v0;
             changed |= 3;
@@ -3929,11 +3842,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_1 = c1 != 0;
     }
     {
-    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->ca_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->ca_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c2 != 0 && d->when_pre_2 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->ca_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->ca_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->ca_locked != v0) {
             d->ca_locked = v0;
             changed |= 3;
@@ -3962,12 +3875,12 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_2 = c2 != 0;
     }
     {
-    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_777a86 = ((double)(w->cb_cap > p->cb_cap_min));
-        double v0 = (t_777a86 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_777a86 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_777a86 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_777a86 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_777a86 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_777a86 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_777a86 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_777a86 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->cb_locked != v0) {
             d->cb_locked = v0;
             changed |= 3;
@@ -3996,10 +3909,8 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_3 = c3 != 0;
     }
     {
-    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
-        const double t_e57a7a = (t_6f32f8 ? -1.0 : 1.0);
-        double v0 = t_e57a7a;  /* models/lib/clutch_wet.spool:72 */
+    if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->cb_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->cb_dir != v0) {
             d->cb_dir = v0;
             changed |= 3;
@@ -4010,11 +3921,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_4 = c4 != 0;
     }
     {
-    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->cb_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->cb_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c5 != 0 && d->when_pre_5 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->cb_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->cb_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->cb_locked != v0) {
             d->cb_locked = v0;
             changed |= 3;
@@ -4043,12 +3954,12 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_5 = c5 != 0;
     }
     {
-    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_ebbac5 = ((double)(w->ce_cap > p->ce_cap_min));
-        double v0 = (t_ebbac5 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_ebbac5 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_ebbac5 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_ebbac5 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_ebbac5 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_ebbac5 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_ebbac5 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_ebbac5 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->ce_locked != v0) {
             d->ce_locked = v0;
             changed |= 3;
@@ -4077,10 +3988,8 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_6 = c6 != 0;
     }
     {
-    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_462531 = ((double)(w->ce_w_rel < 0.0));
-        const double t_2aa148 = (t_462531 ? -1.0 : 1.0);
-        double v0 = t_2aa148;  /* models/lib/clutch_wet.spool:72 */
+    if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->ce_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->ce_dir != v0) {
             d->ce_dir = v0;
             changed |= 3;
@@ -4091,11 +4000,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_7 = c7 != 0;
     }
     {
-    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->ce_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->ce_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c8 != 0 && d->when_pre_8 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->ce_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->ce_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->ce_locked != v0) {
             d->ce_locked = v0;
             changed |= 3;
@@ -4124,12 +4033,12 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_8 = c8 != 0;
     }
     {
-    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_47adce = ((double)(w->bc_cap > p->bc_cap_min));
-        double v0 = (t_47adce ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_47adce ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_47adce ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_47adce ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_47adce ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_47adce ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_47adce ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_47adce ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->bc_locked != v0) {
             d->bc_locked = v0;
             changed |= 3;
@@ -4158,10 +4067,8 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_9 = c9 != 0;
     }
     {
-    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
-        const double t_4d7a1b = (t_7a436c ? -1.0 : 1.0);
-        double v0 = t_4d7a1b;  /* models/lib/clutch_wet.spool:72 */
+    if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->bc_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->bc_dir != v0) {
             d->bc_dir = v0;
             changed |= 3;
@@ -4172,11 +4079,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_10 = c10 != 0;
     }
     {
-    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->bc_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->bc_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c11 != 0 && d->when_pre_11 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->bc_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->bc_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->bc_locked != v0) {
             d->bc_locked = v0;
             changed |= 3;
@@ -4205,12 +4112,12 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (c12 != 0 && d->when_pre_12 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
+    if (c12 != 0 && d->when_pre_12 == 0) {  /* when */  /* models/lib/clutch_wet.spool:68 */
         const double t_d3cd9b = ((double)(w->bd_cap > p->bd_cap_min));
-        double v0 = (t_d3cd9b ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t_d3cd9b ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t_d3cd9b ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t_d3cd9b ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        double v0 = (t_d3cd9b ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:69 */
+        double v1 = (t_d3cd9b ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:70 */
+        double v2 = (t_d3cd9b ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:71 */
+        double v3 = (t_d3cd9b ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:72 */
         if (d->bd_locked != v0) {
             d->bd_locked = v0;
             changed |= 3;
@@ -4239,10 +4146,8 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_12 = c12 != 0;
     }
     {
-    if (c13 != 0 && d->when_pre_13 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
-        const double t_31f3d7 = (t_ca739f ? -1.0 : 1.0);
-        double v0 = t_31f3d7;  /* models/lib/clutch_wet.spool:72 */
+    if (c13 != 0 && d->when_pre_13 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
+        double v0 = ((w->bd_w_rel < 0.0) ? -1.0 : 1.0);  /* models/lib/clutch_wet.spool:78 */
         if (d->bd_dir != v0) {
             d->bd_dir = v0;
             changed |= 3;
@@ -4253,11 +4158,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     d->when_pre_13 = c13 != 0;
     }
     {
-    if (c14 != 0 && d->when_pre_14 == 0) {  /* when */  /* models/lib/clutch_wet.spool:77 */
-        double v0 = 0.0;  /* models/lib/clutch_wet.spool:78 */
-        double v1 = ((w->bd_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:79 */
-        double v2 = t;  /* models/lib/clutch_wet.spool:80 */
-        double v3 = 1.0 + pre->bd_n_release;  /* models/lib/clutch_wet.spool:81 */
+    if (c14 != 0 && d->when_pre_14 == 0) {  /* when */  /* models/lib/clutch_wet.spool:83 */
+        double v0 = 0.0;  /* models/lib/clutch_wet.spool:84 */
+        double v1 = ((w->bd_a_tau > 0.0) ? 1.0 : -1.0);  /* models/lib/clutch_wet.spool:85 */
+        double v2 = t;  /* models/lib/clutch_wet.spool:86 */
+        double v3 = 1.0 + pre->bd_n_release;  /* models/lib/clutch_wet.spool:87 */
         if (d->bd_locked != v0) {
             d->bd_locked = v0;
             changed |= 3;
@@ -4499,34 +4404,34 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     sw[11] = ds_30_0*sw[9] + ds_30_1*sw[7];
     const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
     const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
-    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:104 */
     const double t_df632b = w->car1_a_w - w->suns_a_w;
-    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:53 */
     const double ds_32_0 = 1.0;  /* d ca.w_rel / d car1.a.w */
     const double ds_32_1 = -1.0;  /* d ca.w_rel / d suns.a.w */
     sw[12] = ds_32_0*sw[5];
     sw[13] = ds_32_1*sw[6];
     const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
     const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
-    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:104 */
     const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
-    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:53 */
     const double ds_36_0 = 1.0;  /* d cb.w_rel / d car1.a.w */
     const double ds_36_1 = -1.0;  /* d cb.w_rel / d sunl.a.w */
     sw[14] = ds_36_0*sw[5];
     sw[15] = ds_36_1*sw[7];
-    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double ds_37_0 = 1.0;  /* d bd.w_rel / d car2.a.w */
     sw[16] = ds_37_0*sw[8];
     sw[17] = ds_37_0*sw[9];
     const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
     const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
-    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:104 */
     const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
     const double t_2f5045 = (d->rel_5 ? t_c2f294 : 0.0);
-    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:98 */
+    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:104 */
     const double t_963c01 = w->turbine_b_w - w->car2_a_w;
-    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:53 */
     const double ds_42_0 = 1.0;  /* d ce.w_rel / d turbine.b.w */
     const double ds_42_1 = -1.0;  /* d ce.w_rel / d car2.a.w */
     sw[18] = ds_42_0*sw[4];
@@ -4571,8 +4476,8 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     sw[32] = ds_50_0*sw[30] + ds_50_1*sw[26] + ds_50_2*sw[28];
     const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
     const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
-    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
-    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:104 */
+    w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double ds_52_0 = 1.0;  /* d bc.w_rel / d sunl.a.w */
     sw[33] = ds_52_0*sw[7];
     {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: ca.s cb.s ce.s bc.s bd.s der(fd.b.w) */
@@ -4583,71 +4488,73 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         w->bc_s = 0.0;
         w->bd_s = 0.0;
         w->der_fd_b_w = 0.0;
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-        const double t_cda7b3 = exp(t_6634b6*q->q_59);
-        const double t_330f23 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_cda7b3)))));
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_63be1b = exp(t_5fc948*q->q_62);
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_9ed8cd = (t_c1e0fe ? w->ca_s : (p->ca_mu_1 - t_63be1b*q->q_26)*p->ca_n*p->ca_R_mean*t_8d9d1c*d->ca_dir);
         const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_255485 = exp(q->q_63*t_e07fc3);
+        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+        const double t_4edf69 = -t_fd3f7c;
+        const double t_a3a764 = exp(q->q_63*t_4edf69);
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_cf74ee = (t_253878 ? w->cb_s : p->cb_n*(p->cb_mu_1 - t_255485*q->q_25)*p->cb_R_mean*t_a6a4e6*d->cb_dir);
-        const double t_d9fa9c = q->q_57*((-(t_330f23 + p->p1_R*(q->q_61*(t_9ed8cd + t_cf74ee))*q->q_60) - w->tc_turbine_tau)*q->q_58*p->p1_R);
+        const double t_f8974d = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_a3a764*q->q_25))*t_a6a4e6));
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+        const double t_abe677 = -t_b3905b;
+        const double t_fc896a = exp(q->q_62*t_abe677);
+        const double t_28a433 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*((p->ca_mu_1 - t_fc896a*q->q_26)*p->ca_n))));
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+        const double t_96278f = -t_5b5d18;
+        const double t_ecbe1d = exp(t_96278f*q->q_59);
+        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+        const double t_c1a9b4 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_ecbe1d*q->q_27))*t_934ee0*d->ce_dir);
+        const double t_491532 = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_f8974d + t_28a433))) + t_c1a9b4) - w->tc_turbine_tau)));
         const double t_c524cd = ((double)(d->bd_locked > 0.5));
         const double t_87bc7c = (t_c524cd ? q->q_66*(-w->bd_w_rel) : w->bd_s);
         const double t_1c219f = t_87bc7c*q->q_16;
-        const double t_ecd5d6 = q->q_69*(-(t_9ed8cd*q->rav_pd_R));
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+        const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+        const double t_e43202 = -t_cdf327;
+        const double t_bfd18e = exp(q->q_68*t_e43202);
+        const double t_6b8c2f = (t_125253 ? w->bc_s : t_be725a*(p->bc_R_mean*((p->bc_mu_1 - t_bfd18e*q->q_29)*p->bc_n))*d->bc_dir);
+        const double t_9756fa = q->q_69*(-(q->rav_pd_R*t_28a433));
         const double t_3c606e = w->der_fd_b_w*q->q_55;
         const double t_d4fd6c = -(t_3c606e*p->veh_M + w->veh_F_R)*q->q_55*q->q_54;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-        const double t_8d00fc = exp(q->q_68*t_50341c);
-        const double t_ad2cbe = (t_125253 ? w->bc_s : t_be725a*((p->bc_mu_1 - q->q_29*t_8d00fc)*p->bc_n*p->bc_R_mean)*d->bc_dir);
         const double t_384bd6 = q->q_32*t_87bc7c;
-        const double t_a59cde = q->q_64*(-(q->q_65*(t_1c219f - q->rav_ps_S*(q->q_67*(-(q->q_53*(-(t_ecd5d6 - t_d4fd6c)*q->rav_ps_S) - t_cf74ee + t_ad2cbe))))*q->rav_pd_R - t_384bd6));
-        r[0] = t_d9fa9c - t_a59cde - (t_c1e0fe ? -w->ca_w_rel*q->q_70 : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-        const double t_0990d2 = p->suns_J*t_a59cde - t_9ed8cd;
-        const double t_f42a5c = q->q_69*(-(q->rav_pd_R*(-t_0990d2)));
-        const double t_a4a122 = q->q_65*(t_1c219f - q->q_67*(-(q->q_53*(-(t_f42a5c - t_d4fd6c)*q->rav_ps_S) - t_cf74ee + t_ad2cbe))*q->rav_ps_S);
-        const double t_bb9e4f = t_f42a5c + (t_a4a122*p->out_J - t_d4fd6c);
-        const double t_4d465b = q->q_53*(q->rav_ps_S*(-t_bb9e4f));
-        const double t_3a6315 = q->q_67*(-(t_4d465b - t_cf74ee + t_ad2cbe));
-        r[4] = t_d9fa9c - t_3a6315 - (t_253878 ? q->q_71*(-w->cb_w_rel) : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
-        r[8] = (-(t_330f23 + q->q_60*(q->q_61*(t_cf74ee + (t_d9fa9c*p->car1_J + t_9ed8cd))*p->p1_R)) - w->tc_turbine_tau)*q->q_58 - t_87bc7c - (t_e528ae ? q->q_72*(-w->ce_w_rel) : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
-        r[12] = t_3a6315 - (t_125253 ? -w->bc_w_rel*q->q_73 : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-        const double t_b8e365 = -(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel);
-        const double t_8d8b25 = exp(t_b8e365*q->q_74);
-        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-        r[16] = -(-(t_4d465b - t_bb9e4f) - (t_f42a5c - t_0990d2) - t_330f23 + t_87bc7c*p->car2_J) - (t_c524cd ? w->bd_s : d->bd_dir*(p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_8d8b25)*p->bd_n)*t_d70a16));  /* models/lib/clutch_wet.spool:49 */
-        r[20] = t_a4a122 - w->der_fd_b_w*p->fd_r;  /* models/lib/driveline.spool:29 */
-        const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
-        const double t_8691f3 = -t_2aa148;
-        const double t_85a977 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_59*t_8691f3*t_cda7b3*q->q_27))))*d->ce_dir);
-        const double t_b39a34 = -t_85a977;
-        const double t_c1dac1 = q->q_57*(p->p1_R*(q->q_58*t_b39a34));
-        const double ds_54_0 = t_c1dac1;  /* d r0 / d ce.w_rel */
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_022e17 = (t_c1e0fe ? 0.0 : p->ca_R_mean*(-(t_63be1b*(q->q_62*t_e15b39)*q->q_26)*p->ca_n)*t_8d9d1c*d->ca_dir);
-        const double t_fb8538 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_022e17))))*p->p1_R*q->q_57;
-        const double t_d32de1 = -(q->q_69*(-(q->rav_pd_R*t_022e17)));
-        const double t_edaaaa = -(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_d32de1*q->rav_ps_S)))))*q->q_65;
-        const double t_b07976 = q->q_64*(-(q->rav_pd_R*t_edaaaa));
-        const double ds_54_1 = t_fb8538 - t_b07976 - (t_c1e0fe ? -q->q_70 : 0.0);  /* d r0 / d ca.w_rel */
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_7bf60b = (t_253878 ? 0.0 : d->cb_dir*(p->cb_R_mean*(p->cb_n*(-(t_255485*(q->q_63*t_3aa818)*q->q_25)))*t_a6a4e6));
-        const double t_ff7017 = q->q_58*(-(q->q_60*(q->q_61*t_7bf60b*p->p1_R)))*p->p1_R*q->q_57;
-        const double t_2f0eb0 = q->q_65*(-(q->q_67*t_7bf60b*q->rav_ps_S));
-        const double t_36cef6 = q->q_64*(-(q->rav_pd_R*t_2f0eb0));
-        const double ds_54_2 = t_ff7017 - t_36cef6;  /* d r0 / d cb.w_rel */
+        const double t_7d444e = q->q_64*(-(q->rav_pd_R*((t_1c219f - q->q_67*(-(t_6b8c2f + (q->q_53*(-(t_9756fa - t_d4fd6c)*q->rav_ps_S) - t_f8974d)))*q->rav_ps_S)*q->q_65) - t_384bd6));
+        r[0] = t_491532 - t_7d444e - (t_c1e0fe ? -w->ca_w_rel*q->q_70 : w->ca_s);  /* models/lib/clutch_wet.spool:54 */
+        const double t_20c187 = p->suns_J*t_7d444e - t_28a433;
+        const double t_90b988 = q->q_69*(-(q->rav_pd_R*(-t_20c187)));
+        const double t_c25ef1 = (t_1c219f - -(t_6b8c2f + (q->q_53*(-(t_90b988 - t_d4fd6c)*q->rav_ps_S) - t_f8974d))*q->q_67*q->rav_ps_S)*q->q_65;
+        const double t_42013f = t_90b988 + (p->out_J*t_c25ef1 - t_d4fd6c);
+        const double t_b9f0a1 = q->q_53*(-t_42013f*q->rav_ps_S);
+        const double t_29544f = q->q_67*(-(t_6b8c2f + (t_b9f0a1 - t_f8974d)));
+        r[4] = t_491532 - t_29544f - (t_253878 ? q->q_71*(-w->cb_w_rel) : w->cb_s);  /* models/lib/clutch_wet.spool:54 */
+        r[8] = (-(p->p1_R*((t_f8974d + (t_491532*p->car1_J + t_28a433))*q->q_61)*q->q_60 + t_c1a9b4) - w->tc_turbine_tau)*q->q_58 - t_87bc7c - (t_e528ae ? q->q_72*(-w->ce_w_rel) : w->ce_s);  /* models/lib/clutch_wet.spool:54 */
+        r[12] = t_29544f - (t_125253 ? -w->bc_w_rel*q->q_73 : w->bc_s);  /* models/lib/clutch_wet.spool:54 */
+        const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+        const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+        const double t_315f0e = -t_9c95be;
+        const double t_74e779 = exp(t_315f0e*q->q_74);
+        r[16] = -(-(t_b9f0a1 - t_42013f) - (t_90b988 - t_20c187) - t_c1a9b4 + t_87bc7c*p->car2_J) - (t_c524cd ? w->bd_s : t_d70a16*((p->bd_mu_1 - t_74e779*q->q_30)*p->bd_n*p->bd_R_mean)*d->bd_dir);  /* models/lib/clutch_wet.spool:55 */
+        r[20] = t_c25ef1 - w->der_fd_b_w*p->fd_r;  /* models/lib/driveline.spool:29 */
+        const double t_5e8444 = -((w->ce_w_rel + w->ce_w_rel)/(2.0*t_5b5d18));
+        const double t_0e20c4 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_ecbe1d*(t_5e8444*q->q_59))))))*d->ce_dir);
+        const double t_b08349 = -t_0e20c4;
+        const double t_0f10e9 = q->q_57*(p->p1_R*(q->q_58*t_b08349));
+        const double ds_54_0 = t_0f10e9;  /* d r0 / d ce.w_rel */
+        const double t_94b5d6 = -((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b));
+        const double t_c3d30c = (t_c1e0fe ? 0.0 : d->ca_dir*(-(t_fc896a*(q->q_62*t_94b5d6)*q->q_26)*p->ca_n*p->ca_R_mean*t_8d9d1c));
+        const double t_5d57bc = q->q_57*(q->q_58*(-(q->q_60*(q->q_61*t_c3d30c*p->p1_R)))*p->p1_R);
+        const double t_b78df4 = -(-(q->rav_pd_R*t_c3d30c)*q->q_69);
+        const double t_16c4b0 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_b78df4*q->rav_ps_S))))));
+        const double t_c4f506 = q->q_64*(-(q->rav_pd_R*t_16c4b0));
+        const double ds_54_1 = t_5d57bc - t_c4f506 - (t_c1e0fe ? -q->q_70 : 0.0);  /* d r0 / d ca.w_rel */
+        const double t_1399d7 = -((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c));
+        const double t_0dea41 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_a3a764*(q->q_63*t_1399d7)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+        const double t_357232 = q->q_57*(q->q_58*(-(q->q_60*(p->p1_R*(t_0dea41*q->q_61))))*p->p1_R);
+        const double t_14b285 = q->q_65*(-(q->rav_ps_S*(t_0dea41*q->q_67)));
+        const double t_207229 = q->q_64*(-(q->rav_pd_R*t_14b285));
+        const double ds_54_2 = t_357232 - t_207229;  /* d r0 / d cb.w_rel */
         const double t_bf9846 = q->q_57*(-q->q_58*p->p1_R);
         const double ds_54_3 = t_bf9846;  /* d r0 / d tc.turbine.tau */
         const double t_3cb5d3 = (t_c524cd ? -q->q_66 : 0.0);
@@ -4655,40 +4562,39 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         const double t_4e5869 = q->q_65*t_23ec4f;
         const double t_a1f654 = -(q->rav_pd_R*t_4e5869 - t_3cb5d3*q->q_32)*q->q_64;
         const double ds_54_4 = -t_a1f654;  /* d r0 / d bd.w_rel */
-        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-        const double t_fb9626 = -t_4d7a1b;
-        const double t_58466c = (t_125253 ? 0.0 : t_be725a*(p->bc_n*(-(q->q_68*t_fb9626*t_8d00fc*q->q_29))*p->bc_R_mean)*d->bc_dir);
-        const double t_195fed = -t_58466c;
-        const double t_808b97 = q->q_65*(-(q->q_67*t_195fed*q->rav_ps_S));
-        const double t_f4a538 = -(q->rav_pd_R*t_808b97)*q->q_64;
-        const double ds_54_5 = -t_f4a538;  /* d r0 / d bc.w_rel */
+        const double t_614ec9 = -((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327));
+        const double t_f3b96c = (t_125253 ? 0.0 : -(q->q_29*(t_bfd18e*(t_614ec9*q->q_68)))*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir);
+        const double t_5cedb0 = -t_f3b96c;
+        const double t_d61a39 = q->q_65*(-(q->rav_ps_S*(t_5cedb0*q->q_67)));
+        const double t_beb28f = q->q_64*(-(q->rav_pd_R*t_d61a39));
+        const double ds_54_5 = -t_beb28f;  /* d r0 / d bc.w_rel */
         const double t_2743ce = q->q_54*(-q->q_55);
         const double t_60e7e9 = -(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_2743ce*q->rav_ps_S)))))*q->q_65;
         const double t_9ab9b1 = -(t_60e7e9*q->rav_pd_R)*q->q_64;
         const double ds_54_6 = -t_9ab9b1;  /* d r0 / d veh.F_R */
-        const double ds_54_7 = t_c1dac1;  /* d r1 / d ce.w_rel */
-        const double t_d99393 = p->suns_J*t_b07976 - t_022e17;
-        const double t_a01b7a = -(q->rav_pd_R*(-t_d99393))*q->q_69;
-        const double t_0dcadd = q->q_65*(-(q->q_67*(-(q->q_53*(-t_a01b7a*q->rav_ps_S)))*q->rav_ps_S));
-        const double t_c468d1 = t_a01b7a + p->out_J*t_0dcadd;
-        const double t_3e727c = q->q_53*(q->rav_ps_S*(-t_c468d1));
-        const double t_912711 = q->q_67*(-t_3e727c);
-        const double ds_54_8 = t_fb8538 - t_912711;  /* d r1 / d ca.w_rel */
-        const double t_377238 = p->suns_J*t_36cef6;
-        const double t_5109ac = q->q_69*(-(q->rav_pd_R*(-t_377238)));
-        const double t_d123c8 = q->q_65*(-(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_5109ac)) - t_7bf60b))*q->rav_ps_S));
-        const double t_45e8ab = t_5109ac + p->out_J*t_d123c8;
-        const double t_2e40d7 = q->q_53*(q->rav_ps_S*(-t_45e8ab));
-        const double t_f4bf04 = -(t_2e40d7 - t_7bf60b)*q->q_67;
-        const double ds_54_9 = t_ff7017 - t_f4bf04 - (t_253878 ? -q->q_71 : 0.0);  /* d r1 / d cb.w_rel */
+        const double ds_54_7 = t_0f10e9;  /* d r1 / d ce.w_rel */
+        const double t_951664 = p->suns_J*t_c4f506 - t_c3d30c;
+        const double t_6a0c5d = q->q_69*(-(q->rav_pd_R*(-t_951664)));
+        const double t_adf143 = q->q_65*(-(-(q->q_53*(q->rav_ps_S*(-t_6a0c5d)))*q->q_67*q->rav_ps_S));
+        const double t_ebb2fb = t_6a0c5d + p->out_J*t_adf143;
+        const double t_899d7e = q->q_53*(q->rav_ps_S*(-t_ebb2fb));
+        const double t_4bff70 = q->q_67*(-t_899d7e);
+        const double ds_54_8 = t_5d57bc - t_4bff70;  /* d r1 / d ca.w_rel */
+        const double t_a640ec = p->suns_J*t_207229;
+        const double t_f8fc6d = q->q_69*(-(q->rav_pd_R*(-t_a640ec)));
+        const double t_169d10 = q->q_65*(-(q->q_67*(-(q->q_53*(-t_f8fc6d*q->rav_ps_S) - t_0dea41))*q->rav_ps_S));
+        const double t_24003d = t_f8fc6d + p->out_J*t_169d10;
+        const double t_eb66e1 = q->q_53*(-t_24003d*q->rav_ps_S);
+        const double t_411a18 = q->q_67*(-(t_eb66e1 - t_0dea41));
+        const double ds_54_9 = t_357232 - t_411a18 - (t_253878 ? -q->q_71 : 0.0);  /* d r1 / d cb.w_rel */
         const double ds_54_10 = t_bf9846;  /* d r1 / d tc.turbine.tau */
-        const double t_4cc1b9 = p->suns_J*t_f4a538;
-        const double t_91a344 = q->q_69*(-(-t_4cc1b9*q->rav_pd_R));
-        const double t_d6652f = -(q->rav_ps_S*(q->q_67*(-(t_58466c + q->q_53*(-t_91a344*q->rav_ps_S)))))*q->q_65;
-        const double t_d5eed7 = p->out_J*t_d6652f + t_91a344;
-        const double t_1553fa = q->q_53*(q->rav_ps_S*(-t_d5eed7));
-        const double t_0029c4 = -(t_58466c + t_1553fa)*q->q_67;
-        const double ds_54_11 = -t_0029c4;  /* d r1 / d bc.w_rel */
+        const double t_d1f7d2 = p->suns_J*t_beb28f;
+        const double t_6aac6b = -(q->rav_pd_R*(-t_d1f7d2))*q->q_69;
+        const double t_569ecf = q->q_65*(-(q->q_67*(-(t_f3b96c + q->q_53*(-t_6aac6b*q->rav_ps_S)))*q->rav_ps_S));
+        const double t_37197c = t_6aac6b + t_569ecf*p->out_J;
+        const double t_4142ba = q->q_53*(-t_37197c*q->rav_ps_S);
+        const double t_3417b7 = q->q_67*(-(t_f3b96c + t_4142ba));
+        const double ds_54_11 = -t_3417b7;  /* d r1 / d bc.w_rel */
         const double t_51a411 = p->suns_J*t_a1f654;
         const double t_98f36e = -(-t_51a411*q->rav_pd_R)*q->q_69;
         const double t_5373f6 = (t_23ec4f - q->rav_ps_S*(q->q_67*(-(-t_98f36e*q->rav_ps_S*q->q_53))))*q->q_65;
@@ -4703,29 +4609,28 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         const double t_517979 = q->rav_ps_S*(-t_146659)*q->q_53;
         const double t_4aaf33 = -t_517979*q->q_67;
         const double ds_54_13 = -t_4aaf33;  /* d r1 / d veh.F_R */
-        const double ds_54_14 = -(q->q_60*(p->p1_R*(t_c1dac1*p->car1_J*q->q_61)) + t_85a977)*q->q_58 - (t_e528ae ? -q->q_72 : 0.0);  /* d r2 / d ce.w_rel */
-        const double ds_54_15 = q->q_58*(-(q->q_60*((t_7bf60b + t_ff7017*p->car1_J)*q->q_61*p->p1_R)));  /* d r2 / d cb.w_rel */
-        const double ds_54_16 = q->q_58*(-(q->q_60*((t_022e17 + t_fb8538*p->car1_J)*q->q_61*p->p1_R)));  /* d r2 / d ca.w_rel */
+        const double ds_54_14 = q->q_58*(-(t_0e20c4 + p->p1_R*(q->q_61*(p->car1_J*t_0f10e9))*q->q_60)) - (t_e528ae ? -q->q_72 : 0.0);  /* d r2 / d ce.w_rel */
+        const double ds_54_15 = q->q_58*(-(p->p1_R*(q->q_61*(p->car1_J*t_357232 + t_0dea41))*q->q_60));  /* d r2 / d cb.w_rel */
+        const double ds_54_16 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_c3d30c + p->car1_J*t_5d57bc)))));  /* d r2 / d ca.w_rel */
         const double ds_54_17 = q->q_58*(-(q->q_61*(t_bf9846*p->car1_J)*p->p1_R*q->q_60) - 1.0);  /* d r2 / d tc.turbine.tau */
         const double ds_54_18 = -t_3cb5d3;  /* d r2 / d bd.w_rel */
-        const double ds_54_19 = t_0029c4 - (t_125253 ? -q->q_73 : 0.0);  /* d r3 / d bc.w_rel */
+        const double ds_54_19 = t_3417b7 - (t_125253 ? -q->q_73 : 0.0);  /* d r3 / d bc.w_rel */
         const double ds_54_20 = t_af7dfe;  /* d r3 / d bd.w_rel */
-        const double ds_54_21 = t_912711;  /* d r3 / d ca.w_rel */
+        const double ds_54_21 = t_4bff70;  /* d r3 / d ca.w_rel */
         const double ds_54_22 = t_4aaf33;  /* d r3 / d veh.F_R */
-        const double ds_54_23 = t_f4bf04;  /* d r3 / d cb.w_rel */
-        const double t_31f3d7 = (d->rel_18 ? -1.0 : 1.0);
-        const double t_72c6e5 = -t_31f3d7;
-        const double ds_54_24 = -(t_3cb5d3*p->car2_J + (-(t_671b4b - t_8bc9b4) - (t_98f36e - t_51a411))) - (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(t_72c6e5*q->q_74*t_8d8b25*q->q_30))))));  /* d r4 / d bd.w_rel */
-        const double ds_54_25 = -(-(t_1553fa - t_d5eed7) - (t_91a344 - t_4cc1b9));  /* d r4 / d bc.w_rel */
-        const double ds_54_26 = -(-(t_3e727c - t_c468d1) - (t_a01b7a - t_d99393));  /* d r4 / d ca.w_rel */
+        const double ds_54_23 = t_411a18;  /* d r3 / d cb.w_rel */
+        const double t_f244df = -((w->bd_w_rel + w->bd_w_rel)/(2.0*t_9c95be));
+        const double ds_54_24 = -(t_3cb5d3*p->car2_J + (-(t_671b4b - t_8bc9b4) - (t_98f36e - t_51a411))) - (t_c524cd ? 0.0 : d->bd_dir*(p->bd_n*(-(q->q_30*(t_74e779*(q->q_74*t_f244df))))*p->bd_R_mean*t_d70a16));  /* d r4 / d bd.w_rel */
+        const double ds_54_25 = -(-(t_4142ba - t_37197c) - (t_6aac6b - t_d1f7d2));  /* d r4 / d bc.w_rel */
+        const double ds_54_26 = -(-(t_899d7e - t_ebb2fb) - (t_6a0c5d - t_951664));  /* d r4 / d ca.w_rel */
         const double ds_54_27 = -(-(t_517979 - t_146659) - (t_deb1f4 - t_62c7a5));  /* d r4 / d veh.F_R */
-        const double ds_54_28 = -(-(t_2e40d7 - t_45e8ab) - (t_5109ac - t_377238));  /* d r4 / d cb.w_rel */
-        const double ds_54_29 = t_85a977;  /* d r4 / d ce.w_rel */
+        const double ds_54_28 = -(-(t_eb66e1 - t_24003d) - (t_f8fc6d - t_a640ec));  /* d r4 / d cb.w_rel */
+        const double ds_54_29 = t_0e20c4;  /* d r4 / d ce.w_rel */
         const double ds_54_30 = t_5373f6;  /* d r5 / d bd.w_rel */
-        const double ds_54_31 = t_d6652f;  /* d r5 / d bc.w_rel */
-        const double ds_54_32 = t_0dcadd;  /* d r5 / d ca.w_rel */
+        const double ds_54_31 = t_569ecf;  /* d r5 / d bc.w_rel */
+        const double ds_54_32 = t_adf143;  /* d r5 / d ca.w_rel */
         const double ds_54_33 = t_7dd92d;  /* d r5 / d veh.F_R */
-        const double ds_54_34 = t_d123c8;  /* d r5 / d cb.w_rel */
+        const double ds_54_34 = t_169d10;  /* d r5 / d cb.w_rel */
         r[1] = -ds_54_0*sw[18] - ds_54_1*sw[12] - ds_54_2*sw[14] - ds_54_3*sw[3];
         r[2] = -ds_54_0*sw[19] - ds_54_1*sw[13] - ds_54_4*sw[16] - ds_54_6*sw[31];
         r[3] = -ds_54_0*sw[20] - ds_54_2*sw[15] - ds_54_4*sw[17] - ds_54_5*sw[33] - ds_54_6*sw[32];
@@ -5091,49 +4996,49 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         if (w->der_fd_b_w - w->der_fd_b_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_fd_b_w = w->der_fd_b_w;
     }
-    const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-    const double t_cda7b3 = exp(t_6634b6*q->q_59);
-    const double t_330f23 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_cda7b3)))));
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-    const double t_63be1b = exp(t_5fc948*q->q_62);
-    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    const double t_9ed8cd = (t_c1e0fe ? w->ca_s : (p->ca_mu_1 - t_63be1b*q->q_26)*p->ca_n*p->ca_R_mean*t_8d9d1c*d->ca_dir);
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-    const double t_255485 = exp(q->q_63*t_e07fc3);
+    const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+    const double t_4edf69 = -t_fd3f7c;
+    const double t_a3a764 = exp(q->q_63*t_4edf69);
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_cf74ee = (t_253878 ? w->cb_s : p->cb_n*(p->cb_mu_1 - t_255485*q->q_25)*p->cb_R_mean*t_a6a4e6*d->cb_dir);
-    const double t_d9fa9c = q->q_57*((-(t_330f23 + p->p1_R*(q->q_61*(t_9ed8cd + t_cf74ee))*q->q_60) - w->tc_turbine_tau)*q->q_58*p->p1_R);
-    w->der_car1_w = t_d9fa9c;  /* models/lib/driveline.spool:41 */
+    const double t_f8974d = (t_253878 ? w->cb_s : d->cb_dir*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_a3a764*q->q_25))*t_a6a4e6));
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+    const double t_abe677 = -t_b3905b;
+    const double t_fc896a = exp(q->q_62*t_abe677);
+    const double t_28a433 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*((p->ca_mu_1 - t_fc896a*q->q_26)*p->ca_n))));
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+    const double t_96278f = -t_5b5d18;
+    const double t_ecbe1d = exp(t_96278f*q->q_59);
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_c1a9b4 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_ecbe1d*q->q_27))*t_934ee0*d->ce_dir);
+    const double t_491532 = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_f8974d + t_28a433))) + t_c1a9b4) - w->tc_turbine_tau)));
+    w->der_car1_w = t_491532;  /* models/lib/driveline.spool:41 */
     const double t_267281 = (t_e528ae ? 1.0 : 0.0);
     const double t_ef8c5d = -t_267281;
     const double t_230f20 = q->q_57*(t_ef8c5d*q->q_58*p->p1_R);
     const double ds_55_0 = t_230f20;  /* d der(car1.w) / d ce.s */
-    const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
-    const double t_8691f3 = -t_2aa148;
-    const double t_85a977 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_59*t_8691f3*t_cda7b3*q->q_27))))*d->ce_dir);
-    const double t_b39a34 = -t_85a977;
-    const double t_c1dac1 = q->q_57*(p->p1_R*(q->q_58*t_b39a34));
-    const double ds_55_1 = t_c1dac1;  /* d der(car1.w) / d ce.w_rel */
+    const double t_5e8444 = -((w->ce_w_rel + w->ce_w_rel)/(2.0*t_5b5d18));
+    const double t_0e20c4 = (t_e528ae ? 0.0 : t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_ecbe1d*(t_5e8444*q->q_59))))))*d->ce_dir);
+    const double t_b08349 = -t_0e20c4;
+    const double t_0f10e9 = q->q_57*(p->p1_R*(q->q_58*t_b08349));
+    const double ds_55_1 = t_0f10e9;  /* d der(car1.w) / d ce.w_rel */
     const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
     const double t_57ed9a = q->q_58*(-(q->q_60*(t_64f2ea*q->q_61*p->p1_R)))*p->p1_R*q->q_57;
     const double ds_55_2 = t_57ed9a;  /* d der(car1.w) / d ca.s */
-    const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-    const double t_e15b39 = -t_763cdd;
-    const double t_022e17 = (t_c1e0fe ? 0.0 : p->ca_R_mean*(-(t_63be1b*(q->q_62*t_e15b39)*q->q_26)*p->ca_n)*t_8d9d1c*d->ca_dir);
-    const double t_fb8538 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_022e17))))*p->p1_R*q->q_57;
-    const double ds_55_3 = t_fb8538;  /* d der(car1.w) / d ca.w_rel */
+    const double t_94b5d6 = -((w->ca_w_rel + w->ca_w_rel)/(2.0*t_b3905b));
+    const double t_c3d30c = (t_c1e0fe ? 0.0 : d->ca_dir*(-(t_fc896a*(q->q_62*t_94b5d6)*q->q_26)*p->ca_n*p->ca_R_mean*t_8d9d1c));
+    const double t_5d57bc = q->q_57*(q->q_58*(-(q->q_60*(q->q_61*t_c3d30c*p->p1_R)))*p->p1_R);
+    const double ds_55_3 = t_5d57bc;  /* d der(car1.w) / d ca.w_rel */
     const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
     const double t_5da551 = q->q_57*(-(q->q_60*(q->q_61*t_f7c2a0*p->p1_R))*q->q_58*p->p1_R);
     const double ds_55_4 = t_5da551;  /* d der(car1.w) / d cb.s */
-    const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-    const double t_3aa818 = -t_e57a7a;
-    const double t_7bf60b = (t_253878 ? 0.0 : d->cb_dir*(p->cb_R_mean*(p->cb_n*(-(t_255485*(q->q_63*t_3aa818)*q->q_25)))*t_a6a4e6));
-    const double t_ff7017 = q->q_58*(-(q->q_60*(q->q_61*t_7bf60b*p->p1_R)))*p->p1_R*q->q_57;
-    const double ds_55_5 = t_ff7017;  /* d der(car1.w) / d cb.w_rel */
+    const double t_1399d7 = -((w->cb_w_rel + w->cb_w_rel)/(2.0*t_fd3f7c));
+    const double t_0dea41 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_a3a764*(q->q_63*t_1399d7)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+    const double t_357232 = q->q_57*(q->q_58*(-(q->q_60*(p->p1_R*(t_0dea41*q->q_61))))*p->p1_R);
+    const double ds_55_5 = t_357232;  /* d der(car1.w) / d cb.w_rel */
     const double t_bf9846 = q->q_57*(-q->q_58*p->p1_R);
     const double ds_55_6 = t_bf9846;  /* d der(car1.w) / d tc.turbine.tau */
     sw[52] = ds_55_0*sw[40] + ds_55_1*sw[18] + ds_55_2*sw[34] + ds_55_3*sw[12] + ds_55_4*sw[37] + ds_55_5*sw[14] + ds_55_6*sw[3];
@@ -5148,16 +5053,17 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
     const double t_87bc7c = (t_c524cd ? q->q_66*(-w->bd_w_rel) : w->bd_s);
     const double t_1c219f = t_87bc7c*q->q_16;
-    const double t_ecd5d6 = q->q_69*(-(t_9ed8cd*q->rav_pd_R));
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+    const double t_e43202 = -t_cdf327;
+    const double t_bfd18e = exp(q->q_68*t_e43202);
+    const double t_6b8c2f = (t_125253 ? w->bc_s : t_be725a*(p->bc_R_mean*((p->bc_mu_1 - t_bfd18e*q->q_29)*p->bc_n))*d->bc_dir);
+    const double t_9756fa = q->q_69*(-(q->rav_pd_R*t_28a433));
     const double t_0a8115 = -(w->der_veh_v*p->veh_M + w->veh_F_R);
     const double t_6e171d = q->q_54*(q->q_55*t_0a8115);
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-    const double t_8d00fc = exp(q->q_68*t_50341c);
-    const double t_ad2cbe = (t_125253 ? w->bc_s : t_be725a*((p->bc_mu_1 - q->q_29*t_8d00fc)*p->bc_n*p->bc_R_mean)*d->bc_dir);
     const double t_384bd6 = q->q_32*t_87bc7c;
-    w->der_suns_a_w = q->q_64*(-(q->q_65*(t_1c219f - q->q_67*(-(q->q_53*(q->rav_ps_S*(-(t_ecd5d6 - t_6e171d))) - t_cf74ee + t_ad2cbe))*q->rav_ps_S)*q->rav_pd_R - t_384bd6));  /* models/lib/ravigneaux.spool:23 */
+    w->der_suns_a_w = q->q_64*(-(q->rav_pd_R*((t_1c219f - -(t_6b8c2f + (q->q_53*(-(t_9756fa - t_6e171d)*q->rav_ps_S) - t_f8974d))*q->q_67*q->rav_ps_S)*q->q_65) - t_384bd6));  /* models/lib/ravigneaux.spool:23 */
     const double t_3cb5d3 = (t_c524cd ? -q->q_66 : 0.0);
     const double t_23ec4f = t_3cb5d3*q->q_16;
     const double t_4e5869 = q->q_65*t_23ec4f;
@@ -5173,21 +5079,20 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     const double t_3ca688 = -(q->rav_ps_S*(q->q_67*t_ff36b1))*q->q_65;
     const double t_19a069 = q->q_64*(-(q->rav_pd_R*t_3ca688));
     const double ds_57_2 = t_19a069;  /* d der(suns.a.w) / d bc.s */
-    const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-    const double t_fb9626 = -t_4d7a1b;
-    const double t_58466c = (t_125253 ? 0.0 : t_be725a*(p->bc_n*(-(q->q_68*t_fb9626*t_8d00fc*q->q_29))*p->bc_R_mean)*d->bc_dir);
-    const double t_195fed = -t_58466c;
-    const double t_808b97 = q->q_65*(-(q->q_67*t_195fed*q->rav_ps_S));
-    const double t_f4a538 = -(q->rav_pd_R*t_808b97)*q->q_64;
-    const double ds_57_3 = t_f4a538;  /* d der(suns.a.w) / d bc.w_rel */
+    const double t_614ec9 = -((w->bc_w_rel + w->bc_w_rel)/(2.0*t_cdf327));
+    const double t_f3b96c = (t_125253 ? 0.0 : -(q->q_29*(t_bfd18e*(t_614ec9*q->q_68)))*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir);
+    const double t_5cedb0 = -t_f3b96c;
+    const double t_d61a39 = q->q_65*(-(q->rav_ps_S*(t_5cedb0*q->q_67)));
+    const double t_beb28f = q->q_64*(-(q->rav_pd_R*t_d61a39));
+    const double ds_57_3 = t_beb28f;  /* d der(suns.a.w) / d bc.w_rel */
     const double t_7640ee = -(q->q_69*(-(t_64f2ea*q->rav_pd_R)));
     const double t_9636fb = q->q_65*(-(-(q->q_53*(t_7640ee*q->rav_ps_S))*q->q_67*q->rav_ps_S));
     const double t_6d4088 = q->q_64*(-(t_9636fb*q->rav_pd_R));
     const double ds_57_4 = t_6d4088;  /* d der(suns.a.w) / d ca.s */
-    const double t_d32de1 = -(q->q_69*(-(q->rav_pd_R*t_022e17)));
-    const double t_edaaaa = -(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_d32de1*q->rav_ps_S)))))*q->q_65;
-    const double t_b07976 = q->q_64*(-(q->rav_pd_R*t_edaaaa));
-    const double ds_57_5 = t_b07976;  /* d der(suns.a.w) / d ca.w_rel */
+    const double t_b78df4 = -(-(q->rav_pd_R*t_c3d30c)*q->q_69);
+    const double t_16c4b0 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_b78df4*q->rav_ps_S))))));
+    const double t_c4f506 = q->q_64*(-(q->rav_pd_R*t_16c4b0));
+    const double ds_57_5 = t_c4f506;  /* d der(suns.a.w) / d ca.w_rel */
     const double t_2743ce = q->q_54*(-q->q_55);
     const double t_60e7e9 = -(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_2743ce*q->rav_ps_S)))))*q->q_65;
     const double t_9ab9b1 = -(t_60e7e9*q->rav_pd_R)*q->q_64;
@@ -5198,63 +5103,63 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     const double t_dade92 = q->q_65*(-(q->rav_ps_S*(q->q_67*t_f7c2a0)));
     const double t_9728e3 = q->q_64*(-(t_dade92*q->rav_pd_R));
     const double ds_57_8 = t_9728e3;  /* d der(suns.a.w) / d cb.s */
-    const double t_2f0eb0 = q->q_65*(-(q->q_67*t_7bf60b*q->rav_ps_S));
-    const double t_36cef6 = q->q_64*(-(q->rav_pd_R*t_2f0eb0));
-    const double ds_57_9 = t_36cef6;  /* d der(suns.a.w) / d cb.w_rel */
+    const double t_14b285 = q->q_65*(-(q->rav_ps_S*(t_0dea41*q->q_67)));
+    const double t_207229 = q->q_64*(-(q->rav_pd_R*t_14b285));
+    const double ds_57_9 = t_207229;  /* d der(suns.a.w) / d cb.w_rel */
     sw[58] = ds_57_1*sw[46] + ds_57_2*sw[43] + ds_57_4*sw[34] + ds_57_5*sw[12] + ds_57_7*sw[55] + ds_57_8*sw[37] + ds_57_9*sw[14];
     sw[59] = ds_57_0*sw[16] + ds_57_1*sw[47] + ds_57_2*sw[44] + ds_57_4*sw[35] + ds_57_5*sw[13] + ds_57_6*sw[31] + ds_57_7*sw[56] + ds_57_8*sw[38];
     sw[60] = ds_57_0*sw[17] + ds_57_1*sw[48] + ds_57_2*sw[45] + ds_57_3*sw[33] + ds_57_4*sw[36] + ds_57_6*sw[32] + ds_57_7*sw[57] + ds_57_8*sw[39] + ds_57_9*sw[15];
-    const double t_30a6c3 = q->q_69*(-(-(p->suns_J*w->der_suns_a_w - t_9ed8cd)*q->rav_pd_R));
-    w->der_out_w = q->q_65*(t_1c219f - q->q_67*(-(t_ad2cbe + (q->q_53*(-(t_30a6c3 - t_6e171d)*q->rav_ps_S) - t_cf74ee)))*q->rav_ps_S);  /* models/lib/driveline.spool:41 */
+    const double t_34170f = q->q_69*(-(q->rav_pd_R*(-(p->suns_J*w->der_suns_a_w - t_28a433))));
+    w->der_out_w = q->q_65*(t_1c219f - q->rav_ps_S*(q->q_67*(-(t_6b8c2f + (-(t_34170f - t_6e171d)*q->rav_ps_S*q->q_53 - t_f8974d)))));  /* models/lib/driveline.spool:41 */
     const double ds_58_0 = t_4e5869;  /* d der(out.w) / d bd.w_rel */
     const double ds_58_1 = t_e78c7e;  /* d der(out.w) / d bd.s */
     const double ds_58_2 = t_3ca688;  /* d der(out.w) / d bc.s */
-    const double ds_58_3 = t_808b97;  /* d der(out.w) / d bc.w_rel */
+    const double ds_58_3 = t_d61a39;  /* d der(out.w) / d bc.w_rel */
     const double t_52f8bf = -(-p->suns_J*q->rav_pd_R);
     const double t_5c023f = -(q->q_69*t_52f8bf);
     const double ds_58_4 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(t_5c023f*q->rav_ps_S))))));  /* d der(out.w) / d der(suns.a.w) */
     const double ds_58_5 = t_9636fb;  /* d der(out.w) / d ca.s */
-    const double ds_58_6 = t_edaaaa;  /* d der(out.w) / d ca.w_rel */
+    const double ds_58_6 = t_16c4b0;  /* d der(out.w) / d ca.w_rel */
     const double ds_58_7 = t_60e7e9;  /* d der(out.w) / d veh.F_R */
     const double ds_58_8 = t_fece6f;  /* d der(out.w) / d der(veh.v) */
     const double ds_58_9 = t_dade92;  /* d der(out.w) / d cb.s */
-    const double ds_58_10 = t_2f0eb0;  /* d der(out.w) / d cb.w_rel */
+    const double ds_58_10 = t_14b285;  /* d der(out.w) / d cb.w_rel */
     sw[61] = ds_58_1*sw[46] + ds_58_2*sw[43] + ds_58_4*sw[58] + ds_58_5*sw[34] + ds_58_6*sw[12] + ds_58_8*sw[55] + ds_58_9*sw[37] + ds_58_10*sw[14];
     sw[62] = ds_58_0*sw[16] + ds_58_1*sw[47] + ds_58_2*sw[44] + ds_58_4*sw[59] + ds_58_5*sw[35] + ds_58_6*sw[13] + ds_58_7*sw[31] + ds_58_8*sw[56] + ds_58_9*sw[38];
     sw[63] = ds_58_0*sw[17] + ds_58_1*sw[48] + ds_58_2*sw[45] + ds_58_3*sw[33] + ds_58_4*sw[60] + ds_58_5*sw[36] + ds_58_7*sw[32] + ds_58_8*sw[57] + ds_58_9*sw[39] + ds_58_10*sw[15];
-    w->rav_ps_ring_tau = -(t_30a6c3 + (p->out_J*w->der_out_w - t_6e171d));  /* models/lib/ravigneaux.spool:48 */
+    w->rav_ps_ring_tau = -(t_34170f + (p->out_J*w->der_out_w - t_6e171d));  /* models/lib/ravigneaux.spool:48 */
     const double ds_59_0 = t_5c023f;  /* d rav.ps.ring.tau / d der(suns.a.w) */
     const double ds_59_1 = t_7640ee;  /* d rav.ps.ring.tau / d ca.s */
-    const double ds_59_2 = t_d32de1;  /* d rav.ps.ring.tau / d ca.w_rel */
+    const double ds_59_2 = t_b78df4;  /* d rav.ps.ring.tau / d ca.w_rel */
     const double ds_59_3 = -p->out_J;  /* d rav.ps.ring.tau / d der(out.w) */
     const double ds_59_4 = t_2743ce;  /* d rav.ps.ring.tau / d veh.F_R */
     const double ds_59_5 = t_852d12;  /* d rav.ps.ring.tau / d der(veh.v) */
     sw[64] = ds_59_0*sw[58] + ds_59_1*sw[34] + ds_59_2*sw[12] + ds_59_3*sw[61] + ds_59_5*sw[55];
     sw[65] = ds_59_0*sw[59] + ds_59_1*sw[35] + ds_59_2*sw[13] + ds_59_3*sw[62] + ds_59_4*sw[31] + ds_59_5*sw[56];
     sw[66] = ds_59_0*sw[60] + ds_59_1*sw[36] + ds_59_3*sw[63] + ds_59_4*sw[32] + ds_59_5*sw[57];
-    w->sunl_a_tau = -(q->q_53*(w->rav_ps_ring_tau*q->rav_ps_S) - t_cf74ee + t_ad2cbe);  /* models/at6.spool:84 */
+    w->sunl_a_tau = -(t_6b8c2f + (q->q_53*(w->rav_ps_ring_tau*q->rav_ps_S) - t_f8974d));  /* models/at6.spool:84 */
     const double ds_62_0 = t_ff36b1;  /* d sunl.a.tau / d bc.s */
-    const double ds_62_1 = t_195fed;  /* d sunl.a.tau / d bc.w_rel */
+    const double ds_62_1 = t_5cedb0;  /* d sunl.a.tau / d bc.w_rel */
     const double ds_62_2 = -(q->q_53*q->rav_ps_S);  /* d sunl.a.tau / d rav.ps.ring.tau */
     const double ds_62_3 = t_f7c2a0;  /* d sunl.a.tau / d cb.s */
-    const double ds_62_4 = t_7bf60b;  /* d sunl.a.tau / d cb.w_rel */
+    const double ds_62_4 = t_0dea41;  /* d sunl.a.tau / d cb.w_rel */
     sw[67] = ds_62_0*sw[43] + ds_62_2*sw[64] + ds_62_3*sw[37] + ds_62_4*sw[14];
     sw[68] = ds_62_0*sw[44] + ds_62_2*sw[65] + ds_62_3*sw[38];
     sw[69] = ds_62_0*sw[45] + ds_62_1*sw[33] + ds_62_2*sw[66] + ds_62_3*sw[39] + ds_62_4*sw[15];
-    w->p1_carrier_tau = -(w->der_car1_w*p->car1_J + t_9ed8cd + t_cf74ee);  /* models/at6.spool:82 */
+    w->p1_carrier_tau = -(t_f8974d + (w->der_car1_w*p->car1_J + t_28a433));  /* models/at6.spool:82 */
     const double t_a1d4ea = -t_f7c2a0;
     const double ds_64_0 = t_a1d4ea;  /* d p1.carrier.tau / d cb.s */
-    const double ds_64_1 = -t_7bf60b;  /* d p1.carrier.tau / d cb.w_rel */
+    const double ds_64_1 = -t_0dea41;  /* d p1.carrier.tau / d cb.w_rel */
     const double ds_64_2 = -p->car1_J;  /* d p1.carrier.tau / d der(car1.w) */
     const double t_782491 = -t_64f2ea;
     const double ds_64_3 = t_782491;  /* d p1.carrier.tau / d ca.s */
-    const double ds_64_4 = -t_022e17;  /* d p1.carrier.tau / d ca.w_rel */
+    const double ds_64_4 = -t_c3d30c;  /* d p1.carrier.tau / d ca.w_rel */
     sw[70] = ds_64_0*sw[37] + ds_64_1*sw[14] + ds_64_2*sw[52] + ds_64_3*sw[34] + ds_64_4*sw[12];
     sw[71] = ds_64_0*sw[38] + ds_64_2*sw[53] + ds_64_3*sw[35] + ds_64_4*sw[13];
     sw[72] = ds_64_0*sw[39] + ds_64_1*sw[15] + ds_64_2*sw[54] + ds_64_3*sw[36];
-    w->turbine_b_tau = -(t_330f23 + q->q_60*(q->q_61*(-w->p1_carrier_tau)*p->p1_R));  /* models/at6.spool:80 */
+    w->turbine_b_tau = -(t_c1a9b4 + q->q_60*(q->q_61*(-w->p1_carrier_tau)*p->p1_R));  /* models/at6.spool:80 */
     const double ds_65_0 = t_ef8c5d;  /* d turbine.b.tau / d ce.s */
-    const double ds_65_1 = t_b39a34;  /* d turbine.b.tau / d ce.w_rel */
+    const double ds_65_1 = t_b08349;  /* d turbine.b.tau / d ce.w_rel */
     const double ds_65_2 = -(p->p1_R*(-q->q_61)*q->q_60);  /* d turbine.b.tau / d p1.carrier.tau */
     sw[73] = ds_65_0*sw[40] + ds_65_1*sw[18] + ds_65_2*sw[70];
     sw[74] = ds_65_0*sw[41] + ds_65_1*sw[19] + ds_65_2*sw[71];
@@ -5278,30 +5183,30 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
     w->g = t_2677c0;  /* models/at6.spool:97 */
-    const double t_cb508c = p->p_line*(d->rel_19 ? 1.0 : 0.0);
+    const double t_cb508c = p->p_line*(d->rel_14 ? 1.0 : 0.0);
     w->aa_p_ref = t_cb508c;  /* models/at6.spool:98 */
-    const double t_3c6a51 = p->p_line*((d->rel_21 && d->rel_20) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));
+    const double t_3c6a51 = p->p_line*((d->rel_16 && d->rel_15) ? 1.0 : ((d->rel_17 && d->rel_18) ? 1.0 : 0.0));
     w->ab_p_ref = t_3c6a51;  /* models/at6.spool:99 */
-    const double t_2e416f = p->p_line*(d->rel_24 ? 1.0 : 0.0);
+    const double t_2e416f = p->p_line*(d->rel_19 ? 1.0 : 0.0);
     w->ae_p_ref = t_2e416f;  /* models/at6.spool:100 */
-    const double t_1e9dbc = p->p_line*((d->rel_26 && d->rel_25) ? 1.0 : (d->rel_27 ? 1.0 : 0.0));
+    const double t_1e9dbc = p->p_line*((d->rel_21 && d->rel_20) ? 1.0 : (d->rel_22 ? 1.0 : 0.0));
     w->ac_p_ref = t_1e9dbc;  /* models/at6.spool:101 */
-    const double t_3e6f4e = p->p_line*(d->rel_28 ? 1.0 : 0.0);
+    const double t_3e6f4e = p->p_line*(d->rel_23 ? 1.0 : 0.0);
     w->ad_p_ref = t_3e6f4e;  /* models/at6.spool:102 */
     const double t_e86041 = p->eng_c_f0 + x->eng_w*p->eng_c_f1;
     w->eng_T_f = t_e86041;  /* models/lib/powertrain.spool:36 */
     const double t_73663f = w->eng_T_e - w->eng_T_f + w->eng_flange_tau;
     w->der_eng_w = q->q_80*t_73663f;  /* models/lib/powertrain.spool:38 */
     const double t_3b3ce4 = w->aa_p_ref - x->aa_p;
-    w->der_aa_p = q->q_81*t_3b3ce4;  /* models/lib/clutch_wet.spool:97 */
+    w->der_aa_p = q->q_81*t_3b3ce4;  /* models/lib/clutch_wet.spool:103 */
     const double t_211ffe = w->ab_p_ref - x->ab_p;
-    w->der_ab_p = q->q_82*t_211ffe;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ab_p = q->q_82*t_211ffe;  /* models/lib/clutch_wet.spool:103 */
     const double t_77315a = w->ae_p_ref - x->ae_p;
-    w->der_ae_p = q->q_83*t_77315a;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ae_p = q->q_83*t_77315a;  /* models/lib/clutch_wet.spool:103 */
     const double t_75f183 = w->ac_p_ref - x->ac_p;
-    w->der_ac_p = q->q_84*t_75f183;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ac_p = q->q_84*t_75f183;  /* models/lib/clutch_wet.spool:103 */
     const double t_9a6c11 = w->ad_p_ref - x->ad_p;
-    w->der_ad_p = q->q_85*t_9a6c11;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ad_p = q->q_85*t_9a6c11;  /* models/lib/clutch_wet.spool:103 */
     {   /* linearly implicit Euler, block 0: turbine.w suns.w sunl.w */
     double r[3];
     double a_1_1;  /* d der(turbine.w) / d turbine.w */

@@ -10,9 +10,9 @@
 #define AT6_NY 22  /* outputs */
 #define AT6_NP 106  /* tunable parameters (AT6_params) */
 #define AT6_NQ 86  /* values derived from them (AT6_derived) */
-#define AT6_ND 98  /* discrete memory: 35 variables, 15 when conditions, 3 sample clocks, 45 held relations */
+#define AT6_ND 86  /* discrete memory: 35 variables, 15 when conditions, 3 sample clocks, 33 held relations */
 #define AT6_NK 8  /* solver work area (AT6_work): Newton warm starts */
-#define AT6_NZ 54  /* zero-crossing functions */
+#define AT6_NZ 49  /* zero-crossing functions */
 #define AT6_NW 138  /* algebraic variables and derivatives */
 #define AT6_STEP 0.001  /* fixed step of AT6_step, s */
 
@@ -342,41 +342,29 @@ typedef struct AT6_discrete {
     double rel_7;  /* held relation ad.p*ad.A - ad.F_spring > 0, 0 or 1 */
     double rel_8;  /* held relation veh.v < 0, 0 or 1 */
     double rel_9;  /* held relation cb.F > 0, 0 or 1 */
-    double rel_10;  /* held relation cb.w_rel < 0, 0 or 1 */
-    double rel_11;  /* held relation ca.F > 0, 0 or 1 */
-    double rel_12;  /* held relation ca.w_rel < 0, 0 or 1 */
-    double rel_13;  /* held relation ce.F > 0, 0 or 1 */
-    double rel_14;  /* held relation ce.w_rel < 0, 0 or 1 */
-    double rel_15;  /* held relation bc.F > 0, 0 or 1 */
-    double rel_16;  /* held relation bc.w_rel < 0, 0 or 1 */
-    double rel_17;  /* held relation bd.F > 0, 0 or 1 */
-    double rel_18;  /* held relation bd.w_rel < 0, 0 or 1 */
-    double rel_19;  /* held relation g < 4.5, 0 or 1 */
-    double rel_20;  /* held relation g > 2.5, 0 or 1 */
-    double rel_21;  /* held relation g < 3.5, 0 or 1 */
-    double rel_22;  /* held relation g > 4.5, 0 or 1 */
-    double rel_23;  /* held relation g < 5.5, 0 or 1 */
-    double rel_24;  /* held relation g > 3.5, 0 or 1 */
-    double rel_25;  /* held relation g > 1.5, 0 or 1 */
-    double rel_26;  /* held relation g < 2.5, 0 or 1 */
-    double rel_27;  /* held relation g > 5.5, 0 or 1 */
-    double rel_28;  /* held relation g < 1.5, 0 or 1 */
-    double rel_29;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) <= (tc.sr_switch - tc.sr_blend), 0 or 1 */
-    double rel_30;  /* held relation eng.w > tc.w_min, 0 or 1 */
-    double rel_31;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend), 0 or 1 */
-    double rel_32;  /* held relation (if ab.p*ab.A - ab.F_spring > 0 then ab.p*ab.A - ab.F_spring else 0) > 0, 0 or 1 */
-    double rel_33;  /* held relation turbine.w*p1.R/(p1.S + p1.R) - sunl.w < 0, 0 or 1 */
-    double rel_34;  /* held relation (if aa.p*aa.A - aa.F_spring > 0 then aa.p*aa.A - aa.F_spring else 0) > 0, 0 or 1 */
-    double rel_35;  /* held relation turbine.w*p1.R/(p1.S + p1.R) - suns.w < 0, 0 or 1 */
-    double rel_36;  /* held relation (if ae.p*ae.A - ae.F_spring > 0 then ae.p*ae.A - ae.F_spring else 0) > 0, 0 or 1 */
-    double rel_37;  /* held relation turbine.w - (-(rav.pd.R*(-(sunl.w*rav.ps.S)/rav.ps.R) - suns.w*rav.pd.S)/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))) < 0, 0 or 1 */
-    double rel_38;  /* held relation ((rav.ps.S + rav.ps.R)*(-(rav.pd.R*(-(sunl.w*rav.ps.S)/rav.ps.R) - suns.w*rav.pd.S)/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))) - sunl.w*rav.ps.S)/rav.ps.R/fd.r/(1/veh.r_r) < 0, 0 or 1 */
-    double rel_39;  /* held relation (if ac.p*ac.A - ac.F_spring > 0 then ac.p*ac.A - ac.F_spring else 0) > 0, 0 or 1 */
-    double rel_40;  /* held relation sunl.w < 0, 0 or 1 */
-    double rel_41;  /* held relation turbine.w - (1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))*(-(rav.pd.R*(-(sunl.w*rav.ps.S)*(1/rav.ps.R)) - suns.w*rav.pd.S)) < 0, 0 or 1 */
-    double rel_42;  /* held relation turbine.w*p1.R*(1/(p1.S + p1.R)) - sunl.w < 0, 0 or 1 */
-    double rel_43;  /* held relation turbine.w*p1.R*(1/(p1.S + p1.R)) - suns.w < 0, 0 or 1 */
-    double rel_44;  /* held relation (1/(1/veh.r_r))*((1/fd.r)*((1/rav.ps.R)*((rav.ps.S + rav.ps.R)*((1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))*(-(rav.pd.R*(-(sunl.w*rav.ps.S)*(1/rav.ps.R)) - suns.w*rav.pd.S))) - sunl.w*rav.ps.S))) < 0, 0 or 1 */
+    double rel_10;  /* held relation ca.F > 0, 0 or 1 */
+    double rel_11;  /* held relation ce.F > 0, 0 or 1 */
+    double rel_12;  /* held relation bc.F > 0, 0 or 1 */
+    double rel_13;  /* held relation bd.F > 0, 0 or 1 */
+    double rel_14;  /* held relation g < 4.5, 0 or 1 */
+    double rel_15;  /* held relation g > 2.5, 0 or 1 */
+    double rel_16;  /* held relation g < 3.5, 0 or 1 */
+    double rel_17;  /* held relation g > 4.5, 0 or 1 */
+    double rel_18;  /* held relation g < 5.5, 0 or 1 */
+    double rel_19;  /* held relation g > 3.5, 0 or 1 */
+    double rel_20;  /* held relation g > 1.5, 0 or 1 */
+    double rel_21;  /* held relation g < 2.5, 0 or 1 */
+    double rel_22;  /* held relation g > 5.5, 0 or 1 */
+    double rel_23;  /* held relation g < 1.5, 0 or 1 */
+    double rel_24;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) <= (tc.sr_switch - tc.sr_blend), 0 or 1 */
+    double rel_25;  /* held relation eng.w > tc.w_min, 0 or 1 */
+    double rel_26;  /* held relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend), 0 or 1 */
+    double rel_27;  /* held relation (if ab.p*ab.A - ab.F_spring > 0 then ab.p*ab.A - ab.F_spring else 0) > 0, 0 or 1 */
+    double rel_28;  /* held relation (if aa.p*aa.A - aa.F_spring > 0 then aa.p*aa.A - aa.F_spring else 0) > 0, 0 or 1 */
+    double rel_29;  /* held relation (if ae.p*ae.A - ae.F_spring > 0 then ae.p*ae.A - ae.F_spring else 0) > 0, 0 or 1 */
+    double rel_30;  /* held relation ((rav.ps.S + rav.ps.R)*(-(rav.pd.R*(-(sunl.w*rav.ps.S)/rav.ps.R) - suns.w*rav.pd.S)/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))) - sunl.w*rav.ps.S)/rav.ps.R/fd.r/(1/veh.r_r) < 0, 0 or 1 */
+    double rel_31;  /* held relation (if ac.p*ac.A - ac.F_spring > 0 then ac.p*ac.A - ac.F_spring else 0) > 0, 0 or 1 */
+    double rel_32;  /* held relation (1/(1/veh.r_r))*((1/fd.r)*((1/rav.ps.R)*((rav.ps.S + rav.ps.R)*((1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))*(-(rav.pd.R*(-(sunl.w*rav.ps.S)*(1/rav.ps.R)) - suns.w*rav.pd.S))) - sunl.w*rav.ps.S))) < 0, 0 or 1 */
 } AT6_discrete;
 
 /* Solver work area: each Newton block's last solution, its next start (any values will

@@ -13,7 +13,7 @@ typedef char AT6_check_p[sizeof(AT6_params) == 106 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_u[sizeof(AT6_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_y[sizeof(AT6_outputs) == 22 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_q[sizeof(AT6_derived) == 86 * sizeof(double) ? 1 : -1];
-typedef char AT6_check_d[sizeof(AT6_discrete) == 98 * sizeof(double) ? 1 : -1];
+typedef char AT6_check_d[sizeof(AT6_discrete) == 86 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_k[sizeof(AT6_work) == 8 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -524,21 +524,21 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"when ca.locked + ca.w_rel*ca.dir <= 0 && time >= ca.t_released + ca.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when ca.cap > ca.cap_min && ca.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when ca.locked > 0.5 && time >= ca.t_check + ca.t_locked && abs(ca.a.tau) > ca.cap + (1 - ca.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when cb.locked + cb.w_rel*cb.dir <= 0 && time >= cb.t_released + cb.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when cb.cap > cb.cap_min && cb.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when cb.locked > 0.5 && time >= cb.t_check + cb.t_locked && abs(cb.a.tau) > cb.cap + (1 - cb.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when ce.locked + ce.w_rel*ce.dir <= 0 && time >= ce.t_released + ce.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when ce.cap > ce.cap_min && ce.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when ce.locked > 0.5 && time >= ce.t_check + ce.t_locked && abs(ce.a.tau) > ce.cap + (1 - ce.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when bc.locked + bc.w_rel*bc.dir <= 0 && time >= bc.t_released + bc.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when bc.cap > bc.cap_min && bc.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when bc.locked > 0.5 && time >= bc.t_check + bc.t_locked && abs(bc.a.tau) > bc.cap + (1 - bc.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"when bd.locked + bd.w_rel*bd.dir <= 0 && time >= bd.t_released + bd.t_check", "", "models/lib/clutch_wet.spool:62"},
-    {"when bd.cap > bd.cap_min && bd.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
-    {"when bd.locked > 0.5 && time >= bd.t_check + bd.t_locked && abs(bd.a.tau) > bd.cap + (1 - bd.locked)", "", "models/lib/clutch_wet.spool:77"},
+    {"when ca.locked + ca.w_rel*ca.dir <= 0 && time >= ca.t_released + ca.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when ca.cap > ca.cap_min && ca.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when ca.locked > 0.5 && time >= ca.t_check + ca.t_locked && abs(ca.a.tau) > ca.cap + (1 - ca.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when cb.locked + cb.w_rel*cb.dir <= 0 && time >= cb.t_released + cb.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when cb.cap > cb.cap_min && cb.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when cb.locked > 0.5 && time >= cb.t_check + cb.t_locked && abs(cb.a.tau) > cb.cap + (1 - cb.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when ce.locked + ce.w_rel*ce.dir <= 0 && time >= ce.t_released + ce.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when ce.cap > ce.cap_min && ce.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when ce.locked > 0.5 && time >= ce.t_check + ce.t_locked && abs(ce.a.tau) > ce.cap + (1 - ce.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when bc.locked + bc.w_rel*bc.dir <= 0 && time >= bc.t_released + bc.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when bc.cap > bc.cap_min && bc.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when bc.locked > 0.5 && time >= bc.t_check + bc.t_locked && abs(bc.a.tau) > bc.cap + (1 - bc.locked)", "", "models/lib/clutch_wet.spool:83"},
+    {"when bd.locked + bd.w_rel*bd.dir <= 0 && time >= bd.t_released + bd.t_check", "", "models/lib/clutch_wet.spool:68"},
+    {"when bd.cap > bd.cap_min && bd.locked < 0.5", "", "models/lib/clutch_wet.spool:77"},
+    {"when bd.locked > 0.5 && time >= bd.t_check + bd.t_locked && abs(bd.a.tau) > bd.cap + (1 - bd.locked)", "", "models/lib/clutch_wet.spool:83"},
     {"every 0.01 s", "", "models/lib/powertrain.spool:135"},
     {"every 0.01 s", "", "models/lib/shift6.spool:36"},
     {"every 0.01 s", "", "models/lib/shift6.spool:42"},
@@ -552,15 +552,10 @@ static const SpoolSignal sig_conds[] = {
     {"relation ad.p*ad.A - ad.F_spring > 0", "", ""},
     {"relation veh.v < 0", "", ""},
     {"relation cb.F > 0", "", ""},
-    {"relation cb.w_rel < 0", "", ""},
     {"relation ca.F > 0", "", ""},
-    {"relation ca.w_rel < 0", "", ""},
     {"relation ce.F > 0", "", ""},
-    {"relation ce.w_rel < 0", "", ""},
     {"relation bc.F > 0", "", ""},
-    {"relation bc.w_rel < 0", "", ""},
     {"relation bd.F > 0", "", ""},
-    {"relation bd.w_rel < 0", "", ""},
     {"relation g < 4.5", "", ""},
     {"relation g > 2.5", "", ""},
     {"relation g < 3.5", "", ""},
@@ -575,17 +570,10 @@ static const SpoolSignal sig_conds[] = {
     {"relation eng.w > tc.w_min", "", ""},
     {"relation turbine.w/(if eng.w > tc.w_min then eng.w else tc.w_min) >= (tc.sr_switch + tc.sr_blend)", "", ""},
     {"relation (if ab.p*ab.A - ab.F_spring > 0 then ab.p*ab.A - ab.F_spring else 0) > 0", "", ""},
-    {"relation turbine.w*p1.R/(p1.S + p1.R) - sunl.w < 0", "", ""},
     {"relation (if aa.p*aa.A - aa.F_spring > 0 then aa.p*aa.A - aa.F_spring else 0) > 0", "", ""},
-    {"relation turbine.w*p1.R/(p1.S + p1.R) - suns.w < 0", "", ""},
     {"relation (if ae.p*ae.A - ae.F_spring > 0 then ae.p*ae.A - ae.F_spring else 0) > 0", "", ""},
-    {"relation turbine.w - (-(rav.pd.R*(-(sunl.w*rav.ps.S)/rav.ps.R) - suns.w*rav.pd.S)/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))) < 0", "", ""},
     {"relation ((rav.ps.S + rav.ps.R)*(-(rav.pd.R*(-(sunl.w*rav.ps.S)/rav.ps.R) - suns.w*rav.pd.S)/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))) - sunl.w*rav.ps.S)/rav.ps.R/fd.r/(1/veh.r_r) < 0", "", ""},
     {"relation (if ac.p*ac.A - ac.F_spring > 0 then ac.p*ac.A - ac.F_spring else 0) > 0", "", ""},
-    {"relation sunl.w < 0", "", ""},
-    {"relation turbine.w - (1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))*(-(rav.pd.R*(-(sunl.w*rav.ps.S)*(1/rav.ps.R)) - suns.w*rav.pd.S)) < 0", "", ""},
-    {"relation turbine.w*p1.R*(1/(p1.S + p1.R)) - sunl.w < 0", "", ""},
-    {"relation turbine.w*p1.R*(1/(p1.S + p1.R)) - suns.w < 0", "", ""},
     {"relation (1/(1/veh.r_r))*((1/fd.r)*((1/rav.ps.R)*((rav.ps.S + rav.ps.R)*((1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))*(-(rav.pd.R*(-(sunl.w*rav.ps.S)*(1/rav.ps.R)) - suns.w*rav.pd.S))) - sunl.w*rav.ps.S))) < 0", "", ""},
     {NULL, NULL, NULL}
 };
@@ -853,18 +841,17 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
 static const unsigned char d_shown[] = {
     1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0, 1,
     0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
-    1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-    0, 0
+    1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
 };
 
 const SpoolModel AT6_model = {
-    "AT6", 9, 1, 22, 192, 106, 54, 196,
+    "AT6", 9, 1, 22, 192, 94, 49, 196,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, g_step,
     0, NULL, NULL, NULL,
-    63, sig_conds, g_event_flips,
+    51, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
     86, 8,  /* n_derived (of n_p), n_work (of n_d) */
