@@ -83,6 +83,8 @@ static const char usage_text[] =
     "  --set NAME=VALUE      override a parameter (also -p)\n"
     "  --no-realtime         do not try SCHED_FIFO and mlockall; --priority N: SCHED_FIFO priority (80)\n"
     "  --stop-on-fail        end the run at the first step that reports a failure\n"
+    "  --on-invalid fail|warn  a step outside its valid region (status 2): a failed step, or a warning\n"
+    "                        counted in invalid_steps (default warn)\n"
     "diff and golden (the tolerances of every signal; a tolerance file sets them per signal):\n"
     "  --tol FILE            tolerance file: lines 'GLOB key=value...' (docs/regression.md)\n"
     "  --abs A, --rel R      value tolerance abs + rel*|ref| (default 0 and 1e-3)\n"
@@ -171,7 +173,7 @@ static const Option options[] = {
     {"--allow-nonfinite", OPT_SIM, VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--max-rows",    OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
     {"--no-partial",  OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
-    {"--on-invalid",  OPT_SIM,     VAL_ON_INVALID, ON(CMD_RUN), 0, NULL},
+    {"--on-invalid",  OPT_SIM,     VAL_ON_INVALID, ON(CMD_RUN) | ON(CMD_RT), 0, NULL},
     {"--list",        OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--port",        OPT_SIM,     VAL_TEXT,     ON(CMD_RT), 0, NULL},
     {"--peer",        OPT_SIM,     VAL_TEXT,     ON(CMD_RT), 0, NULL},

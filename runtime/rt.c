@@ -67,6 +67,7 @@ typedef struct RtOptions {
     int realtime;                     /* try SCHED_FIFO and mlockall */
     int priority;                     /* SCHED_FIFO priority */
     int stop_on_fail;                 /* end the run at the first failed step */
+    int invalid_fail;                 /* --on-invalid fail: a step outside its valid region (status 2) fails */
     const char *header;               /* --header FILE: write NAME_rt.h and exit */
     const char **set_names;
     double *set_values;
@@ -92,7 +93,8 @@ static int rt_parse_time(const char *z, double *v)
 
 static const char rt_usage[] =
     "usage: NAME_rt [--stop T] [--port [HOST:]PORT] [--peer HOST:PORT] [--wait-input]\n"
-    "               [--set NAME=VALUE]... [--no-realtime] [--priority N] [--stop-on-fail] [--header FILE]\n"
+    "               [--set NAME=VALUE]... [--no-realtime] [--priority N] [--stop-on-fail]\n"
+    "               [--on-invalid fail|warn] [--header FILE]\n"
     "  --stop T          stop after T s of model time (default: run until SIGINT or SIGTERM)\n"
     "  --port [HOST:]P   receive input packets on UDP port P (default 127.0.0.1:0, any free port)\n"
     "  --peer HOST:P     send output packets there (default: to the sender of the last input packet)\n"
@@ -101,6 +103,9 @@ static const char rt_usage[] =
     "  --no-realtime     do not try SCHED_FIFO and mlockall\n"
     "  --priority N      SCHED_FIFO priority (default 80)\n"
     "  --stop-on-fail    end the run at the first step that reports a failure\n"
+    "  --on-invalid fail|warn  a step outside the region where it is valid (status 2): a failure\n"
+    "                    (counted in failed_steps, exit 1, the end with --stop-on-fail) or, by\n"
+    "                    default, a warning (counted in invalid_steps)\n"
     "  --header FILE     write the packet layout as NAME_rt.h to FILE and exit\n";
 
 /* 0, 1 after an error message, 2 after --help */
@@ -122,7 +127,7 @@ static int rt_parse_args(RtOptions *o, int argc, char **argv)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         int takes = strcmp(a, "--stop") == 0 || strcmp(a, "--port") == 0 || strcmp(a, "--peer") == 0 ||
                     strcmp(a, "--set") == 0 || strcmp(a, "-p") == 0 || strcmp(a, "--priority") == 0 ||
-                    strcmp(a, "--header") == 0;
+                    strcmp(a, "--header") == 0 || strcmp(a, "--on-invalid") == 0;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             fputs(rt_usage, stdout);
             return 2;
@@ -164,6 +169,12 @@ static int rt_parse_args(RtOptions *o, int argc, char **argv)
             o->realtime = 0;
         } else if (strcmp(a, "--stop-on-fail") == 0) {
             o->stop_on_fail = 1;
+        } else if (strcmp(a, "--on-invalid") == 0) {
+            if (strcmp(v, "fail") != 0 && strcmp(v, "warn") != 0) {
+                fprintf(stderr, "spool rt: error: --on-invalid: '%s' is not fail or warn\n", v);
+                return 1;
+            }
+            o->invalid_fail = strcmp(v, "fail") == 0;
         } else {
             fprintf(stderr, "spool rt: error: unknown option '%s'\n%s", a, rt_usage);
             return 1;
@@ -693,7 +704,10 @@ static void rt_report_failure(const SpoolModel *m, const RtModel *r, long k, dou
     if (nfail > RT_MAX_REPORTS)
         return;
     fprintf(stderr, "spool rt: error: period %ld, t = %.10g s: %s (status %d)%s\n", k, t,
-            status == -1 ? "the event iteration did not settle" : "a state, discrete variable or output not finite",
+            status == -1 ? "the event iteration did not settle"
+            : status == 2 ? "the step that led here left the region where it is valid (a reduced state near a fold, "
+                            "or a growing mode the step damps; --on-invalid fail)"
+                          : "a state, discrete variable or output not finite",
             status, nfail == RT_MAX_REPORTS ? "; further failures are only counted" : "");
     fprintf(stderr, "  state:");
     for (i = 0; i < m->n_x && i < 32; i++)
@@ -786,7 +800,7 @@ int spool_rt_main(const SpoolModel *m, int argc, char **argv)
         if (s != 0)
             status = s;
         rt_io_send(&io, (uint32_t)k, t, status, r.y, m->n_y);
-        if (status == 2) {                        /* bit 1 alone: outside the valid region, not a failure */
+        if (status == 2 && !o.invalid_fail) {     /* bit 1 alone: outside the valid region, not a failure */
             if (ninvalid++ == 0)
                 rt_report_invalid(m, &r, k, t);
         } else if (status != 0) {

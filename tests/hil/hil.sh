@@ -119,4 +119,31 @@ case_command() {
         bad "an unknown option not refused"
 }
 
+# A step outside the region where it is valid (status 2; tests/hil/lag_fold.spool's steps from
+# period 612 on): by default a warning and a count, the run succeeds; --on-invalid fail makes each a
+# failed step (the same count, exit 1), and with --stop-on-fail the run ends at the first one.
+case_invalid() {
+    lag=$src/tests/hil/lag_fold.spool
+    "$spool" rt "$lag" --step 1ms --no-verify --no-realtime --stop 0.7 >"$tmp/w.out" 2>"$tmp/w.err"
+    rc=$?
+    nw=$(sed -n 's/^  invalid_steps=\([0-9]*\) .*/\1/p' "$tmp/w.out")
+    [ $rc = 0 ] && [ "${nw:-0}" -gt 0 ] && grep -q '^  failed_steps=0$' "$tmp/w.out" &&
+        grep -q '^spool rt: warning: period 612, t = 0.612 s: the step that led here left the region' "$tmp/w.err" &&
+        ok "default: exit 0, warned at period 612, invalid_steps=$nw" || { cat "$tmp/w.out" "$tmp/w.err"; bad "default run"; }
+    "$spool" rt "$lag" --step 1ms --no-verify --no-realtime --stop 0.7 --on-invalid fail >"$tmp/f.out" 2>"$tmp/f.err"
+    rc=$?
+    [ $rc = 1 ] && grep -q "^  failed_steps=$nw\$" "$tmp/f.out" && grep -q '^  invalid_steps=0 ' "$tmp/f.out" &&
+        grep -q '^spool rt: error: period 612, t = 0.612 s: the step that led here left the region .*(status 2)$' "$tmp/f.err" &&
+        ok "--on-invalid fail: exit 1, failed_steps=$nw" || { cat "$tmp/f.out" "$tmp/f.err"; bad "--on-invalid fail"; }
+    "$spool" rt "$lag" --step 1ms --no-verify --no-realtime --stop 0.7 --on-invalid fail --stop-on-fail \
+        >"$tmp/s.out" 2>"$tmp/s.err"
+    rc=$?
+    [ $rc = 1 ] && grep -q '^spool rt: LagFold, 612 periods of 0.001 s (t = 0 .. 0.611 s)' "$tmp/s.out" &&
+        grep -q '^  failed_steps=1$' "$tmp/s.out" && ok "--on-invalid fail --stop-on-fail: ends at period 612" ||
+        { cat "$tmp/s.out" "$tmp/s.err"; bad "--on-invalid fail --stop-on-fail"; }
+    "$spool" rt "$lag" --step 1ms --no-verify --no-realtime --stop 0.7 --on-invalid maybe >"$tmp/m.out" 2>"$tmp/m.err"
+    [ $? = 1 ] && grep -q "on-invalid: 'maybe' is not fail or warn" "$tmp/m.err" && ok "--on-invalid maybe refused" ||
+        { cat "$tmp/m.err"; bad "--on-invalid maybe not refused"; }
+}
+
 run_case "$case"
