@@ -12,8 +12,11 @@
 # error, the highest engine speed, the shifts and the time in each gear, and
 # the shift quality of every type (tests/lib/ftp75.awk and shiftq.awk, as
 # tests/at4/at4.sh).
+# The simulator is compiled as `spool run` builds it on this machine (-O2
+# -fno-math-errno -march=native, compiler/CMakeLists.txt); SIMFLAGS=-O2 for
+# the plain -O2 build of the earlier figures (the same result CSV, byte for byte).
 # usage: bench/at4_ftp75.sh [BUILD_DIR]   SOLVER=cvode for CVODE (rtol 1e-6) instead of the 1 ms step;
-#        OUT=FILE keeps the result CSV (for bench/at4_ftp75_compare.sh)
+#        OUT=FILE keeps the result CSV (for bench/at4_ftp75_compare.sh); SIMFLAGS=... the cc flags
 set -eu
 build=${1:-build}
 spool="$build/compiler/spool"
@@ -27,7 +30,8 @@ t0=$(secs)
 name=$(basename "$(ls "$tmp"/gen/*_spool.c)" _spool.c)
 printf '#include "spool.h"\nextern const SpoolModel %s_model;\nint main(int argc, char **argv) { return spool_main(&%s_model, argc, argv); }\n' \
     "$name" "$name" > "$tmp/gen/${name}_main.c"
-cc -std=c99 -O2 -I"$tmp/gen" -Iruntime "$tmp/gen/$name.c" "$tmp/gen/${name}_spool.c" "$tmp/gen/${name}_main.c" \
+simflags=${SIMFLAGS:--O2 -fno-math-errno -march=native}
+cc -std=c99 $simflags -I"$tmp/gen" -Iruntime "$tmp/gen/$name.c" "$tmp/gen/${name}_spool.c" "$tmp/gen/${name}_main.c" \
     "$build/runtime/libspoolrt.a" -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense \
     -lsundials_sunlinsoldense -lsundials_sunmatrixsparse -lsundials_sunlinsolklu -lm -o "$tmp/sim"
 t1=$(secs)
@@ -37,6 +41,7 @@ t2=$(secs)
 awk -v s="$solver" -v a="$t0" -v b="$t1" -v c="$t2" -v rows="$(($(wc -l < "$tmp/f.csv") - 1))" 'BEGIN {
     printf "at4_ftp75 (%s): 1877 s: run %.2f s wall (%d rows); compile, analysis and cc %.2f s; total %.2f s\n",
            s, c - b, rows, b - a, c - a }'
+echo "simulator built with cc -std=c99 $simflags"
 set -- $(awk -f tests/lib/ftp75.awk "$tmp/f.csv")
 printf 'to %s s: RMS speed error %s m/s, max engine speed %s rpm, %s shifts (%s up, %s down), time in gear 1/2/3/4: %s / %s / %s / %s s\n' \
     "${10}" "$1" "$2" "$3" "$4" "$5" "$6" "$7" "$8" "$9"

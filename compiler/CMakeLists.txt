@@ -27,7 +27,28 @@ set_source_files_properties(${FLEX_spool_lexer_OUTPUTS} PROPERTIES COMPILE_OPTIO
 add_executable(spool main.c)
 target_link_libraries(spool PRIVATE spoolcmp spoolc)
 # Where `spool run` finds the runtime to link a simulator with.
+# The simulator `spool run` builds runs on this machine only, so it may use
+# this machine's instruction set; and no generated code reads errno, so
+# sqrt and friends may be inlined (the results are the same bits: C99 mode
+# contracts no a*b+c into an FMA). The FTP-75's 1 ms run took 11 % less
+# wall time so (docs/library.md). SPOOL_SIM_NATIVE=OFF for a simulator that
+# runs elsewhere too. spool fmu's shared library never takes -march=native.
+include(CheckCCompilerFlag)
+option(SPOOL_SIM_NATIVE "spool run builds its simulator with -march=native" ON)
+set(SPOOL_SIM_OPT "")
+check_c_compiler_flag(-fno-math-errno SPOOL_HAVE_NO_MATH_ERRNO)
+if(SPOOL_HAVE_NO_MATH_ERRNO)
+  string(APPEND SPOOL_SIM_OPT " -fno-math-errno")
+endif()
+if(SPOOL_SIM_NATIVE)
+  check_c_compiler_flag(-march=native SPOOL_HAVE_MARCH_NATIVE)
+  if(SPOOL_HAVE_MARCH_NATIVE)
+    string(APPEND SPOOL_SIM_OPT " -march=native")
+  endif()
+endif()
+string(STRIP "${SPOOL_SIM_OPT}" SPOOL_SIM_OPT)
 target_compile_definitions(spoolc PRIVATE
+  SPOOL_SIM_OPT="${SPOOL_SIM_OPT}"
   SPOOL_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime"
   SPOOL_RUNTIME_LIB="$<TARGET_FILE:spoolrt>"
   SPOOL_SUNDIALS_LIBS="$<TARGET_LINKER_FILE:SUNDIALS::cvode_shared> $<TARGET_LINKER_FILE:SUNDIALS::nvecserial_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixdense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsoldense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixsparse_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsolklu_shared>"

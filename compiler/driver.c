@@ -25,6 +25,9 @@
     !defined(SPOOL_SUNDIALS_LIBS)
 #error "SPOOL_CC, SPOOL_RUNTIME_INCLUDE, SPOOL_RUNTIME_LIB and SPOOL_SUNDIALS_LIBS come from compiler/CMakeLists.txt"
 #endif
+#ifndef SPOOL_SIM_OPT
+#define SPOOL_SIM_OPT ""                          /* -fno-math-errno -march=native where the compiler takes them */
+#endif
 #ifndef SPOOL_SIM_FLAGS
 #define SPOOL_SIM_FLAGS ""                        /* e.g. the sanitizer flags of a sanitizer build */
 #endif
@@ -328,7 +331,7 @@ static int driver_write_main(const char *path, const char *name, const char *ent
     return 0;
 }
 
-/* SPOOL_CC -std=c99 -O2 -I DIR -I RUNTIME DIR/NAME.c DIR/NAME_spool.c
+/* SPOOL_CC -std=c99 -O2 SPOOL_SIM_OPT -I DIR -I RUNTIME DIR/NAME.c DIR/NAME_spool.c
    DIR/NAME_main.c RUNTIME_LIB SUNDIALS_LIBS -lm -o DIR/NAME, its messages
    kept in DIR/cc.log and shown only when it fails. 0 ok. */
 static int driver_cc(Arena *a, const char *dir, const char *name, const char *exe)
@@ -338,6 +341,7 @@ static int driver_cc(Arena *a, const char *dir, const char *name, const char *ex
     argv_push(a, &av, SPOOL_CC);
     argv_push(a, &av, "-std=c99");
     argv_push(a, &av, "-O2");
+    argv_push_words(a, &av, SPOOL_SIM_OPT);
     argv_push_words(a, &av, SPOOL_SIM_FLAGS);
     argv_push(a, &av, "-I");
     argv_push(a, &av, dir);

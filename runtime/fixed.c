@@ -218,8 +218,10 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         double *x0 = k + 5 * m->n_x, *scale = k + 6 * m->n_x, *xe = k + 7 * m->n_x, *de = k + 8 * m->n_x;
 
         for (i = 0; i < m->n_x; i++) {
+            const double a = fabs(x[i]);
             x0[i] = x[i];
-            scale[i] = fmax(scale[i], fabs(x[i]));
+            if (a > scale[i])                       /* fmax's result, NaN kept out too, without its call */
+                scale[i] = a;
         }
         switch (m->n_x > 0 ? s->solver : SPOOL_RT) {
         case SPOOL_EULER:
