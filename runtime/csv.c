@@ -7,6 +7,7 @@
 #include "spoolrt.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -622,11 +623,137 @@ static int whole_10g(char *b, double v)
     return len;
 }
 
+#if LDBL_MANT_DIG >= 64
+/* 10^k for 0 <= k <= 27: exact in a 64-bit mantissa (10^k = 5^k 2^k, 5^27 < 2^64) */
+static const long double pow10_exact[28] = {
+    1e0L, 1e1L, 1e2L, 1e3L, 1e4L, 1e5L, 1e6L, 1e7L, 1e8L, 1e9L, 1e10L, 1e11L, 1e12L, 1e13L,
+    1e14L, 1e15L, 1e16L, 1e17L, 1e18L, 1e19L, 1e20L, 1e21L, 1e22L, 1e23L, 1e24L, 1e25L, 1e26L, 1e27L
+};
+
+/* a 10^k, multiplied or divided by exact powers of ten: at most 1 + |k|/27 roundings */
+static long double scale10(long double a, int k)
+{
+    for (; k > 27; k -= 27)
+        a *= pow10_exact[27];
+    for (; k < -27; k += 27)
+        a /= pow10_exact[27];
+    return k >= 0 ? a * pow10_exact[k] : a / pow10_exact[-k];
+}
+
+/*
+** The text %.10g gives a finite nonzero v, into b (at most 17 bytes); its
+** length, or 0 near a rounding tie (printf then prints v). The 10 digits
+** are D = round(T), T = |v| 10^(9-E) in [1e9, 1e10), E the decimal exponent
+** of |v| (printf's X is E, or E + 1 when D reaches 1e10).
+** Error bound: |v| is exact in long double (64-bit mantissa, 15-bit
+** exponent: subnormal doubles are normal there). S, the computed T, takes at
+** most 13 multiplications or divisions by exact powers of ten (|9 - E| <=
+** 333) and one division by 10, each rounded with a relative error <= 2^-64,
+** with no overflow or underflow (|v| 10^333 < 1e10, far inside the range);
+** so |S - T| <= 15 2^-64 T < 1e-8 for T < 1e10. A |frac(S) - 0.5| of at least
+** 1e-6, 100 times that bound, leaves no half-integer between S and T:
+** round(S) = round(T), and an exact tie (printf's round-half-even) always
+** falls back. Where the estimated E is one too small, S >= 1e10 and is divided
+** by 10; where T and S lie on two sides of 1e9 or 1e10 both round to the
+** same 10^9 or 10^10, the same digits and exponent. An S outside [1e9, 1e10)
+** after that falls back too (it cannot happen: the estimate below is E or
+** E - 1). Assumes round-to-nearest, which libspoolrt never changes.
+*/
+static int digits_10g(char *b, double v)
+{
+    double a = fabs(v);
+    unsigned long long bits, ip, d;
+    long double s, f;
+    char dig[10];
+    int n, e, nd, len = 0, i;
+
+    if (!(a > 0) || !(a <= DBL_MAX))              /* 0, NaN and infinity */
+        return 0;
+    memcpy(&bits, &a, sizeof bits);
+    n = (int)(bits >> 52 & 0x7ff) - 1023;          /* floor(log2 a), a normal */
+    if (n == -1023) {
+        frexp(a, &n);                               /* a subnormal */
+        n--;
+    }
+    /* E or E - 1: floor(n log10 2), 78913 / 2^18 below log10 2 by 8e-7, exact for |n| <= 1650 */
+    e = n >= 0 ? (n * 78913) >> 18 : -((-n * 78913 + 262143) >> 18);
+    s = scale10(a, 9 - e);
+    if (s >= 1e10L) {
+        s /= 10;
+        e++;
+    }
+    if (!(s >= 1e9L && s < 1e10L))
+        return 0;
+    ip = (unsigned long long)s;
+    f = s - (long double)ip;                        /* exact */
+    if (fabsl(f - 0.5L) < 1e-6L)
+        return 0;
+    d = ip + (f > 0.5L);
+    if (d == 10000000000ULL) {
+        d = 1000000000ULL;
+        e++;
+    }
+    for (i = 9; i >= 0; i--) {
+        dig[i] = (char)('0' + d % 10);
+        d /= 10;
+    }
+    for (nd = 10; dig[nd - 1] == '0'; nd--)        /* trailing zeros go; dig[0] is not 0 */
+        ;
+    if (signbit(v))
+        b[len++] = '-';
+    if (e < -4 || e >= 10) {                        /* d.ddde+XX, at least two exponent digits */
+        int ae = e < 0 ? -e : e;
+        b[len++] = dig[0];
+        if (nd > 1) {
+            b[len++] = '.';
+            memcpy(b + len, dig + 1, (size_t)(nd - 1));
+            len += nd - 1;
+        }
+        b[len++] = 'e';
+        b[len++] = e < 0 ? '-' : '+';
+        if (ae >= 100)
+            b[len++] = (char)('0' + ae / 100);
+        b[len++] = (char)('0' + ae / 10 % 10);
+        b[len++] = (char)('0' + ae % 10);
+    } else if (e >= 0) {                            /* ddd.ddd: 9 - e decimals at most */
+        memcpy(b + len, dig, (size_t)(e + 1));
+        len += e + 1;
+        if (nd > e + 1) {
+            b[len++] = '.';
+            memcpy(b + len, dig + e + 1, (size_t)(nd - e - 1));
+            len += nd - e - 1;
+        }
+    } else {                                        /* 0.000ddd */
+        b[len++] = '0';
+        b[len++] = '.';
+        for (i = -1; i > e; i--)
+            b[len++] = '0';
+        memcpy(b + len, dig, (size_t)nd);
+        len += nd;
+    }
+    return len;
+}
+#else
+/* long double no wider than double: the error bound above does not hold; printf prints */
+static int digits_10g(char *b, double v)
+{
+    (void)b;
+    (void)v;
+    return 0;
+}
+#endif
+
+int spool_format_10g(char *b, double v)
+{
+    int len = whole_10g(b, v);
+    return len ? len : digits_10g(b, v);
+}
+
 /* one value: ",%.10g" (first: without the comma); 0, or 1 after a write error */
 static int put_value(FILE *f, double v, int first)
 {
-    char b[16];
-    int len = whole_10g(b + 1, v);
+    char b[32];
+    int len = spool_format_10g(b + 1, v);
     if (len == 0)
         return fprintf(f, first ? "%.10g" : ",%.10g", v) < 0;
     b[0] = ',';

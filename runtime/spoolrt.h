@@ -60,6 +60,11 @@ int spool_writer_stopped(void);
 int spool_writer_create(SpoolWriter *w, const char *path);
 int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n);
 int spool_writer_row(SpoolWriter *w, double t, const double *v, int n);
+/* The text printf("%.10g", v) gives (a result row's value), into b (24 bytes
+   are enough, no NUL written): its length, or 0 where printf itself must
+   print v (NaN, infinity, within 1e-6 of a rounding tie in the tenth digit,
+   and every fraction where long double has fewer than 64 mantissa bits). */
+int spool_format_10g(char *b, double v);
 int spool_writer_commit(SpoolWriter *w);            /* 0, or 1 after an error message */
 void spool_writer_discard(SpoolWriter *w);          /* remove the temporary file */
 /* The name the rows of a failed run are kept under: PATH with ".partial"
