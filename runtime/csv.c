@@ -749,23 +749,32 @@ int spool_format_10g(char *b, double v)
     return len ? len : digits_10g(b, v);
 }
 
-/* one value: ",%.10g" (first: without the comma); 0, or 1 after a write error */
-static int put_value(FILE *f, double v, int first)
-{
-    char b[32];
-    int len = spool_format_10g(b + 1, v);
-    if (len == 0)
-        return fprintf(f, first ? "%.10g" : ",%.10g", v) < 0;
-    b[0] = ',';
-    return fwrite(b + first, 1, (size_t)(len + !first), f) != (size_t)(len + !first);
-}
-
+/* One row, "t,v_1,...,v_n\n" in %.10g: gathered in b and handed to stdio in
+   one fwrite (one per 4 KiB for a long row), not one call per value. */
 int spool_writer_row(SpoolWriter *w, double t, const double *v, int n)
 {
-    int i, bad = put_value(w->f, t, 1);
-    for (i = 0; i < n && !bad; i++)
-        bad = put_value(w->f, v[i], 0);
-    if (bad || fputc('\n', w->f) == EOF) {
+    char b[4096];
+    size_t len = 0;
+    int i, bad = 0;
+    for (i = -1; i < n && !bad; i++) {
+        double x = i < 0 ? t : v[i];
+        int k;
+        if (sizeof b - len < 40) {                  /* room for ",", the longest %.10g (17) and "\n" */
+            bad = fwrite(b, 1, len, w->f) != len;
+            len = 0;
+        }
+        if (i >= 0)
+            b[len++] = ',';
+        k = spool_format_10g(b + len, x);
+        if (k == 0)
+            k = snprintf(b + len, sizeof b - len, "%.10g", x);
+        len += (size_t)k;
+    }
+    if (!bad) {
+        b[len++] = '\n';
+        bad = fwrite(b, 1, len, w->f) != len;
+    }
+    if (bad) {
         spool_error("%s: write error: %s", w->path ? w->path : "standard output", strerror(errno));
         return 1;
     }
