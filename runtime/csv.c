@@ -642,22 +642,23 @@ static long double scale10(long double a, int k)
 
 /*
 ** The text %.10g gives a finite nonzero v, into b (at most 17 bytes); its
-** length, or 0 near a rounding tie (printf then prints v). The 10 digits
-** are D = round(T), T = |v| 10^(9-E) in [1e9, 1e10), E the decimal exponent
-** of |v| (printf's X is E, or E + 1 when D reaches 1e10).
+** length, or 0 near a rounding tie (printf then prints v). The 10 digits are
+** D = round(T), T = |v| 10^(9-E) in [1e9, 1e10), E the decimal exponent of
+** |v|; printf's exponent X is E, or E + 1 where D reaches 1e10.
 ** Error bound: |v| is exact in long double (64-bit mantissa, 15-bit
 ** exponent: subnormal doubles are normal there). S, the computed T, takes at
 ** most 13 multiplications or divisions by exact powers of ten (|9 - E| <=
-** 333) and one division by 10, each rounded with a relative error <= 2^-64,
-** with no overflow or underflow (|v| 10^333 < 1e10, far inside the range);
-** so |S - T| <= 15 2^-64 T < 1e-8 for T < 1e10. A |frac(S) - 0.5| of at least
-** 1e-6, 100 times that bound, leaves no half-integer between S and T:
-** round(S) = round(T), and an exact tie (printf's round-half-even) always
-** falls back. Where the estimated E is one too small, S >= 1e10 and is divided
-** by 10; where T and S lie on two sides of 1e9 or 1e10 both round to the
-** same 10^9 or 10^10, the same digits and exponent. An S outside [1e9, 1e10)
-** after that falls back too (it cannot happen: the estimate below is E or
-** E - 1). Assumes round-to-nearest, which libspoolrt never changes.
+** 334) and one division by 10, each rounded to nearest with a relative
+** error <= 2^-64; every value on the way lies between |v| and S, normal in
+** long double. So |S - T| <= 15 2^-64 T < 1e-8 (T < 1e10).
+** A |frac(S) - 0.5| of at least 1e-6, 100 times that bound, leaves no
+** half-integer between S and T: round(S) = round(T); an exact tie (which
+** printf rounds half to even) always falls back, and so do 2e-6 of all
+** other values. Where T and S lie on two sides of 1e9 or 1e10, both round
+** to the same power of ten: the same digits and exponent. The estimate of E
+** below is E or E - 1; one too small, S >= 1e10 is divided by 10. An S left
+** outside [1e9, 1e10) falls back (T within 1e-8 of 1e9, S just below).
+** Assumes round-to-nearest, which libspoolrt never changes.
 */
 static int digits_10g(char *b, double v)
 {

@@ -337,10 +337,45 @@ static void test_csv_errors(void)
 
 /* ---------------------------------------------------------------- row text */
 
+/* A row longer than csv.c's 4 KiB buffer (written in pieces): 400 values
+   of the longest texts, "-1.234567891e-300" and the like, and printf's own
+   (NaN, a tie), as one line equal to the snprintf of its values. */
+static void test_row_text_long(void)
+{
+    enum { NV = 400 };
+    const char *path = spath("rowlong.csv");
+    static char want[NV * 24 + 64], got[sizeof want];
+    double v[NV];
+    SpoolWriter w;
+    FILE *f;
+    size_t len, n;
+    int i;
+
+    for (i = 0; i < NV; i++)
+        v[i] = i % 7 == 3 ? NAN : i % 7 == 5 ? 1234567890.5 : -1.2345678912345 * pow(10, -300 + 3 * i % 600);
+    len = (size_t)snprintf(want, sizeof want, "%.10g", 0.25);
+    for (i = 0; i < NV; i++)
+        len += (size_t)snprintf(want + len, sizeof want - len, ",%.10g", v[i]);
+    snprintf(want + len, sizeof want - len, "\n");
+    ASSERT_TRUE(len > 4096);
+    ASSERT(0, spool_writer_create(&w, path));
+    ASSERT(0, spool_writer_row(&w, 0.25, v, NV));
+    ASSERT(0, spool_writer_commit(&w));
+    f = fopen(path, "r");
+    ASSERT_TRUE(f != NULL);
+    if (!f)
+        return;
+    n = fread(got, 1, sizeof got - 1, f);
+    fclose(f);
+    got[n] = '\0';
+    ASSERT_STR(want, got);
+}
+
 /* Every value of a row is "%.10g" text: whole numbers below 1e10 take a
    digits-only path in csv.c (whole_10g) and must give printf's very text,
-   -0 and the limits 9999999999 and 1e10 included; fractions, huge values,
-   NaN and infinity go through printf. Each row of the file is compared
+   -0 and the limits 9999999999 and 1e10 included; other finite values
+   take spool_format_10g's digits (unit.test_format10g checks them on
+   millions), NaN and infinity printf. Each row of the file is compared
    with the snprintf of its values. */
 static void test_row_text(void)
 {
@@ -373,6 +408,7 @@ static void test_row_text(void)
     fclose(f);
     got[n] = '\0';
     ASSERT_STR(want, got);
+    test_row_text_long();
 }
 
 /* ---------------------------------------------------------------- atomic output */
