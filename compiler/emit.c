@@ -137,6 +137,49 @@ static void assign_fields(Emit *em)
     }
 }
 
+/* How the generated NAME_find locates x on a table axis of n strictly
+   increasing breakpoints xs. Bisection needs ceil(log2(n-1)) halvings: the
+   candidate range hi - lo starts at n - 1 and after each one is at most
+   ceil((hi - lo) / 2), so after that many it is 1 (2 points: none). Where
+   the axis allows it (*inv > 0), an O(1) guess replaces them:
+   e = (x - xs[0]) * inv clamped to [0, n-2], i = (int)e, then one step down
+   where x < xs[i] and one up where x >= xs[i+1]. That gives the bisection's
+   index for every x if the guess is within one interval of it. The guess is
+   non-decreasing in x (a rounded subtraction, a product with inv > 0, the
+   clamps), so on [xs[k], xs[k+1]) it lies between its values at xs[k] and
+   at the double just below xs[k+1]; both are checked here, for every k, in
+   the same double arithmetic: e(xs[k]) >= k - 1/2 and e(below xs[k+1]) <
+   k + 3/2 make the guess k-1, k or k+1. The half interval of margin on
+   each side is for a C compiler that rounds the two operations otherwise
+   (excess precision: its e differs from this one by a few ulps of n, far
+   less). A uniform grid has e within rounding of k (the FTP-75 trace:
+   exactly k), and so does a grid whose spacing varies by less than the
+   margin. Below 4 points (at most one halving) bisection stays. */
+static void table_axis(const double *xs, int n, int *iters, double *inv)
+{
+    int k;
+    *iters = 0;
+    while ((1L << *iters) < n - 1)
+        ++*iters;
+    *inv = n >= 4 ? (double)(n - 1) / (xs[n - 1] - xs[0]) : 0;
+    if (!(*inv > 0 && isfinite(*inv)))
+        *inv = 0;
+    for (k = 0; *inv > 0 && k < n - 1; k++) {
+        double lo = (xs[k] - xs[0]) * *inv, hi = (nextafter(xs[k + 1], -HUGE_VAL) - xs[0]) * *inv;
+        if (!(lo >= k - 0.5 && hi < k + 1.5))
+            *inv = 0;
+    }
+}
+
+/* "iters, inv, " of an axis for NAME_lin1, NAME_slope1 and NAME_lin2 */
+static void print_axis(FILE *f, const double *xs, int n)
+{
+    int iters;
+    double inv;
+    table_axis(xs, n, &iters, &inv);
+    fprintf(f, "%d, %.17g, ", inv > 0 ? 0 : iters, inv);
+}
+
 static void namer(void *ctx, FILE *f, const Expr *e)
 {
     Emit *em = ctx;
@@ -164,6 +207,7 @@ static void namer(void *ctx, FILE *f, const Expr *e)
         em->used_tables |= e->kind == EX_TABLE1 ? 1 : 2;
         fprintf(f, "%s_%s(%s_t%d_x, %s_t%d_z, %d, ", em->M, e->kind == EX_TABLE1 ? "lin1" : "slope1", em->M, e->table,
                 em->M, e->table, t->nx);
+        print_axis(f, t->x, t->nx);
         cse_print_c(em->cse, f, e->a[0], namer, em, "double");
         fputs(")", f);
         return;
@@ -173,8 +217,11 @@ static void namer(void *ctx, FILE *f, const Expr *e)
     case EX_TABLE2DY: {
         const FlatTable *t = &em->fs->tables[e->table];
         em->used_tables |= 4;
-        fprintf(f, "%s_lin2(%s_t%d_x, %s_t%d_y, %s_t%d_z, %d, %d, %d, ", em->M, em->M, e->table, em->M, e->table, em->M,
-                e->table, t->nx, t->ny, e->kind == EX_TABLE2 ? 0 : e->kind == EX_TABLE2DX ? 1 : 2);
+        fprintf(f, "%s_lin2(%s_t%d_x, %s_t%d_y, %s_t%d_z, %d, %d, ", em->M, em->M, e->table, em->M, e->table, em->M,
+                e->table, t->nx, t->ny);
+        print_axis(f, t->x, t->nx);
+        print_axis(f, t->y, t->ny);
+        fprintf(f, "%d, ", e->kind == EX_TABLE2 ? 0 : e->kind == EX_TABLE2DX ? 1 : 2);
         cse_print_c(em->cse, f, e->a[0], namer, em, "double");
         fputs(", ", f);
         cse_print_c(em->cse, f, e->a[1], namer, em, "double");
@@ -490,61 +537,62 @@ static void emit_tables(Emit *em, FILE *f)
         return;
     /* interpolation helpers: static, and only those the code calls
        (emit_source prints the model first and the helpers above it) */
-    /* interval search with a fixed trip count: enough bisections for the
-       largest table of the model, the same for every call (once hi = lo + 1
-       further iterations change nothing) */
-    for (i = 0, k = 2; i < fs->ntables; i++) {
-        k = fs->tables[i].nx > k ? fs->tables[i].nx : k;
-        k = fs->tables[i].dims == 2 && fs->tables[i].ny > k ? fs->tables[i].ny : k;
-    }
-    {
-        int iters = 0;
-        while ((1 << iters) < k)
-            iters++;
-        fprintf(f,
-                "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with\n"
-                "   a fixed trip count whatever x is (%d: ceil(log2) of the largest table, %d points) */\n"
-                "static int %s_find(const double *xs, int n, double x)\n"
-                "{\n"
-                "    int lo = 0, hi = n - 1, k;\n"
-                "    for (k = 0; k < %d; k++) {\n"
-                "        int mid = (lo + hi) / 2;\n"
-                "        int up = x >= xs[mid];\n"
-                "        lo = up ? mid : lo;\n"
-                "        hi = up ? hi : mid;\n"
-                "    }\n"
-                "    return lo;\n"
-                "}\n\n", iters, k, M, iters);
-    }
+    /* interval search at a fixed cost per table whatever x is: the trip
+       count and the O(1) guess of table_axis, constants of each call */
+    fprintf(f,
+            "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN, n-2\n"
+            "   above): with inv > 0 a guess (x - xs[0]) * inv, clamped, then one step each way (the\n"
+            "   compiler checked the guess is within one interval on the whole axis), else iters\n"
+            "   bisections (ceil(log2(n-1))); both give the same i for every x */\n"
+            "static int %s_find(const double *xs, int n, int iters, double inv, double x)\n"
+            "{\n"
+            "    int lo = 0, hi = n - 1, k;\n"
+            "    if (inv > 0) {\n"
+            "        double e = (x - xs[0]) * inv;\n"
+            "        e = e > 0 ? e : 0;\n"
+            "        e = e < n - 2 ? e : n - 2;\n"
+            "        lo = (int)e;\n"
+            "        lo -= (lo > 0) & (x < xs[lo]);\n"
+            "        lo += (lo < n - 2) & (x >= xs[lo + 1]);\n"
+            "        return lo;\n"
+            "    }\n"
+            "    for (k = 0; k < iters; k++) {\n"
+            "        int mid = (lo + hi) / 2;\n"
+            "        int up = x >= xs[mid];\n"
+            "        lo = up ? mid : lo;\n"
+            "        hi = up ? hi : mid;\n"
+            "    }\n"
+            "    return lo;\n"
+            "}\n\n", M);
     if (lin1)
     fprintf(f,
             "/* 1-D linear interpolation, constant beyond the ends */\n"
-            "static double %s_lin1(const double *xs, const double *zs, int n, double x)\n"
+            "static double %s_lin1(const double *xs, const double *zs, int n, int iters, double inv, double x)\n"
             "{\n"
             "    int i;\n"
             "    if (x <= xs[0])\n"
             "        return zs[0];\n"
             "    if (x >= xs[n - 1])\n"
             "        return zs[n - 1];\n"
-            "    i = %s_find(xs, n, x);\n"
+            "    i = %s_find(xs, n, iters, inv, x);\n"
             "    return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
             "}\n\n", M, M);
     if (slope1)
     fprintf(f,
             "/* slope of %s_lin1 at x (0 beyond the ends; used by the Jacobian) */\n"
-            "static double %s_slope1(const double *xs, const double *zs, int n, double x)\n"
+            "static double %s_slope1(const double *xs, const double *zs, int n, int iters, double inv, double x)\n"
             "{\n"
             "    int i;\n"
             "    if (x <= xs[0] || x >= xs[n - 1])\n"
             "        return 0;\n"
-            "    i = %s_find(xs, n, x);\n"
+            "    i = %s_find(xs, n, iters, inv, x);\n"
             "    return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);\n"
             "}\n\n", M, M, M);
     if (lin2)
     fprintf(f,
             "/* bilinear interpolation on zs[i*ny + j], clamped; what: 0 value, 1 d/dx, 2 d/dy */\n"
-            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
-            "    double x, double y)\n"
+            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny,\n"
+            "    int itx, double invx, int ity, double invy, int what, double x, double y)\n"
             "{\n"
             "    int i, j;\n"
             "    double fx, fy, z00, z01, z10, z11, inx = 1, iny = 1;\n"
@@ -552,8 +600,8 @@ static void emit_tables(Emit *em, FILE *f)
             "    if (x >= xs[nx - 1]) { x = xs[nx - 1]; inx = 0; }\n"
             "    if (y <= ys[0]) { y = ys[0]; iny = 0; }\n"
             "    if (y >= ys[ny - 1]) { y = ys[ny - 1]; iny = 0; }\n"
-            "    i = %s_find(xs, nx, x);\n"
-            "    j = %s_find(ys, ny, y);\n"
+            "    i = %s_find(xs, nx, itx, invx, x);\n"
+            "    j = %s_find(ys, ny, ity, invy, y);\n"
             "    fx = (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
             "    fy = (y - ys[j]) / (ys[j + 1] - ys[j]);\n"
             "    z00 = zs[i * ny + j]; z01 = zs[i * ny + j + 1];\n"
