@@ -27,6 +27,7 @@ typedef struct Emit {
     int *order;                                   /* per var: index in its struct */
     int nx, nu, ny, np, nq, nd, nw, nz;           /* struct sizes (np: tunable, nq: derived; nd: discrete vars only) */
     int used_tables;                              /* interpolation helpers printed: 1 lin1, 2 slope1, 4 lin2 */
+    unsigned char *tab_used;                      /* per table: its lookups printed, the same bits */
     int *dparam_order;
     int ndparam;
     int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
@@ -171,15 +172,6 @@ static void table_axis(const double *xs, int n, int *iters, double *inv)
     }
 }
 
-/* "iters, inv, " of an axis for NAME_lin1, NAME_slope1 and NAME_lin2 */
-static void print_axis(FILE *f, const double *xs, int n)
-{
-    int iters;
-    double inv;
-    table_axis(xs, n, &iters, &inv);
-    fprintf(f, "%d, %.17g, ", inv > 0 ? 0 : iters, inv);
-}
-
 static void namer(void *ctx, FILE *f, const Expr *e)
 {
     Emit *em = ctx;
@@ -203,31 +195,25 @@ static void namer(void *ctx, FILE *f, const Expr *e)
         }
     case EX_TABLE1:
     case EX_TABLE1D: {
-        const FlatTable *t = &em->fs->tables[e->table];
-        em->used_tables |= e->kind == EX_TABLE1 ? 1 : 2;
-        fprintf(f, "%s_%s(%s_t%d_x, %s_t%d_z, %d, ", em->M, e->kind == EX_TABLE1 ? "lin1" : "slope1", em->M, e->table,
-                em->M, e->table, t->nx);
-        print_axis(f, t->x, t->nx);
+        int bit = e->kind == EX_TABLE1 ? 1 : 2;
+        em->used_tables |= bit;
+        em->tab_used[e->table] |= bit;
+        fprintf(f, "%s_t%d_%s(", em->M, e->table, bit == 1 ? "lin1" : "slope1");
         cse_print_c(em->cse, f, e->a[0], namer, em, "double");
         fputs(")", f);
         return;
     }
     case EX_TABLE2:
     case EX_TABLE2DX:
-    case EX_TABLE2DY: {
-        const FlatTable *t = &em->fs->tables[e->table];
+    case EX_TABLE2DY:
         em->used_tables |= 4;
-        fprintf(f, "%s_lin2(%s_t%d_x, %s_t%d_y, %s_t%d_z, %d, %d, ", em->M, em->M, e->table, em->M, e->table, em->M,
-                e->table, t->nx, t->ny);
-        print_axis(f, t->x, t->nx);
-        print_axis(f, t->y, t->ny);
-        fprintf(f, "%d, ", e->kind == EX_TABLE2 ? 0 : e->kind == EX_TABLE2DX ? 1 : 2);
+        em->tab_used[e->table] |= 4;
+        fprintf(f, "%s_t%d_lin2(%d, ", em->M, e->table, e->kind == EX_TABLE2 ? 0 : e->kind == EX_TABLE2DX ? 1 : 2);
         cse_print_c(em->cse, f, e->a[0], namer, em, "double");
         fputs(", ", f);
         cse_print_c(em->cse, f, e->a[1], namer, em, "double");
         fputs(")", f);
         return;
-    }
     default:
         INTERNAL("namer: kind %d", (int)e->kind);
     }
@@ -512,7 +498,9 @@ static void emit_tables(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
-    int i, k;
+    int i, k, *it, guess = 0;
+    unsigned long bisect = 0;                     /* bit k: the k-bisection search is needed */
+    double *inv;
     const int lin1 = em->used_tables & 1, slope1 = em->used_tables & 2, lin2 = em->used_tables & 4;
     for (i = 0; i < fs->ntables; i++) {
         const FlatTable *t = &fs->tables[i];
@@ -536,72 +524,90 @@ static void emit_tables(Emit *em, FILE *f)
     if (!fs->ntables || !em->used_tables)
         return;
     /* interpolation helpers: static, and only those the code calls
-       (emit_source prints the model first and the helpers above it) */
-    /* interval search at a fixed cost per table whatever x is: the trip
-       count and the O(1) guess of table_axis, constants of each call */
-    fprintf(f,
-            "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN, n-2\n"
-            "   above): with inv > 0 a guess (x - xs[0]) * inv, clamped, then one step each way (the\n"
-            "   compiler checked the guess is within one interval on the whole axis), else iters\n"
-            "   bisections (ceil(log2(n-1))); both give the same i for every x */\n"
-            "static int %s_find(const double *xs, int n, int iters, double inv, double x)\n"
-            "{\n"
-            "    int lo = 0, hi = n - 1, k;\n"
-            "    if (inv > 0) {\n"
-            "        double e = (x - xs[0]) * inv;\n"
-            "        e = e > 0 ? e : 0;\n"
-            "        e = e < n - 2 ? e : n - 2;\n"
-            "        lo = (int)e;\n"
-            "        lo -= (lo > 0) & (x < xs[lo]);\n"
-            "        lo += (lo < n - 2) & (x >= xs[lo + 1]);\n"
-            "        return lo;\n"
-            "    }\n"
-            "    for (k = 0; k < iters; k++) {\n"
-            "        int mid = (lo + hi) / 2;\n"
-            "        int up = x >= xs[mid];\n"
-            "        lo = up ? mid : lo;\n"
-            "        hi = up ? hi : mid;\n"
-            "    }\n"
-            "    return lo;\n"
-            "}\n\n", M);
+       (emit_source prints the model first and the helpers above it): the
+       interval searches the used tables' axes need (table_axis), the
+       interpolations on a given interval, then each table's lookups */
+    it = arena_alloc(em->a, sizeof *it * 2 * (size_t)fs->ntables);
+    inv = arena_alloc(em->a, sizeof *inv * 2 * (size_t)fs->ntables);
+    for (i = 0; i < fs->ntables; i++) {
+        const FlatTable *t = &fs->tables[i];
+        it[2 * i + 1] = 0;
+        inv[2 * i + 1] = 0;
+        if (!em->tab_used[i])
+            continue;
+        table_axis(t->x, t->nx, &it[2 * i], &inv[2 * i]);
+        if (t->dims == 2)
+            table_axis(t->y, t->ny, &it[2 * i + 1], &inv[2 * i + 1]);
+        for (k = 2 * i; k < 2 * i + t->dims; k++) {
+            guess |= inv[k] > 0;
+            bisect |= inv[k] > 0 || it[k] == 0 ? 0 : 1UL << it[k];
+        }
+    }
+    for (k = 1; k < 32; k++)
+        if (bisect >> k & 1)
+            fprintf(f,
+                    "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,\n"
+                    "   n-2 above): %d bisection%s, a fixed trip count, enough for n <= %lu points\n"
+                    "   (ceil(log2(n-1))) */\n"
+                    "static int %s_bisect%d(const double *xs, int n, double x)\n"
+                    "{\n"
+                    "    int lo = 0, hi = n - 1, k;\n"
+                    "    for (k = 0; k < %d; k++) {\n"
+                    "        int mid = (lo + hi) / 2;\n"
+                    "        int up = x >= xs[mid];\n"
+                    "        lo = up ? mid : lo;\n"
+                    "        hi = up ? hi : mid;\n"
+                    "    }\n"
+                    "    return lo;\n"
+                    "}\n\n", k, k == 1 ? "" : "s", (1UL << k) + 1, M, k, k);
+    if (guess)
+        fprintf(f,
+                "/* the same index in O(1) on an axis where the compiler checked that the guess\n"
+                "   (x - xs[0]) * inv is within one interval of it everywhere (docs/generated-code.md):\n"
+                "   the guess clamped to [0, n-2], then one step down and one up where it is off */\n"
+                "static int %s_guess(const double *xs, int n, double inv, double x)\n"
+                "{\n"
+                "    double e = (x - xs[0]) * inv;\n"
+                "    int i;\n"
+                "    e = e > 0 ? e : 0;\n"
+                "    e = e < n - 2 ? e : n - 2;\n"
+                "    i = (int)e;\n"
+                "    i -= (i > 0) & (x < xs[i]);\n"
+                "    i += (i < n - 2) & (x >= xs[i + 1]);\n"
+                "    return i;\n"
+                "}\n\n", M);
     if (lin1)
     fprintf(f,
-            "/* 1-D linear interpolation, constant beyond the ends */\n"
-            "static double %s_lin1(const double *xs, const double *zs, int n, int iters, double inv, double x)\n"
+            "/* 1-D linear interpolation on interval i (x's), constant beyond the ends */\n"
+            "static double %s_lin1(const double *xs, const double *zs, int n, int i, double x)\n"
             "{\n"
-            "    int i;\n"
             "    if (x <= xs[0])\n"
             "        return zs[0];\n"
             "    if (x >= xs[n - 1])\n"
             "        return zs[n - 1];\n"
-            "    i = %s_find(xs, n, iters, inv, x);\n"
             "    return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
-            "}\n\n", M, M);
+            "}\n\n", M);
     if (slope1)
     fprintf(f,
             "/* slope of %s_lin1 at x (0 beyond the ends; used by the Jacobian) */\n"
-            "static double %s_slope1(const double *xs, const double *zs, int n, int iters, double inv, double x)\n"
+            "static double %s_slope1(const double *xs, const double *zs, int n, int i, double x)\n"
             "{\n"
-            "    int i;\n"
             "    if (x <= xs[0] || x >= xs[n - 1])\n"
             "        return 0;\n"
-            "    i = %s_find(xs, n, iters, inv, x);\n"
             "    return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);\n"
-            "}\n\n", M, M, M);
+            "}\n\n", M, M);
     if (lin2)
     fprintf(f,
-            "/* bilinear interpolation on zs[i*ny + j], clamped; what: 0 value, 1 d/dx, 2 d/dy */\n"
-            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny,\n"
-            "    int itx, double invx, int ity, double invy, int what, double x, double y)\n"
+            "/* bilinear interpolation on zs[i*ny + j] on intervals i, j (x's and y's), clamped;\n"
+            "   what: 0 value, 1 d/dx, 2 d/dy */\n"
+            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int i, int j,\n"
+            "    int what, double x, double y)\n"
             "{\n"
-            "    int i, j;\n"
             "    double fx, fy, z00, z01, z10, z11, inx = 1, iny = 1;\n"
             "    if (x <= xs[0]) { x = xs[0]; inx = 0; }\n"
             "    if (x >= xs[nx - 1]) { x = xs[nx - 1]; inx = 0; }\n"
             "    if (y <= ys[0]) { y = ys[0]; iny = 0; }\n"
             "    if (y >= ys[ny - 1]) { y = ys[ny - 1]; iny = 0; }\n"
-            "    i = %s_find(xs, nx, itx, invx, x);\n"
-            "    j = %s_find(ys, ny, ity, invy, y);\n"
             "    fx = (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
             "    fy = (y - ys[j]) / (ys[j + 1] - ys[j]);\n"
             "    z00 = zs[i * ny + j]; z01 = zs[i * ny + j + 1];\n"
@@ -611,7 +617,47 @@ static void emit_tables(Emit *em, FILE *f)
             "    if (what == 2)\n"
             "        return iny * ((1 - fx) * (z01 - z00) + fx * (z11 - z10)) / (ys[j + 1] - ys[j]);\n"
             "    return (1 - fx) * (1 - fy) * z00 + (1 - fx) * fy * z01 + fx * (1 - fy) * z10 + fx * fy * z11;\n"
-            "}\n\n", M, M, M);
+            "}\n\n", M);
+    /* each table's lookups: its interval index (for any x: the clamps
+       above leave the index of the nearest end) and the interpolation */
+    for (i = 0; i < fs->ntables; i++) {
+        const FlatTable *t = &fs->tables[i];
+        int b;
+        if (!em->tab_used[i])
+            continue;
+        fprintf(f, "/* table %d's lookups: ", i);
+        for (k = 2 * i; k < 2 * i + t->dims; k++) {
+            if (t->dims == 2)
+                fprintf(f, "%s", k == 2 * i ? "x " : "; y ");
+            if (inv[k] > 0)
+                fprintf(f, "%d points, the O(1) index", k == 2 * i ? t->nx : t->ny);
+            else
+                fprintf(f, "%d points, %d bisection%s", k == 2 * i ? t->nx : t->ny, it[k], it[k] == 1 ? "" : "s");
+        }
+        fputs(" */\n", f);
+        for (b = 1; b <= 4; b *= 2) {
+            if (!(em->tab_used[i] & b))
+                continue;
+            if (b == 4)
+                fprintf(f, "static double %s_t%d_lin2(int what, double x, double y)\n{\n"
+                           "    return %s_lin2(%s_t%d_x, %s_t%d_y, %s_t%d_z, %d, %d,\n        ",
+                        M, i, M, M, i, M, i, M, i, t->nx, t->ny);
+            else
+                fprintf(f, "static double %s_t%d_%s(double x)\n{\n    return %s_%s(%s_t%d_x, %s_t%d_z, %d, ",
+                        M, i, b == 1 ? "lin1" : "slope1", M, b == 1 ? "lin1" : "slope1", M, i, M, i, t->nx);
+            for (k = 2 * i; k < 2 * i + (b == 4 ? 2 : 1); k++) {
+                const char *ax = k == 2 * i ? "x" : "y";
+                int n = k == 2 * i ? t->nx : t->ny;
+                if (inv[k] > 0)
+                    fprintf(f, "%s_guess(%s_t%d_%s, %d, %.17g, %s), ", M, M, i, ax, n, inv[k], ax);
+                else if (it[k] > 0)
+                    fprintf(f, "%s_bisect%d(%s_t%d_%s, %d, %s), ", M, it[k], M, i, ax, n, ax);
+                else
+                    fputs("0, ", f);
+            }
+            fputs(b == 4 ? "what, x, y);\n}\n\n" : "x);\n}\n\n", f);
+        }
+    }
 }
 
 /* The slot of a held relation, -1 for any other node (and for every
@@ -3460,6 +3506,8 @@ static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
     em->rt = o->group ? o->rt : NULL;
     em->plan = rtplan_of(o);
     em->nwvar = arena_alloc(em->a, (size_t)em->fs->nvars + 1);
+    em->tab_used = arena_alloc(em->a, (size_t)em->fs->ntables + 1);
+    memset(em->tab_used, 0, (size_t)em->fs->ntables + 1);
     mark_newton(em, s);
     if (em->rt)
         mark_newton(em, em->rt);

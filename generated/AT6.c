@@ -50,9 +50,25 @@ static const double AT6_t9_z[3] = {6.1111111111111116, 8.3333333333333339, 11.11
 static const double AT6_t10_x[3] = {0, 0.5, 1};
 static const double AT6_t10_z[3] = {8.3333333333333339, 11.111111111111111, 14.444444444444445};
 
-/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with
-   a fixed trip count whatever x is (3: ceil(log2) of the largest table, 8 points) */
-static int AT6_find(const double *xs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 1 bisection, a fixed trip count, enough for n <= 3 points
+   (ceil(log2(n-1))) */
+static int AT6_bisect1(const double *xs, int n, double x)
+{
+    int lo = 0, hi = n - 1, k;
+    for (k = 0; k < 1; k++) {
+        int mid = (lo + hi) / 2;
+        int up = x >= xs[mid];
+        lo = up ? mid : lo;
+        hi = up ? hi : mid;
+    }
+    return lo;
+}
+
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 3 bisections, a fixed trip count, enough for n <= 9 points
+   (ceil(log2(n-1))) */
+static int AT6_bisect3(const double *xs, int n, double x)
 {
     int lo = 0, hi = n - 1, k;
     for (k = 0; k < 3; k++) {
@@ -64,26 +80,93 @@ static int AT6_find(const double *xs, int n, double x)
     return lo;
 }
 
-/* 1-D linear interpolation, constant beyond the ends */
-static double AT6_lin1(const double *xs, const double *zs, int n, double x)
+/* 1-D linear interpolation on interval i (x's), constant beyond the ends */
+static double AT6_lin1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0])
         return zs[0];
     if (x >= xs[n - 1])
         return zs[n - 1];
-    i = AT6_find(xs, n, x);
     return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
 }
 
 /* slope of AT6_lin1 at x (0 beyond the ends; used by the Jacobian) */
-static double AT6_slope1(const double *xs, const double *zs, int n, double x)
+static double AT6_slope1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0] || x >= xs[n - 1])
         return 0;
-    i = AT6_find(xs, n, x);
     return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* table 0's lookups: 8 points, 3 bisections */
+static double AT6_t0_lin1(double x)
+{
+    return AT6_lin1(AT6_t0_x, AT6_t0_z, 8, AT6_bisect3(AT6_t0_x, 8, x), x);
+}
+
+static double AT6_t0_slope1(double x)
+{
+    return AT6_slope1(AT6_t0_x, AT6_t0_z, 8, AT6_bisect3(AT6_t0_x, 8, x), x);
+}
+
+/* table 1's lookups: 3 points, 1 bisection */
+static double AT6_t1_lin1(double x)
+{
+    return AT6_lin1(AT6_t1_x, AT6_t1_z, 3, AT6_bisect1(AT6_t1_x, 3, x), x);
+}
+
+/* table 2's lookups: 3 points, 1 bisection */
+static double AT6_t2_lin1(double x)
+{
+    return AT6_lin1(AT6_t2_x, AT6_t2_z, 3, AT6_bisect1(AT6_t2_x, 3, x), x);
+}
+
+/* table 3's lookups: 3 points, 1 bisection */
+static double AT6_t3_lin1(double x)
+{
+    return AT6_lin1(AT6_t3_x, AT6_t3_z, 3, AT6_bisect1(AT6_t3_x, 3, x), x);
+}
+
+/* table 4's lookups: 3 points, 1 bisection */
+static double AT6_t4_lin1(double x)
+{
+    return AT6_lin1(AT6_t4_x, AT6_t4_z, 3, AT6_bisect1(AT6_t4_x, 3, x), x);
+}
+
+/* table 5's lookups: 3 points, 1 bisection */
+static double AT6_t5_lin1(double x)
+{
+    return AT6_lin1(AT6_t5_x, AT6_t5_z, 3, AT6_bisect1(AT6_t5_x, 3, x), x);
+}
+
+/* table 6's lookups: 3 points, 1 bisection */
+static double AT6_t6_lin1(double x)
+{
+    return AT6_lin1(AT6_t6_x, AT6_t6_z, 3, AT6_bisect1(AT6_t6_x, 3, x), x);
+}
+
+/* table 7's lookups: 3 points, 1 bisection */
+static double AT6_t7_lin1(double x)
+{
+    return AT6_lin1(AT6_t7_x, AT6_t7_z, 3, AT6_bisect1(AT6_t7_x, 3, x), x);
+}
+
+/* table 8's lookups: 3 points, 1 bisection */
+static double AT6_t8_lin1(double x)
+{
+    return AT6_lin1(AT6_t8_x, AT6_t8_z, 3, AT6_bisect1(AT6_t8_x, 3, x), x);
+}
+
+/* table 9's lookups: 3 points, 1 bisection */
+static double AT6_t9_lin1(double x)
+{
+    return AT6_lin1(AT6_t9_x, AT6_t9_z, 3, AT6_bisect1(AT6_t9_x, 3, x), x);
+}
+
+/* table 10's lookups: 3 points, 1 bisection */
+static double AT6_t10_lin1(double x)
+{
+    return AT6_lin1(AT6_t10_x, AT6_t10_z, 3, AT6_bisect1(AT6_t10_x, 3, x), x);
 }
 
 const char *const AT6_state_names[] = {"eng.w", "turbine.w", "suns.w", "sunl.w", "aa.p", "ab.p", "ae.p", "ac.p", "ad.p"};
@@ -293,7 +376,7 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
-    w->eng_T_max = AT6_lin1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
+    w->eng_T_max = AT6_t0_lin1(x->eng_w);  /* models/lib/powertrain.spool:33 */
     w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
@@ -857,7 +940,7 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
     w->lk_D = d->bd_locked;  /* models/at6.spool:123 */
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
-    const double t_6d9476 = AT6_lin1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);
+    const double t_6d9476 = AT6_t0_lin1(x->eng_w);
     w->eng_T_max = t_6d9476;  /* models/lib/powertrain.spool:33 */
     const double t_94b609 = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;
     w->eng_T_e = t_94b609;  /* models/lib/powertrain.spool:35 */
@@ -1904,7 +1987,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[1];
-        part[0] = AT6_slope1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);
+        part[0] = AT6_t0_slope1(x->eng_w);
         for (col = 0; col < 9; col++)
             sw[216 + col] = 0
                 + part[0] * sx[0 + col];
@@ -4213,7 +4296,7 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
         const double t_aecc25 = ((double)(d->sch_g < 2.5));
         const double t_fde312 = ((double)(d->sch_g < 3.5));
         const double t_0659a6 = ((double)(d->sch_g < 4.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle)))))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_t1_lin1(w->eng_throttle) : (t_aecc25 ? AT6_t2_lin1(w->eng_throttle) : (t_fde312 ? AT6_t3_lin1(w->eng_throttle) : (t_0659a6 ? AT6_t4_lin1(w->eng_throttle) : AT6_t5_lin1(w->eng_throttle))))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT6_t6_lin1(w->eng_throttle) : (t_fde312 ? AT6_t7_lin1(w->eng_throttle) : (t_0659a6 ? AT6_t8_lin1(w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_t9_lin1(w->eng_throttle) : AT6_t10_lin1(w->eng_throttle)))))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;

@@ -34,9 +34,25 @@ static const double AT4_t5_z[3] = {4.166666666666667, 8.3333333333333339, 12.5};
 static const double AT4_t6_x[3] = {0, 0.5, 1};
 static const double AT4_t6_z[3] = {6.9444444444444446, 12.5, 19.444444444444446};
 
-/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with
-   a fixed trip count whatever x is (3: ceil(log2) of the largest table, 8 points) */
-static int AT4_find(const double *xs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 1 bisection, a fixed trip count, enough for n <= 3 points
+   (ceil(log2(n-1))) */
+static int AT4_bisect1(const double *xs, int n, double x)
+{
+    int lo = 0, hi = n - 1, k;
+    for (k = 0; k < 1; k++) {
+        int mid = (lo + hi) / 2;
+        int up = x >= xs[mid];
+        lo = up ? mid : lo;
+        hi = up ? hi : mid;
+    }
+    return lo;
+}
+
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 3 bisections, a fixed trip count, enough for n <= 9 points
+   (ceil(log2(n-1))) */
+static int AT4_bisect3(const double *xs, int n, double x)
 {
     int lo = 0, hi = n - 1, k;
     for (k = 0; k < 3; k++) {
@@ -48,26 +64,69 @@ static int AT4_find(const double *xs, int n, double x)
     return lo;
 }
 
-/* 1-D linear interpolation, constant beyond the ends */
-static double AT4_lin1(const double *xs, const double *zs, int n, double x)
+/* 1-D linear interpolation on interval i (x's), constant beyond the ends */
+static double AT4_lin1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0])
         return zs[0];
     if (x >= xs[n - 1])
         return zs[n - 1];
-    i = AT4_find(xs, n, x);
     return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
 }
 
 /* slope of AT4_lin1 at x (0 beyond the ends; used by the Jacobian) */
-static double AT4_slope1(const double *xs, const double *zs, int n, double x)
+static double AT4_slope1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0] || x >= xs[n - 1])
         return 0;
-    i = AT4_find(xs, n, x);
     return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* table 0's lookups: 8 points, 3 bisections */
+static double AT4_t0_lin1(double x)
+{
+    return AT4_lin1(AT4_t0_x, AT4_t0_z, 8, AT4_bisect3(AT4_t0_x, 8, x), x);
+}
+
+static double AT4_t0_slope1(double x)
+{
+    return AT4_slope1(AT4_t0_x, AT4_t0_z, 8, AT4_bisect3(AT4_t0_x, 8, x), x);
+}
+
+/* table 1's lookups: 3 points, 1 bisection */
+static double AT4_t1_lin1(double x)
+{
+    return AT4_lin1(AT4_t1_x, AT4_t1_z, 3, AT4_bisect1(AT4_t1_x, 3, x), x);
+}
+
+/* table 2's lookups: 3 points, 1 bisection */
+static double AT4_t2_lin1(double x)
+{
+    return AT4_lin1(AT4_t2_x, AT4_t2_z, 3, AT4_bisect1(AT4_t2_x, 3, x), x);
+}
+
+/* table 3's lookups: 3 points, 1 bisection */
+static double AT4_t3_lin1(double x)
+{
+    return AT4_lin1(AT4_t3_x, AT4_t3_z, 3, AT4_bisect1(AT4_t3_x, 3, x), x);
+}
+
+/* table 4's lookups: 3 points, 1 bisection */
+static double AT4_t4_lin1(double x)
+{
+    return AT4_lin1(AT4_t4_x, AT4_t4_z, 3, AT4_bisect1(AT4_t4_x, 3, x), x);
+}
+
+/* table 5's lookups: 3 points, 1 bisection */
+static double AT4_t5_lin1(double x)
+{
+    return AT4_lin1(AT4_t5_x, AT4_t5_z, 3, AT4_bisect1(AT4_t5_x, 3, x), x);
+}
+
+/* table 6's lookups: 3 points, 1 bisection */
+static double AT4_t6_lin1(double x)
+{
+    return AT4_lin1(AT4_t6_x, AT4_t6_z, 3, AT4_bisect1(AT4_t6_x, 3, x), x);
 }
 
 const char *const AT4_state_names[] = {"eng.w", "turbine.w", "sun1.w", "ring1.w", "line.pipe.p", "a1r.prv.L", "a1r.prv.v", "a1r.piston.x", "a1r.piston.v", "a1r.piston.P", "a123.prv.L", "a123.prv.v", "a123.piston.x", "a123.piston.v", "a123.piston.P", "a34.prv.L", "a34.prv.v", "a34.piston.x", "a34.piston.v", "a34.piston.P", "a24.prv.L", "a24.prv.v", "a24.piston.x", "a24.piston.v", "a24.piston.P", "W_eng", "W_cl", "W_tc", "W_rd"};
@@ -981,7 +1040,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
-    w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
+    w->eng_T_max = AT4_t0_lin1(x->eng_w);  /* models/lib/powertrain.spool:33 */
     w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
     w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_W_eng = (w->eng_T_e - w->eng_T_f)*x->eng_w;  /* models/at4.spool:120 */
@@ -3660,7 +3719,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[1];
-        part[0] = AT4_slope1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);
+        part[0] = AT4_t0_slope1(x->eng_w);
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
                 + part[0] * sx[0 + col];
@@ -6346,7 +6405,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
         const double t_aecc25 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_t1_lin1(w->eng_throttle) : (t_aecc25 ? AT4_t2_lin1(w->eng_throttle) : AT4_t3_lin1(w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_t4_lin1(w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_t5_lin1(w->eng_throttle) : AT4_t6_lin1(w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -7573,7 +7632,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     sw[237] = ds_78_0;
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
-    const double t_6d9476 = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);
+    const double t_6d9476 = AT4_t0_lin1(x->eng_w);
     w->eng_T_max = t_6d9476;  /* models/lib/powertrain.spool:33 */
     const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
     const double t_94b609 = p->eng_T_idle + t_2b8926*w->eng_throttle;

@@ -272,12 +272,13 @@ static const double AT4FTP75_t6_z[3] = {4.166666666666667, 8.3333333333333339, 1
 static const double AT4FTP75_t7_x[3] = {0, 0.5, 1};
 static const double AT4FTP75_t7_z[3] = {6.9444444444444446, 12.5, 19.444444444444446};
 
-/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with
-   a fixed trip count whatever x is (11: ceil(log2) of the largest table, 1878 points) */
-static int AT4FTP75_find(const double *xs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 1 bisection, a fixed trip count, enough for n <= 3 points
+   (ceil(log2(n-1))) */
+static int AT4FTP75_bisect1(const double *xs, int n, double x)
 {
     int lo = 0, hi = n - 1, k;
-    for (k = 0; k < 11; k++) {
+    for (k = 0; k < 1; k++) {
         int mid = (lo + hi) / 2;
         int up = x >= xs[mid];
         lo = up ? mid : lo;
@@ -286,26 +287,105 @@ static int AT4FTP75_find(const double *xs, int n, double x)
     return lo;
 }
 
-/* 1-D linear interpolation, constant beyond the ends */
-static double AT4FTP75_lin1(const double *xs, const double *zs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 3 bisections, a fixed trip count, enough for n <= 9 points
+   (ceil(log2(n-1))) */
+static int AT4FTP75_bisect3(const double *xs, int n, double x)
 {
+    int lo = 0, hi = n - 1, k;
+    for (k = 0; k < 3; k++) {
+        int mid = (lo + hi) / 2;
+        int up = x >= xs[mid];
+        lo = up ? mid : lo;
+        hi = up ? hi : mid;
+    }
+    return lo;
+}
+
+/* the same index in O(1) on an axis where the compiler checked that the guess
+   (x - xs[0]) * inv is within one interval of it everywhere (docs/generated-code.md):
+   the guess clamped to [0, n-2], then one step down and one up where it is off */
+static int AT4FTP75_guess(const double *xs, int n, double inv, double x)
+{
+    double e = (x - xs[0]) * inv;
     int i;
+    e = e > 0 ? e : 0;
+    e = e < n - 2 ? e : n - 2;
+    i = (int)e;
+    i -= (i > 0) & (x < xs[i]);
+    i += (i < n - 2) & (x >= xs[i + 1]);
+    return i;
+}
+
+/* 1-D linear interpolation on interval i (x's), constant beyond the ends */
+static double AT4FTP75_lin1(const double *xs, const double *zs, int n, int i, double x)
+{
     if (x <= xs[0])
         return zs[0];
     if (x >= xs[n - 1])
         return zs[n - 1];
-    i = AT4FTP75_find(xs, n, x);
     return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
 }
 
 /* slope of AT4FTP75_lin1 at x (0 beyond the ends; used by the Jacobian) */
-static double AT4FTP75_slope1(const double *xs, const double *zs, int n, double x)
+static double AT4FTP75_slope1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0] || x >= xs[n - 1])
         return 0;
-    i = AT4FTP75_find(xs, n, x);
     return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* table 0's lookups: 1878 points, the O(1) index */
+static double AT4FTP75_t0_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, AT4FTP75_guess(AT4FTP75_t0_x, 1878, 1, x), x);
+}
+
+/* table 1's lookups: 8 points, 3 bisections */
+static double AT4FTP75_t1_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, AT4FTP75_bisect3(AT4FTP75_t1_x, 8, x), x);
+}
+
+static double AT4FTP75_t1_slope1(double x)
+{
+    return AT4FTP75_slope1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, AT4FTP75_bisect3(AT4FTP75_t1_x, 8, x), x);
+}
+
+/* table 2's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t2_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, AT4FTP75_bisect1(AT4FTP75_t2_x, 3, x), x);
+}
+
+/* table 3's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t3_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, AT4FTP75_bisect1(AT4FTP75_t3_x, 3, x), x);
+}
+
+/* table 4's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t4_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, AT4FTP75_bisect1(AT4FTP75_t4_x, 3, x), x);
+}
+
+/* table 5's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t5_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, AT4FTP75_bisect1(AT4FTP75_t5_x, 3, x), x);
+}
+
+/* table 6's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t6_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, AT4FTP75_bisect1(AT4FTP75_t6_x, 3, x), x);
+}
+
+/* table 7's lookups: 3 points, 1 bisection */
+static double AT4FTP75_t7_lin1(double x)
+{
+    return AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, AT4FTP75_bisect1(AT4FTP75_t7_x, 3, x), x);
 }
 
 const char *const AT4FTP75_state_names[] = {"pt.eng.w", "pt.turbine.w", "pt.sun1.w", "pt.ring1.w", "pt.line.pipe.p", "pt.a1r.prv.L", "pt.a1r.prv.v", "pt.a1r.piston.x", "pt.a1r.piston.v", "pt.a1r.piston.P", "pt.a123.prv.L", "pt.a123.prv.v", "pt.a123.piston.x", "pt.a123.piston.v", "pt.a123.piston.P", "pt.a34.prv.L", "pt.a34.prv.v", "pt.a34.piston.x", "pt.a34.piston.v", "pt.a34.piston.P", "pt.a24.prv.L", "pt.a24.prv.v", "pt.a24.piston.x", "pt.a24.piston.v", "pt.a24.piston.P", "pt.W_eng", "pt.W_cl", "pt.W_tc", "pt.W_rd"};
@@ -1218,7 +1298,7 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
-    w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
+    w->pt_eng_T_max = AT4FTP75_t1_lin1(x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
     w->pt_eng_T_e = p->pt_eng_T_idle + (w->pt_eng_T_max - p->pt_eng_T_idle)*w->pt_eng_throttle;  /* models/lib/powertrain.spool:35 */
     w->pt_eng_T_f = p->pt_eng_c_f0 + x->pt_eng_w*p->pt_eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:120 */
@@ -1354,7 +1434,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    w->pt_v_ref = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);  /* models/at4_ftp75.spool:8 */
+    w->pt_v_ref = AT4FTP75_t0_lin1(t);  /* models/at4_ftp75.spool:8 */
     w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:124 */
     w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:127 */
     w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:128 */
@@ -1454,7 +1534,7 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    const double t_abc0a8 = AT4FTP75_t0_lin1(t);
     w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
@@ -3875,7 +3955,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[1];
-        part[0] = AT4FTP75_slope1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);
+        part[0] = AT4FTP75_t1_slope1(x->pt_eng_w);
         for (col = 0; col < 29; col++)
             sw[2842 + col] = 0
                 + part[0] * sx[0 + col];
@@ -5175,7 +5255,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    const double t_abc0a8 = AT4FTP75_t0_lin1(t);
     w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
     const double t_535fb9 = t_4901d7*q->q_29;
@@ -6562,7 +6642,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
         const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g < p->pt_sch_n_gears)) ? 1.0 + d->pt_sch_g : (((w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g > 1.0)) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_t2_lin1(w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_t3_lin1(w->pt_eng_throttle) : AT4FTP75_t4_lin1(w->pt_eng_throttle)))) && (d->pt_sch_g < p->pt_sch_n_gears)) ? 1.0 + d->pt_sch_g : (((w->pt_sch_v < (t_46dc8d ? AT4FTP75_t5_lin1(w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_t6_lin1(w->pt_eng_throttle) : AT4FTP75_t7_lin1(w->pt_eng_throttle)))) && (d->pt_sch_g > 1.0)) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;
@@ -7774,7 +7854,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     sw[237] = ds_77_0;
     const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
     w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
-    const double t_2fd982 = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);
+    const double t_2fd982 = AT4FTP75_t1_lin1(x->pt_eng_w);
     w->pt_eng_T_max = t_2fd982;  /* models/lib/powertrain.spool:33 */
     const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
     const double t_a7dc1a = p->pt_eng_T_idle + t_215cc9*w->pt_eng_throttle;

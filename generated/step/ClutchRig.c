@@ -11,9 +11,10 @@ static const double ClutchRig_t0_x[10] = {-0.001, 0, 0.29899999999999999, 0.2999
 static const double ClutchRig_t0_z[10] = {0, 160000, 160000, 168000, 197000, 191000, 700000, 700000, 
     100000, 100000};
 
-/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with
-   a fixed trip count whatever x is (4: ceil(log2) of the largest table, 10 points) */
-static int ClutchRig_find(const double *xs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 4 bisections, a fixed trip count, enough for n <= 17 points
+   (ceil(log2(n-1))) */
+static int ClutchRig_bisect4(const double *xs, int n, double x)
 {
     int lo = 0, hi = n - 1, k;
     for (k = 0; k < 4; k++) {
@@ -25,16 +26,20 @@ static int ClutchRig_find(const double *xs, int n, double x)
     return lo;
 }
 
-/* 1-D linear interpolation, constant beyond the ends */
-static double ClutchRig_lin1(const double *xs, const double *zs, int n, double x)
+/* 1-D linear interpolation on interval i (x's), constant beyond the ends */
+static double ClutchRig_lin1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0])
         return zs[0];
     if (x >= xs[n - 1])
         return zs[n - 1];
-    i = ClutchRig_find(xs, n, x);
     return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* table 0's lookups: 10 points, 4 bisections */
+static double ClutchRig_t0_lin1(double x)
+{
+    return ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, ClutchRig_bisect4(ClutchRig_t0_x, 10, x), x);
 }
 
 const char *const ClutchRig_state_names[] = {"pipe.p", "prv.L", "prv.v", "piston.x", "piston.v", "piston.P"};
@@ -199,7 +204,7 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
 void ClutchRig_inputs_default(double t, const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_inputs *u)
 {
     (void)t; (void)p; (void)q; (void)u;
-    u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:29 */
+    u->ref = ClutchRig_t0_lin1(t);  /* models/clutch_rig.spool:29 */
 }
 
 static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,

@@ -26,9 +26,10 @@ static const double FourRigs_t3_x[10] = {-0.001, 0, 0.29899999999999999, 0.29999
 static const double FourRigs_t3_z[10] = {0, 160000, 160000, 168000, 197000, 191000, 700000, 700000, 
     100000, 100000};
 
-/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with
-   a fixed trip count whatever x is (4: ceil(log2) of the largest table, 10 points) */
-static int FourRigs_find(const double *xs, int n, double x)
+/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1] (0 below and for NaN,
+   n-2 above): 4 bisections, a fixed trip count, enough for n <= 17 points
+   (ceil(log2(n-1))) */
+static int FourRigs_bisect4(const double *xs, int n, double x)
 {
     int lo = 0, hi = n - 1, k;
     for (k = 0; k < 4; k++) {
@@ -40,16 +41,38 @@ static int FourRigs_find(const double *xs, int n, double x)
     return lo;
 }
 
-/* 1-D linear interpolation, constant beyond the ends */
-static double FourRigs_lin1(const double *xs, const double *zs, int n, double x)
+/* 1-D linear interpolation on interval i (x's), constant beyond the ends */
+static double FourRigs_lin1(const double *xs, const double *zs, int n, int i, double x)
 {
-    int i;
     if (x <= xs[0])
         return zs[0];
     if (x >= xs[n - 1])
         return zs[n - 1];
-    i = FourRigs_find(xs, n, x);
     return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);
+}
+
+/* table 0's lookups: 10 points, 4 bisections */
+static double FourRigs_t0_lin1(double x)
+{
+    return FourRigs_lin1(FourRigs_t0_x, FourRigs_t0_z, 10, FourRigs_bisect4(FourRigs_t0_x, 10, x), x);
+}
+
+/* table 1's lookups: 10 points, 4 bisections */
+static double FourRigs_t1_lin1(double x)
+{
+    return FourRigs_lin1(FourRigs_t1_x, FourRigs_t1_z, 10, FourRigs_bisect4(FourRigs_t1_x, 10, x), x);
+}
+
+/* table 2's lookups: 10 points, 4 bisections */
+static double FourRigs_t2_lin1(double x)
+{
+    return FourRigs_lin1(FourRigs_t2_x, FourRigs_t2_z, 10, FourRigs_bisect4(FourRigs_t2_x, 10, x), x);
+}
+
+/* table 3's lookups: 10 points, 4 bisections */
+static double FourRigs_t3_lin1(double x)
+{
+    return FourRigs_lin1(FourRigs_t3_x, FourRigs_t3_z, 10, FourRigs_bisect4(FourRigs_t3_x, 10, x), x);
 }
 
 const char *const FourRigs_state_names[] = {"pipe.p", "prv[1].L", "prv[1].v", "prv[2].L", "prv[2].v", "prv[3].L", "prv[3].v", "prv[4].L", "prv[4].v", "piston[1].x", "piston[1].v", "piston[1].P", "piston[2].x", "piston[2].v", "piston[2].P", "piston[3].x", "piston[3].v", "piston[3].P", "piston[4].x", "piston[4].v", "piston[4].P"};
@@ -547,10 +570,10 @@ void FourRigs_params_derive(const FourRigs_params *p, FourRigs_derived *q)
 void FourRigs_inputs_default(double t, const FourRigs_params *p, const FourRigs_derived *q, FourRigs_inputs *u)
 {
     (void)t; (void)p; (void)q; (void)u;
-    u->ref_1 = FourRigs_lin1(FourRigs_t0_x, FourRigs_t0_z, 10, t);  /* models/four_rigs.spool:28 */
-    u->ref_2 = FourRigs_lin1(FourRigs_t1_x, FourRigs_t1_z, 10, t - 0.1);  /* models/four_rigs.spool:28 */
-    u->ref_3 = FourRigs_lin1(FourRigs_t2_x, FourRigs_t2_z, 10, t - 0.2);  /* models/four_rigs.spool:28 */
-    u->ref_4 = FourRigs_lin1(FourRigs_t3_x, FourRigs_t3_z, 10, t - 0.3);  /* models/four_rigs.spool:28 */
+    u->ref_1 = FourRigs_t0_lin1(t);  /* models/four_rigs.spool:28 */
+    u->ref_2 = FourRigs_t1_lin1(t - 0.1);  /* models/four_rigs.spool:28 */
+    u->ref_3 = FourRigs_t2_lin1(t - 0.2);  /* models/four_rigs.spool:28 */
+    u->ref_4 = FourRigs_t3_lin1(t - 0.3);  /* models/four_rigs.spool:28 */
 }
 
 static void FourRigs_solve_core(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
