@@ -631,6 +631,8 @@ static void emit_tables(Emit *em, FILE *f)
                 fprintf(f, "%s", k == 2 * i ? "x " : "; y ");
             if (inv[k] > 0)
                 fprintf(f, "%d points, the O(1) index", k == 2 * i ? t->nx : t->ny);
+            else if (it[k] == 0)
+                fprintf(f, "%d points, one interval", k == 2 * i ? t->nx : t->ny);
             else
                 fprintf(f, "%d points, %d bisection%s", k == 2 * i ? t->nx : t->ny, it[k], it[k] == 1 ? "" : "s");
         }
