@@ -138,11 +138,12 @@ static void assign_fields(Emit *em)
     }
 }
 
-/* How the generated NAME_find locates x on a table axis of n strictly
-   increasing breakpoints xs. Bisection needs ceil(log2(n-1)) halvings: the
-   candidate range hi - lo starts at n - 1 and after each one is at most
-   ceil((hi - lo) / 2), so after that many it is 1 (2 points: none). Where
-   the axis allows it (*inv > 0), an O(1) guess replaces them:
+/* How a table's generated lookups find x's interval on an axis of n
+   strictly increasing breakpoints xs: *iters bisections (NAME_bisectN; 0:
+   the one interval) or, where *inv > 0, NAME_guess. Bisection needs
+   ceil(log2(n-1)) halvings: the candidate range hi - lo starts at n - 1 and
+   after each one is at most ceil((hi - lo) / 2), so after that many it is
+   1. Where the axis allows it, an O(1) guess replaces them:
    e = (x - xs[0]) * inv clamped to [0, n-2], i = (int)e, then one step down
    where x < xs[i] and one up where x >= xs[i+1]. That gives the bisection's
    index for every x if the guess is within one interval of it. The guess is
@@ -160,7 +161,7 @@ static void table_axis(const double *xs, int n, int *iters, double *inv)
 {
     int k;
     *iters = 0;
-    while ((1L << *iters) < n - 1)
+    while ((1UL << *iters) < (unsigned long)(n - 1))
         ++*iters;
     *inv = n >= 4 ? (double)(n - 1) / (xs[n - 1] - xs[0]) : 0;
     if (!(*inv > 0 && isfinite(*inv)))
