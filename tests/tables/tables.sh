@@ -91,9 +91,10 @@ case_synthetic() {
     }'
     "$spool" compile "$tmp/syn/lookup.spool" -o "$tmp/syn/gen" || { echo "FAIL: spool compile"; exit 1; }
     c="$tmp/syn/gen/Lookup.c"
+    # (tables are numbered as the flattener meets them: the outputs' in order, then der()'s)
     # 2 points: nothing to search; 3: one halving (the guess would cost more); 4 to 9 and 1878
     # on even steps (binary, decimal, offset 1e6) and within the margin: O(1); else
-    # ceil(log2(n-1)) halvings: 2 for 4 and 5 points, 11 for 1878
+    # ceil(log2(n-1)) halvings: 2 for 4 and 5 points, 3 for 9, 4 for 17, 11 for 1878
     expect "$c" 0 "2 points, one interval"
     expect "$c" 2 "3 points, 1 bisection"
     expect "$c" 4 "4 points, the O(1) index"
@@ -109,7 +110,9 @@ case_synthetic() {
     expect "$c" 17 "x 9 points, the O(1) index; y 5 points, 2 bisections"
     expect "$c" 18 "x 2 points, one interval; y 3 points, 1 bisection"
     expect "$c" 19 "x 1878 points, the O(1) index; y 3 points, 1 bisection"
-    grep -q "^static double Lookup_t21_slope1(" "$c" || { echo "FAIL: no slope lookup (Lookup_t21_slope1)"; fail=1; }
+    expect "$c" 20 "9 points, 3 bisections"
+    expect "$c" 21 "17 points, 4 bisections"
+    for t in 22 23; do grep -q "^static double Lookup_t${t}_slope1(" "$c" || { echo "FAIL: no slope lookup Lookup_t${t}_slope1"; fail=1; }; done
     sh tests/generated/fixed_loops.sh "$c" || fail=1
     check "$c"
     [ $fail = 0 ] && echo "PASS: synthetic tables bit-identical to the bisection" || exit 1
