@@ -92,7 +92,7 @@ case_synthetic() {
     "$spool" compile "$tmp/syn/lookup.spool" -o "$tmp/syn/gen" || { echo "FAIL: spool compile"; exit 1; }
     c="$tmp/syn/gen/Lookup.c"
     # (tables are numbered as the flattener meets them: the outputs' in order, then der()'s)
-    # 2 points: nothing to search; 3: one halving (the guess would cost more); 4 to 9 and 1878
+    # 2 points: nothing to search; 3: one halving (a load and a compare, less than the guess); 4 to 9 and 1878
     # on even steps (binary, decimal, offset 1e6) and within the margin: O(1); else
     # ceil(log2(n-1)) halvings: 2 for 4 and 5 points, 3 for 9, 4 for 17, 11 for 1878
     expect "$c" 0 "2 points, one interval"
