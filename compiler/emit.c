@@ -981,6 +981,63 @@ static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
     fprintf(f, "        }\n");
 }
 
+/* emit_dense_solve_line in two halves, for a linear block whose J is the
+   same in both of its passes: the factorisation of J once (the pivot rows
+   in pv, the multipliers where the eliminated entries were: column c's
+   below its pivot, kept by position at its elimination, as the rows are
+   swapped from column c on only), then per right-hand side the same row
+   exchanges, eliminations and back substitution, each operation on r as
+   emit_dense_solve_line orders it: the same bits, without factoring J
+   again. The caller declares pv[n] and qd[n]. */
+static void emit_dense_factor_line(Emit *em, FILE *f, int n)
+{
+    int c, i, m;
+    fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line: pv, multipliers, qd */\n"
+               "        int piv;\n%s", n > 1 ? "        double tmp, l;\n" : "");
+    for (c = 0; c < n; c++) {
+        fprintf(f, "        piv = %d;\n", c);
+        for (i = c + 1; i < n; i++)
+            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
+        fprintf(f, "        pv[%d] = piv;\n", c);
+        for (m = c; m < n && c < n - 1; m++)
+            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
+                    m, n, m);
+        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
+        count_fixed(em, 0, 0, 1, n - c);
+        for (i = c + 1; i < n; i++) {
+            fprintf(f, "        l = J[%d] * qd[%d];\n        J[%d] = l;\n", i * n + c, c, i * n + c);
+            for (m = c + 1; m < n; m++)
+                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
+            count_fixed(em, n - c - 1, n - c, 0, 0);
+        }
+    }
+    fprintf(f, "        }\n");
+}
+
+/* J dz = r for one r with emit_dense_factor_line's factors (iterations'
+   indent: inside the block's loop). */
+static void emit_dense_subst_line(Emit *em, FILE *f, int n)
+{
+    long k = em->mult > 0 ? em->mult : 1;
+    int c, i, m;
+    fprintf(f, "            {   /* the factors' row exchanges and eliminations on r, then back substitution */\n%s",
+            n > 1 ? "            double tmp;\n" : "");
+    for (c = 0; c < n - 1; c++) {
+        fprintf(f, "            tmp = r[%d]; r[%d] = r[pv[%d]]; r[pv[%d]] = tmp;\n", c, c, c, c);
+        for (i = c + 1; i < n; i++)
+            fprintf(f, "            r[%d] -= J[%d] * r[%d];\n", i, i * n + c, c);
+        count_fixed(em, k * (n - c - 1), k * (n - c - 1), 0, 0);
+    }
+    for (i = n - 1; i >= 0; i--) {
+        fprintf(f, "            dz[%d] = (r[%d]", i, i);
+        for (m = i + 1; m < n; m++)
+            fprintf(f, " - J[%d] * dz[%d]", i * n + m, m);
+        fprintf(f, ") * qd[%d];\n", i);
+        count_fixed(em, k * (n - i - 1), k * (n - i), 0, 0);
+    }
+    fprintf(f, "            }\n");
+}
+
 /* A linear block's iterations: the solve from 0, then one refinement with
    the residual at that solution. One solve alone is exact in exact
    arithmetic, but AT4's clutch block (a locked clutch's stiff coefficient)
@@ -990,6 +1047,71 @@ static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
    error is the step's, orders above rounding). */
 enum { LINEAR_ITERS = 2 };
 
+/* Whether no entry of the linear block's J reads one of its unknowns (an
+   affine residual's derivative is free of them unless its expression keeps
+   a term like z*0), so that J is the same in both passes. */
+static int jac_free(Emit *em, const SchedStep *st)
+{
+    int j;
+    em->aff_gen++;
+    for (j = 0; j < st->n * st->n; j++)
+        if (affine_rec(em, st, st->jac[j]) != 0)
+            return 0;
+    return 1;
+}
+
+/* A linear block whose J does not read its unknowns (jac_free): J and its
+   factors once, then LINEAR_ITERS passes of the residual and the
+   substitution with those factors, the first from 0. The same bits as the
+   passes that compute and factor J each time (J has the same value in
+   both), for the work of the residuals twice and J once: the event's solve
+   at every 1 ms step of the AT4 carries its clutch block. J's temporaries
+   are free of the unknowns, so the residuals may share them from before
+   the loop. */
+static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
+{
+    const FlatSystem *fs = em->fs;
+    int n = st->n, j, saved, gen_outer;
+    fprintf(f, "    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve "
+               "from 0 and one refinement:");
+    for (j = 0; j < n; j++)
+        fprintf(f, " %s", fs->vars[st->vars[j]].name);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d], qd[%d];\n        int it, pv[%d];\n", n, n * n, n, n, n);
+    for (j = 0; j < n; j++)
+        fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
+    /* one C block for J and the loop: its temporaries are not visible after it */
+    saved = cse_enter(em->cse);
+    gen_outer = em->gen_outer;
+    em->gen_outer = em->gen;
+    em->gen = ++em->gen_last;
+    for (j = 0; j < n; j++)
+        cse_add_root(em->cse, st->resid[j]);
+    for (j = 0; j < n * n; j++)
+        cse_add_root(em->cse, st->jac[j]);
+    for (j = 0; j < n * n; j++)
+        emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
+    emit_dense_factor_line(em, f, n);
+    fprintf(f, "        for (it = 0; it < %d; it++) {\n", LINEAR_ITERS);
+    em->mult = LINEAR_ITERS;
+    for (j = 0; j < n; j++)
+        emit_assign_rooted(em, f, "            ", arena_printf(em->a, "r[%d]", j), st->resid[j],
+                           fs->eqs[st->eqs[j]].span);
+    scope_reset(em);
+    emit_dense_subst_line(em, f, n);
+    for (j = 0; j < n; j++)
+        fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
+    count_fixed(em, (long)LINEAR_ITERS * n, 0, 0, n);
+    em->mult = 1;
+    cse_leave(em->cse, saved);
+    em->gen = em->gen_outer;
+    em->gen_outer = gen_outer;
+    fprintf(f, "        }\n");
+    for (j = 0; j < n; j++)
+        fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            wk->nw_%s = %s;\n", wref(em, st->vars[j]),
+                wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
+    fprintf(f, "    }\n");
+}
+
 /* Newton block: n residuals, fixed iteration count (LINEAR_ITERS for a
    linear one), Gaussian elimination with partial pivoting over
    compile-time bounds (straight-line for a linear one). */
@@ -997,6 +1119,10 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
     int n = st->n, lin = newton_linear(em, st), iters = lin ? LINEAR_ITERS : NEWTON_ITERS, j, k, saved, gen_outer;
+    if (lin && jac_free(em, st)) {
+        emit_linear_block(em, f, st);
+        return;
+    }
     fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns): a solve from 0 and one refinement"
                                      : "Newton block");
     for (j = 0; j < n; j++)

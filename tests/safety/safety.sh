@@ -239,8 +239,9 @@ case_output_special() {
     no_temp
 }
 
-# The kill test, as issue 12 gives it: a 1000 s run writing over an existing result, the signal
-# 2 s after the start; the previous result intact, no temporary file or directory left, the
+# The kill test, as issue 12 gives it: a long run writing over an existing result, the signal
+# 2 s after the start (4000 s at 1e-4 s, 4e7 rows: 6.9 s on the idle 2-core machine since the row
+# writer formats its own numbers; 1000 s, the issue's, took 1.9 s and ended before the signal); the previous result intact, no temporary file or directory left, the
 # simulator gone, exit 128 + the signal. SIGINT goes to the process group (as Ctrl-C does) or to
 # spool alone, SIGTERM to spool alone. After 2 s a loaded machine may still be compiling, so the
 # _writing cases send the signal 2 s after the simulator's temporary output appears (60 s at
@@ -251,7 +252,7 @@ kill_test() {
     mkdir -p "$tmp/tmpdir"
     echo previous >"$tmp/res.csv"
     TMPDIR="$tmp/tmpdir" setsid "$spool" run "$tmp/decay.spool" -o "$tmp/res.csv" --no-progress \
-        --stop 1000 --sample 1e-4 >"$tmp/out" 2>"$tmp/err" &
+        --stop 4000 --sample 1e-4 --max-rows 5e7 >"$tmp/out" 2>"$tmp/err" &
     pid=$!
     if [ "$when" = writing ]; then
         i=0
