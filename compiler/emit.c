@@ -1047,6 +1047,27 @@ static void emit_dense_subst_line(Emit *em, FILE *f, int n)
    error is the step's, orders above rounding). */
 enum { LINEAR_ITERS = 2 };
 
+/* The end of a block's iteration loop (emit_newton, emit_linear_block):
+   each unknown takes its update, the loop's CSE scope closes (cse_enter
+   gave saved, the enclosing generation gen_outer), and a finite solution
+   becomes the next call's warm start. */
+static void emit_block_end(Emit *em, FILE *f, const SchedStep *st, int iters, int saved, int gen_outer)
+{
+    int j, n = st->n;
+    for (j = 0; j < n; j++)
+        fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
+    count_fixed(em, (long)iters * n, 0, 0, n);
+    em->mult = 1;
+    cse_leave(em->cse, saved);
+    em->gen = em->gen_outer;
+    em->gen_outer = gen_outer;
+    fprintf(f, "        }\n");
+    for (j = 0; j < n; j++)
+        fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            wk->nw_%s = %s;\n", wref(em, st->vars[j]),
+                wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
+    fprintf(f, "    }\n");
+}
+
 /* Whether no entry of the linear block's J reads one of its unknowns (an
    affine residual's derivative is free of them unless its expression keeps
    a term like z*0), so that J is the same in both passes. */
@@ -1098,18 +1119,7 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
                            fs->eqs[st->eqs[j]].span);
     scope_reset(em);
     emit_dense_subst_line(em, f, n);
-    for (j = 0; j < n; j++)
-        fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
-    count_fixed(em, (long)LINEAR_ITERS * n, 0, 0, n);
-    em->mult = 1;
-    cse_leave(em->cse, saved);
-    em->gen = em->gen_outer;
-    em->gen_outer = gen_outer;
-    fprintf(f, "        }\n");
-    for (j = 0; j < n; j++)
-        fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            wk->nw_%s = %s;\n", wref(em, st->vars[j]),
-                wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
-    fprintf(f, "    }\n");
+    emit_block_end(em, f, st, LINEAR_ITERS, saved, gen_outer);
 }
 
 /* Newton block: n residuals, fixed iteration count (LINEAR_ITERS for a
@@ -1161,18 +1171,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
         emit_dense_solve_line(em, f, n, 1);
     else
         emit_dense_solve(em, f, n, 1);
-    for (j = 0; j < n; j++)
-        fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
-    count_fixed(em, (long)iters * n, 0, 0, n);
-    em->mult = 1;
-    cse_leave(em->cse, saved);
-    em->gen = em->gen_outer;
-    em->gen_outer = gen_outer;
-    fprintf(f, "        }\n");
-    for (j = 0; j < n; j++)
-        fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            wk->nw_%s = %s;\n", wref(em, st->vars[j]),
-                wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
-    fprintf(f, "    }\n");
+    emit_block_end(em, f, st, iters, saved, gen_outer);
 }
 
 static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const char *rest)

@@ -337,6 +337,21 @@ static void test_csv_errors(void)
 
 /* ---------------------------------------------------------------- row text */
 
+/* The file at path holds exactly want (up to 16 KiB). */
+static void assert_file_text(const char *path, const char *want)
+{
+    static char got[16384];
+    FILE *f = fopen(path, "r");
+    size_t n;
+    ASSERT_TRUE(f != NULL);
+    if (!f)
+        return;
+    n = fread(got, 1, sizeof got - 1, f);
+    fclose(f);
+    got[n] = '\0';
+    ASSERT_STR(want, got);
+}
+
 /* A row longer than csv.c's 4 KiB buffer (written in pieces): 400 values
    of the longest texts, "-1.234567891e-300" and the like, and printf's own
    (NaN, a tie), as one line equal to the snprintf of its values. */
@@ -344,11 +359,10 @@ static void test_row_text_long(void)
 {
     enum { NV = 400 };
     const char *path = spath("rowlong.csv");
-    static char want[NV * 24 + 64], got[sizeof want];
+    static char want[NV * 24 + 64];
     double v[NV];
     SpoolWriter w;
-    FILE *f;
-    size_t len, n;
+    size_t len;
     int i;
 
     for (i = 0; i < NV; i++)
@@ -361,14 +375,7 @@ static void test_row_text_long(void)
     ASSERT(0, spool_writer_create(&w, path));
     ASSERT(0, spool_writer_row(&w, 0.25, v, NV));
     ASSERT(0, spool_writer_commit(&w));
-    f = fopen(path, "r");
-    ASSERT_TRUE(f != NULL);
-    if (!f)
-        return;
-    n = fread(got, 1, sizeof got - 1, f);
-    fclose(f);
-    got[n] = '\0';
-    ASSERT_STR(want, got);
+    assert_file_text(path, want);
 }
 
 /* Every value of a row is "%.10g" text: whole numbers below 1e10 take a
@@ -385,10 +392,9 @@ static void test_row_text(void)
     static const SpoolSignal sig[] = {{"a", "1", ""}, {"b", "1", ""}};
     enum { NV = sizeof v / sizeof v[0] };
     const char *path = spath("rowtext.csv");
-    char want[NV * 2 * 40 + 64], got[sizeof want], line[128];
+    char want[NV * 2 * 40 + 64], line[128];
     SpoolWriter w;
-    FILE *f;
-    size_t len = 0, n;
+    size_t len = 0;
     int i;
 
     ASSERT(0, spool_writer_open(&w, path, sig, 2));
@@ -400,14 +406,7 @@ static void test_row_text(void)
         len += (size_t)snprintf(want + len, sizeof want - len, "%s", line);
     }
     ASSERT(0, spool_writer_commit(&w));
-    f = fopen(path, "r");
-    ASSERT_TRUE(f != NULL);
-    if (!f)
-        return;
-    n = fread(got, 1, sizeof got - 1, f);
-    fclose(f);
-    got[n] = '\0';
-    ASSERT_STR(want, got);
+    assert_file_text(path, want);
     test_row_text_long();
 }
 
