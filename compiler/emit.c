@@ -1081,6 +1081,26 @@ static int jac_free(Emit *em, const SchedStep *st)
     return 1;
 }
 
+/* The largest parts of e that do not read the block's unknowns, as
+   temporaries before the block's loop: counted once more, so that each is
+   shared, and printed with what it needs. The loop's residuals then read
+   them instead of computing them in both passes (the AT4's clutch block:
+   each clutch's exp and sqrt of its slip). Leaves and held relations stay
+   where they are. */
+static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e)
+{
+    int i;
+    if (e->nargs == 0 || held_of(em, e) >= 0)
+        return;
+    if (affine_rec(em, st, e) == 0) {
+        cse_add_root(em->cse, e);
+        cse_emit_needed(em->cse, f, e, namer, em, "        ", "double");
+        return;
+    }
+    for (i = 0; i < e->nargs; i++)
+        hoist_free(em, f, st, e->a[i]);
+}
+
 /* A linear block whose J does not read its unknowns (jac_free): J and its
    factors once, then LINEAR_ITERS passes of the residual and the
    substitution with those factors, the first from 0. The same bits as the
@@ -1112,6 +1132,9 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
     for (j = 0; j < n * n; j++)
         emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
     emit_dense_factor_line(em, f, n);
+    em->aff_gen++;                                /* the residuals' parts free of the unknowns, once */
+    for (j = 0; j < n; j++)
+        hoist_free(em, f, st, st->resid[j]);
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", LINEAR_ITERS);
     em->mult = LINEAR_ITERS;
     for (j = 0; j < n; j++)
