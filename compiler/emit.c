@@ -1047,6 +1047,26 @@ static void emit_dense_subst_line(Emit *em, FILE *f, int n)
    error is the step's, orders above rounding). */
 enum { LINEAR_ITERS = 2 };
 
+/* A nested C block for a Newton or linear block: what the enclosing code
+   named stays visible in it, what it names is forgotten at block_leave
+   (counted as its own generation); block_enter's result and *gen_outer go
+   to block_leave. */
+static int block_enter(Emit *em, int *gen_outer)
+{
+    int saved = cse_enter(em->cse);
+    *gen_outer = em->gen_outer;
+    em->gen_outer = em->gen;
+    em->gen = ++em->gen_last;
+    return saved;
+}
+
+static void block_leave(Emit *em, int saved, int gen_outer)
+{
+    cse_leave(em->cse, saved);
+    em->gen = em->gen_outer;
+    em->gen_outer = gen_outer;
+}
+
 /* The end of a block's iteration loop (emit_newton, emit_linear_block):
    each unknown takes its update, the loop's CSE scope closes (cse_enter
    gave saved, the enclosing generation gen_outer), and a finite solution
@@ -1058,9 +1078,7 @@ static void emit_block_end(Emit *em, FILE *f, const SchedStep *st, int iters, in
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     count_fixed(em, (long)iters * n, 0, 0, n);
     em->mult = 1;
-    cse_leave(em->cse, saved);
-    em->gen = em->gen_outer;
-    em->gen_outer = gen_outer;
+    block_leave(em, saved, gen_outer);
     fprintf(f, "        }\n");
     for (j = 0; j < n; j++)
         fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            wk->nw_%s = %s;\n", wref(em, st->vars[j]),
@@ -1121,10 +1139,7 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
     for (j = 0; j < n; j++)
         fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
     /* one C block for J and the loop: its temporaries are not visible after it */
-    saved = cse_enter(em->cse);
-    gen_outer = em->gen_outer;
-    em->gen_outer = em->gen;
-    em->gen = ++em->gen_last;
+    saved = block_enter(em, &gen_outer);
     for (j = 0; j < n; j++)
         cse_add_root(em->cse, st->resid[j]);
     for (j = 0; j < n * n; j++)
@@ -1172,10 +1187,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
     em->mult = iters;                             /* the body below runs that often */
     /* a nested C block: what the enclosing code named is visible in it, what
        it names is not visible after it (counted: its own generation) */
-    saved = cse_enter(em->cse);
-    gen_outer = em->gen_outer;
-    em->gen_outer = em->gen;
-    em->gen = ++em->gen_last;
+    saved = block_enter(em, &gen_outer);
     /* residuals and Jacobian share their subexpressions: every root is
        counted before any is printed */
     for (j = 0; j < n; j++)
@@ -2242,10 +2254,7 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
     if (lin)
         for (j = 0; j < n; j++)
             fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
-    saved = cse_enter(em->cse);
-    gen_outer = em->gen_outer;
-    em->gen_outer = em->gen;
-    em->gen = ++em->gen_last;
+    saved = block_enter(em, &gen_outer);
     for (j = 0; lin && j < n; j++)
         cse_add_root(em->cse, st->resid[j]);
     for (j = 0; j < n * n; j++)
@@ -2275,9 +2284,7 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
         for (k = 0; k < nc; k++)
             fprintf(f, "        sw[%d] = dz[%d];  /* d %s / d %s */\n", ss->idx[st->vars[j] * ss->nc + ss->cols[i][k]],
                     j * R + lin + k, fs->vars[st->vars[j]].name, fs->vars[em->plan->impl[ss->cols[i][k]]].name);
-    cse_leave(em->cse, saved);
-    em->gen = em->gen_outer;
-    em->gen_outer = gen_outer;
+    block_leave(em, saved, gen_outer);
     for (j = 0; lin && j < n; j++)
         fprintf(f, "        if (%s - %s == 0)  /* the other functions' warm start: finite solutions only */\n"
                    "            wk->nw_%s = %s;\n", wref(em, st->vars[j]), wref(em, st->vars[j]), em->field[st->vars[j]],
