@@ -1100,23 +1100,28 @@ static int jac_free(Emit *em, const SchedStep *st)
 }
 
 /* The largest parts of e that do not read the block's unknowns, as
-   temporaries before the block's loop: counted once more, so that each is
-   shared, and printed with what it needs. The loop's residuals then read
-   them instead of computing them in both passes (the AT4's clutch block:
-   each clutch's exp and sqrt of its slip). Leaves and held relations stay
-   where they are. */
-static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e)
+   temporaries before the block's loop (emit_linear_block) or before the
+   block (emit_newton_sens, at the step's own scope): counted once more, so
+   that each is shared, and printed with what it needs (and counted, for the
+   step's operation count). The residuals then read them instead of
+   computing them in both passes, and in the step the code after the block
+   reads them too (the AT4's clutch block: each clutch's smoothed slip,
+   which the clutch torques after it need again). Leaves and held
+   relations stay where they are. The caller bumps em->aff_gen. */
+static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e, const char *indent)
 {
     int i;
     if (e->nargs == 0 || held_of(em, e) >= 0)
         return;
     if (affine_rec(em, st, e) == 0) {
         cse_add_root(em->cse, e);
-        cse_emit_needed(em->cse, f, e, namer, em, "        ", "double");
+        if (em->count)
+            count_expr(em, e);
+        cse_emit_needed(em->cse, f, e, namer, em, indent, "double");
         return;
     }
     for (i = 0; i < e->nargs; i++)
-        hoist_free(em, f, st, e->a[i]);
+        hoist_free(em, f, st, e->a[i], indent);
 }
 
 /* A linear block whose J does not read its unknowns (jac_free): J and its
@@ -1149,7 +1154,7 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
     emit_dense_factor_line(em, f, n);
     em->aff_gen++;                                /* the residuals' parts free of the unknowns, once */
     for (j = 0; j < n; j++)
-        hoist_free(em, f, st, st->resid[j]);
+        hoist_free(em, f, st, st->resid[j], "        ");
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", LINEAR_ITERS);
     em->mult = LINEAR_ITERS;
     for (j = 0; j < n; j++)
@@ -2244,6 +2249,9 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
         emit_newton(em, f, st);
     if (R == 0)
         return;
+    if (lin)                                      /* before the block: the code after it may read them */
+        for (em->aff_gen++, j = 0; j < n; j++)
+            hoist_free(em, f, st, st->resid[j], "    ");
     fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities"
                                      : "sensitivities of the Newton block");
     for (j = 0; j < n; j++)
