@@ -1136,6 +1136,9 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
     int n = st->n, j, saved, gen_outer;
+    em->aff_gen++;                                /* the residuals' parts free of the unknowns, once, before the */
+    for (j = 0; j < n; j++)                       /* block: the code after it may read them too */
+        hoist_free(em, f, st, st->resid[j], "    ");
     fprintf(f, "    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve "
                "from 0 and one refinement:");
     for (j = 0; j < n; j++)
@@ -1152,9 +1155,6 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
     for (j = 0; j < n * n; j++)
         emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
     emit_dense_factor_line(em, f, n);
-    em->aff_gen++;                                /* the residuals' parts free of the unknowns, once */
-    for (j = 0; j < n; j++)
-        hoist_free(em, f, st, st->resid[j], "        ");
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", LINEAR_ITERS);
     em->mult = LINEAR_ITERS;
     for (j = 0; j < n; j++)

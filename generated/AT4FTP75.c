@@ -1001,6 +1001,14 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_55648a = t_a739d9/q->q_35;
     w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a739d9/p->pt_tc_sr_blend)*(t_55648a*t_55648a)));  /* models/lib/powertrain.spool:73 */
     w->pt_tc_turbine_tau = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*(1.0 - w->pt_tc_lam) + (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam);  /* models/lib/powertrain.spool:75 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_15d01b = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*(d->rel_13 ? w->pt_c1r_F : 0.0)*d->pt_c1r_dir;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_14 ? w->pt_c34_F : 0.0));
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_a30d1d = (d->rel_12 ? w->pt_c24_F : 0.0)*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir;
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_c9f735 = (d->rel_15 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -1009,16 +1017,13 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         w->pt_c34_s = 0.0;
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
         J[0] = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
         J[1] = 0.0;
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
         J[2] = t_472165;
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         J[3] = t_0e6fa0;
@@ -1029,7 +1034,6 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
         const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
         J[5] = -t_4e6c9b;
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
         const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
@@ -1156,14 +1160,6 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_a30d1d = (d->rel_12 ? w->pt_c24_F : 0.0)*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir;
-        const double t_15d01b = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*(d->rel_13 ? w->pt_c1r_F : 0.0)*d->pt_c1r_dir;
-        const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_14 ? w->pt_c34_F : 0.0));
-        const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
-        const double t_c9f735 = (d->rel_15 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
-        const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
-        const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
-        const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_2b76fb = w->der_pt_out_a_w*p->pt_out_J - (-(w->der_pt_out_a_w/p->pt_fd_r/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_15d01b);
@@ -1171,6 +1167,7 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
             const double t_c81cc6 = t_6242ba - t_65aae5;
             const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_a30d1d);
             const double t_2a14ee = (w->der_pt_out_a_w*p->pt_p2_R + -(p->pt_p2_S*(-(t_2b76fb - (-t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6))/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S)/q->q_40;
+            const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
             r[0] = t_2a14ee - (t_6512d9 ? t_12a12f : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_d204dd = (t_924339 ? w->pt_c123_s : t_c9f735);
             const double t_4065fc = (-(t_d204dd + t_65aae5) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
@@ -1179,8 +1176,11 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
             const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)/p->pt_p1_R - t_46fd21))/q->q_39;
             const double t_3c1068 = t_353f89*p->pt_p2_S/p->pt_p2_R;
             const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (-t_65aae5 - (t_3c1068 + t_353f89)))))/p->pt_p1_R - t_d204dd)/p->pt_sun1_J;
+            const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
             r[1] = t_4065fc - t_44a81f - (t_924339 ? t_3e2dd9 : w->pt_c123_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
             r[2] = t_4065fc - t_2a14ee - (t_3ce48b ? t_26599d : w->pt_c34_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
             r[3] = -(t_3c1068 + t_ab8697)/p->pt_sun2_J - (t_639b38 ? t_ee552c : w->pt_c24_s);  /* models/lib/clutch_wet.spool:54 */
             r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_44a81f + t_2a14ee*p->pt_p1_R);  /* models/lib/driveline.spool:41 */
             {   /* the factors' row exchanges and eliminations on r, then back substitution */
@@ -1226,16 +1226,10 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
-    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t_15d01b = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*(d->rel_13 ? w->pt_c1r_F : 0.0)*d->pt_c1r_dir;
     const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_15d01b);
-    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_14 ? w->pt_c34_F : 0.0));
     const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : t_262685);
     const double t_c81cc6 = t_6242ba - t_65aae5;
     const double t_7daa95 = -t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6;
-    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_a30d1d = (d->rel_12 ? w->pt_c24_F : 0.0)*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir;
     const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_a30d1d);
     const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
     w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_7daa95)/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
@@ -1245,8 +1239,6 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_2501b7 = -t_65aae5;
     const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
     w->pt_p1_ring_tau = -(t_6242ba + (t_2501b7 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
-    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_c9f735 = (d->rel_15 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
     const double t_d204dd = (t_924339 ? w->pt_c123_s : t_c9f735);
     w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_d204dd);  /* models/at4.spool:79 */
     const double t_92ef57 = -(t_d204dd + t_65aae5);
@@ -1567,6 +1559,22 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
     const double t_2ef4bf = (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam;
     const double t_d002df = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*t_373b2e + t_2ef4bf);
     w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_a30d1d = t_5b2f84*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+    const double t_15d01b = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*t_2021c2*d->pt_c1r_dir;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+    const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59);
+    const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+    const double t_c9f735 = t_e21b5c*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
+    const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
+    const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
+    const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -1575,17 +1583,14 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
         w->pt_c34_s = 0.0;
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
         const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
         J[0] = t_b076cd;
         J[1] = 0.0;
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
         J[2] = t_472165;
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         J[3] = t_0e6fa0;
@@ -1597,7 +1602,6 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
         const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
         const double t_fddd80 = -t_4e6c9b;
         J[5] = t_fddd80;
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
         const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
@@ -1737,18 +1741,6 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_a30d1d = t_5b2f84*((p->pt_c24_mu_1 - exp(-sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir;
-        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
-        const double t_15d01b = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel)/p->pt_c1r_w_mu)))*t_2021c2*d->pt_c1r_dir;
-        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
-        const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59);
-        const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
-        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
-        const double t_c9f735 = t_e21b5c*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
-        const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
-        const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
-        const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
@@ -1818,14 +1810,8 @@ static void AT4FTP75_solve_outputs(double t, const AT4FTP75_state *x, const AT4F
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
-    const double t_262685 = d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*t_07bc59);
     const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : t_262685);
     w->pt_c34_a_tau = t_65aae5;  /* models/lib/clutch_wet.spool:55 */
-    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
-    const double t_c9f735 = t_e21b5c*(p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel)/p->pt_c123_w_mu))*p->pt_c123_n))*d->pt_c123_dir;
     const double t_d204dd = (t_924339 ? w->pt_c123_s : t_c9f735);
     w->pt_c123_a_tau = t_d204dd;  /* models/lib/clutch_wet.spool:55 */
     const double t_e8f718 = w->pt_c34_a_tau + w->pt_c123_a_tau;
@@ -5020,6 +5006,34 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_2ef4bf = t_379fed*w->pt_tc_lam;
     const double t_d002df = -(t_2049ba*t_373b2e + t_2ef4bf);
     w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
+    const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+    const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
+    const double t_a30d1d = t_5b2f84*t_f3c057*d->pt_c24_dir;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
+    const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+    const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
+    const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
+    const double t_15d01b = t_c13e8d*t_2021c2*d->pt_c1r_dir;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
+    const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+    const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
+    const double t_262685 = d->pt_c34_dir*(t_76a6de*t_07bc59);
+    const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
+    const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
+    const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+    const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
+    const double t_c9f735 = t_e21b5c*t_a48a86*d->pt_c123_dir;
+    const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
+    const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
+    const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -5028,7 +5042,6 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->pt_c34_s = 0.0;
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_16f405 = -t_1e7a4a;
         const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
@@ -5036,12 +5049,10 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
         J[0] = t_b076cd;
         J[1] = 0.0;
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
         const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
         J[2] = t_472165;
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         J[3] = t_0e6fa0;
@@ -5053,7 +5064,6 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
         const double t_fddd80 = -t_4e6c9b;
         J[5] = t_fddd80;
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_a7ca7e = -t_cd5e52;
         const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
@@ -5194,30 +5204,6 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
-        const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
-        const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
-        const double t_a30d1d = t_5b2f84*t_f3c057*d->pt_c24_dir;
-        const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
-        const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
-        const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
-        const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
-        const double t_15d01b = t_c13e8d*t_2021c2*d->pt_c1r_dir;
-        const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
-        const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
-        const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
-        const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
-        const double t_262685 = d->pt_c34_dir*(t_76a6de*t_07bc59);
-        const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
-        const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
-        const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
-        const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
-        const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
-        const double t_c9f735 = t_e21b5c*t_a48a86*d->pt_c123_dir;
-        const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
-        const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
-        const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
@@ -5287,36 +5273,12 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
-    const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
-    const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
-    const double t_a30d1d = t_5b2f84*t_f3c057*d->pt_c24_dir;
     const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_a30d1d);
     w->pt_c24_a_tau = t_ab8697;  /* models/lib/clutch_wet.spool:55 */
-    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
-    const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
-    const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
-    const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
-    const double t_262685 = d->pt_c34_dir*(t_76a6de*t_07bc59);
     const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : t_262685);
     w->pt_c34_a_tau = t_65aae5;  /* models/lib/clutch_wet.spool:55 */
-    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
-    const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
-    const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
-    const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
-    const double t_c9f735 = t_e21b5c*t_a48a86*d->pt_c123_dir;
     const double t_d204dd = (t_924339 ? w->pt_c123_s : t_c9f735);
     w->pt_c123_a_tau = t_d204dd;  /* models/lib/clutch_wet.spool:55 */
-    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
-    const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
-    const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
-    const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
-    const double t_15d01b = t_c13e8d*t_2021c2*d->pt_c1r_dir;
     const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_15d01b);
     w->pt_c1r_a_tau = t_6242ba;  /* models/lib/clutch_wet.spool:55 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */

@@ -810,6 +810,14 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_2d611c = t_a3de1b/q->q_35;
     w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
     w->tc_turbine_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (1.0 - w->tc_lam)*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_7705a0 = (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_278a2c = (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0));
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -818,16 +826,13 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c34_s = 0.0;
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
         J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
         J[1] = 0.0;
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         J[2] = t_c7161c;
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         J[3] = t_7b2a94;
@@ -838,7 +843,6 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
         const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
         J[5] = -t_aa34a4;
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_f7a2ee = -t_0c7a03/p->turbine_J;
         const double t_413964 = t_0c7a03/p->sun1_J;
@@ -965,14 +969,6 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir;
-        const double t_7705a0 = (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
-        const double t_278a2c = (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
-        const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
-        const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0));
-        const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
-        const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
-        const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
             const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
@@ -980,6 +976,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
             const double t_84da3a = (t_8c5ebf ? w->c34_s : t_278a2c);
             const double t_9a4a9e = t_f1c716 - t_84da3a;
             const double t_d03157 = (-(t_8814e1 + -(t_422237 - (p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e))/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
             r[0] = t_d03157 - (t_4a7a45 ? t_799990 : w->c1r_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_38d0ff = (t_e4b1b8 ? w->c123_s : t_d85e4d);
             const double t_07d029 = (-(t_38d0ff + t_84da3a) - w->tc_turbine_tau)/p->turbine_J;
@@ -988,8 +985,11 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
             const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
             const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
             const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (-t_84da3a - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
             r[1] = t_07d029 - t_97c012 - (t_e4b1b8 ? t_7b5a07 : w->c123_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
             r[2] = t_07d029 - t_d03157 - (t_8c5ebf ? t_8f6183 : w->c34_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
             r[3] = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? t_f5bfef : w->c24_s);  /* models/lib/clutch_wet.spool:54 */
             r[4] = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);  /* models/lib/driveline.spool:41 */
             {   /* the factors' row exchanges and eliminations on r, then back substitution */
@@ -1035,16 +1035,10 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_7705a0 = (d->rel_13 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
     const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_7705a0);
-    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_278a2c = (d->rel_14 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
     const double t_84da3a = (t_8c5ebf ? w->c34_s : t_278a2c);
     const double t_9a4a9e = t_f1c716 - t_84da3a;
     const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
-    const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)*d->c24_dir;
     const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
     const double t_84d657 = w->der_out_a_w*p->p2_R;
     w->der_ring1_a_w = (p->p2_S*(-(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_002719)/q->q_39*p->p2_S/p->p2_R + t_8814e1)/p->sun2_J) + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
@@ -1054,8 +1048,6 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
     const double t_6d823f = -t_84da3a;
     w->p1_ring_tau = -(t_a72ce2 + (t_6d823f - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_f1c716);  /* models/at4.spool:80 */
-    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*(d->rel_15 ? w->c123_F : 0.0));
     const double t_38d0ff = (t_e4b1b8 ? w->c123_s : t_d85e4d);
     w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_38d0ff);  /* models/at4.spool:79 */
     const double t_7028af = -(t_38d0ff + t_84da3a);
@@ -1376,6 +1368,22 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
     const double t_3c8796 = 1.0 - w->tc_lam;
     const double t_84af08 = -(t_32cec2 + t_3c8796*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));
     w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_7705a0 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_278a2c = t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
+    const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5);
+    const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
+    const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
+    const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -1384,17 +1392,14 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         w->c34_s = 0.0;
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
         const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
         J[0] = t_d00090;
         J[1] = 0.0;
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         J[2] = t_c7161c;
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         J[3] = t_7b2a94;
@@ -1406,7 +1411,6 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
         const double t_44a6f5 = -t_aa34a4;
         J[5] = t_44a6f5;
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_f7a2ee = -t_0c7a03/p->turbine_J;
         const double t_413964 = t_0c7a03/p->sun1_J;
@@ -1546,18 +1550,6 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir;
-        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
-        const double t_7705a0 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
-        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
-        const double t_278a2c = t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
-        const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
-        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
-        const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5);
-        const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
-        const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
-        const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
@@ -1627,24 +1619,12 @@ static void AT4_solve_outputs(double t, const AT4_state *x, const AT4_discrete *
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_d1d8e5 = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5*d->c24_dir;
     const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
     w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
-    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
-    const double t_278a2c = t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*exp(-sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel)/p->c34_w_mu))))*d->c34_dir;
     const double t_84da3a = (t_8c5ebf ? w->c34_s : t_278a2c);
     w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
-    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
-    const double t_d85e4d = d->c123_dir*(p->c123_n*(p->c123_mu_1 - q->q_41*exp(-sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel)/p->c123_w_mu))*p->c123_R_mean*t_77b9f5);
     const double t_38d0ff = (t_e4b1b8 ? w->c123_s : t_d85e4d);
     w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
-    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
-    const double t_7705a0 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel)/p->c1r_w_mu))))*d->c1r_dir;
     const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_7705a0);
     w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     const double t_bc7a52 = w->c34_a_tau + w->c123_a_tau;
@@ -5058,6 +5038,34 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
     const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
     w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
+    const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+    const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_d1d8e5 = t_73953b*t_c409d5*d->c24_dir;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
+    const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
+    const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+    const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
+    const double t_7705a0 = t_617f1a*t_6cbe8a*d->c1r_dir;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
+    const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
+    const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+    const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
+    const double t_278a2c = t_d12b4e*t_32fcd5*d->c34_dir;
+    const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
+    const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+    const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
+    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
+    const double t_d85e4d = d->c123_dir*(t_d476f9*t_77b9f5);
+    const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
+    const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
+    const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -5066,7 +5074,6 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c34_s = 0.0;
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_a5a118 = -t_be97be;
         const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
@@ -5074,12 +5081,10 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
         J[0] = t_d00090;
         J[1] = 0.0;
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
         const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
         J[2] = t_c7161c;
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         J[3] = t_7b2a94;
@@ -5091,7 +5096,6 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
         const double t_44a6f5 = -t_aa34a4;
         J[5] = t_44a6f5;
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
         const double t_f7a2ee = t_60b1b6/p->turbine_J;
@@ -5232,30 +5236,6 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
-        const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
-        const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
-        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_d1d8e5 = t_73953b*t_c409d5*d->c24_dir;
-        const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
-        const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
-        const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
-        const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
-        const double t_7705a0 = t_617f1a*t_6cbe8a*d->c1r_dir;
-        const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
-        const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
-        const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
-        const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
-        const double t_278a2c = t_d12b4e*t_32fcd5*d->c34_dir;
-        const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
-        const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
-        const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
-        const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
-        const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
-        const double t_d85e4d = d->c123_dir*(t_d476f9*t_77b9f5);
-        const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
-        const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
-        const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
@@ -5325,36 +5305,12 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
-    const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
-    const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
-    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_d1d8e5 = t_73953b*t_c409d5*d->c24_dir;
     const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
     w->c24_a_tau = t_8814e1;  /* models/lib/clutch_wet.spool:55 */
-    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
-    const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
-    const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
-    const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
-    const double t_278a2c = t_d12b4e*t_32fcd5*d->c34_dir;
     const double t_84da3a = (t_8c5ebf ? w->c34_s : t_278a2c);
     w->c34_a_tau = t_84da3a;  /* models/lib/clutch_wet.spool:55 */
-    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
-    const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
-    const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
-    const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
-    const double t_d85e4d = d->c123_dir*(t_d476f9*t_77b9f5);
     const double t_38d0ff = (t_e4b1b8 ? w->c123_s : t_d85e4d);
     w->c123_a_tau = t_38d0ff;  /* models/lib/clutch_wet.spool:55 */
-    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
-    const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
-    const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
-    const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
-    const double t_7705a0 = t_617f1a*t_6cbe8a*d->c1r_dir;
     const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_7705a0);
     w->c1r_a_tau = t_f1c716;  /* models/lib/clutch_wet.spool:55 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */

@@ -459,6 +459,16 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
     w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*(d->rel_9 ? w->cb_F : 0.0));
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_17cb66 = (d->rel_10 ? w->ca_F : 0.0)*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*(d->rel_11 ? w->ce_F : 0.0));
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir;
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*(d->rel_13 ? w->bd_F : 0.0)*d->bd_dir;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7], qd[7];
         int it, pv[7];
@@ -469,14 +479,12 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         w->bd_s = 0.0;
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
         const double t_b5740b = t_944fcc*p->turbine_J;
         const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
         const double t_31b074 = t_64f2ea/p->suns_J;
         J[0] = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
         const double t_0652aa = t_c60172*p->turbine_J;
@@ -485,13 +493,11 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
         const double t_f4eba1 = -t_c4c542/p->suns_J;
         J[1] = t_e74c80 - t_f4eba1;
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
         const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
         const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
         J[2] = t_d757af;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
         const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
         const double t_3ac574 = -(q->rav_pd_S*(-t_d636d7))/q->rav_pd_R;
@@ -514,7 +520,6 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         J[16] = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
         const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
         J[17] = -t_3132e3;
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
         const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
         J[18] = -t_4901ff;
         J[19] = q->q_35;
@@ -753,16 +758,6 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         pv[6] = piv;
         qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
         }
-        const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*(d->rel_9 ? w->cb_F : 0.0));
-        const double t_17cb66 = (d->rel_10 ? w->ca_F : 0.0)*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
-        const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*(d->rel_11 ? w->ce_F : 0.0));
-        const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir;
-        const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
-        const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
-        const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*(d->rel_13 ? w->bd_F : 0.0)*d->bd_dir;
-        const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
-        const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
-        const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
             const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
@@ -776,11 +771,16 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
             const double t_0c47d6 = t_745d1a + (p->out_J*w->der_out_a_w - (-(w->der_out_a_w/p->fd_r/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
             const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)/q->rav_pd_R;
             const double t_d843ef = -(t_3eefb7 - t_c7cd41)/p->suns_J;
+            const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
             r[0] = t_f11c36 - t_d843ef - (t_c1e0fe ? t_4b0f69 : w->ca_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
             r[1] = t_f11c36 - w->der_sunl_a_w - (t_253878 ? t_e2a2a0 : w->cb_s);  /* models/lib/clutch_wet.spool:54 */
             const double t_65bedd = -((t_c524cd ? w->bd_s : t_ef0cdd) + (-(t_745d1a - t_ae4598) - (t_3eefb7 - t_0c47d6) - t_96d05e))/p->car2_J;
+            const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
             r[2] = t_46c58d - t_65bedd - (t_e528ae ? t_70cfef : w->ce_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
             r[3] = w->der_sunl_a_w - (t_125253 ? t_a666f3 : w->bc_s);  /* models/lib/clutch_wet.spool:54 */
+            const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
             r[4] = t_65bedd - (t_c524cd ? t_87f7d4 : w->bd_s);  /* models/lib/clutch_wet.spool:54 */
             r[5] = q->q_16*t_65bedd - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);  /* models/lib/driveline.spool:41 */
             r[6] = t_d843ef*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_65bedd;  /* models/lib/ravigneaux.spool:23 */
@@ -844,14 +844,8 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*(d->rel_9 ? w->cb_F : 0.0));
     const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_17cb66 = (d->rel_10 ? w->ca_F : 0.0)*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
     const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
-    const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*(d->rel_11 ? w->ce_F : 0.0));
     const double t_96d05e = (t_e528ae ? w->ce_s : t_f9eca9);
     const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
     const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
@@ -860,8 +854,6 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*(d->rel_12 ? w->bc_F : 0.0)*d->bc_dir;
     const double t_ae4598 = (t_125253 ? w->bc_s : t_74de1d) + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
     const double t_745d1a = -t_ae4598*q->rav_ps_R/q->rav_ps_S;
     w->rav_pd_ring_tau = -(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r) + t_745d1a);  /* models/lib/ravigneaux.spool:48 */
@@ -869,8 +861,6 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->der_suns_w = w->suns_a_tau/p->suns_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = w->der_turbine_b_w;  /* models/lib/driveline.spool:20 */
     w->der_sunl_w = w->der_sunl_a_w;  /* models/lib/driveline.spool:19 */
-    const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*(d->rel_13 ? w->bd_F : 0.0)*d->bd_dir;
     const double t_0107a0 = (t_c524cd ? w->bd_s : t_ef0cdd);
     w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
     const double t_32a963 = (t_125253 ? w->bc_s : t_74de1d);
@@ -1101,6 +1091,26 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
     w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6);
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_17cb66 = t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0);
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir;
+    const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
+    const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir;
+    const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
+    const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
+    const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7], qd[7];
         int it, pv[7];
@@ -1111,7 +1121,6 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         w->bd_s = 0.0;
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
         const double t_b5740b = t_944fcc*p->turbine_J;
@@ -1119,7 +1128,6 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         const double t_31b074 = t_64f2ea/p->suns_J;
         const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
         J[0] = t_6c7a79;
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
         const double t_0652aa = t_c60172*p->turbine_J;
@@ -1129,13 +1137,11 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         const double t_f4eba1 = -t_c4c542/p->suns_J;
         const double t_dbd5e2 = t_e74c80 - t_f4eba1;
         J[1] = t_dbd5e2;
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
         const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
         const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
         J[2] = t_d757af;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
         const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
         const double t_3ac574 = -(q->rav_pd_S*(-t_d636d7))/q->rav_pd_R;
@@ -1163,7 +1169,6 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
         const double t_81922f = -t_3132e3;
         J[17] = t_81922f;
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
         const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
         const double t_9cf029 = -t_4901ff;
         J[18] = t_9cf029;
@@ -1414,21 +1419,6 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         pv[6] = piv;
         qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
         }
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6);
-        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
-        const double t_17cb66 = t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
-        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
-        const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0);
-        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
-        const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir;
-        const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
-        const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
-        const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
-        const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir;
-        const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
-        const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
-        const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
             const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
@@ -1523,29 +1513,14 @@ static void AT6_solve_outputs(double t, const AT6_state *x, const AT6_discrete *
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
-    const double t_ef0cdd = p->bd_R_mean*((p->bd_mu_1 - q->q_30*exp(-sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel)/p->bd_w_mu))*p->bd_n)*t_d70a16*d->bd_dir;
     const double t_0107a0 = (t_c524cd ? w->bd_s : t_ef0cdd);
     w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
-    const double t_74de1d = (p->bc_mu_1 - exp(-sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel)/p->bc_w_mu)*q->q_29)*p->bc_n*p->bc_R_mean*t_be725a*d->bc_dir;
     const double t_32a963 = (t_125253 ? w->bc_s : t_74de1d);
     w->bc_a_tau = t_32a963;  /* models/lib/clutch_wet.spool:55 */
-    const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
-    const double t_f9eca9 = d->ce_dir*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel)/p->ce_w_mu)*q->q_27))*t_934ee0);
     const double t_96d05e = (t_e528ae ? w->ce_s : t_f9eca9);
     w->ce_a_tau = t_96d05e;  /* models/lib/clutch_wet.spool:55 */
-    const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_8b1fe4 = d->cb_dir*(p->cb_n*(p->cb_mu_1 - exp(-sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel)/p->cb_w_mu)*q->q_25)*p->cb_R_mean*t_a6a4e6);
     const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
     w->cb_a_tau = t_480c5e;  /* models/lib/clutch_wet.spool:55 */
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
-    const double t_17cb66 = t_8d9d1c*(p->ca_n*(p->ca_mu_1 - q->q_26*exp(-sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel)/p->ca_w_mu))*p->ca_R_mean)*d->ca_dir;
     const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
     w->ca_a_tau = t_c7cd41;  /* models/lib/clutch_wet.spool:55 */
     const double t_bdb828 = w->bd_a_tau*w->car2_w + (w->bc_a_tau*x->sunl_w + (w->ca_a_tau*(w->car1_w - x->suns_w) + w->cb_a_tau*(w->car1_w - x->sunl_w) + (x->turbine_w - w->car2_w)*w->ce_a_tau));
@@ -3455,6 +3430,41 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
+    const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+    const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_8b1fe4 = d->cb_dir*(t_3f0726*t_a6a4e6);
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
+    const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
+    const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+    const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
+    const double t_17cb66 = t_8d9d1c*t_39f9f7*d->ca_dir;
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
+    const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+    const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
+    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
+    const double t_f9eca9 = d->ce_dir*(t_4528ac*t_934ee0);
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
+    const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+    const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
+    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
+    const double t_74de1d = t_b6349d*t_be725a*d->bc_dir;
+    const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
+    const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
+    const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
+    const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
+    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
+    const double t_ef0cdd = t_08cd28*t_d70a16*d->bd_dir;
+    const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
+    const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
+    const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7], qd[7];
         int it, pv[7];
@@ -3465,7 +3475,6 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         w->bd_s = 0.0;
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
         const double t_b5740b = t_944fcc*p->turbine_J;
@@ -3473,7 +3482,6 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         const double t_31b074 = t_64f2ea/p->suns_J;
         const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
         J[0] = t_6c7a79;
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
         const double t_0652aa = t_c60172*p->turbine_J;
@@ -3484,13 +3492,11 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         const double t_f4eba1 = -t_c4c542/p->suns_J;
         const double t_dbd5e2 = t_e74c80 - t_f4eba1;
         J[1] = t_dbd5e2;
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
         const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
         const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
         J[2] = t_d757af;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
         const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
         const double t_f8c49b = -t_d636d7;
@@ -3519,7 +3525,6 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
         const double t_81922f = -t_3132e3;
         J[17] = t_81922f;
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
         const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
         const double t_4901ff = -t_8cb7a5/p->car2_J;
         const double t_9cf029 = -t_4901ff;
@@ -3771,36 +3776,6 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         pv[6] = piv;
         qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
         }
-        const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
-        const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
-        const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_8b1fe4 = d->cb_dir*(t_3f0726*t_a6a4e6);
-        const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
-        const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
-        const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
-        const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
-        const double t_17cb66 = t_8d9d1c*t_39f9f7*d->ca_dir;
-        const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
-        const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
-        const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
-        const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
-        const double t_f9eca9 = d->ce_dir*(t_4528ac*t_934ee0);
-        const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
-        const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
-        const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
-        const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
-        const double t_74de1d = t_b6349d*t_be725a*d->bc_dir;
-        const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
-        const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
-        const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
-        const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
-        const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
-        const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
-        const double t_ef0cdd = t_08cd28*t_d70a16*d->bd_dir;
-        const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
-        const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
-        const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
         for (it = 0; it < 2; it++) {
             const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
             const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
@@ -3895,44 +3870,14 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
-    const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
-    const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
-    const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
-    const double t_ef0cdd = t_08cd28*t_d70a16*d->bd_dir;
     const double t_0107a0 = (t_c524cd ? w->bd_s : t_ef0cdd);
     w->bd_a_tau = t_0107a0;  /* models/lib/clutch_wet.spool:55 */
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
-    const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
-    const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
-    const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
-    const double t_74de1d = t_b6349d*t_be725a*d->bc_dir;
     const double t_32a963 = (t_125253 ? w->bc_s : t_74de1d);
     w->bc_a_tau = t_32a963;  /* models/lib/clutch_wet.spool:55 */
-    const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
-    const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
-    const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
-    const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
-    const double t_f9eca9 = d->ce_dir*(t_4528ac*t_934ee0);
     const double t_96d05e = (t_e528ae ? w->ce_s : t_f9eca9);
     w->ce_a_tau = t_96d05e;  /* models/lib/clutch_wet.spool:55 */
-    const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
-    const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
-    const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
-    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_8b1fe4 = d->cb_dir*(t_3f0726*t_a6a4e6);
     const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
     w->cb_a_tau = t_480c5e;  /* models/lib/clutch_wet.spool:55 */
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
-    const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
-    const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
-    const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
-    const double t_17cb66 = t_8d9d1c*t_39f9f7*d->ca_dir;
     const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
     w->ca_a_tau = t_c7cd41;  /* models/lib/clutch_wet.spool:55 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
