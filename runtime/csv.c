@@ -630,6 +630,15 @@ static const long double pow10_exact[28] = {
     1e14L, 1e15L, 1e16L, 1e17L, 1e18L, 1e19L, 1e20L, 1e21L, 1e22L, 1e23L, 1e24L, 1e25L, 1e26L, 1e27L
 };
 
+/* 2^(p-1) for the long double's p mantissa bits: x + it - it rounds x (0 <= x < 2^(p-2)) to an integer */
+#if LDBL_MANT_DIG == 64
+#define LDBL_ROUND 0x1p63L
+#elif LDBL_MANT_DIG == 113
+#define LDBL_ROUND 0x1p112L
+#else
+#define LDBL_ROUND ldexpl(1.0L, LDBL_MANT_DIG - 1)
+#endif
+
 /* a 10^k, multiplied or divided by exact powers of ten: at most 1 + |k|/27 roundings */
 static long double scale10(long double a, int k)
 {
@@ -663,8 +672,8 @@ static long double scale10(long double a, int k)
 static int digits_10g(char *b, double v)
 {
     double a = fabs(v);
-    unsigned long long bits, ip, d;
-    long double s, f;
+    unsigned long long bits, d;
+    long double s, r, f;
     char dig[10];
     int n, e, nd, len = 0, i;
 
@@ -685,11 +694,16 @@ static int digits_10g(char *b, double v)
     }
     if (!(s >= 1e9L && s < 1e10L))
         return 0;
-    ip = (unsigned long long)s;
-    f = s - (long double)ip;                        /* exact */
-    if (fabsl(f - 0.5L) < 1e-6L)
+    /* round(S) by the long double's own rounding: adding 2^(p-1) leaves no
+       fraction bit (S < 2^34), subtracting it again is exact; f = S -
+       round(S), in [-0.5, 0.5], is exact too. No conversion of a long double
+       to an integer (x87's fistp and its control-word changes: 2.5 % of the
+       FTP-75's rows at one code placement, 8.5 % at another) */
+    r = (s + LDBL_ROUND) - LDBL_ROUND;
+    f = s - r;
+    if (fabsl(fabsl(f) - 0.5L) < 1e-6L)
         return 0;
-    d = ip + (f > 0.5L);
+    d = (unsigned long long)(double)r;              /* an integer below 1e10: exact in double */
     if (d == 10000000000ULL) {
         d = 1000000000ULL;
         e++;
