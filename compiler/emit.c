@@ -31,6 +31,7 @@ typedef struct Emit {
     int *dparam_order;
     int ndparam;
     int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
+    char *pre_used;                               /* per var: read as pre-> (the event's NAME_pre holds it) */
     int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
     Expr **held;                                  /* held relations, d->rel_k (numerics.md §6) */
     int nheld, capheld;
@@ -63,6 +64,7 @@ typedef struct Emit {
     CseSet *cse;
     int *aff_tag, *aff_val, capaff, aff_gen;      /* newton_linear's memo, by node id */
     int part_macro;                               /* NAME_PART defined in the file being written */
+    int one_pass;                                 /* linear blocks without their refinement (linear_passes) */
 } Emit;
 
 /* ------------------------------------------------------------ names */
@@ -183,6 +185,8 @@ static void namer(void *ctx, FILE *f, const Expr *e)
         return;
     case EX_PRE:
         fprintf(f, em->use_pre_copy ? "pre->%s" : "d->%s", em->field[v]);
+        if (em->use_pre_copy)
+            em->pre_used[v] = 1;
         return;
     case EX_VAR:
         switch (em->role[v]) {
@@ -1044,8 +1048,17 @@ static void emit_dense_subst_line(Emit *em, FILE *f, int n)
    then leaves rounding noise that a central difference of the right-hand
    side sees (tests/generated's Jacobian check: 3e-7 where the derivative is
    0); the refinement removes it. NAME_step's own solve needs none (its
-   error is the step's, orders above rounding). */
+   error is the step's, orders above rounding), nor do the event's solves
+   (NAME_solve_held, NAME_solve_event: em->one_pass), whose values only the
+   held relations, the when conditions and their bodies read: a comparison
+   that rounding decides is decided by rounding with or without it. */
 enum { LINEAR_ITERS = 2 };
+
+/* The passes of a linear block where it is being emitted */
+static int linear_passes(const Emit *em)
+{
+    return em->one_pass ? 1 : LINEAR_ITERS;
+}
 
 /* A nested C block for a Newton or linear block: what the enclosing code
    named stays visible in it, what it names is forgotten at block_leave
@@ -1125,7 +1138,7 @@ static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e, const ch
 }
 
 /* A linear block whose J does not read its unknowns (jac_free): J and its
-   factors once, then LINEAR_ITERS passes of the residual and the
+   factors once, then linear_passes() passes of the residual and the
    substitution with those factors, the first from 0. The same bits as the
    passes that compute and factor J each time (J has the same value in
    both), for the work of the residuals twice and J once: the event's solve
@@ -1135,12 +1148,12 @@ static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e, const ch
 static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
-    int n = st->n, j, saved, gen_outer;
+    int n = st->n, passes = linear_passes(em), j, saved, gen_outer;
     em->aff_gen++;                                /* the residuals' parts free of the unknowns, once, before the */
     for (j = 0; j < n; j++)                       /* block: the code after it may read them too */
         hoist_free(em, f, st, st->resid[j], "    ");
     fprintf(f, "    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve "
-               "from 0 and one refinement:");
+               "from 0%s:", passes > 1 ? " and one refinement" : "");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
     fprintf(f, " */\n        double r[%d], J[%d], dz[%d], qd[%d];\n        int it, pv[%d];\n", n, n * n, n, n, n);
@@ -1155,14 +1168,14 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
     for (j = 0; j < n * n; j++)
         emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
     emit_dense_factor_line(em, f, n);
-    fprintf(f, "        for (it = 0; it < %d; it++) {\n", LINEAR_ITERS);
-    em->mult = LINEAR_ITERS;
+    fprintf(f, "        for (it = 0; it < %d; it++) {\n", passes);
+    em->mult = passes;
     for (j = 0; j < n; j++)
         emit_assign_rooted(em, f, "            ", arena_printf(em->a, "r[%d]", j), st->resid[j],
                            fs->eqs[st->eqs[j]].span);
     scope_reset(em);
     emit_dense_subst_line(em, f, n);
-    emit_block_end(em, f, st, LINEAR_ITERS, saved, gen_outer);
+    emit_block_end(em, f, st, passes, saved, gen_outer);
 }
 
 /* Newton block: n residuals, fixed iteration count (LINEAR_ITERS for a
@@ -1171,13 +1184,13 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
 static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
-    int n = st->n, lin = newton_linear(em, st), iters = lin ? LINEAR_ITERS : NEWTON_ITERS, j, k, saved, gen_outer;
+    int n = st->n, lin = newton_linear(em, st), iters = lin ? linear_passes(em) : NEWTON_ITERS, j, k, saved, gen_outer;
     if (lin && jac_free(em, st)) {
         emit_linear_block(em, f, st);
         return;
     }
-    fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns): a solve from 0 and one refinement"
-                                     : "Newton block");
+    fprintf(f, "    {   /* %s:", !lin ? "Newton block" : iters > 1 ? "linear block (residuals affine in its unknowns): a "
+                                     "solve from 0 and one refinement" : "linear block (residuals affine in its unknowns): a solve from 0");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
     fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n", n, n * n, n);
@@ -2793,14 +2806,16 @@ static void emit_solve_event(Emit *em, FILE *f)
     int i;
     if (!(em->fs->nwhens || em->nheld) || !em->nevent)
         return;
+    em->one_pass = 1;                             /* read by comparisons only (linear_passes) */
     if (em->nheldsteps)
         emit_masked_solve(em, f, "solve_held", em->heldmask);
-    if (!em->nreststeps)
-        return;
-    rest = arena_alloc(em->a, (size_t)s->nsteps + 1);
-    for (i = 0; i < s->nsteps; i++)
-        rest[i] = em->evmask[i] && !em->heldmask[i];
-    emit_masked_solve(em, f, "solve_event", rest);
+    if (em->nreststeps) {
+        rest = arena_alloc(em->a, (size_t)s->nsteps + 1);
+        for (i = 0; i < s->nsteps; i++)
+            rest[i] = em->evmask[i] && !em->heldmask[i];
+        emit_masked_solve(em, f, "solve_event", rest);
+    }
+    em->one_pass = 0;
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2835,12 +2850,60 @@ static void emit_held_update(Emit *em, FILE *f)
    for a change and bit 1 (2) when a discrete variable is not finite after
    the instant: the check NAME_step's status leaves to it (the step cannot
    change d). */
+/* NAME_event's copy of what pre() reads, the values before the instant:
+   those variables only, not the whole discrete memory (AT4: 24 of 204
+   doubles at every 1 ms boundary); "pre.f = d->f;" for each, into f. */
+static void emit_pre_copy(Emit *em, FILE *f)
+{
+    int v, n = 0;
+    fprintf(f, "    %s_pre pre;  /* pre(): the values before this instant */\n", em->M);
+    for (v = 0; v < em->fs->nvars; v++)
+        if (em->pre_used[v]) {
+            fprintf(f, "    pre.%s = d->%s;\n", em->field[v], em->field[v]);
+            n++;
+        }
+    if (!n)
+        fputs("    pre.unused_ = 0;\n", f);
+}
+
+static void emit_event_body(Emit *em, FILE *f);
+
+/* NAME_event_once into memory first: the NAME_pre struct above it holds
+   the variables its pre() reads, known once it is printed. */
 static void emit_event(Emit *em, FILE *f)
+{
+    FILE *body;
+    char *text = NULL;
+    size_t len = 0;
+    int v, n = 0;
+    em->pre_used = arena_alloc(em->a, (size_t)em->fs->nvars + 1);
+    memset(em->pre_used, 0, (size_t)em->fs->nvars + 1);
+    body = open_memstream(&text, &len);
+    if (!body)
+        INTERNAL("out of memory");
+    emit_event_body(em, body);
+    if (fclose(body) != 0)
+        INTERNAL("out of memory");
+    fprintf(f, "/* pre() of the when conditions and bodies: the values before the instant */\ntypedef struct %s_pre {\n",
+            em->M);
+    for (v = 0; v < em->fs->nvars; v++)
+        if (em->pre_used[v]) {
+            fprintf(f, "    double %s;  /* pre(%s) */\n", em->field[v], em->fs->vars[v].name);
+            n++;
+        }
+    if (!n)
+        fputs("    double unused_;  /* C forbids empty structs */\n", f);
+    fprintf(f, "} %s_pre;\n\n", em->M);
+    fwrite(text, 1, len, f);
+    free(text);
+}
+
+static void emit_event_body(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
     int i, j;
-    fprintf(f, "static int %s_event_once(double t, %s,\n    const %s_discrete *pre, int *flip)\n{\n", M,
+    fprintf(f, "static int %s_event_once(double t, %s,\n    const %s_pre *pre, int *flip)\n{\n", M,
             model_args(em, 1, 1), M);
     fprintf(f, "    int changed = 0;\n    %s_vars wv, *w = &wv;\n", M);
     fprintf(f, "    (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;\n");
@@ -2897,8 +2960,8 @@ static void emit_event(Emit *em, FILE *f)
     fprintf(f, "    return changed;\n}\n\n");
 
     fprintf(f, "int %s_event(double t, %s)\n{\n", M, model_args(em, 1, 1));
-    fprintf(f, "    const %s_discrete pre = *d;  /* pre(): the values before this instant */\n", M);
     fprintf(f, "    int it, again = 1, changed = 0;\n");
+    emit_pre_copy(em, f);
     fprintf(f, "    for (it = 0; it < %d; it++)  /* until nothing changes; a fixed bound */\n"
                "        if (again) {\n            const int r = %s_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);\n"
                "            changed |= r & 1;\n            again = r >> 1;\n        }\n", EVENT_ITERS, M);
@@ -2910,8 +2973,8 @@ static void emit_event(Emit *em, FILE *f)
                        "        const double sum = %s;\n        changed |= (sum - sum != 0) << 1;\n    }\n", sum);
     }
     fprintf(f, "    return again ? -1 : changed;\n}\n\n");
-    fprintf(f, "void %s_event_flips(double t, %s,\n    int *flip)\n{\n    const %s_discrete pre = *d;\n    int it;\n",
-            M, model_args(em, 1, 1), M);
+    fprintf(f, "void %s_event_flips(double t, %s,\n    int *flip)\n{\n    int it;\n", M, model_args(em, 1, 1));
+    emit_pre_copy(em, f);
     fprintf(f, "    for (it = 0; it < 4; it++)\n        (void)%s_event_once(t, x, d, wk, u, p, q, &pre, flip);\n}\n\n", M);
 
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d)\n{\n    double next = HUGE_VAL;\n", M, M);

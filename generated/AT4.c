@@ -4792,7 +4792,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
     const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
     const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
-    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
         w->c1r_s = 0.0;
@@ -4962,7 +4962,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        for (it = 0; it < 2; it++) {
+        for (it = 0; it < 1; it++) {
             const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
@@ -5085,9 +5085,37 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct AT4_pre {
+    double c1r_n_lock;  /* pre(c1r.n_lock) */
+    double c1r_n_release;  /* pre(c1r.n_release) */
+    double c123_n_lock;  /* pre(c123.n_lock) */
+    double c123_n_release;  /* pre(c123.n_release) */
+    double c34_n_lock;  /* pre(c34.n_lock) */
+    double c34_n_release;  /* pre(c34.n_release) */
+    double c24_n_lock;  /* pre(c24.n_lock) */
+    double c24_n_release;  /* pre(c24.n_release) */
+    double a1r_pid_ref_ok;  /* pre(a1r.pid.ref_ok) */
+    double a1r_pid_integ;  /* pre(a1r.pid.integ) */
+    double a1r_pid_e_f;  /* pre(a1r.pid.e_f) */
+    double a1r_pid_u_cmd;  /* pre(a1r.pid.u_cmd) */
+    double a123_pid_ref_ok;  /* pre(a123.pid.ref_ok) */
+    double a123_pid_integ;  /* pre(a123.pid.integ) */
+    double a123_pid_e_f;  /* pre(a123.pid.e_f) */
+    double a123_pid_u_cmd;  /* pre(a123.pid.u_cmd) */
+    double a34_pid_ref_ok;  /* pre(a34.pid.ref_ok) */
+    double a34_pid_integ;  /* pre(a34.pid.integ) */
+    double a34_pid_e_f;  /* pre(a34.pid.e_f) */
+    double a34_pid_u_cmd;  /* pre(a34.pid.u_cmd) */
+    double a24_pid_ref_ok;  /* pre(a24.pid.ref_ok) */
+    double a24_pid_integ;  /* pre(a24.pid.integ) */
+    double a24_pid_e_f;  /* pre(a24.pid.e_f) */
+    double a24_pid_u_cmd;  /* pre(a24.pid.u_cmd) */
+} AT4_pre;
+
 static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q,
-    const AT4_discrete *pre, int *flip)
+    const AT4_pre *pre, int *flip)
 {
     int changed = 0;
     AT4_vars wv, *w = &wv;
@@ -6158,8 +6186,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
 int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q)
 {
-    const AT4_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    AT4_pre pre;  /* pre(): the values before this instant */
+    pre.c1r_n_lock = d->c1r_n_lock;
+    pre.c1r_n_release = d->c1r_n_release;
+    pre.c123_n_lock = d->c123_n_lock;
+    pre.c123_n_release = d->c123_n_release;
+    pre.c34_n_lock = d->c34_n_lock;
+    pre.c34_n_release = d->c34_n_release;
+    pre.c24_n_lock = d->c24_n_lock;
+    pre.c24_n_release = d->c24_n_release;
+    pre.a1r_pid_ref_ok = d->a1r_pid_ref_ok;
+    pre.a1r_pid_integ = d->a1r_pid_integ;
+    pre.a1r_pid_e_f = d->a1r_pid_e_f;
+    pre.a1r_pid_u_cmd = d->a1r_pid_u_cmd;
+    pre.a123_pid_ref_ok = d->a123_pid_ref_ok;
+    pre.a123_pid_integ = d->a123_pid_integ;
+    pre.a123_pid_e_f = d->a123_pid_e_f;
+    pre.a123_pid_u_cmd = d->a123_pid_u_cmd;
+    pre.a34_pid_ref_ok = d->a34_pid_ref_ok;
+    pre.a34_pid_integ = d->a34_pid_integ;
+    pre.a34_pid_e_f = d->a34_pid_e_f;
+    pre.a34_pid_u_cmd = d->a34_pid_u_cmd;
+    pre.a24_pid_ref_ok = d->a24_pid_ref_ok;
+    pre.a24_pid_integ = d->a24_pid_integ;
+    pre.a24_pid_e_f = d->a24_pid_e_f;
+    pre.a24_pid_u_cmd = d->a24_pid_u_cmd;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = AT4_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -6177,8 +6229,32 @@ void AT4_event_flips(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, cons
     const AT4_params *p, const AT4_derived *q,
     int *flip)
 {
-    const AT4_discrete pre = *d;
     int it;
+    AT4_pre pre;  /* pre(): the values before this instant */
+    pre.c1r_n_lock = d->c1r_n_lock;
+    pre.c1r_n_release = d->c1r_n_release;
+    pre.c123_n_lock = d->c123_n_lock;
+    pre.c123_n_release = d->c123_n_release;
+    pre.c34_n_lock = d->c34_n_lock;
+    pre.c34_n_release = d->c34_n_release;
+    pre.c24_n_lock = d->c24_n_lock;
+    pre.c24_n_release = d->c24_n_release;
+    pre.a1r_pid_ref_ok = d->a1r_pid_ref_ok;
+    pre.a1r_pid_integ = d->a1r_pid_integ;
+    pre.a1r_pid_e_f = d->a1r_pid_e_f;
+    pre.a1r_pid_u_cmd = d->a1r_pid_u_cmd;
+    pre.a123_pid_ref_ok = d->a123_pid_ref_ok;
+    pre.a123_pid_integ = d->a123_pid_integ;
+    pre.a123_pid_e_f = d->a123_pid_e_f;
+    pre.a123_pid_u_cmd = d->a123_pid_u_cmd;
+    pre.a34_pid_ref_ok = d->a34_pid_ref_ok;
+    pre.a34_pid_integ = d->a34_pid_integ;
+    pre.a34_pid_e_f = d->a34_pid_e_f;
+    pre.a34_pid_u_cmd = d->a34_pid_u_cmd;
+    pre.a24_pid_ref_ok = d->a24_pid_ref_ok;
+    pre.a24_pid_integ = d->a24_pid_integ;
+    pre.a24_pid_e_f = d->a24_pid_e_f;
+    pre.a24_pid_u_cmd = d->a24_pid_u_cmd;
     for (it = 0; it < 4; it++)
         (void)AT4_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -3394,7 +3394,7 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
     const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
     const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
-    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7], qd[7];
         int it, pv[7];
         w->ca_s = 0.0;
@@ -3705,7 +3705,7 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         pv[6] = piv;
         qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
         }
-        for (it = 0; it < 2; it++) {
+        for (it = 0; it < 1; it++) {
             const double t_480c5e = (t_253878 ? w->cb_s : t_8b1fe4);
             const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
             const double t_96d05e = (t_e528ae ? w->ce_s : t_f9eca9);
@@ -3824,9 +3824,23 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->bd_cap = t_028ad3;  /* models/lib/clutch_wet.spool:52 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct AT6_pre {
+    double ca_n_lock;  /* pre(ca.n_lock) */
+    double ca_n_release;  /* pre(ca.n_release) */
+    double cb_n_lock;  /* pre(cb.n_lock) */
+    double cb_n_release;  /* pre(cb.n_release) */
+    double ce_n_lock;  /* pre(ce.n_lock) */
+    double ce_n_release;  /* pre(ce.n_release) */
+    double bc_n_lock;  /* pre(bc.n_lock) */
+    double bc_n_release;  /* pre(bc.n_release) */
+    double bd_n_lock;  /* pre(bd.n_lock) */
+    double bd_n_release;  /* pre(bd.n_release) */
+} AT6_pre;
+
 static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q,
-    const AT6_discrete *pre, int *flip)
+    const AT6_pre *pre, int *flip)
 {
     int changed = 0;
     AT6_vars wv, *w = &wv;
@@ -4351,8 +4365,18 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
 int AT6_event(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q)
 {
-    const AT6_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    AT6_pre pre;  /* pre(): the values before this instant */
+    pre.ca_n_lock = d->ca_n_lock;
+    pre.ca_n_release = d->ca_n_release;
+    pre.cb_n_lock = d->cb_n_lock;
+    pre.cb_n_release = d->cb_n_release;
+    pre.ce_n_lock = d->ce_n_lock;
+    pre.ce_n_release = d->ce_n_release;
+    pre.bc_n_lock = d->bc_n_lock;
+    pre.bc_n_release = d->bc_n_release;
+    pre.bd_n_lock = d->bd_n_lock;
+    pre.bd_n_release = d->bd_n_release;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = AT6_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -4370,8 +4394,18 @@ void AT6_event_flips(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, cons
     const AT6_params *p, const AT6_derived *q,
     int *flip)
 {
-    const AT6_discrete pre = *d;
     int it;
+    AT6_pre pre;  /* pre(): the values before this instant */
+    pre.ca_n_lock = d->ca_n_lock;
+    pre.ca_n_release = d->ca_n_release;
+    pre.cb_n_lock = d->cb_n_lock;
+    pre.cb_n_release = d->cb_n_release;
+    pre.ce_n_lock = d->ce_n_lock;
+    pre.ce_n_release = d->ce_n_release;
+    pre.bc_n_lock = d->bc_n_lock;
+    pre.bc_n_release = d->bc_n_release;
+    pre.bd_n_lock = d->bd_n_lock;
+    pre.bd_n_release = d->bd_n_release;
     for (it = 0; it < 4; it++)
         (void)AT6_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -93,9 +93,14 @@ void BoundedChamber_roots(double t, const BoundedChamber_state *x, const Bounded
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct BoundedChamber_pre {
+    double unused_;  /* C forbids empty structs */
+} BoundedChamber_pre;
+
 static int BoundedChamber_event_once(double t, BoundedChamber_state *x, BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q,
-    const BoundedChamber_discrete *pre, int *flip)
+    const BoundedChamber_pre *pre, int *flip)
 {
     int changed = 0;
     BoundedChamber_vars wv, *w = &wv;
@@ -106,8 +111,9 @@ static int BoundedChamber_event_once(double t, BoundedChamber_state *x, BoundedC
 int BoundedChamber_event(double t, BoundedChamber_state *x, BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q)
 {
-    const BoundedChamber_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    BoundedChamber_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = BoundedChamber_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -121,8 +127,9 @@ void BoundedChamber_event_flips(double t, BoundedChamber_state *x, BoundedChambe
     const BoundedChamber_params *p, const BoundedChamber_derived *q,
     int *flip)
 {
-    const BoundedChamber_discrete pre = *d;
     int it;
+    BoundedChamber_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)BoundedChamber_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

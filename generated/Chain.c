@@ -1037,9 +1037,14 @@ void Chain_roots(double t, const Chain_state *x, const Chain_discrete *d, Chain_
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Chain_pre {
+    double unused_;  /* C forbids empty structs */
+} Chain_pre;
+
 static int Chain_event_once(double t, Chain_state *x, Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
     const Chain_params *p, const Chain_derived *q,
-    const Chain_discrete *pre, int *flip)
+    const Chain_pre *pre, int *flip)
 {
     int changed = 0;
     Chain_vars wv, *w = &wv;
@@ -1050,8 +1055,9 @@ static int Chain_event_once(double t, Chain_state *x, Chain_discrete *d, Chain_w
 int Chain_event(double t, Chain_state *x, Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
     const Chain_params *p, const Chain_derived *q)
 {
-    const Chain_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Chain_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Chain_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -1065,8 +1071,9 @@ void Chain_event_flips(double t, Chain_state *x, Chain_discrete *d, Chain_work *
     const Chain_params *p, const Chain_derived *q,
     int *flip)
 {
-    const Chain_discrete pre = *d;
     int it;
+    Chain_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)Chain_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -1769,9 +1769,29 @@ static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRi
     w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct FourRigs_pre {
+    double pid_1_ref_ok;  /* pre(pid[1].ref_ok) */
+    double pid_1_integ;  /* pre(pid[1].integ) */
+    double pid_1_e_f;  /* pre(pid[1].e_f) */
+    double pid_1_u_cmd;  /* pre(pid[1].u_cmd) */
+    double pid_2_ref_ok;  /* pre(pid[2].ref_ok) */
+    double pid_2_integ;  /* pre(pid[2].integ) */
+    double pid_2_e_f;  /* pre(pid[2].e_f) */
+    double pid_2_u_cmd;  /* pre(pid[2].u_cmd) */
+    double pid_3_ref_ok;  /* pre(pid[3].ref_ok) */
+    double pid_3_integ;  /* pre(pid[3].integ) */
+    double pid_3_e_f;  /* pre(pid[3].e_f) */
+    double pid_3_u_cmd;  /* pre(pid[3].u_cmd) */
+    double pid_4_ref_ok;  /* pre(pid[4].ref_ok) */
+    double pid_4_integ;  /* pre(pid[4].integ) */
+    double pid_4_e_f;  /* pre(pid[4].e_f) */
+    double pid_4_u_cmd;  /* pre(pid[4].u_cmd) */
+} FourRigs_pre;
+
 static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q,
-    const FourRigs_discrete *pre, int *flip)
+    const FourRigs_pre *pre, int *flip)
 {
     int changed = 0;
     FourRigs_vars wv, *w = &wv;
@@ -2178,8 +2198,24 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q)
 {
-    const FourRigs_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    FourRigs_pre pre;  /* pre(): the values before this instant */
+    pre.pid_1_ref_ok = d->pid_1_ref_ok;
+    pre.pid_1_integ = d->pid_1_integ;
+    pre.pid_1_e_f = d->pid_1_e_f;
+    pre.pid_1_u_cmd = d->pid_1_u_cmd;
+    pre.pid_2_ref_ok = d->pid_2_ref_ok;
+    pre.pid_2_integ = d->pid_2_integ;
+    pre.pid_2_e_f = d->pid_2_e_f;
+    pre.pid_2_u_cmd = d->pid_2_u_cmd;
+    pre.pid_3_ref_ok = d->pid_3_ref_ok;
+    pre.pid_3_integ = d->pid_3_integ;
+    pre.pid_3_e_f = d->pid_3_e_f;
+    pre.pid_3_u_cmd = d->pid_3_u_cmd;
+    pre.pid_4_ref_ok = d->pid_4_ref_ok;
+    pre.pid_4_integ = d->pid_4_integ;
+    pre.pid_4_e_f = d->pid_4_e_f;
+    pre.pid_4_u_cmd = d->pid_4_u_cmd;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = FourRigs_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -2197,8 +2233,24 @@ void FourRigs_event_flips(double t, FourRigs_state *x, FourRigs_discrete *d, Fou
     const FourRigs_params *p, const FourRigs_derived *q,
     int *flip)
 {
-    const FourRigs_discrete pre = *d;
     int it;
+    FourRigs_pre pre;  /* pre(): the values before this instant */
+    pre.pid_1_ref_ok = d->pid_1_ref_ok;
+    pre.pid_1_integ = d->pid_1_integ;
+    pre.pid_1_e_f = d->pid_1_e_f;
+    pre.pid_1_u_cmd = d->pid_1_u_cmd;
+    pre.pid_2_ref_ok = d->pid_2_ref_ok;
+    pre.pid_2_integ = d->pid_2_integ;
+    pre.pid_2_e_f = d->pid_2_e_f;
+    pre.pid_2_u_cmd = d->pid_2_u_cmd;
+    pre.pid_3_ref_ok = d->pid_3_ref_ok;
+    pre.pid_3_integ = d->pid_3_integ;
+    pre.pid_3_e_f = d->pid_3_e_f;
+    pre.pid_3_u_cmd = d->pid_3_u_cmd;
+    pre.pid_4_ref_ok = d->pid_4_ref_ok;
+    pre.pid_4_integ = d->pid_4_integ;
+    pre.pid_4_e_f = d->pid_4_e_f;
+    pre.pid_4_u_cmd = d->pid_4_u_cmd;
     for (it = 0; it < 4; it++)
         (void)FourRigs_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -97,9 +97,16 @@ void Gearbox_roots(double t, const Gearbox_state *x, const Gearbox_discrete *d, 
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Gearbox_pre {
+    double ticks;  /* pre(ticks) */
+    double phase;  /* pre(phase) */
+    double gear;  /* pre(gear) */
+} Gearbox_pre;
+
 static int Gearbox_event_once(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q,
-    const Gearbox_discrete *pre, int *flip)
+    const Gearbox_pre *pre, int *flip)
 {
     int changed = 0;
     Gearbox_vars wv, *w = &wv;
@@ -136,8 +143,11 @@ static int Gearbox_event_once(double t, Gearbox_state *x, Gearbox_discrete *d, G
 int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q)
 {
-    const Gearbox_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Gearbox_pre pre;  /* pre(): the values before this instant */
+    pre.ticks = d->ticks;
+    pre.phase = d->phase;
+    pre.gear = d->gear;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Gearbox_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -155,8 +165,11 @@ void Gearbox_event_flips(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbo
     const Gearbox_params *p, const Gearbox_derived *q,
     int *flip)
 {
-    const Gearbox_discrete pre = *d;
     int it;
+    Gearbox_pre pre;  /* pre(): the values before this instant */
+    pre.ticks = d->ticks;
+    pre.phase = d->phase;
+    pre.gear = d->gear;
     for (it = 0; it < 4; it++)
         (void)Gearbox_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

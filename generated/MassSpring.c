@@ -98,9 +98,14 @@ void MassSpring_roots(double t, const MassSpring_state *x, const MassSpring_disc
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct MassSpring_pre {
+    double unused_;  /* C forbids empty structs */
+} MassSpring_pre;
+
 static int MassSpring_event_once(double t, MassSpring_state *x, MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
     const MassSpring_params *p, const MassSpring_derived *q,
-    const MassSpring_discrete *pre, int *flip)
+    const MassSpring_pre *pre, int *flip)
 {
     int changed = 0;
     MassSpring_vars wv, *w = &wv;
@@ -111,8 +116,9 @@ static int MassSpring_event_once(double t, MassSpring_state *x, MassSpring_discr
 int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
     const MassSpring_params *p, const MassSpring_derived *q)
 {
-    const MassSpring_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    MassSpring_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = MassSpring_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -126,8 +132,9 @@ void MassSpring_event_flips(double t, MassSpring_state *x, MassSpring_discrete *
     const MassSpring_params *p, const MassSpring_derived *q,
     int *flip)
 {
-    const MassSpring_discrete pre = *d;
     int it;
+    MassSpring_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)MassSpring_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -120,9 +120,14 @@ void OrificeDrain_roots(double t, const OrificeDrain_state *x, const OrificeDrai
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct OrificeDrain_pre {
+    double unused_;  /* C forbids empty structs */
+} OrificeDrain_pre;
+
 static int OrificeDrain_event_once(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q,
-    const OrificeDrain_discrete *pre, int *flip)
+    const OrificeDrain_pre *pre, int *flip)
 {
     int changed = 0;
     OrificeDrain_vars wv, *w = &wv;
@@ -133,8 +138,9 @@ static int OrificeDrain_event_once(double t, OrificeDrain_state *x, OrificeDrain
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q)
 {
-    const OrificeDrain_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    OrificeDrain_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = OrificeDrain_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -148,8 +154,9 @@ void OrificeDrain_event_flips(double t, OrificeDrain_state *x, OrificeDrain_disc
     const OrificeDrain_params *p, const OrificeDrain_derived *q,
     int *flip)
 {
-    const OrificeDrain_discrete pre = *d;
     int it;
+    OrificeDrain_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)OrificeDrain_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

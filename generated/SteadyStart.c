@@ -263,9 +263,14 @@ void SteadyStart_roots(double t, const SteadyStart_state *x, const SteadyStart_d
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct SteadyStart_pre {
+    double unused_;  /* C forbids empty structs */
+} SteadyStart_pre;
+
 static int SteadyStart_event_once(double t, SteadyStart_state *x, SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
     const SteadyStart_params *p, const SteadyStart_derived *q,
-    const SteadyStart_discrete *pre, int *flip)
+    const SteadyStart_pre *pre, int *flip)
 {
     int changed = 0;
     SteadyStart_vars wv, *w = &wv;
@@ -276,8 +281,9 @@ static int SteadyStart_event_once(double t, SteadyStart_state *x, SteadyStart_di
 int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
     const SteadyStart_params *p, const SteadyStart_derived *q)
 {
-    const SteadyStart_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    SteadyStart_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = SteadyStart_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -291,8 +297,9 @@ void SteadyStart_event_flips(double t, SteadyStart_state *x, SteadyStart_discret
     const SteadyStart_params *p, const SteadyStart_derived *q,
     int *flip)
 {
-    const SteadyStart_discrete pre = *d;
     int it;
+    SteadyStart_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)SteadyStart_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -5308,7 +5308,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
     const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
     const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
-    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
         w->pt_c1r_s = 0.0;
@@ -5478,7 +5478,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         pv[4] = piv;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         }
-        for (it = 0; it < 2; it++) {
+        for (it = 0; it < 1; it++) {
             const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
             const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
@@ -5600,9 +5600,37 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct AT4FTP75_pre {
+    double pt_c1r_n_lock;  /* pre(pt.c1r.n_lock) */
+    double pt_c1r_n_release;  /* pre(pt.c1r.n_release) */
+    double pt_c123_n_lock;  /* pre(pt.c123.n_lock) */
+    double pt_c123_n_release;  /* pre(pt.c123.n_release) */
+    double pt_c34_n_lock;  /* pre(pt.c34.n_lock) */
+    double pt_c34_n_release;  /* pre(pt.c34.n_release) */
+    double pt_c24_n_lock;  /* pre(pt.c24.n_lock) */
+    double pt_c24_n_release;  /* pre(pt.c24.n_release) */
+    double pt_a1r_pid_ref_ok;  /* pre(pt.a1r.pid.ref_ok) */
+    double pt_a1r_pid_integ;  /* pre(pt.a1r.pid.integ) */
+    double pt_a1r_pid_e_f;  /* pre(pt.a1r.pid.e_f) */
+    double pt_a1r_pid_u_cmd;  /* pre(pt.a1r.pid.u_cmd) */
+    double pt_a123_pid_ref_ok;  /* pre(pt.a123.pid.ref_ok) */
+    double pt_a123_pid_integ;  /* pre(pt.a123.pid.integ) */
+    double pt_a123_pid_e_f;  /* pre(pt.a123.pid.e_f) */
+    double pt_a123_pid_u_cmd;  /* pre(pt.a123.pid.u_cmd) */
+    double pt_a34_pid_ref_ok;  /* pre(pt.a34.pid.ref_ok) */
+    double pt_a34_pid_integ;  /* pre(pt.a34.pid.integ) */
+    double pt_a34_pid_e_f;  /* pre(pt.a34.pid.e_f) */
+    double pt_a34_pid_u_cmd;  /* pre(pt.a34.pid.u_cmd) */
+    double pt_a24_pid_ref_ok;  /* pre(pt.a24.pid.ref_ok) */
+    double pt_a24_pid_integ;  /* pre(pt.a24.pid.integ) */
+    double pt_a24_pid_e_f;  /* pre(pt.a24.pid.e_f) */
+    double pt_a24_pid_u_cmd;  /* pre(pt.a24.pid.u_cmd) */
+} AT4FTP75_pre;
+
 static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q,
-    const AT4FTP75_discrete *pre, int *flip)
+    const AT4FTP75_pre *pre, int *flip)
 {
     int changed = 0;
     AT4FTP75_vars wv, *w = &wv;
@@ -6673,8 +6701,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
 int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q)
 {
-    const AT4FTP75_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    AT4FTP75_pre pre;  /* pre(): the values before this instant */
+    pre.pt_c1r_n_lock = d->pt_c1r_n_lock;
+    pre.pt_c1r_n_release = d->pt_c1r_n_release;
+    pre.pt_c123_n_lock = d->pt_c123_n_lock;
+    pre.pt_c123_n_release = d->pt_c123_n_release;
+    pre.pt_c34_n_lock = d->pt_c34_n_lock;
+    pre.pt_c34_n_release = d->pt_c34_n_release;
+    pre.pt_c24_n_lock = d->pt_c24_n_lock;
+    pre.pt_c24_n_release = d->pt_c24_n_release;
+    pre.pt_a1r_pid_ref_ok = d->pt_a1r_pid_ref_ok;
+    pre.pt_a1r_pid_integ = d->pt_a1r_pid_integ;
+    pre.pt_a1r_pid_e_f = d->pt_a1r_pid_e_f;
+    pre.pt_a1r_pid_u_cmd = d->pt_a1r_pid_u_cmd;
+    pre.pt_a123_pid_ref_ok = d->pt_a123_pid_ref_ok;
+    pre.pt_a123_pid_integ = d->pt_a123_pid_integ;
+    pre.pt_a123_pid_e_f = d->pt_a123_pid_e_f;
+    pre.pt_a123_pid_u_cmd = d->pt_a123_pid_u_cmd;
+    pre.pt_a34_pid_ref_ok = d->pt_a34_pid_ref_ok;
+    pre.pt_a34_pid_integ = d->pt_a34_pid_integ;
+    pre.pt_a34_pid_e_f = d->pt_a34_pid_e_f;
+    pre.pt_a34_pid_u_cmd = d->pt_a34_pid_u_cmd;
+    pre.pt_a24_pid_ref_ok = d->pt_a24_pid_ref_ok;
+    pre.pt_a24_pid_integ = d->pt_a24_pid_integ;
+    pre.pt_a24_pid_e_f = d->pt_a24_pid_e_f;
+    pre.pt_a24_pid_u_cmd = d->pt_a24_pid_u_cmd;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = AT4FTP75_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -6692,8 +6744,32 @@ void AT4FTP75_event_flips(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4
     const AT4FTP75_params *p, const AT4FTP75_derived *q,
     int *flip)
 {
-    const AT4FTP75_discrete pre = *d;
     int it;
+    AT4FTP75_pre pre;  /* pre(): the values before this instant */
+    pre.pt_c1r_n_lock = d->pt_c1r_n_lock;
+    pre.pt_c1r_n_release = d->pt_c1r_n_release;
+    pre.pt_c123_n_lock = d->pt_c123_n_lock;
+    pre.pt_c123_n_release = d->pt_c123_n_release;
+    pre.pt_c34_n_lock = d->pt_c34_n_lock;
+    pre.pt_c34_n_release = d->pt_c34_n_release;
+    pre.pt_c24_n_lock = d->pt_c24_n_lock;
+    pre.pt_c24_n_release = d->pt_c24_n_release;
+    pre.pt_a1r_pid_ref_ok = d->pt_a1r_pid_ref_ok;
+    pre.pt_a1r_pid_integ = d->pt_a1r_pid_integ;
+    pre.pt_a1r_pid_e_f = d->pt_a1r_pid_e_f;
+    pre.pt_a1r_pid_u_cmd = d->pt_a1r_pid_u_cmd;
+    pre.pt_a123_pid_ref_ok = d->pt_a123_pid_ref_ok;
+    pre.pt_a123_pid_integ = d->pt_a123_pid_integ;
+    pre.pt_a123_pid_e_f = d->pt_a123_pid_e_f;
+    pre.pt_a123_pid_u_cmd = d->pt_a123_pid_u_cmd;
+    pre.pt_a34_pid_ref_ok = d->pt_a34_pid_ref_ok;
+    pre.pt_a34_pid_integ = d->pt_a34_pid_integ;
+    pre.pt_a34_pid_e_f = d->pt_a34_pid_e_f;
+    pre.pt_a34_pid_u_cmd = d->pt_a34_pid_u_cmd;
+    pre.pt_a24_pid_ref_ok = d->pt_a24_pid_ref_ok;
+    pre.pt_a24_pid_integ = d->pt_a24_pid_integ;
+    pre.pt_a24_pid_e_f = d->pt_a24_pid_e_f;
+    pre.pt_a24_pid_u_cmd = d->pt_a24_pid_u_cmd;
     for (it = 0; it < 4; it++)
         (void)AT4FTP75_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

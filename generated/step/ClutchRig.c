@@ -658,9 +658,17 @@ static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const Clut
     w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct ClutchRig_pre {
+    double pid_ref_ok;  /* pre(pid.ref_ok) */
+    double pid_integ;  /* pre(pid.integ) */
+    double pid_e_f;  /* pre(pid.e_f) */
+    double pid_u_cmd;  /* pre(pid.u_cmd) */
+} ClutchRig_pre;
+
 static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q,
-    const ClutchRig_discrete *pre, int *flip)
+    const ClutchRig_pre *pre, int *flip)
 {
     int changed = 0;
     ClutchRig_vars wv, *w = &wv;
@@ -773,8 +781,12 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
 int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q)
 {
-    const ClutchRig_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    ClutchRig_pre pre;  /* pre(): the values before this instant */
+    pre.pid_ref_ok = d->pid_ref_ok;
+    pre.pid_integ = d->pid_integ;
+    pre.pid_e_f = d->pid_e_f;
+    pre.pid_u_cmd = d->pid_u_cmd;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = ClutchRig_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -792,8 +804,12 @@ void ClutchRig_event_flips(double t, ClutchRig_state *x, ClutchRig_discrete *d, 
     const ClutchRig_params *p, const ClutchRig_derived *q,
     int *flip)
 {
-    const ClutchRig_discrete pre = *d;
     int it;
+    ClutchRig_pre pre;  /* pre(): the values before this instant */
+    pre.pid_ref_ok = d->pid_ref_ok;
+    pre.pid_integ = d->pid_integ;
+    pre.pid_e_f = d->pid_e_f;
+    pre.pid_u_cmd = d->pid_u_cmd;
     for (it = 0; it < 4; it++)
         (void)ClutchRig_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -1397,9 +1397,14 @@ static void Dct_solve_held(double t, const Dct_state *x, const Dct_discrete *d, 
     w->cooler_dT2 = t_873a1b;  /* models/lib/thermal.spool:193 */
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Dct_pre {
+    double unused_;  /* C forbids empty structs */
+} Dct_pre;
+
 static int Dct_event_once(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q,
-    const Dct_discrete *pre, int *flip)
+    const Dct_pre *pre, int *flip)
 {
     int changed = 0;
     Dct_vars wv, *w = &wv;
@@ -1413,8 +1418,9 @@ static int Dct_event_once(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk,
 int Dct_event(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q)
 {
-    const Dct_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Dct_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Dct_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -1428,8 +1434,9 @@ void Dct_event_flips(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk, cons
     const Dct_params *p, const Dct_derived *q,
     int *flip)
 {
-    const Dct_discrete pre = *d;
     int it;
+    Dct_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)Dct_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

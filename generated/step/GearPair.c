@@ -117,9 +117,14 @@ void GearPair_roots(double t, const GearPair_state *x, const GearPair_discrete *
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct GearPair_pre {
+    double unused_;  /* C forbids empty structs */
+} GearPair_pre;
+
 static int GearPair_event_once(double t, GearPair_state *x, GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q,
-    const GearPair_discrete *pre, int *flip)
+    const GearPair_pre *pre, int *flip)
 {
     int changed = 0;
     GearPair_vars wv, *w = &wv;
@@ -130,8 +135,9 @@ static int GearPair_event_once(double t, GearPair_state *x, GearPair_discrete *d
 int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q)
 {
-    const GearPair_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    GearPair_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = GearPair_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -145,8 +151,9 @@ void GearPair_event_flips(double t, GearPair_state *x, GearPair_discrete *d, Gea
     const GearPair_params *p, const GearPair_derived *q,
     int *flip)
 {
-    const GearPair_discrete pre = *d;
     int it;
+    GearPair_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)GearPair_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

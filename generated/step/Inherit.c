@@ -102,9 +102,14 @@ void Inherit_roots(double t, const Inherit_state *x, const Inherit_discrete *d, 
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Inherit_pre {
+    double unused_;  /* C forbids empty structs */
+} Inherit_pre;
+
 static int Inherit_event_once(double t, Inherit_state *x, Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q,
-    const Inherit_discrete *pre, int *flip)
+    const Inherit_pre *pre, int *flip)
 {
     int changed = 0;
     Inherit_vars wv, *w = &wv;
@@ -115,8 +120,9 @@ static int Inherit_event_once(double t, Inherit_state *x, Inherit_discrete *d, I
 int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q)
 {
-    const Inherit_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Inherit_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Inherit_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -130,8 +136,9 @@ void Inherit_event_flips(double t, Inherit_state *x, Inherit_discrete *d, Inheri
     const Inherit_params *p, const Inherit_derived *q,
     int *flip)
 {
-    const Inherit_discrete pre = *d;
     int it;
+    Inherit_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)Inherit_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

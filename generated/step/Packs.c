@@ -174,9 +174,14 @@ void Packs_roots(double t, const Packs_state *x, const Packs_discrete *d, Packs_
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Packs_pre {
+    double unused_;  /* C forbids empty structs */
+} Packs_pre;
+
 static int Packs_event_once(double t, Packs_state *x, Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q,
-    const Packs_discrete *pre, int *flip)
+    const Packs_pre *pre, int *flip)
 {
     int changed = 0;
     Packs_vars wv, *w = &wv;
@@ -187,8 +192,9 @@ static int Packs_event_once(double t, Packs_state *x, Packs_discrete *d, Packs_w
 int Packs_event(double t, Packs_state *x, Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q)
 {
-    const Packs_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Packs_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Packs_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -202,8 +208,9 @@ void Packs_event_flips(double t, Packs_state *x, Packs_discrete *d, Packs_work *
     const Packs_params *p, const Packs_derived *q,
     int *flip)
 {
-    const Packs_discrete pre = *d;
     int it;
+    Packs_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)Packs_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

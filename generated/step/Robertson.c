@@ -113,9 +113,14 @@ void Robertson_roots(double t, const Robertson_state *x, const Robertson_discret
     g[1] = x->y3 - 0.01;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct Robertson_pre {
+    double unused_;  /* C forbids empty structs */
+} Robertson_pre;
+
 static int Robertson_event_once(double t, Robertson_state *x, Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q,
-    const Robertson_discrete *pre, int *flip)
+    const Robertson_pre *pre, int *flip)
 {
     int changed = 0;
     Robertson_vars wv, *w = &wv;
@@ -140,8 +145,9 @@ static int Robertson_event_once(double t, Robertson_state *x, Robertson_discrete
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q)
 {
-    const Robertson_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    Robertson_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = Robertson_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -155,8 +161,9 @@ void Robertson_event_flips(double t, Robertson_state *x, Robertson_discrete *d, 
     const Robertson_params *p, const Robertson_derived *q,
     int *flip)
 {
-    const Robertson_discrete pre = *d;
     int it;
+    Robertson_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)Robertson_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }

@@ -345,9 +345,14 @@ void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, const SeriesO
     (void)g;
 }
 
+/* pre() of the when conditions and bodies: the values before the instant */
+typedef struct SeriesOrifices_pre {
+    double unused_;  /* C forbids empty structs */
+} SeriesOrifices_pre;
+
 static int SeriesOrifices_event_once(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q,
-    const SeriesOrifices_discrete *pre, int *flip)
+    const SeriesOrifices_pre *pre, int *flip)
 {
     int changed = 0;
     SeriesOrifices_vars wv, *w = &wv;
@@ -358,8 +363,9 @@ static int SeriesOrifices_event_once(double t, SeriesOrifices_state *x, SeriesOr
 int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q)
 {
-    const SeriesOrifices_discrete pre = *d;  /* pre(): the values before this instant */
     int it, again = 1, changed = 0;
+    SeriesOrifices_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
             const int r = SeriesOrifices_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);
@@ -373,8 +379,9 @@ void SeriesOrifices_event_flips(double t, SeriesOrifices_state *x, SeriesOrifice
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q,
     int *flip)
 {
-    const SeriesOrifices_discrete pre = *d;
     int it;
+    SeriesOrifices_pre pre;  /* pre(): the values before this instant */
+    pre.unused_ = 0;
     for (it = 0; it < 4; it++)
         (void)SeriesOrifices_event_once(t, x, d, wk, u, p, q, &pre, flip);
 }
