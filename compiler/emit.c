@@ -49,6 +49,7 @@ typedef struct Emit {
     char *outneed;                                /* per var: read by those steps (emit_d_shown) */
     int noutsteps;
     int nreststeps;                               /* event steps the held relations do not read */
+    int roots_by_event;                           /* NAME_roots solves with the event's solves (compute_core) */
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -1481,6 +1482,21 @@ static void compute_core(Emit *em)
         if (fs->whens[i].cond)
             expr_each_var(fs->whens[i].cond, core_mark, &e);
     (void)mark_needed(s, e.need, arena_alloc(em->a, (size_t)s->nsteps + 1));
+    /* NAME_roots computes the zero-crossing functions from the event's own
+       solves where those hold every step the roots read: the functions
+       CVODE locates and the relations and conditions the event then
+       evaluates are then the same bits (the event's solves make one pass,
+       the core two: a crossing one rounding apart could be lost) */
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < s->nroots; i++)
+        expr_each_var(s->roots[i], core_mark, &e);
+    {
+        char *rootmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+        (void)mark_needed(s, e.need, rootmask);
+        em->roots_by_event = s->nroots > 0 && (fs->nwhens || em->nheld) && em->nevent > 0;
+        for (i = 0; i < s->nsteps && em->roots_by_event; i++)
+            em->roots_by_event = !rootmask[i] || em->evmask[i];
+    }
 }
 
 /* dx of the k-th state from the solve's vars (ctx: "wv." or in a part "w->") */
@@ -2771,7 +2787,15 @@ static void emit_roots(Emit *em, FILE *f)
     const Schedule *s = em->s;
     int i;
     fn_head(em, f, "void", "roots", ", double *g");
-    if (s->nroots)
+    if (s->nroots && em->roots_by_event) {
+        fprintf(f, "    %s_vars wv, *w = &wv;  /* the event's solves: the functions as the event sees them */\n", em->M);
+        if (em->nheldsteps)
+            fprintf(f, "    %s_solve_held(t, x, d, wk, u, p, q, w);\n", em->M);
+        if (em->nreststeps)
+            fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", em->M);
+        if (!em->nheldsteps && !em->nreststeps)
+            fputs("    (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n", f);
+    } else if (s->nroots)
         fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_%s(t, x, d, wk, u, p, q, w);\n", em->M, em->M, core_fn(em));
     else
         fputs("    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n", f);
@@ -3381,8 +3405,8 @@ static void emit_source_body(Emit *em, FILE *f)
     emit_rhs(em, f);
     emit_jac(em, f);
     emit_jac_csc(em, f);
+    emit_solve_event(em, f);                      /* NAME_roots may call its solves */
     emit_roots(em, f);
-    emit_solve_event(em, f);
     emit_event(em, f);
     emit_outputs(em, f);
     if (em->rt)

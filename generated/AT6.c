@@ -3176,97 +3176,6 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         jac[8 + col * 9] = sw[1224 + col];
     return 1;
 }
-void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
-    const AT6_params *p, const AT6_derived *q, double *g)
-{
-    AT6_vars wv, *w = &wv;
-    AT6_solve_core(t, x, d, wk, u, p, q, w);
-    g[0] = w->eng_flange_w - p->tc_w_min;
-    g[1] = w->tc_sr - q->q_18;
-    g[2] = w->tc_sr - q->q_19;
-    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
-    g[3] = t_c297c6;
-    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
-    g[4] = t_67d359;
-    const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
-    g[5] = t_c2f294;
-    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
-    g[6] = t_b48cb6;
-    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
-    g[7] = t_281e8c;
-    g[8] = w->veh_v;
-    g[9] = w->cb_F;
-    g[10] = w->ca_F;
-    g[11] = w->ce_F;
-    g[12] = w->bc_F;
-    g[13] = w->bd_F;
-    g[14] = w->g - 4.5;
-    g[15] = w->g - 2.5;
-    g[16] = w->g - 3.5;
-    const double t_089c62 = w->g - 4.5;
-    g[17] = t_089c62;
-    g[18] = w->g - 5.5;
-    const double t_c218e6 = w->g - 3.5;
-    g[19] = t_c218e6;
-    g[20] = w->g - 1.5;
-    const double t_8f39e9 = w->g - 2.5;
-    g[21] = t_8f39e9;
-    const double t_348e25 = w->g - 5.5;
-    g[22] = t_348e25;
-    const double t_589a0b = w->g - 1.5;
-    g[23] = t_589a0b;
-    const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
-    g[24] = t_019e6b;
-    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
-    g[25] = t - t_98d8a7;
-    g[26] = w->ca_cap - p->ca_cap_min;
-    const double t_681045 = d->ca_t_locked + p->ca_t_check;
-    g[27] = t - t_681045;
-    const double t_683b37 = fabs(w->ca_a_tau);
-    const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
-    g[28] = t_683b37 - t_bc9378;
-    const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
-    g[29] = t_6207a9;
-    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
-    g[30] = t - t_8bddc8;
-    g[31] = w->cb_cap - p->cb_cap_min;
-    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
-    g[32] = t - t_6c8d5c;
-    const double t_089d86 = fabs(w->cb_a_tau);
-    const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
-    g[33] = t_089d86 - t_466be6;
-    const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
-    g[34] = t_404c12;
-    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
-    g[35] = t - t_deaf3e;
-    g[36] = w->ce_cap - p->ce_cap_min;
-    const double t_25228f = d->ce_t_locked + p->ce_t_check;
-    g[37] = t - t_25228f;
-    const double t_cde828 = fabs(w->ce_a_tau);
-    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
-    g[38] = t_cde828 - t_faa38f;
-    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    g[39] = t_4b9c01;
-    const double t_317cc4 = p->bc_t_check + d->bc_t_released;
-    g[40] = t - t_317cc4;
-    g[41] = w->bc_cap - p->bc_cap_min;
-    const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
-    g[42] = t - t_0d9695;
-    const double t_c635e1 = fabs(w->bc_a_tau);
-    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
-    g[43] = t_c635e1 - t_048d7e;
-    const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
-    g[44] = t_38ba5a;
-    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
-    g[45] = t - t_7f1fd4;
-    g[46] = w->bd_cap - p->bd_cap_min;
-    const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
-    g[47] = t - t_28fd4d;
-    const double t_b08667 = fabs(w->bd_a_tau);
-    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
-    g[48] = t_b08667 - t_e30387;
-}
-
 static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q, AT6_vars *w)
 {
@@ -3289,20 +3198,15 @@ static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, 
     const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
-    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
-    const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
+    const double t_3d05c9 = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
     w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:104 */
-    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
-    const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
+    const double t_c3c4ff = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
     w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:104 */
-    const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
-    const double t_2f5045 = (d->rel_5 ? t_c2f294 : 0.0);
+    const double t_2f5045 = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
     w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:104 */
-    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
-    const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
+    const double t_a07001 = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
     w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:104 */
-    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
-    const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
+    const double t_cfa780 = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);
     w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:104 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
@@ -3822,6 +3726,98 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->bc_cap = t_117607;  /* models/lib/clutch_wet.spool:52 */
     const double t_028ad3 = q->q_48*t_d70a16;
     w->bd_cap = t_028ad3;  /* models/lib/clutch_wet.spool:52 */
+}
+
+void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
+    const AT6_params *p, const AT6_derived *q, double *g)
+{
+    AT6_vars wv, *w = &wv;  /* the event's solves: the functions as the event sees them */
+    AT6_solve_held(t, x, d, wk, u, p, q, w);
+    AT6_solve_event(t, x, d, wk, u, p, q, w);
+    g[0] = w->eng_flange_w - p->tc_w_min;
+    g[1] = w->tc_sr - q->q_18;
+    g[2] = w->tc_sr - q->q_19;
+    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
+    g[3] = t_c297c6;
+    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
+    g[4] = t_67d359;
+    const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
+    g[5] = t_c2f294;
+    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
+    g[6] = t_b48cb6;
+    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
+    g[7] = t_281e8c;
+    g[8] = w->veh_v;
+    g[9] = w->cb_F;
+    g[10] = w->ca_F;
+    g[11] = w->ce_F;
+    g[12] = w->bc_F;
+    g[13] = w->bd_F;
+    g[14] = w->g - 4.5;
+    g[15] = w->g - 2.5;
+    g[16] = w->g - 3.5;
+    const double t_089c62 = w->g - 4.5;
+    g[17] = t_089c62;
+    g[18] = w->g - 5.5;
+    const double t_c218e6 = w->g - 3.5;
+    g[19] = t_c218e6;
+    g[20] = w->g - 1.5;
+    const double t_8f39e9 = w->g - 2.5;
+    g[21] = t_8f39e9;
+    const double t_348e25 = w->g - 5.5;
+    g[22] = t_348e25;
+    const double t_589a0b = w->g - 1.5;
+    g[23] = t_589a0b;
+    const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
+    g[24] = t_019e6b;
+    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
+    g[25] = t - t_98d8a7;
+    g[26] = w->ca_cap - p->ca_cap_min;
+    const double t_681045 = d->ca_t_locked + p->ca_t_check;
+    g[27] = t - t_681045;
+    const double t_683b37 = fabs(w->ca_a_tau);
+    const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
+    g[28] = t_683b37 - t_bc9378;
+    const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
+    g[29] = t_6207a9;
+    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
+    g[30] = t - t_8bddc8;
+    g[31] = w->cb_cap - p->cb_cap_min;
+    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
+    g[32] = t - t_6c8d5c;
+    const double t_089d86 = fabs(w->cb_a_tau);
+    const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
+    g[33] = t_089d86 - t_466be6;
+    const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
+    g[34] = t_404c12;
+    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
+    g[35] = t - t_deaf3e;
+    g[36] = w->ce_cap - p->ce_cap_min;
+    const double t_25228f = d->ce_t_locked + p->ce_t_check;
+    g[37] = t - t_25228f;
+    const double t_cde828 = fabs(w->ce_a_tau);
+    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
+    g[38] = t_cde828 - t_faa38f;
+    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
+    g[39] = t_4b9c01;
+    const double t_317cc4 = p->bc_t_check + d->bc_t_released;
+    g[40] = t - t_317cc4;
+    g[41] = w->bc_cap - p->bc_cap_min;
+    const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
+    g[42] = t - t_0d9695;
+    const double t_c635e1 = fabs(w->bc_a_tau);
+    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
+    g[43] = t_c635e1 - t_048d7e;
+    const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
+    g[44] = t_38ba5a;
+    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
+    g[45] = t - t_7f1fd4;
+    g[46] = w->bd_cap - p->bd_cap_min;
+    const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
+    g[47] = t - t_28fd4d;
+    const double t_b08667 = fabs(w->bd_a_tau);
+    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
+    g[48] = t_b08667 - t_e30387;
 }
 
 /* pre() of the when conditions and bodies: the values before the instant */

@@ -575,11 +575,28 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     return 1;
 }
 
+static void ClutchRig_solve_held(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
+static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
+    w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
+}
+
 void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q, double *g)
 {
-    ClutchRig_vars wv, *w = &wv;
-    ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
+    ClutchRig_vars wv, *w = &wv;  /* the event's solves: the functions as the event sees them */
+    ClutchRig_solve_held(t, x, d, wk, u, p, q, w);
+    ClutchRig_solve_event(t, x, d, wk, u, p, q, w);
     const double t_06540c = w->pump_out_p - q->relief_p_crack;
     g[0] = t_06540c;
     g[1] = x->prv_L;
@@ -601,22 +618,6 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     g[10] = x->piston_x;
     const double t_070576 = 1.0 - x->piston_v/p->piston_v_seat;
     g[11] = t_070576;
-}
-
-static void ClutchRig_solve_held(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
-    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
-}
-
-static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
-    const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
-    w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
 }
 
 /* pre() of the when conditions and bodies: the values before the instant */

@@ -1295,11 +1295,49 @@ int Dct_jac_csc(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *w
     return 1;
 }
 
+static void Dct_solve_held(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
+    const Dct_params *p, const Dct_derived *q, Dct_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pump_out_p = x->line_p;  /* models/lib/hydraulics.spool:49 */
+    const double t_8b11e5 = w->pump_out_p*q->q_39/sqrt(sqrt(q->q_40 + w->pump_out_p*w->pump_out_p));
+    w->lube_a_q = t_8b11e5;  /* models/lib/hydraulics.spool:62 */
+    const double t_672850 = p->rho*w->lube_a_q;
+    w->drain_m_dot = t_672850;  /* models/dct.spool:107 */
+    w->cooler_m_cool = p->m_cool;  /* models/dct.spool:117 */
+    w->cooler_cool_in_T = q->coolant_T;  /* models/lib/thermal.spool:61 */
+    const double t_9c94d0 = p->cooler_cp_cool*w->cooler_m_cool + p->cooler_C_min;
+    w->cooler_Cc = t_9c94d0;  /* models/lib/thermal.spool:187 */
+    const double t_da2692 = w->drain_m_dot*q->cooler_cp_oil + p->cooler_C_min;
+    w->cooler_Co = t_da2692;  /* models/lib/thermal.spool:186 */
+    w->sump_a_T = x->sump_T;  /* models/lib/thermal.spool:52 */
+    const double t_c0d2c7 = w->sump_a_T - w->cooler_cool_in_T;
+    w->cooler_dT_in = t_c0d2c7;  /* models/lib/thermal.spool:188 */
+    const double t_c13842 = w->cooler_dT_in*p->cooler_UA;
+    const double t_ccc69e = 1.0/w->cooler_Co;
+    const double t_58c064 = 1.0/w->cooler_Cc;
+    const double t_cffdaf = p->cooler_UA*(t_ccc69e - t_58c064);
+    const double t_4ff4c3 = t_cffdaf*t_cffdaf;
+    const double t_7036cf = (d->rel_2 ? t_4ff4c3/6.0 + (1.0 - t_cffdaf/2.0) - t_4ff4c3*t_cffdaf/24.0 : (1.0 - exp(-t_cffdaf))*t_cffdaf/(1e-300 + t_4ff4c3));
+    const double t_b0e170 = (t_58c064 + t_ccc69e)*p->cooler_UA;
+    const double t_0e4a13 = t_b0e170*t_b0e170;
+    const double t_ba4428 = (q->q_41 ? t_c13842*t_7036cf/(1.0 + p->cooler_UA*t_7036cf/w->cooler_Cc) : t_c13842*(d->rel_4 ? t_0e4a13/6.0 + (1.0 - t_b0e170/2.0) - t_0e4a13*t_b0e170/24.0 : (1.0 - exp(-t_b0e170))*t_b0e170/(1e-300 + t_0e4a13)));
+    w->cooler_Q = t_ba4428;  /* models/lib/thermal.spool:189 */
+    const double t_e1f68b = w->cooler_Q/w->cooler_Cc + w->cooler_cool_in_T;
+    w->cooler_T_cool_out = t_e1f68b;  /* models/lib/thermal.spool:191 */
+    const double t_d4840c = w->sump_a_T - w->cooler_Q/w->cooler_Co;
+    w->cooler_T_oil_out = t_d4840c;  /* models/lib/thermal.spool:190 */
+    const double t_36c0d9 = (q->q_41 ? w->sump_a_T - w->cooler_T_cool_out : w->cooler_dT_in);
+    w->cooler_dT1 = t_36c0d9;  /* models/lib/thermal.spool:192 */
+    const double t_873a1b = (q->q_41 ? w->cooler_T_oil_out - w->cooler_cool_in_T : w->cooler_T_oil_out - w->cooler_T_cool_out);
+    w->cooler_dT2 = t_873a1b;  /* models/lib/thermal.spool:193 */
+}
+
 void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q, double *g)
 {
-    Dct_vars wv, *w = &wv;
-    Dct_solve_core(t, x, d, wk, u, p, q, w);
+    Dct_vars wv, *w = &wv;  /* the event's solves: the functions as the event sees them */
+    Dct_solve_held(t, x, d, wk, u, p, q, w);
     const double t_23caee = x->pis_1_x - p->pis_1_x_fill;
     g[0] = t_23caee;
     const double t_945f63 = x->pis_2_x - p->pis_2_x_fill;
@@ -1355,46 +1393,6 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     const double t_4bc6c4 = -t_7b4fde;
     g[28] = (d->rel_29 ? t_4bc6c4 : t_7b4fde) - 0.0001;
     g[29] = t_7b4fde;
-}
-
-static void Dct_solve_held(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
-    const Dct_params *p, const Dct_derived *q, Dct_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pump_out_p = x->line_p;  /* models/lib/hydraulics.spool:49 */
-    const double t_8b11e5 = w->pump_out_p*q->q_39/sqrt(sqrt(q->q_40 + w->pump_out_p*w->pump_out_p));
-    w->lube_a_q = t_8b11e5;  /* models/lib/hydraulics.spool:62 */
-    const double t_672850 = p->rho*w->lube_a_q;
-    w->drain_m_dot = t_672850;  /* models/dct.spool:107 */
-    w->cooler_m_cool = p->m_cool;  /* models/dct.spool:117 */
-    w->cooler_cool_in_T = q->coolant_T;  /* models/lib/thermal.spool:61 */
-    const double t_9c94d0 = p->cooler_cp_cool*w->cooler_m_cool + p->cooler_C_min;
-    w->cooler_Cc = t_9c94d0;  /* models/lib/thermal.spool:187 */
-    const double t_da2692 = w->drain_m_dot*q->cooler_cp_oil + p->cooler_C_min;
-    w->cooler_Co = t_da2692;  /* models/lib/thermal.spool:186 */
-    w->sump_a_T = x->sump_T;  /* models/lib/thermal.spool:52 */
-    const double t_c0d2c7 = w->sump_a_T - w->cooler_cool_in_T;
-    w->cooler_dT_in = t_c0d2c7;  /* models/lib/thermal.spool:188 */
-    const double t_c13842 = w->cooler_dT_in*p->cooler_UA;
-    const double t_ccc69e = 1.0/w->cooler_Co;
-    const double t_58c064 = 1.0/w->cooler_Cc;
-    const double t_cffdaf = p->cooler_UA*(t_ccc69e - t_58c064);
-    const double t_4ff4c3 = t_cffdaf*t_cffdaf;
-    const double t_80137d = -t_cffdaf;
-    const double t_7036cf = (d->rel_2 ? t_4ff4c3/6.0 + (1.0 - t_cffdaf/2.0) - t_4ff4c3*t_cffdaf/24.0 : (1.0 - exp(t_80137d))*t_cffdaf/(1e-300 + t_4ff4c3));
-    const double t_b0e170 = (t_58c064 + t_ccc69e)*p->cooler_UA;
-    const double t_0e4a13 = t_b0e170*t_b0e170;
-    const double t_114a95 = -t_b0e170;
-    const double t_ba4428 = (q->q_41 ? t_c13842*t_7036cf/(1.0 + p->cooler_UA*t_7036cf/w->cooler_Cc) : t_c13842*(d->rel_4 ? t_0e4a13/6.0 + (1.0 - t_b0e170/2.0) - t_0e4a13*t_b0e170/24.0 : (1.0 - exp(t_114a95))*t_b0e170/(1e-300 + t_0e4a13)));
-    w->cooler_Q = t_ba4428;  /* models/lib/thermal.spool:189 */
-    const double t_e1f68b = w->cooler_Q/w->cooler_Cc + w->cooler_cool_in_T;
-    w->cooler_T_cool_out = t_e1f68b;  /* models/lib/thermal.spool:191 */
-    const double t_d4840c = w->sump_a_T - w->cooler_Q/w->cooler_Co;
-    w->cooler_T_oil_out = t_d4840c;  /* models/lib/thermal.spool:190 */
-    const double t_36c0d9 = (q->q_41 ? w->sump_a_T - w->cooler_T_cool_out : w->cooler_dT_in);
-    w->cooler_dT1 = t_36c0d9;  /* models/lib/thermal.spool:192 */
-    const double t_873a1b = (q->q_41 ? w->cooler_T_oil_out - w->cooler_cool_in_T : w->cooler_T_oil_out - w->cooler_T_cool_out);
-    w->cooler_dT2 = t_873a1b;  /* models/lib/thermal.spool:193 */
 }
 
 /* pre() of the when conditions and bodies: the values before the instant */

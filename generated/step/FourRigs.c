@@ -1812,11 +1812,37 @@ int FourRigs_jac_csc(double t, const FourRigs_state *x, const FourRigs_discrete 
     return 1;
 }
 
+static void FourRigs_solve_held(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
+}
+
+static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:31 */
+    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:31 */
+    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:31 */
+    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:31 */
+    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:34 */
+    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:34 */
+    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:34 */
+    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:34 */
+    w->pid_1_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_2_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_3_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
+}
+
 void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q, double *g)
 {
-    FourRigs_vars wv, *w = &wv;
-    FourRigs_solve_core(t, x, d, wk, u, p, q, w);
+    FourRigs_vars wv, *w = &wv;  /* the event's solves: the functions as the event sees them */
+    FourRigs_solve_held(t, x, d, wk, u, p, q, w);
+    FourRigs_solve_event(t, x, d, wk, u, p, q, w);
     const double t_06540c = w->pump_out_p - q->relief_p_crack;
     g[0] = t_06540c;
     g[1] = x->prv_1_L;
@@ -1895,31 +1921,6 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[43] = x->piston_4_x;
     const double t_bb06f4 = 1.0 - x->piston_4_v/p->piston_4_v_seat;
     g[44] = t_bb06f4;
-}
-
-static void FourRigs_solve_held(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
-    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
-}
-
-static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
-    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:31 */
-    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:31 */
-    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:31 */
-    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:31 */
-    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:34 */
-    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:34 */
-    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:34 */
-    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:34 */
-    w->pid_1_row = 0.0;  /* models/four_rigs.spool:37 */
-    w->pid_2_row = 0.0;  /* models/four_rigs.spool:37 */
-    w->pid_3_row = 0.0;  /* models/four_rigs.spool:37 */
-    w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
 }
 
 /* pre() of the when conditions and bodies: the values before the instant */
