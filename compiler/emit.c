@@ -66,6 +66,7 @@ typedef struct Emit {
     int *aff_tag, *aff_val, capaff, aff_gen;      /* newton_linear's memo, by node id */
     int part_macro;                               /* NAME_PART defined in the file being written */
     int one_pass;                                 /* linear blocks without their refinement (linear_passes) */
+    int use_recip;                                /* divisions by parameters as products (event_recip) */
 } Emit;
 
 /* ------------------------------------------------------------ names */
@@ -682,6 +683,27 @@ static int held_of(void *ctx, const Expr *e)
    residuals, derivatives and Jacobians of both systems (the operands'
    own relations too), each once. == and != are computed where they are
    used (a held x == 0 would be false for good). */
+/* cse_set_recip's callback: in the event code (em->use_recip) a division
+   by a parameter c is a product with the derived value 1/c
+   (sched_hoist_params, fs->recip) */
+static const char *recip_of(void *ctx, const Expr *c)
+{
+    Emit *em = ctx;
+    const FlatSystem *fs = em->fs;
+    if (!em->use_recip || c->kind != EX_VAR || c->var >= fs->nrecip || fs->recip[c->var] < 0)
+        return NULL;
+    return arena_printf(em->a, "q->%s", em->field[fs->recip[c->var]]);
+}
+
+/* Whether the event code multiplies by reciprocals: its conditions, bodies
+   and solves, and NAME_roots with them (numerics.md §10). Only where the
+   zero-crossing functions come from the event's own solves: CVODE's roots
+   and the relations the event evaluates are then the same bits. */
+static int event_recip(const Emit *em)
+{
+    return em->roots_by_event || em->s->nroots == 0;
+}
+
 static void collect_held(Emit *em, Expr *e)
 {
     int i;
@@ -2800,11 +2822,13 @@ static void emit_roots(Emit *em, FILE *f)
     else
         fputs("    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n", f);
     scope_reset(em);
+    em->use_recip = em->roots_by_event;           /* as the event computes them (event_recip) */
     for (i = 0; i < s->nroots; i++) {
         const Expr *r = s->roots[i];
         Expr *diff = expr_sub(em->fs->pool, r->a[0], r->a[1]);
         emit_assign(em, f, "    ", arena_printf(em->a, "g[%d]", i), diff, NO_SPAN);
     }
+    em->use_recip = 0;
     if (!s->nroots)
         fputs("    (void)g;\n", f);
     fprintf(f, "}\n\n");
@@ -2831,6 +2855,7 @@ static void emit_solve_event(Emit *em, FILE *f)
     if (!(em->fs->nwhens || em->nheld) || !em->nevent)
         return;
     em->one_pass = 1;                             /* read by comparisons only (linear_passes) */
+    em->use_recip = event_recip(em);
     if (em->nheldsteps)
         emit_masked_solve(em, f, "solve_held", em->heldmask);
     if (em->nreststeps) {
@@ -2840,6 +2865,7 @@ static void emit_solve_event(Emit *em, FILE *f)
         emit_masked_solve(em, f, "solve_event", rest);
     }
     em->one_pass = 0;
+    em->use_recip = 0;
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2854,6 +2880,7 @@ static void emit_held_update(Emit *em, FILE *f)
                "    int changed = 0;\n    double c;\n", M, model_args(em, 0, 1), M);
     fprintf(f, "    (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
     em->live = 1;
+    em->use_recip = event_recip(em);
     scope_reset(em);
     for (k = 0; k < em->nheld; k++) {
         emit_assign(em, f, "    ", "c", em->held[k], NO_SPAN);
@@ -2861,6 +2888,7 @@ static void emit_held_update(Emit *em, FILE *f)
                    "        if (flip)\n            flip[%d] = 1;\n    }\n", k, k, em->fs->nwhens + k);
     }
     em->live = 0;
+    em->use_recip = 0;
     fprintf(f, "    return changed;\n}\n\n");
 }
 
@@ -2892,22 +2920,29 @@ static void emit_pre_copy(Emit *em, FILE *f)
 
 static void emit_event_body(Emit *em, FILE *f);
 
+/* What fn prints, in memory (free it), for what must be printed above it */
+static char *emit_to_memory(Emit *em, void (*fn)(Emit *, FILE *), size_t *len)
+{
+    char *text = NULL;
+    FILE *mem = open_memstream(&text, len);
+    if (!mem)
+        INTERNAL("out of memory");
+    fn(em, mem);
+    if (fclose(mem) != 0)
+        INTERNAL("out of memory");
+    return text;
+}
+
 /* NAME_event_once into memory first: the NAME_pre struct above it holds
    the variables its pre() reads, known once it is printed. */
 static void emit_event(Emit *em, FILE *f)
 {
-    FILE *body;
-    char *text = NULL;
+    char *text;
     size_t len = 0;
     int v, n = 0;
     em->pre_used = arena_alloc(em->a, (size_t)em->fs->nvars + 1);
     memset(em->pre_used, 0, (size_t)em->fs->nvars + 1);
-    body = open_memstream(&text, &len);
-    if (!body)
-        INTERNAL("out of memory");
-    emit_event_body(em, body);
-    if (fclose(body) != 0)
-        INTERNAL("out of memory");
+    text = emit_to_memory(em, emit_event_body, &len);
     fprintf(f, "/* pre() of the when conditions and bodies: the values before the instant */\ntypedef struct %s_pre {\n",
             em->M);
     for (v = 0; v < em->fs->nvars; v++)
@@ -2940,6 +2975,7 @@ static void emit_event_body(Emit *em, FILE *f)
         fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
+    em->use_recip = event_recip(em);
     /* every condition from the same solve, before any body runs: a body
        that makes another condition true fires it in the next pass */
     scope_reset(em);
@@ -2981,6 +3017,7 @@ static void emit_event_body(Emit *em, FILE *f)
     }
     em->live = 0;
     em->use_pre_copy = 0;
+    em->use_recip = 0;
     fprintf(f, "    return changed;\n}\n\n");
 
     fprintf(f, "int %s_event(double t, %s)\n{\n", M, model_args(em, 1, 1));
@@ -3355,8 +3392,7 @@ static void emit_source(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     int i;
-    FILE *body;
-    char *text = NULL;
+    char *text;
     size_t len = 0;
     fprintf(f, "/*\n** %s.c: generated by spool %s from %s; do not edit.\n"
                "** C99, <math.h> only; no allocation, no globals, fixed work per call.\n*/\n",
@@ -3364,12 +3400,7 @@ static void emit_source(Emit *em, FILE *f)
     fprintf(f, "#include <math.h>\n\n#include \"%s.h\"\n\n", em->M);
     /* the model's functions first, into memory: the interpolation helpers
        printed above them are the ones they call (all static, none unused) */
-    body = open_memstream(&text, &len);
-    if (!body)
-        INTERNAL("out of memory");
-    emit_source_body(em, body);
-    if (fclose(body) != 0)
-        INTERNAL("out of memory");
+    text = emit_to_memory(em, emit_source_body, &len);
     emit_tables(em, f);
     name_table(em, f, "state", ROLE_X);
     name_table(em, f, "input", ROLE_U);
@@ -3768,6 +3799,7 @@ static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
     if (em->rt)
         collect_held_schedule(em, em->rt);
     cse_set_held(em->cse, held_of, em);
+    cse_set_recip(em->cse, recip_of, em);         /* inactive until em->use_recip */
     compute_core(em);
     if (em->rt)
         compute_rt_masks(em);

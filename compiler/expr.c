@@ -1402,6 +1402,8 @@ struct CseSet {
     int last;                                     /* the largest scope number given out */
     ExprHeld held;                                /* relations read from memory, or NULL */
     void *held_ctx;
+    ExprRecip recip;                              /* divisions printed as products, or NULL */
+    void *recip_ctx;
     int stable;                                   /* name temporaries by content (cse_set_stable) */
     Memo names;                                   /* node -> i: its stable name, j: 1 if it has one */
     Memo taken;                                   /* stable names given out (key: name + 1) */
@@ -1417,6 +1419,12 @@ void cse_set_held(CseSet *s, ExprHeld held, void *ctx)
 {
     s->held = held;
     s->held_ctx = ctx;
+}
+
+void cse_set_recip(CseSet *s, ExprRecip recip, void *ctx)
+{
+    s->recip = recip;
+    s->recip_ctx = ctx;
 }
 
 /* The slot of a relation the C code reads instead of computing, or -1. */
@@ -1635,6 +1643,13 @@ static void cprint(Printer *pr, const Expr *e, int boolean)
         break;
     case EX_ADD: case EX_SUB: case EX_MUL: case EX_DIV: {
         int sw = c_swapped(pr, e);
+        const char *rc = e->kind == EX_DIV && pr->cse && pr->cse->recip ? pr->cse->recip(pr->cse->recip_ctx, e->a[1])
+                                                                        : NULL;
+        if (rc) {                                 /* a / c as a*(1/c): the same precedence, a product */
+            c_operand(pr, e->a[0], prec, 0, 0);
+            fprintf(f, "*%s", rc);
+            break;
+        }
         c_operand(pr, e->a[sw], prec, 0, 0);
         fputs(binary_op_text(e->kind), f);
         c_operand(pr, e->a[1 - sw], prec + 1, 1, 0);

@@ -1090,6 +1090,67 @@ static void hoist_schedule(Hoist *h, Schedule *s)
         s->der[i] = hoist(h, s->der[i]);
 }
 
+/* fs->recip[c] for every parameter or derived value c that e divides by
+   (below e, each node once: seen by node id): the derived value 1/c, made
+   by hoist as any parameter-only expression is. */
+static void recip_walk(Hoist *h, const Expr *e, char **seen, int *capseen)
+{
+    FlatSystem *fs = h->fs;
+    int i;
+    if (e->id >= *capseen) {
+        int old = *capseen;
+        *seen = arena_grow(fs->arena, *seen, capseen, e->id + 1, 1);
+        memset(*seen + old, 0, (size_t)(*capseen - old));
+    }
+    if ((*seen)[e->id])
+        return;
+    (*seen)[e->id] = 1;
+    if (e->kind == EX_DIV && e->a[1]->kind == EX_VAR &&
+        (fs->vars[e->a[1]->var].kind == VK_PARAM || fs->vars[e->a[1]->var].kind == VK_DPARAM)) {
+        const int c = e->a[1]->var;
+        if (c >= fs->nrecip || fs->recip[c] < 0) {
+            Expr *r = hoist(h, expr_div(fs->pool, expr_num(fs->pool, 1), e->a[1]));
+            if (r->kind == EX_VAR) {
+                if (fs->nvars > fs->nrecip) {
+                    int old = fs->nrecip, cap = fs->nrecip, k;
+                    fs->recip = arena_grow(fs->arena, fs->recip, &cap, fs->nvars, sizeof *fs->recip);
+                    fs->nrecip = fs->nvars;
+                    for (k = old; k < fs->nrecip; k++)
+                        fs->recip[k] = -1;
+                }
+                fs->recip[c] = r->var;
+            }
+        }
+    }
+    for (i = 0; i < e->nargs; i++)
+        recip_walk(h, e->a[i], seen, capseen);
+}
+
+/* The reciprocals the event code multiplies by (emit.c: the event's solves,
+   its conditions and bodies, NAME_roots; numerics.md §10): of every
+   parameter a step, a zero-crossing function or a when statement divides by. */
+static void recip_schedule(Hoist *h, const Schedule *s)
+{
+    FlatSystem *fs = h->fs;
+    char *seen = NULL;
+    int capseen = 0, i, j;
+    for (i = 0; i < s->nsteps; i++) {
+        const SchedStep *st = &s->steps[i];
+        for (j = 0; j < st->n; j++)
+            recip_walk(h, st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], &seen, &capseen);
+        for (j = 0; st->kind == SK_NEWTON && j < st->n * st->n; j++)
+            recip_walk(h, st->jac[j], &seen, &capseen);
+    }
+    for (i = 0; i < s->nroots; i++)
+        recip_walk(h, s->roots[i], &seen, &capseen);
+    for (i = 0; i < fs->nwhens; i++) {
+        if (fs->whens[i].cond)
+            recip_walk(h, fs->whens[i].cond, &seen, &capseen);
+        for (j = 0; j < fs->whens[i].nacts; j++)
+            recip_walk(h, fs->whens[i].acts[j].value, &seen, &capseen);
+    }
+}
+
 /* Move the work that depends on parameters only out of every call: sin of a
    spool angle, sqrt(2/rho) of an orifice, K/M of a spring become derived
    parameters. The emitted code reads them from the parameter struct. */
@@ -1099,6 +1160,7 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
     memset(&h, 0, sizeof h);
     h.fs = full->fs;
     hoist_schedule(&h, full);
+    recip_schedule(&h, full);
     if (rt) {
         FlatSystem *rfs = rt->fs;
         h.recip = 1;                              /* other results: forget the full system's */

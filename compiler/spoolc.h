@@ -366,6 +366,11 @@ void cse_leave(CseSet *s, int saved);
    temporaries skip a held relation's operands. */
 typedef int (*ExprHeld)(void *ctx, const Expr *e);
 void cse_set_held(CseSet *s, ExprHeld held, void *ctx);
+/* Divisions printed as products: recip(ctx, c) gives the C text of 1/c (a
+   derived parameter) for a denominator c, or NULL to print a / c; a / c
+   then prints as a*(that). NULL (the default) prints every division. */
+typedef const char *(*ExprRecip)(void *ctx, const Expr *c);
+void cse_set_recip(CseSet *s, ExprRecip recip, void *ctx);
 
 /* --------------------------------------------------------------- flatten.c */
 
@@ -452,6 +457,8 @@ typedef struct FlatSystem {
     FlatTable *tables; int ntables, captables;
     FlatOutput *outputs; int noutputs, capoutputs;
     FlatEq *ieqs;    int nieqs, capieqs;          /* initial equations: hold at t0 only */
+    int *recip;      int nrecip;                  /* per var: the derived var holding 1/var, or -1
+                                                     (sched_hoist_params; the event code's divisions) */
 } FlatSystem;
 
 /* sema.c: names, types, units over the AST of the main file and imports;

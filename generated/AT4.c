@@ -692,6 +692,75 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_92 = -p->a24_piston_k_seat;
     q->q_93 = 1.0/p->a24_piston_gamma;
     q->q_94 = q->a24_piston_R_mean*(q->a24_piston_n*p->a24_piston_mu);
+    q->q_95 = 1.0/q->q_27;
+    const double t_22be13 = 1.0/p->fd_r;
+    q->q_96 = t_22be13;
+    q->q_97 = 1.0/q->q_28;
+    q->q_98 = 1.0/p->a123_piston_dx_ref;
+    q->q_99 = 1.0/p->a123_piston_v_pack;
+    q->q_100 = 1.0/p->veh_v_eps;
+    q->q_101 = 1.0/p->a24_piston_dx_ref;
+    q->q_102 = 1.0/p->a24_piston_v_pack;
+    q->q_103 = 1.0/p->p2_S;
+    q->q_104 = 1.0/p->a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->a1r_piston_v_pack;
+    q->q_106 = 1.0/p->a34_piston_dx_ref;
+    q->q_107 = 1.0/p->a34_piston_v_pack;
+    q->q_108 = 1.0/p->tc_sr_blend;
+    q->q_109 = 1.0/q->q_35;
+    q->q_110 = 1.0/q->q_40;
+    q->q_111 = 1.0/p->sun2_J;
+    q->q_112 = 1.0/p->c24_w_mu;
+    q->q_113 = 1.0/p->p2_R;
+    q->q_114 = 1.0/q->q_39;
+    q->q_115 = 1.0/p->p1_R;
+    q->q_116 = 1.0/p->c1r_w_mu;
+    q->q_117 = 1.0/p->c34_w_mu;
+    q->q_118 = 1.0/p->c1r_T_lock;
+    q->q_119 = 1.0/p->turbine_J;
+    q->q_120 = 1.0/p->c123_w_mu;
+    q->q_121 = 1.0/p->sun1_J;
+    q->q_122 = 1.0/p->c123_T_lock;
+    q->q_123 = 1.0/p->c34_T_lock;
+    q->q_124 = 1.0/p->c24_T_lock;
+    q->q_125 = 1.0/p->eng_J;
+    q->q_126 = 1.0/p->line_pipe_V;
+    q->q_127 = 1.0/p->a1r_prv_v_stop;
+    q->q_128 = 1.0/p->a1r_prv_M;
+    q->q_129 = 1.0/p->a1r_piston_v_s;
+    q->q_130 = 1.0/p->a1r_piston_v_eps;
+    q->q_131 = 1.0/p->a1r_piston_v_seat;
+    q->q_132 = 1.0/p->a1r_piston_M;
+    q->q_133 = 1.0/p->a1r_piston_V;
+    q->q_134 = 1.0/p->a123_prv_v_stop;
+    q->q_135 = 1.0/p->a123_prv_M;
+    q->q_136 = 1.0/p->a123_piston_v_s;
+    q->q_137 = 1.0/p->a123_piston_v_eps;
+    q->q_138 = 1.0/p->a123_piston_v_seat;
+    q->q_139 = 1.0/p->a123_piston_M;
+    q->q_140 = 1.0/p->a123_piston_V;
+    q->q_141 = 1.0/p->a34_prv_v_stop;
+    q->q_142 = 1.0/p->a34_prv_M;
+    q->q_143 = 1.0/p->a34_piston_v_s;
+    q->q_144 = 1.0/p->a34_piston_v_eps;
+    q->q_145 = 1.0/p->a34_piston_v_seat;
+    q->q_146 = 1.0/p->a34_piston_M;
+    q->q_147 = 1.0/p->a34_piston_V;
+    q->q_148 = 1.0/p->a24_prv_v_stop;
+    q->q_149 = 1.0/p->a24_prv_M;
+    q->q_150 = 1.0/p->a24_piston_v_s;
+    q->q_151 = 1.0/p->a24_piston_v_eps;
+    q->q_152 = 1.0/p->a24_piston_v_seat;
+    q->q_153 = 1.0/p->a24_piston_M;
+    q->q_154 = 1.0/p->a24_piston_V;
+    q->q_155 = 1.0/p->a1r_pid_Kf;
+    q->q_156 = 1.0/p->a123_pid_Kf;
+    q->q_157 = 1.0/p->a34_pid_Kf;
+    q->q_158 = 1.0/p->a24_pid_Kf;
+    q->q_159 = 1.0/p->ctl_S1;
+    q->q_160 = 1.0/p->ctl_t_torque;
+    q->q_161 = 1.0/p->ctl_t_inertia;
+    q->q_162 = 1.0/p->ctl_t_apply;
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -1617,7 +1686,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[31] = 1;
     }
-    const double t_7084af = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    const double t_7084af = ((double)(1.0 + x->a123_piston_v*q->q_99 > 0.0));
     c = t_7084af;
     if (d->rel_1 != c) {
         d->rel_1 = c;
@@ -1641,7 +1710,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[34] = 1;
     }
-    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v*q->q_102 > 0.0));
     c = t_ba9907;
     if (d->rel_4 != c) {
         d->rel_4 = c;
@@ -1657,7 +1726,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[36] = 1;
     }
-    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v*q->q_105 > 0.0));
     c = t_91db37;
     if (d->rel_6 != c) {
         d->rel_6 = c;
@@ -1673,7 +1742,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[38] = 1;
     }
-    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v*q->q_107 > 0.0));
     c = t_1e8c84;
     if (d->rel_8 != c) {
         d->rel_8 = c;
@@ -1785,7 +1854,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[52] = 1;
     }
-    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_e8f8c6 = x->a1r_prv_v*q->q_127;
     const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
     c = t_c9687f;
     if (d->rel_22 != c) {
@@ -1835,7 +1904,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[58] = 1;
     }
-    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v*q->q_131 > 0.0));
     c = t_75de33;
     if (d->rel_28 != c) {
         d->rel_28 = c;
@@ -1851,7 +1920,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[60] = 1;
     }
-    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_454850 = x->a123_prv_v*q->q_134;
     const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
     c = t_81330c;
     if (d->rel_30 != c) {
@@ -1901,7 +1970,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[66] = 1;
     }
-    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v*q->q_138 > 0.0));
     c = t_cf421a;
     if (d->rel_36 != c) {
         d->rel_36 = c;
@@ -1917,7 +1986,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[68] = 1;
     }
-    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_4004cc = x->a34_prv_v*q->q_141;
     const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
     c = t_46c035;
     if (d->rel_38 != c) {
@@ -1967,7 +2036,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[74] = 1;
     }
-    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v*q->q_145 > 0.0));
     c = t_92d3a1;
     if (d->rel_44 != c) {
         d->rel_44 = c;
@@ -1983,7 +2052,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[76] = 1;
     }
-    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_8f2ff3 = x->a24_prv_v*q->q_148;
     const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
     c = t_9d6fca;
     if (d->rel_46 != c) {
@@ -2033,7 +2102,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[82] = 1;
     }
-    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v*q->q_152 > 0.0));
     c = t_2e1563;
     if (d->rel_52 != c) {
         d->rel_52 = c;
@@ -2065,9 +2134,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[86] = 1;
     }
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_6135c0 = t_2bb1a0*q->q_106;
     const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
-    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v*q->q_107 : 0.0)*t_422534;
     c = ((double)(t_0dc57f > 0.0));
     if (d->rel_56 != c) {
         d->rel_56 = c;
@@ -2076,9 +2145,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[87] = 1;
     }
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_ecc36b = t_7127f6*q->q_98;
     const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
-    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v*q->q_99 : 0.0)*t_f9e8a0;
     c = ((double)(t_1e001a > 0.0));
     if (d->rel_57 != c) {
         d->rel_57 = c;
@@ -2087,9 +2156,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[88] = 1;
     }
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_9bf71c = t_f857d9*q->q_104;
     const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
-    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v*q->q_105 : 0.0);
     c = ((double)(t_9cc642 > 0.0));
     if (d->rel_58 != c) {
         d->rel_58 = c;
@@ -2098,9 +2167,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[89] = 1;
     }
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_dbd57b = t_0f5474*q->q_101;
     const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
-    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v*q->q_102 : 0.0);
     c = ((double)(t_6992f4 > 0.0));
     if (d->rel_59 != c) {
         d->rel_59 = c;
@@ -2108,7 +2177,7 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[90] = 1;
     }
-    c = ((double)((x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27/p->fd_r/q->q_28 < 0.0));
+    c = ((double)((x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)*q->q_95*q->q_96*q->q_97 < 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -2467,7 +2536,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = 1.0/q->q_28;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2475,13 +2545,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_34f2ee = 1.0/p->a123_piston_dx_ref;
         const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
         const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
         const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
         const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
-        part[0] = t_261328*(d->rel_0 ? 1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        part[0] = t_261328*(d->rel_0 ? t_34f2ee*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        const double t_e5e88b = 1.0/p->a123_piston_v_pack;
         const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
-        part[1] = (d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+        part[1] = (d->rel_1 ? t_e5e88b : 0.0)*t_f9e8a0;
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2505,8 +2577,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
+        const double t_afe5ea = 1.0/p->veh_v_eps;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
+        part[0] = q->q_29*(t_afe5ea*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2534,8 +2607,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
+        const double t_afe5ea = 1.0/p->veh_v_eps;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        const double t_308aff = t_afe5ea*(1.0 - (t_9a2626*t_9a2626));
         const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
         part[0] = t_308aff*t_88cd78;
         part[1] = p->veh_F_brake_max*t_9a2626;
@@ -2563,10 +2637,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
         const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
         const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+        const double t_3d0bf7 = 1.0/p->a24_piston_dx_ref;
         const double t_023156 = p->a24_piston_k_pack*t_0f5474;
-        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*(1.0/p->a24_piston_dx_ref)*t_023156 : 0.0);
+        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*t_3d0bf7*t_023156 : 0.0);
         const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
-        part[1] = t_ecbb88*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t_e952e1 = 1.0/p->a24_piston_v_pack;
+        part[1] = t_ecbb88*(d->rel_4 ? t_e952e1 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2591,13 +2667,15 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_4173b0 = 1.0/p->a1r_piston_dx_ref;
         const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
         const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
         const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
         const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
-        part[0] = t_56bb6e*(d->rel_5 ? 1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
+        part[0] = t_56bb6e*(d->rel_5 ? t_4173b0*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
         const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
-        part[1] = t_e0afff*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        const double t_745860 = 1.0/p->a1r_piston_v_pack;
+        part[1] = t_e0afff*(d->rel_6 ? t_745860 : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2614,12 +2692,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[6];
         const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
         const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_e8929c = 1.0/p->a34_piston_dx_ref;
         const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
         const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
         const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        part[0] = (d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
+        part[0] = (d->rel_7 ? t_f21531*(t_e8929c*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
         const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
-        part[1] = t_422534*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t_393f13 = 1.0/p->a34_piston_v_pack;
+        part[1] = t_422534*(d->rel_8 ? t_393f13 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2663,8 +2743,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
         const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
         const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_ed1a31 = 1.0/q->q_35;
         const double t_b1b212 = (t_2d611c*t_2d611c);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*(1.0/q->q_35)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
+        const double t_f55091 = 1.0/p->tc_sr_blend;
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*t_ed1a31) + t_b1b212*(-t_f55091)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
@@ -3331,14 +3413,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        part[0] = 1.0/p->sun1_J;
+        const double t_71fb10 = 1.0/p->sun1_J;
+        part[0] = t_71fb10;
         for (col = 0; col < 29; col++)
             sw[1711 + col] = 0
                 + part[0] * sw[1421 + col];
     }
     {
         double part[3];
-        part[0] = 1.0/p->turbine_J;
+        const double t_5bc56a = 1.0/p->turbine_J;
+        part[0] = t_5bc56a;
         const double t_527953 = -1.0/p->turbine_J;
         part[1] = t_527953;
         for (col = 0; col < 29; col++)
@@ -3552,9 +3636,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = 1.0/p->eng_J;
-        part[1] = -1.0/p->eng_J;
         const double t_4251f9 = 1.0/p->eng_J;
+        part[0] = t_4251f9;
+        part[1] = -1.0/p->eng_J;
         part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
@@ -3880,8 +3964,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        part[0] = 1.0/p->a1r_prv_M;
         const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[0] = t_5f14eb;
         part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
@@ -3940,10 +4024,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
         const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
         part[0] = t_5543b1*(t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m) + p->a1r_piston_k_m);
+        const double t_08411a = 1.0/p->a1r_piston_v_s;
         const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
         const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
         const double t_b8ab27 = t_8743e6*t_b6ce1d + (p->a1r_piston_c_m + t_390a5a);
-        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*(1.0/p->a1r_piston_v_s)))*t_b6ce1d) + t_b8ab27*(1.0/p->a1r_piston_v_eps*(1.0 - (t_5543b1*t_5543b1)));
+        const double t_c2d4b9 = 1.0/p->a1r_piston_v_eps;
+        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*t_08411a))*t_b6ce1d) + t_b8ab27*(t_c2d4b9*(1.0 - (t_5543b1*t_5543b1)));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3954,7 +4040,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_d659fd = (d->rel_28 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
         part[0] = (d->rel_27 ? t_d659fd*q->q_74 : 0.0);
         const double t_a94826 = x->a1r_piston_x*q->q_74;
-        part[1] = (d->rel_27 ? t_a94826*(d->rel_28 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_e158bc = 1.0/p->a1r_piston_v_seat;
+        part[1] = (d->rel_27 ? t_a94826*(d->rel_28 ? -t_e158bc : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3962,7 +4049,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        part[0] = 1.0/p->a1r_piston_M;
+        const double t_30b350 = 1.0/p->a1r_piston_M;
+        part[0] = t_30b350;
         part[1] = p->a1r_piston_A/p->a1r_piston_M;
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
@@ -4036,8 +4124,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        part[0] = 1.0/p->a123_prv_M;
         const double t_e7084e = 1.0/p->a123_prv_M;
+        part[0] = t_e7084e;
         part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
@@ -4096,10 +4184,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
         const double t_8415cc = exp(-(t_9d830d*t_9d830d));
         part[0] = t_ce2891*((p->a123_piston_k_s - p->a123_piston_k_m)*t_8415cc + p->a123_piston_k_m);
+        const double t_1b274b = 1.0/p->a123_piston_v_s;
         const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
         const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_488335 = 1.0/p->a123_piston_v_eps;
         const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
-        part[1] = -(1.0/p->a123_piston_v_s*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)*t_26e04d;
+        part[1] = -(t_1b274b*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*t_488335*t_26e04d;
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -4109,8 +4199,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         const double t_b23572 = (d->rel_36 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
         part[0] = (d->rel_35 ? q->q_80*t_b23572 : 0.0);
+        const double t_b8c6c2 = 1.0/p->a123_piston_v_seat;
         const double t_9adbdc = q->q_80*x->a123_piston_x;
-        part[1] = (d->rel_35 ? (d->rel_36 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
+        part[1] = (d->rel_35 ? (d->rel_36 ? -t_b8c6c2 : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4118,7 +4209,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        part[0] = 1.0/p->a123_piston_M;
+        const double t_d96e2b = 1.0/p->a123_piston_M;
+        part[0] = t_d96e2b;
         part[1] = p->a123_piston_A/p->a123_piston_M;
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
@@ -4192,8 +4284,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        part[0] = 1.0/p->a34_prv_M;
         const double t_62702c = 1.0/p->a34_prv_M;
+        part[0] = t_62702c;
         part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
@@ -4254,8 +4346,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[0] = t_0f3abe*((p->a34_piston_k_s - p->a34_piston_k_m)*t_746992 + p->a34_piston_k_m);
         const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
         const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_e5349d = 1.0/p->a34_piston_v_s;
+        const double t_386bc3 = 1.0/p->a34_piston_v_eps;
         const double t_711ff2 = t_225952*t_746992 + (p->a34_piston_c_m + t_d32e82);
-        part[1] = t_225952*(-(2.0*t_515770*(1.0/p->a34_piston_v_s))*t_746992)*t_0f3abe + 1.0/p->a34_piston_v_eps*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
+        part[1] = t_225952*(-(2.0*t_515770*t_e5349d)*t_746992)*t_0f3abe + t_386bc3*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -4265,8 +4359,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         const double t_a4f0ad = (d->rel_44 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
         part[0] = (d->rel_43 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_cfc2b5 = 1.0/p->a34_piston_v_seat;
         const double t_bf5fd2 = x->a34_piston_x*q->q_86;
-        part[1] = (d->rel_43 ? (d->rel_44 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
+        part[1] = (d->rel_43 ? (d->rel_44 ? -t_cfc2b5 : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4274,7 +4369,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        part[0] = 1.0/p->a34_piston_M;
+        const double t_96acd9 = 1.0/p->a34_piston_M;
+        part[0] = t_96acd9;
         part[1] = p->a34_piston_A/p->a34_piston_M;
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
@@ -4348,8 +4444,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        part[0] = 1.0/p->a24_prv_M;
         const double t_836b98 = 1.0/p->a24_prv_M;
+        part[0] = t_836b98;
         part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
@@ -4411,7 +4507,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
         const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
         const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
-        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132))))*t_4295a6;
+        const double t_6eedad = 1.0/p->a24_piston_v_eps;
+        const double t_125225 = 1.0/p->a24_piston_v_s;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*t_6eedad) + t_579302*(t_9705c5*(-(t_125225*(2.0*t_9e8132))))*t_4295a6;
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4421,8 +4519,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         const double t_dc35f2 = (d->rel_52 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
         part[0] = (d->rel_51 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_8a1088 = 1.0/p->a24_piston_v_seat;
         const double t_a65020 = x->a24_piston_x*q->q_92;
-        part[1] = (d->rel_51 ? (d->rel_52 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
+        part[1] = (d->rel_51 ? (d->rel_52 ? -t_8a1088 : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4430,7 +4529,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        part[0] = 1.0/p->a24_piston_M;
+        const double t_730032 = 1.0/p->a24_piston_M;
+        part[0] = t_730032;
         part[1] = p->a24_piston_A/p->a24_piston_M;
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
@@ -4533,42 +4633,42 @@ static void AT4_solve_held(double t, const AT4_state *x, const AT4_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)*q->q_95;
     w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t_5c4318 = w->out_b_w/p->fd_r;
+    const double t_5c4318 = w->out_b_w*q->q_96;
     w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
-    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    const double t_76dbb7 = w->fd_b_w*q->q_97;
     w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
-    const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+    const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v*q->q_99 : 0.0);
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_ecc36b = t_7127f6*q->q_98;
     const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
     const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
     const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
     const double t_1e001a = t_261328*t_f9e8a0;
     w->c123_F = t_1e001a;  /* models/lib/clutch.spool:98 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_dbd57b = t_0f5474*q->q_101;
     const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
     const double t_023156 = p->a24_piston_k_pack*t_0f5474;
     const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
-    const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v*q->q_102 : 0.0);
     const double t_6992f4 = t_ecbb88*t_929977;
     w->c24_F = t_6992f4;  /* models/lib/clutch.spool:98 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_9bf71c = t_f857d9*q->q_104;
     const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
     const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
     const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
-    const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v*q->q_105 : 0.0);
     const double t_9cc642 = t_e0afff*t_56bb6e;
     w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:98 */
-    const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+    const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v*q->q_107 : 0.0);
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_6135c0 = t_2bb1a0*q->q_106;
     const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
     const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
     const double t_0dc57f = t_4f67e4*t_422534;
@@ -4588,7 +4688,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:53 */
-    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_9a2626 = tanh(w->veh_v*q->q_100);
     const double t_12908b = q->q_29*t_9a2626;
     w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
     const double t_7375fc = q->q_30*w->veh_v;
@@ -4603,15 +4703,15 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
-    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)*q->q_103;
     w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:53 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
-    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_a138e3 = 3.0 - t_a3de1b*q->q_108;
+    const double t_2d611c = t_a3de1b*q->q_109;
     const double t_b1b212 = (t_2d611c*t_2d611c);
     const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
     w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
@@ -4629,32 +4729,32 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_a62185 = sqrt(1e-06 + w->c24_w_rel*w->c24_w_rel);
-    const double t_475d22 = exp(-t_a62185/p->c24_w_mu);
+    const double t_475d22 = exp(-t_a62185*q->q_112);
     const double t_73953b = p->c24_n*(p->c24_mu_1 - q->q_36*t_475d22)*p->c24_R_mean;
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
     const double t_d1d8e5 = t_73953b*t_c409d5*d->c24_dir;
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
     const double t_617f1a = (d->rel_13 ? w->c1r_F : 0.0);
     const double t_70be21 = sqrt(1e-06 + w->c1r_w_rel*w->c1r_w_rel);
-    const double t_9e0cc8 = exp(-t_70be21/p->c1r_w_mu);
+    const double t_9e0cc8 = exp(-t_70be21*q->q_116);
     const double t_6cbe8a = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_9e0cc8));
     const double t_7705a0 = t_617f1a*t_6cbe8a*d->c1r_dir;
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_d12b4e = (d->rel_14 ? w->c34_F : 0.0);
     const double t_245a4b = sqrt(1e-06 + w->c34_w_rel*w->c34_w_rel);
-    const double t_d9460f = exp(-t_245a4b/p->c34_w_mu);
+    const double t_d9460f = exp(-t_245a4b*q->q_117);
     const double t_32fcd5 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_d9460f));
     const double t_278a2c = t_d12b4e*t_32fcd5*d->c34_dir;
-    const double t_799990 = -w->c1r_w_rel/p->c1r_T_lock;
+    const double t_799990 = -w->c1r_w_rel*q->q_118;
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_f57806 = sqrt(1e-06 + w->c123_w_rel*w->c123_w_rel);
-    const double t_9a567d = exp(-t_f57806/p->c123_w_mu);
+    const double t_9a567d = exp(-t_f57806*q->q_120);
     const double t_d476f9 = p->c123_n*(p->c123_mu_1 - q->q_41*t_9a567d)*p->c123_R_mean;
     const double t_77b9f5 = (d->rel_15 ? w->c123_F : 0.0);
     const double t_d85e4d = d->c123_dir*(t_d476f9*t_77b9f5);
-    const double t_7b5a07 = -w->c123_w_rel/p->c123_T_lock;
-    const double t_8f6183 = -w->c34_w_rel/p->c34_T_lock;
-    const double t_f5bfef = -w->c24_w_rel/p->c24_T_lock;
+    const double t_7b5a07 = -w->c123_w_rel*q->q_122;
+    const double t_8f6183 = -w->c34_w_rel*q->q_123;
+    const double t_f5bfef = -w->c24_w_rel*q->q_124;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -4665,45 +4765,45 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->der_out_a_w = 0.0;
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         const double t_a5a118 = -t_be97be;
-        const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
-        const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_2d5cd7 = (t_a5a118*p->p1_S*q->q_115 - t_be97be)*q->q_114;
+        const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7*q->q_113)*q->q_111)*q->q_110;
         const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
         J[0] = t_d00090;
         J[1] = 0.0;
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
-        const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S*q->q_115)*q->q_114;
+        const double t_c7161c = -(t_0bbe96*p->p2_S*q->q_113)*q->q_111*p->p2_S*q->q_110;
         J[2] = t_c7161c;
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
-        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        const double t_7b2a94 = p->p2_S*(-t_668325*q->q_111)*q->q_110;
         J[3] = t_7b2a94;
         J[4] = q->q_42;
         const double t_586b7d = t_9f691a*p->ring1_J;
         const double t_b89b14 = t_be97be + t_586b7d;
-        const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
-        const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
-        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+        const double t_a8b7a9 = (-t_b89b14*p->p1_S*q->q_115 - t_b89b14)*q->q_114;
+        const double t_3424f4 = t_a8b7a9*p->p2_S*q->q_113;
+        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))*q->q_115)*q->q_121;
         const double t_44a6f5 = -t_aa34a4;
         J[5] = t_44a6f5;
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
-        const double t_f7a2ee = t_60b1b6/p->turbine_J;
-        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_f7a2ee = t_60b1b6*q->q_119;
+        const double t_413964 = t_0c7a03*q->q_121;
         const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
         J[6] = t_02c160;
         const double t_6a6955 = -t_68697b;
-        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_77ecf4 = t_6a6955*q->q_119;
         const double t_6b2d90 = t_c7161c*p->ring1_J;
         const double t_54726f = t_6b2d90 - t_68697b;
-        const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
-        const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
-        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+        const double t_b1d939 = (p->p1_S*(-t_54726f)*q->q_115 - t_54726f)*q->q_114;
+        const double t_297a4a = t_b1d939*p->p2_S*q->q_113;
+        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))*q->q_115)*q->q_121;
         const double t_14db52 = t_77ecf4 - t_7c4659;
         J[7] = t_14db52;
         const double t_c9c7ae = t_7b2a94*p->ring1_J;
-        const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
-        const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
-        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+        const double t_466976 = (-t_c9c7ae*p->p1_S*q->q_115 - t_c9c7ae)*q->q_114;
+        const double t_21ce6b = t_466976*p->p2_S*q->q_113;
+        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))*q->q_115)*q->q_121;
         const double t_9ec084 = -t_b7a51e;
         J[8] = t_9ec084;
         J[9] = q->q_43;
@@ -4715,12 +4815,12 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         const double t_e89861 = -t_7b2a94;
         J[13] = t_e89861;
         J[14] = q->q_44;
-        const double t_ee7280 = -t_3424f4/p->sun2_J;
+        const double t_ee7280 = -t_3424f4*q->q_111;
         J[15] = t_ee7280;
         J[16] = 0.0;
-        const double t_30179f = -t_297a4a/p->sun2_J;
+        const double t_30179f = -t_297a4a*q->q_111;
         J[17] = t_30179f;
-        const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        const double t_ce0549 = -(t_668325 + t_21ce6b)*q->q_111 - (t_678b62 ? 0.0 : 1.0);
         J[18] = t_ce0549;
         J[19] = q->q_45;
         const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
@@ -4828,30 +4928,30 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         for (it = 0; it < 1; it++) {
             const double t_8814e1 = (t_678b62 ? w->c24_s : t_d1d8e5);
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-            const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_5dac79 = w->der_out_a_w*q->q_96;
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79*q->q_97) + w->veh_F_R)*q->q_97*q->q_96);
             const double t_f1c716 = (t_4a7a45 ? w->c1r_s : t_7705a0);
             const double t_84da3a = (t_8c5ebf ? w->c34_s : t_278a2c);
             const double t_9a4a9e = t_f1c716 - t_84da3a;
-            const double t_002719 = p->p1_S*(-t_9a4a9e)/p->p1_R - t_9a4a9e;
+            const double t_002719 = p->p1_S*(-t_9a4a9e)*q->q_115 - t_9a4a9e;
             const double t_84d657 = w->der_out_a_w*p->p2_R;
-            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_d03157 = (-(t_8814e1 + -(t_422237 - t_002719)*q->q_114*p->p2_S*q->q_113)*q->q_111*p->p2_S + t_84d657)*q->q_110;
             const double t_e45b65 = t_d03157 - (t_4a7a45 ? t_799990 : w->c1r_s);
             r[0] = t_e45b65;  /* models/lib/clutch_wet.spool:54 */
             const double t_38d0ff = (t_e4b1b8 ? w->c123_s : t_d85e4d);
             const double t_7028af = -(t_38d0ff + t_84da3a);
-            const double t_07d029 = (t_7028af - w->tc_turbine_tau)/p->turbine_J;
+            const double t_07d029 = (t_7028af - w->tc_turbine_tau)*q->q_119;
             const double t_c9486c = p->ring1_J*t_d03157;
             const double t_6d823f = -t_84da3a;
             const double t_5580a6 = t_f1c716 + (t_c9486c - t_84da3a);
-            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S/p->p1_R - t_5580a6))/q->q_39;
-            const double t_c8fc6b = t_47402f*p->p2_S/p->p2_R;
-            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S/p->p1_R - t_38d0ff)/p->sun1_J;
+            const double t_47402f = -(t_422237 - (-t_5580a6*p->p1_S*q->q_115 - t_5580a6))*q->q_114;
+            const double t_c8fc6b = t_47402f*p->p2_S*q->q_113;
+            const double t_97c012 = -(-(t_f1c716 + (t_c9486c + (t_6d823f - (t_47402f + t_c8fc6b))))*p->p1_S*q->q_115 - t_38d0ff)*q->q_121;
             const double t_1fcb55 = t_07d029 - t_97c012 - (t_e4b1b8 ? t_7b5a07 : w->c123_s);
             r[1] = t_1fcb55;  /* models/lib/clutch_wet.spool:54 */
             const double t_90e2a4 = t_07d029 - t_d03157 - (t_8c5ebf ? t_8f6183 : w->c34_s);
             r[2] = t_90e2a4;  /* models/lib/clutch_wet.spool:54 */
-            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)/p->sun2_J - (t_678b62 ? t_f5bfef : w->c24_s);
+            const double t_0f23e2 = -(t_8814e1 + t_c8fc6b)*q->q_111 - (t_678b62 ? t_f5bfef : w->c24_s);
             r[3] = t_0f23e2;  /* models/lib/clutch_wet.spool:54 */
             const double t_efb236 = w->der_out_a_w*q->q_27 - (p->p1_S*t_97c012 + p->p1_R*t_d03157);
             r[4] = t_efb236;  /* models/lib/driveline.spool:41 */
@@ -4956,20 +5056,20 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     g[0] = t_7127f6;
-    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_12cf12 = 1.0 + x->a123_piston_v*q->q_99;
     g[1] = t_12cf12;
     g[2] = w->veh_v;
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     g[3] = t_0f5474;
-    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v*q->q_102;
     g[4] = t_2f6cd2;
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     g[5] = t_f857d9;
-    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_6936d9 = 1.0 + x->a1r_piston_v*q->q_105;
     g[6] = t_6936d9;
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     g[7] = t_2bb1a0;
-    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_0210ed = 1.0 + x->a34_piston_v*q->q_107;
     g[8] = t_0210ed;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
@@ -4986,7 +5086,7 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[20] = x->a24_prv_L;
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
     g[21] = t_e14143;
-    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_e8f8c6 = x->a1r_prv_v*q->q_127;
     const double t_572fc2 = 1.0 + t_e8f8c6;
     g[22] = t_572fc2;
     g[23] = x->a1r_prv_L - q->q_73;
@@ -4996,11 +5096,11 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
     g[26] = t_575c74;
     g[27] = x->a1r_piston_x;
-    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v*q->q_131;
     g[28] = t_3e67c3;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
     g[29] = t_c23ebe;
-    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_454850 = x->a123_prv_v*q->q_134;
     const double t_b02c0a = 1.0 + t_454850;
     g[30] = t_b02c0a;
     g[31] = x->a123_prv_L - q->q_79;
@@ -5010,11 +5110,11 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
     g[34] = t_40be71;
     g[35] = x->a123_piston_x;
-    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v*q->q_138;
     g[36] = t_3a69a0;
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
     g[37] = t_130894;
-    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_4004cc = x->a34_prv_v*q->q_141;
     const double t_649e27 = 1.0 + t_4004cc;
     g[38] = t_649e27;
     g[39] = x->a34_prv_L - q->q_85;
@@ -5024,11 +5124,11 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     g[42] = t_d21364;
     g[43] = x->a34_piston_x;
-    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    const double t_874532 = 1.0 - x->a34_piston_v*q->q_145;
     g[44] = t_874532;
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
     g[45] = t_9cbb6b;
-    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_8f2ff3 = x->a24_prv_v*q->q_148;
     const double t_ba96c4 = 1.0 + t_8f2ff3;
     g[46] = t_ba96c4;
     g[47] = x->a24_prv_L - q->q_91;
@@ -5038,7 +5138,7 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     g[50] = t_dde85c;
     g[51] = x->a24_piston_x;
-    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    const double t_9d4894 = 1.0 - x->a24_piston_v*q->q_152;
     g[52] = t_9d4894;
     const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
     g[53] = t_6a5fcd;
@@ -5538,7 +5638,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e + (d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ) + p->a1r_pid_N_d*d->a1r_pid_kd*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)*q->q_155 - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5636,7 +5736,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->a123_pid_ref_ok + 6894.757293168361*((d->a123_pid_e - pre->a123_pid_e_f)*(d->a123_pid_kd*p->a123_pid_N_d) + (p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e + (d->a123_pid_kp*d->a123_pid_e + pre->a123_pid_integ)));  /* models/lib/clutch.spool:221 */
-        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)*q->q_156 - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5734,7 +5834,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->a34_pid_ref_ok + 6894.757293168361*((d->a34_pid_e - pre->a34_pid_e_f)*(d->a34_pid_kd*p->a34_pid_N_d) + (d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts)));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)*q->q_157 - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5832,7 +5932,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->a24_pid_ref_ok + 6894.757293168361*(p->a24_pid_N_d*d->a24_pid_kd*(d->a24_pid_e - pre->a24_pid_e_f) + (pre->a24_pid_integ + d->a24_pid_e*d->a24_pid_kp + d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki)));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)*q->q_158 - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5880,7 +5980,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
         const double t_4ff675 = t - d->ctl_t_ph;
-        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_10f702 = 1.0 + p->ctl_R1*q->q_159;
         const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
         double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((t_4ff675 >= p->ctl_t_inertia_max) || (fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min))) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->ctl_nxt != v0) {
@@ -5915,7 +6015,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
         double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
         const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
-        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_10f702 = 1.0 + p->ctl_R1*q->q_159;
         const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
         const double t_4af4c4 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)));
         double v7 = ((((d->ctl_nxt < 3.5) && (d->ctl_nxt > 2.5)) && t_ac06b8) ? t_4af4c4 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
@@ -6003,7 +6103,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_087780 = ((double)(d->ctl_g_to < 3.5));
         const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
         const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
-        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_c79878 = p->ctl_R1*q->q_159;
         const double t_bded1f = p->ctl_R1 + p->ctl_S1;
         const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
         const double t_13dc83 = t_c02ae8*p->ctl_S1;
@@ -6011,7 +6111,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_4ff675 = t - d->ctl_t_ph;
         const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
         const double t_3a89db = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675/p->ctl_t_torque, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675*q->q_160, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)*q->q_161 + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675*q->q_162, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
         const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
         const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
@@ -6028,7 +6128,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_1bfb68 = p->ctl_S2/t_c02ae8;
         const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
         const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
-        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_2c8d89 = fmin(t_4ff675*q->q_160, 1.0);
         const double t_d3efd6 = fabs(d->ctl_T0);
         double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {

@@ -951,6 +951,75 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_92 = -p->pt_a24_piston_k_seat;
     q->q_93 = 1.0/p->pt_a24_piston_gamma;
     q->q_94 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
+    q->q_95 = 1.0/q->q_27;
+    const double t_65e9e1 = 1.0/p->pt_fd_r;
+    q->q_96 = t_65e9e1;
+    q->q_97 = 1.0/q->q_28;
+    q->q_98 = 1.0/p->pt_a123_piston_dx_ref;
+    q->q_99 = 1.0/p->pt_a123_piston_v_pack;
+    q->q_100 = 1.0/p->pt_veh_v_eps;
+    q->q_101 = 1.0/p->pt_a24_piston_dx_ref;
+    q->q_102 = 1.0/p->pt_a24_piston_v_pack;
+    q->q_103 = 1.0/p->pt_p2_S;
+    q->q_104 = 1.0/p->pt_a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->pt_a1r_piston_v_pack;
+    q->q_106 = 1.0/p->pt_a34_piston_dx_ref;
+    q->q_107 = 1.0/p->pt_a34_piston_v_pack;
+    q->q_108 = 1.0/p->pt_tc_sr_blend;
+    q->q_109 = 1.0/q->q_35;
+    q->q_110 = 1.0/q->q_40;
+    q->q_111 = 1.0/p->pt_sun2_J;
+    q->q_112 = 1.0/p->pt_c24_w_mu;
+    q->q_113 = 1.0/p->pt_p2_R;
+    q->q_114 = 1.0/q->q_39;
+    q->q_115 = 1.0/p->pt_p1_R;
+    q->q_116 = 1.0/p->pt_c1r_w_mu;
+    q->q_117 = 1.0/p->pt_c34_w_mu;
+    q->q_118 = 1.0/p->pt_c1r_T_lock;
+    q->q_119 = 1.0/p->pt_turbine_J;
+    q->q_120 = 1.0/p->pt_c123_w_mu;
+    q->q_121 = 1.0/p->pt_sun1_J;
+    q->q_122 = 1.0/p->pt_c123_T_lock;
+    q->q_123 = 1.0/p->pt_c34_T_lock;
+    q->q_124 = 1.0/p->pt_c24_T_lock;
+    q->q_125 = 1.0/p->pt_eng_J;
+    q->q_126 = 1.0/p->pt_line_pipe_V;
+    q->q_127 = 1.0/p->pt_a1r_prv_v_stop;
+    q->q_128 = 1.0/p->pt_a1r_prv_M;
+    q->q_129 = 1.0/p->pt_a1r_piston_v_s;
+    q->q_130 = 1.0/p->pt_a1r_piston_v_eps;
+    q->q_131 = 1.0/p->pt_a1r_piston_v_seat;
+    q->q_132 = 1.0/p->pt_a1r_piston_M;
+    q->q_133 = 1.0/p->pt_a1r_piston_V;
+    q->q_134 = 1.0/p->pt_a123_prv_v_stop;
+    q->q_135 = 1.0/p->pt_a123_prv_M;
+    q->q_136 = 1.0/p->pt_a123_piston_v_s;
+    q->q_137 = 1.0/p->pt_a123_piston_v_eps;
+    q->q_138 = 1.0/p->pt_a123_piston_v_seat;
+    q->q_139 = 1.0/p->pt_a123_piston_M;
+    q->q_140 = 1.0/p->pt_a123_piston_V;
+    q->q_141 = 1.0/p->pt_a34_prv_v_stop;
+    q->q_142 = 1.0/p->pt_a34_prv_M;
+    q->q_143 = 1.0/p->pt_a34_piston_v_s;
+    q->q_144 = 1.0/p->pt_a34_piston_v_eps;
+    q->q_145 = 1.0/p->pt_a34_piston_v_seat;
+    q->q_146 = 1.0/p->pt_a34_piston_M;
+    q->q_147 = 1.0/p->pt_a34_piston_V;
+    q->q_148 = 1.0/p->pt_a24_prv_v_stop;
+    q->q_149 = 1.0/p->pt_a24_prv_M;
+    q->q_150 = 1.0/p->pt_a24_piston_v_s;
+    q->q_151 = 1.0/p->pt_a24_piston_v_eps;
+    q->q_152 = 1.0/p->pt_a24_piston_v_seat;
+    q->q_153 = 1.0/p->pt_a24_piston_M;
+    q->q_154 = 1.0/p->pt_a24_piston_V;
+    q->q_155 = 1.0/p->pt_a1r_pid_Kf;
+    q->q_156 = 1.0/p->pt_a123_pid_Kf;
+    q->q_157 = 1.0/p->pt_a34_pid_Kf;
+    q->q_158 = 1.0/p->pt_a24_pid_Kf;
+    q->q_159 = 1.0/p->pt_ctl_S1;
+    q->q_160 = 1.0/p->pt_ctl_t_torque;
+    q->q_161 = 1.0/p->pt_ctl_t_inertia;
+    q->q_162 = 1.0/p->pt_ctl_t_apply;
 }
 
 void AT4FTP75_inputs_default(double t, const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_inputs *u)
@@ -1857,7 +1926,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[31] = 1;
     }
-    const double t_29ffe3 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    const double t_29ffe3 = ((double)(1.0 + x->pt_a123_piston_v*q->q_99 > 0.0));
     c = t_29ffe3;
     if (d->rel_1 != c) {
         d->rel_1 = c;
@@ -1881,7 +1950,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[34] = 1;
     }
-    const double t_3d19e6 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    const double t_3d19e6 = ((double)(1.0 + x->pt_a24_piston_v*q->q_102 > 0.0));
     c = t_3d19e6;
     if (d->rel_4 != c) {
         d->rel_4 = c;
@@ -1897,7 +1966,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[36] = 1;
     }
-    const double t_b308df = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    const double t_b308df = ((double)(1.0 + x->pt_a1r_piston_v*q->q_105 > 0.0));
     c = t_b308df;
     if (d->rel_6 != c) {
         d->rel_6 = c;
@@ -1913,7 +1982,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[38] = 1;
     }
-    const double t_83c376 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    const double t_83c376 = ((double)(1.0 + x->pt_a34_piston_v*q->q_107 > 0.0));
     c = t_83c376;
     if (d->rel_8 != c) {
         d->rel_8 = c;
@@ -2025,7 +2094,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[52] = 1;
     }
-    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_b6de64 = x->pt_a1r_prv_v*q->q_127;
     const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
     c = t_711e11;
     if (d->rel_22 != c) {
@@ -2075,7 +2144,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[58] = 1;
     }
-    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v*q->q_131 > 0.0));
     c = t_aa84f0;
     if (d->rel_28 != c) {
         d->rel_28 = c;
@@ -2091,7 +2160,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[60] = 1;
     }
-    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_73d738 = x->pt_a123_prv_v*q->q_134;
     const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
     c = t_9bf9aa;
     if (d->rel_30 != c) {
@@ -2141,7 +2210,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[66] = 1;
     }
-    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v*q->q_138 > 0.0));
     c = t_cc43fb;
     if (d->rel_36 != c) {
         d->rel_36 = c;
@@ -2157,7 +2226,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[68] = 1;
     }
-    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_c1328e = x->pt_a34_prv_v*q->q_141;
     const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
     c = t_8a3cda;
     if (d->rel_38 != c) {
@@ -2207,7 +2276,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[74] = 1;
     }
-    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v*q->q_145 > 0.0));
     c = t_09932a;
     if (d->rel_44 != c) {
         d->rel_44 = c;
@@ -2223,7 +2292,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[76] = 1;
     }
-    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_8286df = x->pt_a24_prv_v*q->q_148;
     const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
     c = t_ec1ef7;
     if (d->rel_46 != c) {
@@ -2273,7 +2342,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[82] = 1;
     }
-    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v*q->q_152 > 0.0));
     c = t_c9e21b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
@@ -2305,9 +2374,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[86] = 1;
     }
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_655116 = t_d074f7*q->q_106;
     const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
-    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v*q->q_107 : 0.0);
     c = ((double)(t_ec98c6 > 0.0));
     if (d->rel_56 != c) {
         d->rel_56 = c;
@@ -2316,9 +2385,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[87] = 1;
     }
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_dd9903 = t_0e4916*q->q_98;
     const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
-    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v*q->q_99 : 0.0);
     c = ((double)(t_accfe8 > 0.0));
     if (d->rel_57 != c) {
         d->rel_57 = c;
@@ -2327,9 +2396,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[88] = 1;
     }
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_c678ed = t_6e8f1f*q->q_104;
     const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
-    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v*q->q_105 : 0.0)*t_675eb8;
     c = ((double)(t_6fc8a8 > 0.0));
     if (d->rel_58 != c) {
         d->rel_58 = c;
@@ -2338,9 +2407,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[89] = 1;
     }
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_f3b357 = t_7283e3*q->q_101;
     const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
-    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v*q->q_102 : 0.0);
     c = ((double)(t_f26410 > 0.0));
     if (d->rel_59 != c) {
         d->rel_59 = c;
@@ -2348,7 +2417,7 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[90] = 1;
     }
-    c = ((double)((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27/p->pt_fd_r/q->q_28 < 0.0));
+    c = ((double)((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)*q->q_95*q->q_96*q->q_97 < 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -2707,7 +2776,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = 1.0/q->q_28;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[203 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2717,11 +2787,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
         const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
         const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+        const double t_ce4d07 = 1.0/p->pt_a123_piston_dx_ref;
         const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
         const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        part[0] = (d->rel_0 ? t_7549eb*p->pt_a123_piston_k_pack + 2.0*t_dd9903*(1.0/p->pt_a123_piston_dx_ref)*t_c4e069 : 0.0)*t_6e0233;
+        part[0] = (d->rel_0 ? t_7549eb*p->pt_a123_piston_k_pack + 2.0*t_dd9903*t_ce4d07*t_c4e069 : 0.0)*t_6e0233;
         const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
-        part[1] = t_625c26*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
+        const double t_6f7951 = 1.0/p->pt_a123_piston_v_pack;
+        part[1] = t_625c26*(d->rel_1 ? t_6f7951 : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2745,8 +2817,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
         const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
+        part[0] = t_e68ef5*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2774,8 +2847,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
         const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t_03882b = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7));
+        const double t_03882b = t_e68ef5*(1.0 - (t_4901d7*t_4901d7));
         const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
         part[0] = t_03882b*t_09ef97;
         part[1] = p->pt_veh_F_brake_max*t_4901d7;
@@ -2801,12 +2875,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[6];
         const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
         const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+        const double t_325097 = 1.0/p->pt_a24_piston_dx_ref;
         const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
         const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
         const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        part[0] = (d->rel_3 ? 2.0*t_f3b357*(1.0/p->pt_a24_piston_dx_ref)*t_6c8bb3 + p->pt_a24_piston_k_pack*t_735322 : 0.0)*t_f66ba0;
+        part[0] = (d->rel_3 ? 2.0*t_f3b357*t_325097*t_6c8bb3 + p->pt_a24_piston_k_pack*t_735322 : 0.0)*t_f66ba0;
         const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
-        part[1] = t_1cff85*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
+        const double t_6ebd42 = 1.0/p->pt_a24_piston_v_pack;
+        part[1] = t_1cff85*(d->rel_4 ? t_6ebd42 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2835,9 +2911,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
         const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
         const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
-        part[0] = t_34fc6f*(d->rel_5 ? t_c00a86*p->pt_a1r_piston_k_pack + t_1328d4*(2.0*t_c678ed*(1.0/p->pt_a1r_piston_dx_ref)) : 0.0);
+        const double t_6f1caa = 1.0/p->pt_a1r_piston_dx_ref;
+        part[0] = t_34fc6f*(d->rel_5 ? t_c00a86*p->pt_a1r_piston_k_pack + t_1328d4*(2.0*t_c678ed*t_6f1caa) : 0.0);
+        const double t_cea03a = 1.0/p->pt_a1r_piston_v_pack;
         const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
-        part[1] = (d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+        part[1] = (d->rel_6 ? t_cea03a : 0.0)*t_675eb8;
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2855,11 +2933,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
         const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
         const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+        const double t_49bc54 = 1.0/p->pt_a34_piston_dx_ref;
         const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
         const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
-        part[0] = t_ead0d4*(d->rel_7 ? t_160238*(1.0/p->pt_a34_piston_dx_ref*(2.0*t_655116)) + t_a3b7e0*p->pt_a34_piston_k_pack : 0.0);
+        part[0] = t_ead0d4*(d->rel_7 ? t_160238*(t_49bc54*(2.0*t_655116)) + t_a3b7e0*p->pt_a34_piston_k_pack : 0.0);
+        const double t_ae7c56 = 1.0/p->pt_a34_piston_v_pack;
         const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
-        part[1] = (d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0)*t_4dfffa;
+        part[1] = (d->rel_8 ? t_ae7c56 : 0.0)*t_4dfffa;
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2902,9 +2982,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[6];
         const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
         const double t_55648a = t_a739d9/q->q_35;
+        const double t_ed1a31 = 1.0/q->q_35;
         const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+        const double t_af959a = 1.0/p->pt_tc_sr_blend;
         const double t_b77e5a = (t_55648a*t_55648a);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_55648a*(1.0/q->q_35)*t_8cfbe8 + -(1.0/p->pt_tc_sr_blend)*t_b77e5a));
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_55648a*t_ed1a31*t_8cfbe8 + -t_af959a*t_b77e5a));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
@@ -3571,14 +3653,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        part[0] = 1.0/p->pt_sun1_J;
+        const double t_4f99c3 = 1.0/p->pt_sun1_J;
+        part[0] = t_4f99c3;
         for (col = 0; col < 29; col++)
             sw[1711 + col] = 0
                 + part[0] * sw[1421 + col];
     }
     {
         double part[3];
-        part[0] = 1.0/p->pt_turbine_J;
+        const double t_e348bc = 1.0/p->pt_turbine_J;
+        part[0] = t_e348bc;
         const double t_867681 = -1.0/p->pt_turbine_J;
         part[1] = t_867681;
         for (col = 0; col < 29; col++)
@@ -3792,9 +3876,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = 1.0/p->pt_eng_J;
-        part[1] = -1.0/p->pt_eng_J;
         const double t_2168ff = 1.0/p->pt_eng_J;
+        part[0] = t_2168ff;
+        part[1] = -1.0/p->pt_eng_J;
         part[2] = t_2168ff;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
@@ -4120,8 +4204,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        part[0] = 1.0/p->pt_a1r_prv_M;
         const double t_973e61 = 1.0/p->pt_a1r_prv_M;
+        part[0] = t_973e61;
         part[1] = t_973e61;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
@@ -4182,8 +4266,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[0] = (p->pt_a1r_piston_k_m + (p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m)*t_5b5707)*t_942af6;
         const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
         const double t_a7bd27 = p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m;
+        const double t_64814d = 1.0/p->pt_a1r_piston_v_s;
         const double t_502ad0 = t_a7bd27*t_5b5707 + (t_4380ae + p->pt_a1r_piston_c_m);
-        part[1] = t_a7bd27*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t_ccd4c1))*t_5b5707)*t_942af6 + t_502ad0*((1.0 - (t_942af6*t_942af6))*(1.0/p->pt_a1r_piston_v_eps));
+        const double t_968db5 = 1.0/p->pt_a1r_piston_v_eps;
+        part[1] = t_a7bd27*(-(t_64814d*(2.0*t_ccd4c1))*t_5b5707)*t_942af6 + t_502ad0*((1.0 - (t_942af6*t_942af6))*t_968db5);
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -4193,8 +4279,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         const double t_533d58 = (d->rel_28 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
         part[0] = (d->rel_27 ? q->q_74*t_533d58 : 0.0);
+        const double t_e8ad51 = 1.0/p->pt_a1r_piston_v_seat;
         const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
-        part[1] = (d->rel_27 ? (d->rel_28 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0)*t_054fb6 : 0.0);
+        part[1] = (d->rel_27 ? (d->rel_28 ? -t_e8ad51 : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4202,7 +4289,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        part[0] = 1.0/p->pt_a1r_piston_M;
+        const double t_90cb9a = 1.0/p->pt_a1r_piston_M;
+        part[0] = t_90cb9a;
         part[1] = p->pt_a1r_piston_A/p->pt_a1r_piston_M;
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
@@ -4276,8 +4364,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        part[0] = 1.0/p->pt_a123_prv_M;
         const double t_62c3aa = 1.0/p->pt_a123_prv_M;
+        part[0] = t_62c3aa;
         part[1] = t_62c3aa;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
@@ -4338,8 +4426,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[0] = t_646b6c*(p->pt_a123_piston_k_m + (p->pt_a123_piston_k_s - p->pt_a123_piston_k_m)*t_dedc61);
         const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
         const double t_c8f5f3 = p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m;
+        const double t_a84ac4 = 1.0/p->pt_a123_piston_v_s;
         const double t_392d89 = t_c8f5f3*t_dedc61 + (t_491af9 + p->pt_a123_piston_c_m);
-        part[1] = t_c8f5f3*(t_dedc61*(-(2.0*t_415900*(1.0/p->pt_a123_piston_v_s))))*t_646b6c + t_392d89*((1.0 - (t_646b6c*t_646b6c))*(1.0/p->pt_a123_piston_v_eps));
+        const double t_ad61fe = 1.0/p->pt_a123_piston_v_eps;
+        part[1] = t_c8f5f3*(t_dedc61*(-(2.0*t_415900*t_a84ac4)))*t_646b6c + t_392d89*((1.0 - (t_646b6c*t_646b6c))*t_ad61fe);
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -4350,7 +4440,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_a3ffdf = (d->rel_36 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
         part[0] = (d->rel_35 ? q->q_80*t_a3ffdf : 0.0);
         const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
-        part[1] = (d->rel_35 ? t_7941a0*(d->rel_36 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_b570bd = 1.0/p->pt_a123_piston_v_seat;
+        part[1] = (d->rel_35 ? t_7941a0*(d->rel_36 ? -t_b570bd : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4358,7 +4449,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        part[0] = 1.0/p->pt_a123_piston_M;
+        const double t_aa4ba9 = 1.0/p->pt_a123_piston_M;
+        part[0] = t_aa4ba9;
         part[1] = p->pt_a123_piston_A/p->pt_a123_piston_M;
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
@@ -4432,8 +4524,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        part[0] = 1.0/p->pt_a34_prv_M;
         const double t_41c6b7 = 1.0/p->pt_a34_prv_M;
+        part[0] = t_41c6b7;
         part[1] = t_41c6b7;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
@@ -4494,8 +4586,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[0] = (p->pt_a34_piston_k_m + (p->pt_a34_piston_k_s - p->pt_a34_piston_k_m)*t_077cae)*t_151b4e;
         const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
         const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
+        const double t_d5c849 = 1.0/p->pt_a34_piston_v_s;
+        const double t_4cbb68 = 1.0/p->pt_a34_piston_v_eps;
         const double t_9e0d00 = t_9a6127*t_077cae + (t_a0ff4a + p->pt_a34_piston_c_m);
-        part[1] = t_151b4e*(t_9a6127*(-(2.0*t_06fdfb*(1.0/p->pt_a34_piston_v_s))*t_077cae)) + 1.0/p->pt_a34_piston_v_eps*(1.0 - (t_151b4e*t_151b4e))*t_9e0d00;
+        part[1] = t_151b4e*(t_9a6127*(-(2.0*t_06fdfb*t_d5c849)*t_077cae)) + t_4cbb68*(1.0 - (t_151b4e*t_151b4e))*t_9e0d00;
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4505,8 +4599,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         const double t_680413 = (d->rel_44 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
         part[0] = (d->rel_43 ? q->q_86*t_680413 : 0.0);
+        const double t_918899 = 1.0/p->pt_a34_piston_v_seat;
         const double t_89db8f = q->q_86*x->pt_a34_piston_x;
-        part[1] = (d->rel_43 ? (d->rel_44 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0)*t_89db8f : 0.0);
+        part[1] = (d->rel_43 ? (d->rel_44 ? -t_918899 : 0.0)*t_89db8f : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4514,7 +4609,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        part[0] = 1.0/p->pt_a34_piston_M;
+        const double t_1817b8 = 1.0/p->pt_a34_piston_M;
+        part[0] = t_1817b8;
         part[1] = p->pt_a34_piston_A/p->pt_a34_piston_M;
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
@@ -4588,8 +4684,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        part[0] = 1.0/p->pt_a24_prv_M;
         const double t_951e54 = 1.0/p->pt_a24_prv_M;
+        part[0] = t_951e54;
         part[1] = t_951e54;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
@@ -4648,10 +4744,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
         const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
         part[0] = t_c8739a*((p->pt_a24_piston_k_s - p->pt_a24_piston_k_m)*t_76ed11 + p->pt_a24_piston_k_m);
+        const double t_90f753 = 1.0/p->pt_a24_piston_v_s;
         const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
         const double t_792170 = p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m;
         const double t_e86cba = t_792170*t_76ed11 + (p->pt_a24_piston_c_m + t_2d6711);
-        part[1] = t_c8739a*(-(2.0*t_97b3b4*(1.0/p->pt_a24_piston_v_s))*t_76ed11*t_792170) + t_e86cba*((1.0 - (t_c8739a*t_c8739a))*(1.0/p->pt_a24_piston_v_eps));
+        const double t_7f0684 = 1.0/p->pt_a24_piston_v_eps;
+        part[1] = t_c8739a*(-(2.0*t_97b3b4*t_90f753)*t_76ed11*t_792170) + t_e86cba*((1.0 - (t_c8739a*t_c8739a))*t_7f0684);
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4661,8 +4759,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         const double t_720975 = (d->rel_52 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
         part[0] = (d->rel_51 ? t_720975*q->q_92 : 0.0);
+        const double t_2cf64e = 1.0/p->pt_a24_piston_v_seat;
         const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
-        part[1] = (d->rel_51 ? (d->rel_52 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0)*t_95e7cf : 0.0);
+        part[1] = (d->rel_51 ? (d->rel_52 ? -t_2cf64e : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4670,7 +4769,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        part[0] = 1.0/p->pt_a24_piston_M;
+        const double t_009cae = 1.0/p->pt_a24_piston_M;
+        part[0] = t_009cae;
         part[1] = p->pt_a24_piston_A/p->pt_a24_piston_M;
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
@@ -4773,44 +4873,44 @@ static void AT4FTP75_solve_held(double t, const AT4FTP75_state *x, const AT4FTP7
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
+    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)*q->q_95;
     w->pt_out_a_w = t_2440df;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    const double t_800209 = w->pt_out_b_w*q->q_96;
     w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
-    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    const double t_8e6e3b = w->pt_fd_b_w*q->q_97;
     w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_dd9903 = t_0e4916*q->q_98;
     const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
     const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
     const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
-    const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v*q->q_99 : 0.0);
     const double t_accfe8 = t_625c26*t_6e0233;
     w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:98 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_f3b357 = t_7283e3*q->q_101;
     const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
     const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
     const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
-    const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v*q->q_102 : 0.0);
     const double t_f26410 = t_1cff85*t_f66ba0;
     w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:98 */
-    const double t_34fc6f = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+    const double t_34fc6f = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v*q->q_105 : 0.0);
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_c678ed = t_6e8f1f*q->q_104;
     const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
     const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
     const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
     const double t_6fc8a8 = t_34fc6f*t_675eb8;
     w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:98 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_655116 = t_d074f7*q->q_106;
     const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
     const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
     const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
-    const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v*q->q_107 : 0.0);
     const double t_ec98c6 = t_4dfffa*t_ead0d4;
     w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:98 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
@@ -4830,7 +4930,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:53 */
-    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_4901d7 = tanh(w->pt_veh_v*q->q_100);
     const double t_535fb9 = t_4901d7*q->q_29;
     w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
     const double t_36859c = w->pt_veh_v*q->q_30;
@@ -4845,15 +4945,15 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
     const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
     w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
-    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)*q->q_103;
     w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:53 */
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:53 */
     const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
-    const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
-    const double t_55648a = t_a739d9/q->q_35;
+    const double t_8cfbe8 = 3.0 - t_a739d9*q->q_108;
+    const double t_55648a = t_a739d9*q->q_109;
     const double t_b77e5a = (t_55648a*t_55648a);
     const double t_fb3ce3 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_8cfbe8*t_b77e5a));
     w->pt_tc_lam = t_fb3ce3;  /* models/lib/powertrain.spool:73 */
@@ -4872,31 +4972,31 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
     const double t_18d3f4 = sqrt(1e-06 + w->pt_c24_w_rel*w->pt_c24_w_rel);
-    const double t_b30fb6 = exp(-t_18d3f4/p->pt_c24_w_mu);
+    const double t_b30fb6 = exp(-t_18d3f4*q->q_112);
     const double t_f3c057 = (p->pt_c24_mu_1 - t_b30fb6*q->q_36)*p->pt_c24_n*p->pt_c24_R_mean;
     const double t_a30d1d = t_5b2f84*t_f3c057*d->pt_c24_dir;
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_ec0f3a = sqrt(1e-06 + w->pt_c1r_w_rel*w->pt_c1r_w_rel);
-    const double t_48034a = exp(-t_ec0f3a/p->pt_c1r_w_mu);
+    const double t_48034a = exp(-t_ec0f3a*q->q_116);
     const double t_c13e8d = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_48034a));
     const double t_2021c2 = (d->rel_13 ? w->pt_c1r_F : 0.0);
     const double t_15d01b = t_c13e8d*t_2021c2*d->pt_c1r_dir;
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
     const double t_5f4b41 = sqrt(1e-06 + w->pt_c34_w_rel*w->pt_c34_w_rel);
-    const double t_5160c8 = exp(-t_5f4b41/p->pt_c34_w_mu);
+    const double t_5160c8 = exp(-t_5f4b41*q->q_117);
     const double t_76a6de = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_5160c8)*p->pt_c34_n);
     const double t_07bc59 = (d->rel_14 ? w->pt_c34_F : 0.0);
     const double t_262685 = d->pt_c34_dir*(t_76a6de*t_07bc59);
-    const double t_12a12f = -w->pt_c1r_w_rel/p->pt_c1r_T_lock;
+    const double t_12a12f = -w->pt_c1r_w_rel*q->q_118;
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
     const double t_e21b5c = (d->rel_15 ? w->pt_c123_F : 0.0);
     const double t_a6f2cf = sqrt(1e-06 + w->pt_c123_w_rel*w->pt_c123_w_rel);
-    const double t_73eafe = exp(-t_a6f2cf/p->pt_c123_w_mu);
+    const double t_73eafe = exp(-t_a6f2cf*q->q_120);
     const double t_a48a86 = p->pt_c123_R_mean*((p->pt_c123_mu_1 - q->q_41*t_73eafe)*p->pt_c123_n);
     const double t_c9f735 = t_e21b5c*t_a48a86*d->pt_c123_dir;
-    const double t_3e2dd9 = -w->pt_c123_w_rel/p->pt_c123_T_lock;
-    const double t_26599d = -w->pt_c34_w_rel/p->pt_c34_T_lock;
-    const double t_ee552c = -w->pt_c24_w_rel/p->pt_c24_T_lock;
+    const double t_3e2dd9 = -w->pt_c123_w_rel*q->q_122;
+    const double t_26599d = -w->pt_c34_w_rel*q->q_123;
+    const double t_ee552c = -w->pt_c24_w_rel*q->q_124;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5], qd[5];
         int it, pv[5];
@@ -4907,45 +5007,45 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->der_pt_out_a_w = 0.0;
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         const double t_16f405 = -t_1e7a4a;
-        const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
-        const double t_8c8ebd = -(t_abfbd1*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_abfbd1 = (p->pt_p1_S*t_16f405*q->q_115 - t_1e7a4a)*q->q_114;
+        const double t_8c8ebd = -(t_abfbd1*p->pt_p2_S*q->q_113)*q->q_111*p->pt_p2_S*q->q_110;
         const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
         J[0] = t_b076cd;
         J[1] = 0.0;
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-        const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
-        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_0b0ae9 = (p->pt_p1_S*t_c50277*q->q_115 + t_c50277)*q->q_114;
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9*q->q_113)*q->q_111)*q->q_110;
         J[2] = t_472165;
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
-        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892*q->q_111)*q->q_110;
         J[3] = t_0e6fa0;
         J[4] = q->q_42;
         const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
         const double t_fd9395 = t_1e7a4a + t_2ebe96;
-        const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
-        const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
-        const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)*q->q_115 - t_fd9395)*q->q_114;
+        const double t_3fa220 = t_8ba5ed*p->pt_p2_S*q->q_113;
+        const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))*q->q_115)*q->q_121;
         const double t_fddd80 = -t_4e6c9b;
         J[5] = t_fddd80;
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_a7ca7e = -t_cd5e52;
-        const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
-        const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+        const double t_cdba5b = t_a7ca7e*q->q_119;
+        const double t_64e4ef = t_cd5e52*q->q_121;
         const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
         J[6] = t_f36dc4;
         const double t_c5f6c3 = -t_c50277;
-        const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+        const double t_a6ab03 = t_c5f6c3*q->q_119;
         const double t_84d24a = p->pt_ring1_J*t_472165;
         const double t_a30e74 = t_84d24a - t_c50277;
-        const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
-        const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
-        const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_d35d7a = (-t_a30e74*p->pt_p1_S*q->q_115 - t_a30e74)*q->q_114;
+        const double t_4dd33e = t_d35d7a*p->pt_p2_S*q->q_113;
+        const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))*q->q_115)*q->q_121;
         const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
         J[7] = t_8ef7a3;
         const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
-        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
-        const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
-        const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)*q->q_115 - t_3278f5)*q->q_114;
+        const double t_d06320 = p->pt_p2_S*t_7d09b2*q->q_113;
+        const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))*q->q_115)*q->q_121;
         const double t_986bde = -t_12372f;
         J[8] = t_986bde;
         J[9] = q->q_43;
@@ -4957,12 +5057,12 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         const double t_45acb8 = -t_0e6fa0;
         J[13] = t_45acb8;
         J[14] = q->q_44;
-        const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+        const double t_7422cc = -t_3fa220*q->q_111;
         J[15] = t_7422cc;
         J[16] = 0.0;
-        const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+        const double t_9f8a59 = -t_4dd33e*q->q_111;
         J[17] = t_9f8a59;
-        const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        const double t_ec975f = -(t_d06320 + t_5a1892)*q->q_111 - (t_639b38 ? 0.0 : 1.0);
         J[18] = t_ec975f;
         J[19] = q->q_45;
         const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
@@ -5070,30 +5170,30 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         for (it = 0; it < 1; it++) {
             const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
             const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
-            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+            const double t_c9d377 = w->der_pt_out_a_w*q->q_96;
+            const double t_2b76fb = t_89bfa7 - (-(t_c9d377*q->q_97*p->pt_veh_M + w->pt_veh_F_R)*q->q_97*q->q_96);
             const double t_6242ba = (t_6512d9 ? w->pt_c1r_s : t_15d01b);
             const double t_65aae5 = (t_3ce48b ? w->pt_c34_s : t_262685);
             const double t_c81cc6 = t_6242ba - t_65aae5;
-            const double t_7daa95 = -t_c81cc6*p->pt_p1_S/p->pt_p1_R - t_c81cc6;
+            const double t_7daa95 = -t_c81cc6*p->pt_p1_S*q->q_115 - t_c81cc6;
             const double t_ab8697 = (t_639b38 ? w->pt_c24_s : t_a30d1d);
-            const double t_2a14ee = (t_a8eb14 + -(p->pt_p2_S*(-(t_2b76fb - t_7daa95)/q->q_39)/p->pt_p2_R + t_ab8697)/p->pt_sun2_J*p->pt_p2_S)/q->q_40;
+            const double t_2a14ee = (t_a8eb14 + -(p->pt_p2_S*(-(t_2b76fb - t_7daa95)*q->q_114)*q->q_113 + t_ab8697)*q->q_111*p->pt_p2_S)*q->q_110;
             const double t_45bf42 = t_2a14ee - (t_6512d9 ? t_12a12f : w->pt_c1r_s);
             r[0] = t_45bf42;  /* models/lib/clutch_wet.spool:54 */
             const double t_d204dd = (t_924339 ? w->pt_c123_s : t_c9f735);
             const double t_92ef57 = -(t_d204dd + t_65aae5);
-            const double t_4065fc = (t_92ef57 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_4065fc = (t_92ef57 - w->pt_tc_turbine_tau)*q->q_119;
             const double t_4758d8 = t_2a14ee*p->pt_ring1_J;
             const double t_2501b7 = -t_65aae5;
             const double t_46fd21 = t_6242ba + (t_4758d8 - t_65aae5);
-            const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)/p->pt_p1_R - t_46fd21))/q->q_39;
-            const double t_3c1068 = t_353f89*p->pt_p2_S/p->pt_p2_R;
-            const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (t_2501b7 - (t_3c1068 + t_353f89)))))/p->pt_p1_R - t_d204dd)/p->pt_sun1_J;
+            const double t_353f89 = -(t_2b76fb - (p->pt_p1_S*(-t_46fd21)*q->q_115 - t_46fd21))*q->q_114;
+            const double t_3c1068 = t_353f89*p->pt_p2_S*q->q_113;
+            const double t_44a81f = -(p->pt_p1_S*(-(t_6242ba + (t_4758d8 + (t_2501b7 - (t_3c1068 + t_353f89)))))*q->q_115 - t_d204dd)*q->q_121;
             const double t_64c779 = t_4065fc - t_44a81f - (t_924339 ? t_3e2dd9 : w->pt_c123_s);
             r[1] = t_64c779;  /* models/lib/clutch_wet.spool:54 */
             const double t_875ceb = t_4065fc - t_2a14ee - (t_3ce48b ? t_26599d : w->pt_c34_s);
             r[2] = t_875ceb;  /* models/lib/clutch_wet.spool:54 */
-            const double t_c42ad7 = -(t_3c1068 + t_ab8697)/p->pt_sun2_J - (t_639b38 ? t_ee552c : w->pt_c24_s);
+            const double t_c42ad7 = -(t_3c1068 + t_ab8697)*q->q_111 - (t_639b38 ? t_ee552c : w->pt_c24_s);
             r[3] = t_c42ad7;  /* models/lib/clutch_wet.spool:54 */
             const double t_2655ba = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_44a81f + t_2a14ee*p->pt_p1_R);
             r[4] = t_2655ba;  /* models/lib/driveline.spool:41 */
@@ -5197,20 +5297,20 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     g[0] = t_0e4916;
-    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v*q->q_99;
     g[1] = t_c680d5;
     g[2] = w->pt_veh_v;
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     g[3] = t_7283e3;
-    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v*q->q_102;
     g[4] = t_222cfc;
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     g[5] = t_6e8f1f;
-    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v*q->q_105;
     g[6] = t_f841e3;
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     g[7] = t_d074f7;
-    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v*q->q_107;
     g[8] = t_44b367;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
@@ -5227,7 +5327,7 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[20] = x->pt_a24_prv_L;
     const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
     g[21] = t_aa250f;
-    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_b6de64 = x->pt_a1r_prv_v*q->q_127;
     const double t_0dd9f3 = 1.0 + t_b6de64;
     g[22] = t_0dd9f3;
     g[23] = x->pt_a1r_prv_L - q->q_73;
@@ -5237,11 +5337,11 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
     g[26] = t_383d69;
     g[27] = x->pt_a1r_piston_x;
-    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v*q->q_131;
     g[28] = t_bf5ba0;
     const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
     g[29] = t_29f598;
-    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_73d738 = x->pt_a123_prv_v*q->q_134;
     const double t_cfda72 = 1.0 + t_73d738;
     g[30] = t_cfda72;
     g[31] = x->pt_a123_prv_L - q->q_79;
@@ -5251,11 +5351,11 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
     g[34] = t_a267b4;
     g[35] = x->pt_a123_piston_x;
-    const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    const double t_1000cc = 1.0 - x->pt_a123_piston_v*q->q_138;
     g[36] = t_1000cc;
     const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
     g[37] = t_f512a4;
-    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_c1328e = x->pt_a34_prv_v*q->q_141;
     const double t_a156f0 = 1.0 + t_c1328e;
     g[38] = t_a156f0;
     g[39] = x->pt_a34_prv_L - q->q_85;
@@ -5265,11 +5365,11 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
     g[42] = t_3d7c21;
     g[43] = x->pt_a34_piston_x;
-    const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    const double t_965f90 = 1.0 - x->pt_a34_piston_v*q->q_145;
     g[44] = t_965f90;
     const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
     g[45] = t_893bc4;
-    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_8286df = x->pt_a24_prv_v*q->q_148;
     const double t_1f9ed1 = 1.0 + t_8286df;
     g[46] = t_1f9ed1;
     g[47] = x->pt_a24_prv_L - q->q_91;
@@ -5279,7 +5379,7 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
     g[50] = t_9a53bb;
     g[51] = x->pt_a24_piston_x;
-    const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    const double t_342c1d = 1.0 - x->pt_a24_piston_v*q->q_152;
     g[52] = t_342c1d;
     const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
     g[53] = t_5b6a41;
@@ -5779,7 +5879,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + p->pt_a1r_pid_N_d*d->pt_a1r_pid_kd*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a1r_pid_A*d->pt_a1r_pid_p_cmd + p->pt_a1r_pid_K*p->pt_a1r_pid_L0)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->pt_a1r_pid_A*d->pt_a1r_pid_p_cmd + p->pt_a1r_pid_K*p->pt_a1r_pid_L0)*q->q_155 - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5877,7 +5977,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e + (d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ) + (d->pt_a123_pid_e - pre->pt_a123_pid_e_f)*(p->pt_a123_pid_N_d*d->pt_a123_pid_kd));  /* models/lib/clutch.spool:221 */
-        double v1 = p->pt_a123_pid_umax*((p->pt_a123_pid_L0*p->pt_a123_pid_K + p->pt_a123_pid_A*d->pt_a123_pid_p_cmd)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = p->pt_a123_pid_umax*((p->pt_a123_pid_L0*p->pt_a123_pid_K + p->pt_a123_pid_A*d->pt_a123_pid_p_cmd)*q->q_156 - p->pt_a123_pid_imin)/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5975,7 +6075,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = 6894.757293168361*(p->pt_a34_pid_N_d*d->pt_a34_pid_kd*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f) + (d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + (pre->pt_a34_pid_integ + d->pt_a34_pid_kp*d->pt_a34_pid_e))) + d->pt_a34_pid_ref_ok;  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + p->pt_a34_pid_A*d->pt_a34_pid_p_cmd)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + p->pt_a34_pid_A*d->pt_a34_pid_p_cmd)*q->q_157 - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -6073,7 +6173,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e + (pre->pt_a24_pid_integ + d->pt_a24_pid_kp*d->pt_a24_pid_e) + (d->pt_a24_pid_e - pre->pt_a24_pid_e_f)*(d->pt_a24_pid_kd*p->pt_a24_pid_N_d));  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pt_a24_pid_A*d->pt_a24_pid_p_cmd + p->pt_a24_pid_K*p->pt_a24_pid_L0)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->pt_a24_pid_A*d->pt_a24_pid_p_cmd + p->pt_a24_pid_K*p->pt_a24_pid_L0)*q->q_158 - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -6121,7 +6221,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
         const double t_9adf03 = t - d->pt_ctl_t_ph;
-        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_577e52 = 1.0 + p->pt_ctl_R1*q->q_159;
         const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
         double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out) < fmax(fabs(w->pt_ctl_w_in)*p->pt_ctl_sync_tol, p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->pt_ctl_nxt != v0) {
@@ -6156,7 +6256,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
         double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
         const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_577e52 = 1.0 + p->pt_ctl_R1*q->q_159;
         const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
         const double t_7417de = ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out;
         double v7 = ((((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5)) && t_928aa8) ? t_7417de - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
@@ -6244,7 +6344,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_0c6d90 = ((double)(d->pt_ctl_g_to < 3.5));
         const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
         const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_ce55a6 = p->pt_ctl_R1*q->q_159;
         const double t_0acc55 = p->pt_ctl_R1 + p->pt_ctl_S1;
         const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
         const double t_d7763a = p->pt_ctl_S1*t_64de5a;
@@ -6252,7 +6352,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_9adf03 = t - d->pt_ctl_t_ph;
         const double t_1171e1 = p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_A;
         const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_1171e1)) : fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03*q->q_160, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)*q->q_161))/t_1171e1)) : fmin(t_9adf03*q->q_162, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
         const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
         const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
         const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
@@ -6270,7 +6370,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
         const double t_7aa4c0 = (t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_mu*p->pt_ctl_A;
         const double t_7e2398 = fabs(d->pt_ctl_T0);
-        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        const double t_d714c1 = fmin(t_9adf03*q->q_160, 1.0);
         double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? (fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_f0293f*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : fmax(-w->pt_tc_turbine_tau, 0.0)*p->pt_ctl_c_flare))/t_7aa4c0) - d->pt_ctl_p_off0)*fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0) + d->pt_ctl_p_off0 : (t_928aa8 ? p->pt_ctl_p_touch + fabs((t_0e2e63 ? t_7e2398 : fmax(d->pt_ctl_T0, 0.0)*p->pt_ctl_c_flare)*((1.0 - t_d714c1)*t_f0293f))/t_7aa4c0 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;

@@ -12,7 +12,7 @@ typedef char AT4_check_x[sizeof(AT4_state) == 29 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_p[sizeof(AT4_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_u[sizeof(AT4_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_y[sizeof(AT4_outputs) == 32 * sizeof(double) ? 1 : -1];
-typedef char AT4_check_q[sizeof(AT4_derived) == 95 * sizeof(double) ? 1 : -1];
+typedef char AT4_check_q[sizeof(AT4_derived) == 163 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_d[sizeof(AT4_discrete) == 184 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_k[sizeof(AT4_work) == 5 * sizeof(double) ? 1 : -1];
 
@@ -585,6 +585,74 @@ static const SpoolSignal sig_params[] = {
     {"(-a24.piston.k_seat)", "", "-a24.piston.k_seat"},
     {"(1/a24.piston.gamma)", "", "1/a24.piston.gamma"},
     {"(a24.piston.R_mean*(a24.piston.mu*a24.piston.n))", "", "a24.piston.R_mean*(a24.piston.mu*a24.piston.n)"},
+    {"(1/(p1.S + p1.R))", "", "1/(p1.S + p1.R)"},
+    {"(1/fd.r)", "", "1/fd.r"},
+    {"(1/(1/veh.r_r))", "", "1/(1/veh.r_r)"},
+    {"(1/a123.piston.dx_ref)", "", "1/a123.piston.dx_ref"},
+    {"(1/a123.piston.v_pack)", "", "1/a123.piston.v_pack"},
+    {"(1/veh.v_eps)", "", "1/veh.v_eps"},
+    {"(1/a24.piston.dx_ref)", "", "1/a24.piston.dx_ref"},
+    {"(1/a24.piston.v_pack)", "", "1/a24.piston.v_pack"},
+    {"(1/p2.S)", "", "1/p2.S"},
+    {"(1/a1r.piston.dx_ref)", "", "1/a1r.piston.dx_ref"},
+    {"(1/a1r.piston.v_pack)", "", "1/a1r.piston.v_pack"},
+    {"(1/a34.piston.dx_ref)", "", "1/a34.piston.dx_ref"},
+    {"(1/a34.piston.v_pack)", "", "1/a34.piston.v_pack"},
+    {"(1/tc.sr_blend)", "", "1/tc.sr_blend"},
+    {"(1/(2*tc.sr_blend))", "", "1/(2*tc.sr_blend)"},
+    {"(1/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))", "", "1/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))"},
+    {"(1/sun2.J)", "", "1/sun2.J"},
+    {"(1/c24.w_mu)", "", "1/c24.w_mu"},
+    {"(1/p2.R)", "", "1/p2.R"},
+    {"(1/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))", "", "1/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R))"},
+    {"(1/p1.R)", "", "1/p1.R"},
+    {"(1/c1r.w_mu)", "", "1/c1r.w_mu"},
+    {"(1/c34.w_mu)", "", "1/c34.w_mu"},
+    {"(1/c1r.T_lock)", "", "1/c1r.T_lock"},
+    {"(1/turbine.J)", "", "1/turbine.J"},
+    {"(1/c123.w_mu)", "", "1/c123.w_mu"},
+    {"(1/sun1.J)", "", "1/sun1.J"},
+    {"(1/c123.T_lock)", "", "1/c123.T_lock"},
+    {"(1/c34.T_lock)", "", "1/c34.T_lock"},
+    {"(1/c24.T_lock)", "", "1/c24.T_lock"},
+    {"(1/eng.J)", "", "1/eng.J"},
+    {"(1/line.pipe.V)", "", "1/line.pipe.V"},
+    {"(1/a1r.prv.v_stop)", "", "1/a1r.prv.v_stop"},
+    {"(1/a1r.prv.M)", "", "1/a1r.prv.M"},
+    {"(1/a1r.piston.v_s)", "", "1/a1r.piston.v_s"},
+    {"(1/a1r.piston.v_eps)", "", "1/a1r.piston.v_eps"},
+    {"(1/a1r.piston.v_seat)", "", "1/a1r.piston.v_seat"},
+    {"(1/a1r.piston.M)", "", "1/a1r.piston.M"},
+    {"(1/a1r.piston.V)", "", "1/a1r.piston.V"},
+    {"(1/a123.prv.v_stop)", "", "1/a123.prv.v_stop"},
+    {"(1/a123.prv.M)", "", "1/a123.prv.M"},
+    {"(1/a123.piston.v_s)", "", "1/a123.piston.v_s"},
+    {"(1/a123.piston.v_eps)", "", "1/a123.piston.v_eps"},
+    {"(1/a123.piston.v_seat)", "", "1/a123.piston.v_seat"},
+    {"(1/a123.piston.M)", "", "1/a123.piston.M"},
+    {"(1/a123.piston.V)", "", "1/a123.piston.V"},
+    {"(1/a34.prv.v_stop)", "", "1/a34.prv.v_stop"},
+    {"(1/a34.prv.M)", "", "1/a34.prv.M"},
+    {"(1/a34.piston.v_s)", "", "1/a34.piston.v_s"},
+    {"(1/a34.piston.v_eps)", "", "1/a34.piston.v_eps"},
+    {"(1/a34.piston.v_seat)", "", "1/a34.piston.v_seat"},
+    {"(1/a34.piston.M)", "", "1/a34.piston.M"},
+    {"(1/a34.piston.V)", "", "1/a34.piston.V"},
+    {"(1/a24.prv.v_stop)", "", "1/a24.prv.v_stop"},
+    {"(1/a24.prv.M)", "", "1/a24.prv.M"},
+    {"(1/a24.piston.v_s)", "", "1/a24.piston.v_s"},
+    {"(1/a24.piston.v_eps)", "", "1/a24.piston.v_eps"},
+    {"(1/a24.piston.v_seat)", "", "1/a24.piston.v_seat"},
+    {"(1/a24.piston.M)", "", "1/a24.piston.M"},
+    {"(1/a24.piston.V)", "", "1/a24.piston.V"},
+    {"(1/a1r.pid.Kf)", "", "1/a1r.pid.Kf"},
+    {"(1/a123.pid.Kf)", "", "1/a123.pid.Kf"},
+    {"(1/a34.pid.Kf)", "", "1/a34.pid.Kf"},
+    {"(1/a24.pid.Kf)", "", "1/a24.pid.Kf"},
+    {"(1/ctl.S1)", "", "1/ctl.S1"},
+    {"(1/ctl.t_torque)", "", "1/ctl.t_torque"},
+    {"(1/ctl.t_inertia)", "", "1/ctl.t_inertia"},
+    {"(1/ctl.t_apply)", "", "1/ctl.t_apply"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -1052,7 +1120,18 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -1144,7 +1223,18 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -1720,7 +1810,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel AT4_model = {
-    "AT4", 29, 1, 32, 532, 189, 73, 372,
+    "AT4", 29, 1, 32, 600, 189, 73, 372,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -1729,6 +1819,6 @@ const SpoolModel AT4_model = {
     93, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    95, 5,  /* n_derived (of n_p), n_work (of n_d) */
+    163, 5,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -354,6 +354,38 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->q_46 = p->ce_R_mean*(p->ce_n*q->ce_mu_s);
     q->q_47 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
     q->q_48 = p->bd_R_mean*(p->bd_n*q->bd_mu_s);
+    q->q_49 = 1.0/q->q_15;
+    q->q_50 = 1.0/q->rav_ps_R;
+    const double t_22be13 = 1.0/p->fd_r;
+    q->q_51 = t_22be13;
+    q->q_52 = 1.0/q->q_17;
+    q->q_53 = 1.0/p->tc_sr_blend;
+    q->q_54 = 1.0/q->q_20;
+    q->q_55 = 1.0/q->q_21;
+    q->q_56 = 1.0/p->veh_v_eps;
+    q->q_57 = 1.0/p->car1_J;
+    q->q_58 = 1.0/p->cb_w_mu;
+    q->q_59 = 1.0/p->ca_w_mu;
+    q->q_60 = 1.0/p->p1_R;
+    q->q_61 = 1.0/p->ce_w_mu;
+    q->q_62 = 1.0/q->q_28;
+    q->q_63 = 1.0/p->suns_J;
+    q->q_64 = 1.0/q->rav_pd_R;
+    q->q_65 = 1.0/q->rav_ps_S;
+    q->q_66 = 1.0/p->bc_w_mu;
+    q->q_67 = 1.0/p->ca_T_lock;
+    q->q_68 = 1.0/p->cb_T_lock;
+    q->q_69 = 1.0/p->car2_J;
+    q->q_70 = 1.0/p->bd_w_mu;
+    q->q_71 = 1.0/p->ce_T_lock;
+    q->q_72 = 1.0/p->bc_T_lock;
+    q->q_73 = 1.0/p->bd_T_lock;
+    q->q_74 = 1.0/p->eng_J;
+    q->q_75 = 1.0/p->aa_T_p;
+    q->q_76 = 1.0/p->ab_T_p;
+    q->q_77 = 1.0/p->ae_T_p;
+    q->q_78 = 1.0/p->ac_T_p;
+    q->q_79 = 1.0/p->ad_T_p;
 }
 
 void AT6_inputs_default(double t, const AT6_params *p, const AT6_derived *q, AT6_inputs *u)
@@ -1728,7 +1760,7 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
             flip[47] = 1;
     }
     const double t_a05765 = q->rav_ps_S*x->sunl_w;
-    c = ((double)((q->q_16*(-(q->rav_pd_R*(-t_a05765/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15) - t_a05765)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
+    c = ((double)((q->q_16*(-(q->rav_pd_R*(-t_a05765*q->q_50) - q->rav_pd_S*x->suns_w)*q->q_49) - t_a05765)*q->q_50*q->q_51*q->q_52 < 0.0));
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
@@ -1967,7 +1999,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        part[0] = 1.0/q->q_17;
+        const double t_115123 = 1.0/q->q_17;
+        part[0] = t_115123;
         for (col = 0; col < 9; col++)
             sw[63 + col] = 0
                 + part[0] * sw[54 + col];
@@ -2023,9 +2056,11 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double part[6];
         const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
         const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_342f1f = 1.0/q->q_20;
         const double t_de3246 = t_a3de1b/q->q_20;
+        const double t_f55091 = 1.0/p->tc_sr_blend;
         const double t_7382a8 = (t_de3246*t_de3246);
-        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(1.0/q->q_20*(2.0*t_de3246)) + -(1.0/p->tc_sr_blend)*t_7382a8));
+        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(t_342f1f*(2.0*t_de3246)) + -t_f55091*t_7382a8));
         for (col = 0; col < 9; col++)
             sw[270 + col] = 0
                 + part[0] * sw[261 + col];
@@ -2164,8 +2199,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
+        const double t_afe5ea = 1.0/p->veh_v_eps;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_22*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
+        part[0] = q->q_22*(t_afe5ea*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 9; col++)
             sw[477 + col] = 0
                 + part[0] * sw[63 + col];
@@ -2193,8 +2229,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
+        const double t_afe5ea = 1.0/p->veh_v_eps;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        const double t_308aff = t_afe5ea*(1.0 - (t_9a2626*t_9a2626));
         const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
         part[0] = t_308aff*t_88cd78;
         part[1] = p->veh_F_brake_max*t_9a2626;
@@ -2895,7 +2932,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        part[0] = 1.0/p->suns_J;
+        const double t_e9d35f = 1.0/p->suns_J;
+        part[0] = t_e9d35f;
         for (col = 0; col < 9; col++)
             sw[783 + col] = 0
                 + part[0] * sw[666 + col];
@@ -3061,9 +3099,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
-        part[0] = 1.0/p->eng_J;
-        part[1] = -1.0/p->eng_J;
         const double t_4251f9 = 1.0/p->eng_J;
+        part[0] = t_4251f9;
+        part[1] = -1.0/p->eng_J;
         part[2] = t_4251f9;
         for (col = 0; col < 9; col++)
             sw[1098 + col] = 0
@@ -3113,7 +3151,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = 1.0/p->aa_T_p;
+        const double t_f67649 = 1.0/p->aa_T_p;
+        part[0] = t_f67649;
         part[1] = -1.0/p->aa_T_p;
         for (col = 0; col < 9; col++)
             sw[1188 + col] = 0
@@ -3122,7 +3161,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = 1.0/p->ab_T_p;
+        const double t_e4d26d = 1.0/p->ab_T_p;
+        part[0] = t_e4d26d;
         part[1] = -1.0/p->ab_T_p;
         for (col = 0; col < 9; col++)
             sw[1197 + col] = 0
@@ -3131,7 +3171,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = 1.0/p->ae_T_p;
+        const double t_48e0a6 = 1.0/p->ae_T_p;
+        part[0] = t_48e0a6;
         part[1] = -1.0/p->ae_T_p;
         for (col = 0; col < 9; col++)
             sw[1206 + col] = 0
@@ -3140,7 +3181,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = 1.0/p->ac_T_p;
+        const double t_021744 = 1.0/p->ac_T_p;
+        part[0] = t_021744;
         part[1] = -1.0/p->ac_T_p;
         for (col = 0; col < 9; col++)
             sw[1215 + col] = 0
@@ -3149,7 +3191,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = 1.0/p->ad_T_p;
+        const double t_d7793c = 1.0/p->ad_T_p;
+        part[0] = t_d7793c;
         part[1] = -1.0/p->ad_T_p;
         for (col = 0; col < 9; col++)
             sw[1224 + col] = 0
@@ -3183,15 +3226,15 @@ static void AT6_solve_held(double t, const AT6_state *x, const AT6_discrete *d, 
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
     const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
-    const double t_834c7a = -(-t_dbe4e5/q->rav_ps_R*q->rav_pd_R - q->rav_pd_S*w->suns_a_w)/q->q_15;
+    const double t_834c7a = -(-t_dbe4e5*q->q_50*q->rav_pd_R - q->rav_pd_S*w->suns_a_w)*q->q_49;
     w->car2_a_w = t_834c7a;  /* models/lib/ravigneaux.spool:23 */
-    const double t_9863d3 = (q->q_16*w->car2_a_w - t_dbe4e5)/q->rav_ps_R;
+    const double t_9863d3 = (q->q_16*w->car2_a_w - t_dbe4e5)*q->q_50;
     w->out_a_w = t_9863d3;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t_5c4318 = w->out_b_w/p->fd_r;
+    const double t_5c4318 = w->out_b_w*q->q_51;
     w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
-    const double t_c49a37 = w->fd_b_w/q->q_17;
+    const double t_c49a37 = w->fd_b_w*q->q_52;
     w->veh_v = t_c49a37;  /* models/lib/powertrain.spool:110 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
@@ -3220,8 +3263,8 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
-    const double t_de3246 = t_a3de1b/q->q_20;
+    const double t_a138e3 = 3.0 - t_a3de1b*q->q_53;
+    const double t_de3246 = t_a3de1b*q->q_54;
     const double t_7382a8 = (t_de3246*t_de3246);
     const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
     w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
@@ -3238,7 +3281,7 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
     w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
+    const double t_685998 = p->p1_R*w->turbine_b_w*q->q_55;
     w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
     const double t_df632b = w->car1_a_w - w->suns_a_w;
     w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:53 */
@@ -3248,7 +3291,7 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:53 */
     w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:53 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:53 */
-    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_9a2626 = tanh(w->veh_v*q->q_56);
     const double t_b2019d = q->q_22*t_9a2626;
     w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
     const double t_e5043d = w->veh_v*q->q_23;
@@ -3265,39 +3308,39 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_fd3f7c = sqrt(1e-06 + w->cb_w_rel*w->cb_w_rel);
-    const double t_23e81a = exp(-t_fd3f7c/p->cb_w_mu);
+    const double t_23e81a = exp(-t_fd3f7c*q->q_58);
     const double t_3f0726 = p->cb_n*(p->cb_mu_1 - t_23e81a*q->q_25)*p->cb_R_mean;
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
     const double t_8b1fe4 = d->cb_dir*(t_3f0726*t_a6a4e6);
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
     const double t_8d9d1c = (d->rel_10 ? w->ca_F : 0.0);
     const double t_b3905b = sqrt(1e-06 + w->ca_w_rel*w->ca_w_rel);
-    const double t_cb3e80 = exp(-t_b3905b/p->ca_w_mu);
+    const double t_cb3e80 = exp(-t_b3905b*q->q_59);
     const double t_39f9f7 = p->ca_n*(p->ca_mu_1 - q->q_26*t_cb3e80)*p->ca_R_mean;
     const double t_17cb66 = t_8d9d1c*t_39f9f7*d->ca_dir;
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
     const double t_5b5d18 = sqrt(1e-06 + w->ce_w_rel*w->ce_w_rel);
-    const double t_d35e66 = exp(-t_5b5d18/p->ce_w_mu);
+    const double t_d35e66 = exp(-t_5b5d18*q->q_61);
     const double t_4528ac = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_d35e66*q->q_27));
     const double t_934ee0 = (d->rel_11 ? w->ce_F : 0.0);
     const double t_f9eca9 = d->ce_dir*(t_4528ac*t_934ee0);
     const double t_125253 = ((double)(d->bc_locked > 0.5));
     const double t_cdf327 = sqrt(1e-06 + w->bc_w_rel*w->bc_w_rel);
-    const double t_f92941 = exp(-t_cdf327/p->bc_w_mu);
+    const double t_f92941 = exp(-t_cdf327*q->q_66);
     const double t_b6349d = (p->bc_mu_1 - t_f92941*q->q_29)*p->bc_n*p->bc_R_mean;
     const double t_be725a = (d->rel_12 ? w->bc_F : 0.0);
     const double t_74de1d = t_b6349d*t_be725a*d->bc_dir;
-    const double t_4b0f69 = -w->ca_w_rel/p->ca_T_lock;
-    const double t_e2a2a0 = -w->cb_w_rel/p->cb_T_lock;
+    const double t_4b0f69 = -w->ca_w_rel*q->q_67;
+    const double t_e2a2a0 = -w->cb_w_rel*q->q_68;
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
     const double t_9c95be = sqrt(1e-06 + w->bd_w_rel*w->bd_w_rel);
-    const double t_3de8cd = exp(-t_9c95be/p->bd_w_mu);
+    const double t_3de8cd = exp(-t_9c95be*q->q_70);
     const double t_08cd28 = p->bd_R_mean*((p->bd_mu_1 - q->q_30*t_3de8cd)*p->bd_n);
     const double t_d70a16 = (d->rel_13 ? w->bd_F : 0.0);
     const double t_ef0cdd = t_08cd28*t_d70a16*d->bd_dir;
-    const double t_70cfef = -w->ce_w_rel/p->ce_T_lock;
-    const double t_a666f3 = -w->bc_w_rel/p->bc_T_lock;
-    const double t_87f7d4 = -w->bd_w_rel/p->bd_T_lock;
+    const double t_70cfef = -w->ce_w_rel*q->q_71;
+    const double t_a666f3 = -w->bc_w_rel*q->q_72;
+    const double t_87f7d4 = -w->bd_w_rel*q->q_73;
     {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve from 0: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7], qd[7];
         int it, pv[7];
@@ -3309,32 +3352,32 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
-        const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+        const double t_944fcc = -(-t_64f2ea*q->q_57*q->q_21)*q->q_62;
         const double t_b5740b = t_944fcc*p->turbine_J;
-        const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
-        const double t_31b074 = t_64f2ea/p->suns_J;
+        const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S*q->q_60 - t_b5740b))*q->q_57;
+        const double t_31b074 = t_64f2ea*q->q_63;
         const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
         J[0] = t_6c7a79;
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
-        const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+        const double t_c60172 = -(-t_f7c2a0*q->q_57*q->q_21)*q->q_62;
         const double t_0652aa = t_c60172*p->turbine_J;
-        const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S/p->p1_R - t_0652aa))/p->car1_J;
-        const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+        const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S*q->q_60 - t_0652aa))*q->q_57;
+        const double t_596fea = q->rav_ps_R*t_f7c2a0*q->q_65;
         const double t_a197cc = -t_596fea;
-        const double t_c4c542 = -(q->rav_pd_S*t_a197cc)/q->rav_pd_R;
-        const double t_f4eba1 = -t_c4c542/p->suns_J;
+        const double t_c4c542 = -(q->rav_pd_S*t_a197cc)*q->q_64;
+        const double t_f4eba1 = -t_c4c542*q->q_63;
         const double t_dbd5e2 = t_e74c80 - t_f4eba1;
         J[1] = t_dbd5e2;
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
-        const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        const double t_f72f95 = -((-t_267281*p->p1_S*q->q_60 - t_267281)*q->q_57*q->q_21)*q->q_62;
         const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
-        const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
+        const double t_d757af = (p->p1_S*(-t_858f1c)*q->q_60 - t_858f1c)*q->q_57;
         J[2] = t_d757af;
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
-        const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+        const double t_d636d7 = -t_34f961*q->rav_ps_R*q->q_65;
         const double t_f8c49b = -t_d636d7;
-        const double t_3ac574 = -(q->rav_pd_S*t_f8c49b)/q->rav_pd_R;
-        const double t_f427a3 = -t_3ac574/p->suns_J;
+        const double t_3ac574 = -(q->rav_pd_S*t_f8c49b)*q->q_64;
+        const double t_f427a3 = -t_3ac574*q->q_63;
         const double t_3c6728 = -t_f427a3;
         J[3] = t_3c6728;
         J[4] = 0.0;
@@ -3349,17 +3392,17 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         J[12] = -1.0;
         J[13] = 0.0;
         J[14] = t_944fcc;
-        const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+        const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))*q->q_69;
         const double t_4be8c1 = t_c60172 - t_60619c;
         J[15] = t_4be8c1;
-        const double t_e19cb0 = t_267281/p->car2_J;
+        const double t_e19cb0 = t_267281*q->q_69;
         const double t_f0a865 = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
         J[16] = t_f0a865;
-        const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
+        const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))*q->q_69;
         const double t_81922f = -t_3132e3;
         J[17] = t_81922f;
         const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
-        const double t_4901ff = -t_8cb7a5/p->car2_J;
+        const double t_4901ff = -t_8cb7a5*q->q_69;
         const double t_9cf029 = -t_4901ff;
         J[18] = t_9cf029;
         J[19] = q->q_35;
@@ -3614,25 +3657,25 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
             const double t_c7cd41 = (t_c1e0fe ? w->ca_s : t_17cb66);
             const double t_96d05e = (t_e528ae ? w->ce_s : t_f9eca9);
             const double t_7bb386 = t_96d05e + w->tc_turbine_tau;
-            const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)/p->p1_R - t_7bb386)))/p->car1_J))/q->q_28;
+            const double t_46c58d = -(q->q_21*(-(t_480c5e + (t_c7cd41 - (p->p1_S*(-t_7bb386)*q->q_60 - t_7bb386)))*q->q_57))*q->q_62;
             const double t_2ce1c7 = t_96d05e + (w->tc_turbine_tau + t_46c58d*p->turbine_J);
-            const double t_f11c36 = -(t_480c5e + (t_c7cd41 - (-t_2ce1c7*p->p1_S/p->p1_R - t_2ce1c7)))/p->car1_J;
+            const double t_f11c36 = -(t_480c5e + (t_c7cd41 - (-t_2ce1c7*p->p1_S*q->q_60 - t_2ce1c7)))*q->q_57;
             const double t_32a963 = (t_125253 ? w->bc_s : t_74de1d);
             const double t_ae4598 = t_32a963 + (p->sunl_J*w->der_sunl_a_w - t_480c5e);
             const double t_b09385 = -t_ae4598;
-            const double t_745d1a = t_b09385*q->rav_ps_R/q->rav_ps_S;
+            const double t_745d1a = t_b09385*q->rav_ps_R*q->q_65;
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-            const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_0c47d6 = t_745d1a + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
-            const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)/q->rav_pd_R;
-            const double t_d843ef = -(t_3eefb7 - t_c7cd41)/p->suns_J;
+            const double t_5dac79 = w->der_out_a_w*q->q_51;
+            const double t_0c47d6 = t_745d1a + (t_c7d4b4 - (-(t_5dac79*q->q_52*p->veh_M + w->veh_F_R)*q->q_52*q->q_51));
+            const double t_3eefb7 = -(-t_0c47d6*q->rav_pd_S)*q->q_64;
+            const double t_d843ef = -(t_3eefb7 - t_c7cd41)*q->q_63;
             const double t_ff8cd5 = t_f11c36 - t_d843ef - (t_c1e0fe ? t_4b0f69 : w->ca_s);
             r[0] = t_ff8cd5;  /* models/lib/clutch_wet.spool:54 */
             const double t_190c37 = t_f11c36 - w->der_sunl_a_w - (t_253878 ? t_e2a2a0 : w->cb_s);
             r[1] = t_190c37;  /* models/lib/clutch_wet.spool:54 */
             const double t_0107a0 = (t_c524cd ? w->bd_s : t_ef0cdd);
             const double t_fe452d = -(t_745d1a - t_ae4598);
-            const double t_65bedd = -(t_0107a0 + (t_fe452d - (t_3eefb7 - t_0c47d6) - t_96d05e))/p->car2_J;
+            const double t_65bedd = -(t_0107a0 + (t_fe452d - (t_3eefb7 - t_0c47d6) - t_96d05e))*q->q_69;
             const double t_f49038 = t_46c58d - t_65bedd - (t_e528ae ? t_70cfef : w->ce_s);
             r[2] = t_f49038;  /* models/lib/clutch_wet.spool:54 */
             const double t_043c4a = w->der_sunl_a_w - (t_125253 ? t_a666f3 : w->bc_s);

@@ -12,7 +12,7 @@ typedef char AT6_check_x[sizeof(AT6_state) == 9 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_p[sizeof(AT6_params) == 106 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_u[sizeof(AT6_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_y[sizeof(AT6_outputs) == 22 * sizeof(double) ? 1 : -1];
-typedef char AT6_check_q[sizeof(AT6_derived) == 49 * sizeof(double) ? 1 : -1];
+typedef char AT6_check_q[sizeof(AT6_derived) == 80 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_d[sizeof(AT6_discrete) == 85 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_k[sizeof(AT6_work) == 7 * sizeof(double) ? 1 : -1];
 
@@ -188,6 +188,37 @@ static const SpoolSignal sig_params[] = {
     {"(ce.mu_s*ce.n*ce.R_mean)", "", "ce.mu_s*ce.n*ce.R_mean"},
     {"(bc.mu_s*bc.n*bc.R_mean)", "", "bc.mu_s*bc.n*bc.R_mean"},
     {"(bd.mu_s*bd.n*bd.R_mean)", "", "bd.mu_s*bd.n*bd.R_mean"},
+    {"(1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)))", "", "1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S))"},
+    {"(1/rav.ps.R)", "", "1/rav.ps.R"},
+    {"(1/fd.r)", "", "1/fd.r"},
+    {"(1/(1/veh.r_r))", "", "1/(1/veh.r_r)"},
+    {"(1/tc.sr_blend)", "", "1/tc.sr_blend"},
+    {"(1/(2*tc.sr_blend))", "", "1/(2*tc.sr_blend)"},
+    {"(1/(p1.S + p1.R))", "", "1/(p1.S + p1.R)"},
+    {"(1/veh.v_eps)", "", "1/veh.v_eps"},
+    {"(1/car1.J)", "", "1/car1.J"},
+    {"(1/cb.w_mu)", "", "1/cb.w_mu"},
+    {"(1/ca.w_mu)", "", "1/ca.w_mu"},
+    {"(1/p1.R)", "", "1/p1.R"},
+    {"(1/ce.w_mu)", "", "1/ce.w_mu"},
+    {"(1/((p1.S + p1.R)*((p1.S*(-turbine.J)/p1.R - turbine.J)/car1.J) - p1.R))", "", "1/((p1.S + p1.R)*((p1.S*(-turbine.J)/p1.R - turbine.J)/car1.J) - p1.R)"},
+    {"(1/suns.J)", "", "1/suns.J"},
+    {"(1/rav.pd.R)", "", "1/rav.pd.R"},
+    {"(1/rav.ps.S)", "", "1/rav.ps.S"},
+    {"(1/bc.w_mu)", "", "1/bc.w_mu"},
+    {"(1/ca.T_lock)", "", "1/ca.T_lock"},
+    {"(1/cb.T_lock)", "", "1/cb.T_lock"},
+    {"(1/car2.J)", "", "1/car2.J"},
+    {"(1/bd.w_mu)", "", "1/bd.w_mu"},
+    {"(1/ce.T_lock)", "", "1/ce.T_lock"},
+    {"(1/bc.T_lock)", "", "1/bc.T_lock"},
+    {"(1/bd.T_lock)", "", "1/bd.T_lock"},
+    {"(1/eng.J)", "", "1/eng.J"},
+    {"(1/aa.T_p)", "", "1/aa.T_p"},
+    {"(1/ab.T_p)", "", "1/ab.T_p"},
+    {"(1/ae.T_p)", "", "1/ae.T_p"},
+    {"(1/ac.T_p)", "", "1/ac.T_p"},
+    {"(1/ad.T_p)", "", "1/ad.T_p"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -416,7 +447,12 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -445,7 +481,12 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -789,7 +830,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel AT6_model = {
-    "AT6", 9, 1, 22, 155, 92, 49, 196,
+    "AT6", 9, 1, 22, 186, 92, 49, 196,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -798,6 +839,6 @@ const SpoolModel AT6_model = {
     50, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    49, 7,  /* n_derived (of n_p), n_work (of n_d) */
+    80, 7,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -32,6 +32,7 @@ void BoundedChamber_params_derive(const BoundedChamber_params *p, BoundedChamber
     q->q_0 = p->Cd*(p->beta/p->V)*p->A*sqrt(2.0*p->ps/p->rho);
     const double t_f9ce4a = p->Cd*(p->beta/p->V)*p->A*sqrt(2.0*p->ps/p->rho);
     q->q_1 = -t_f9ce4a/p->ps;
+    q->q_2 = 1.0/p->ps;
 }
 
 void BoundedChamber_inputs_default(double t, const BoundedChamber_params *p, const BoundedChamber_derived *q, BoundedChamber_inputs *u)

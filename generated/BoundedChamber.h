@@ -9,7 +9,7 @@
 #define BoundedChamber_NU 0  /* inputs */
 #define BoundedChamber_NY 1  /* outputs */
 #define BoundedChamber_NP 6  /* tunable parameters (BoundedChamber_params) */
-#define BoundedChamber_NQ 2  /* values derived from them (BoundedChamber_derived) */
+#define BoundedChamber_NQ 3  /* values derived from them (BoundedChamber_derived) */
 #define BoundedChamber_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define BoundedChamber_NK 0  /* solver work area (BoundedChamber_work): Newton warm starts */
 #define BoundedChamber_NZ 0  /* zero-crossing functions */
@@ -43,6 +43,7 @@ typedef struct BoundedChamber_params {
 typedef struct BoundedChamber_derived {
     double q_0;  /* [Pa/s] hoisted: beta/V*Cd*A*sqrt(2*ps/rho) */
     double q_1;  /* [1/s] hoisted: -(beta/V*Cd*A*sqrt(2*ps/rho))/ps */
+    double q_2;  /* [1/Pa] hoisted: 1/ps */
 } BoundedChamber_derived;
 
 /* Continuous states. */

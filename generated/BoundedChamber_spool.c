@@ -11,7 +11,7 @@
 typedef char BoundedChamber_check_x[sizeof(BoundedChamber_state) == 1 * sizeof(double) ? 1 : -1];
 typedef char BoundedChamber_check_p[sizeof(BoundedChamber_params) == 6 * sizeof(double) ? 1 : -1];
 typedef char BoundedChamber_check_y[sizeof(BoundedChamber_outputs) == 1 * sizeof(double) ? 1 : -1];
-typedef char BoundedChamber_check_q[sizeof(BoundedChamber_derived) == 2 * sizeof(double) ? 1 : -1];
+typedef char BoundedChamber_check_q[sizeof(BoundedChamber_derived) == 3 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"p", "Pa", "0"},
@@ -29,6 +29,7 @@ static const SpoolSignal sig_params[] = {
     {"ps", "Pa", "2000000"},
     {"(beta/V*Cd*A*sqrt(2*ps/rho))", "", "beta/V*Cd*A*sqrt(2*ps/rho)"},
     {"(-(beta/V*Cd*A*sqrt(2*ps/rho))/ps)", "", "-(beta/V*Cd*A*sqrt(2*ps/rho))/ps"},
+    {"(1/ps)", "", "1/ps"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -39,12 +40,12 @@ static const SpoolSignal sig_vars[] = {
 #define NO_BOUND 1.7976931348623157e308       /* DBL_MAX: no bound */
 static const double p_lo[] = {
     4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, 0, 4.9406564584124654e-324, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
     NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -116,7 +117,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel BoundedChamber_model = {
-    "BoundedChamber", 1, 0, 1, 8, 0, 0, 2,
+    "BoundedChamber", 1, 0, 1, 9, 0, 0, 2,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -125,6 +126,6 @@ const SpoolModel BoundedChamber_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    2, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    3, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

@@ -325,6 +325,26 @@ void Chain_params_derive(const Chain_params *p, Chain_derived *q)
     q->q_78 = -t_644991;
     const double t_c42d50 = p->o_20_Cd*p->o_20_A*sqrt(2.0/p->o_20_rho);
     q->q_79 = -t_c42d50;
+    q->q_80 = 1.0/p->v_1_V;
+    q->q_81 = 1.0/p->v_2_V;
+    q->q_82 = 1.0/p->v_3_V;
+    q->q_83 = 1.0/p->v_4_V;
+    q->q_84 = 1.0/p->v_5_V;
+    q->q_85 = 1.0/p->v_6_V;
+    q->q_86 = 1.0/p->v_7_V;
+    q->q_87 = 1.0/p->v_8_V;
+    q->q_88 = 1.0/p->v_9_V;
+    q->q_89 = 1.0/p->v_10_V;
+    q->q_90 = 1.0/p->v_11_V;
+    q->q_91 = 1.0/p->v_12_V;
+    q->q_92 = 1.0/p->v_13_V;
+    q->q_93 = 1.0/p->v_14_V;
+    q->q_94 = 1.0/p->v_15_V;
+    q->q_95 = 1.0/p->v_16_V;
+    q->q_96 = 1.0/p->v_17_V;
+    q->q_97 = 1.0/p->v_18_V;
+    q->q_98 = 1.0/p->v_19_V;
+    q->q_99 = 1.0/p->v_20_V;
 }
 
 void Chain_inputs_default(double t, const Chain_params *p, const Chain_derived *q, Chain_inputs *u)

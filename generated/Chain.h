@@ -9,7 +9,7 @@
 #define Chain_NU 0  /* inputs */
 #define Chain_NY 1  /* outputs */
 #define Chain_NP 202  /* tunable parameters (Chain_params) */
-#define Chain_NQ 80  /* values derived from them (Chain_derived) */
+#define Chain_NQ 100  /* values derived from them (Chain_derived) */
 #define Chain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define Chain_NK 0  /* solver work area (Chain_work): Newton warm starts */
 #define Chain_NZ 0  /* zero-crossing functions */
@@ -317,6 +317,26 @@ typedef struct Chain_derived {
     double q_77;  /* [m3/(s*Pa^0.5)] hoisted: -(o[18].A*o[18].Cd*sqrt(2/o[18].rho)) */
     double q_78;  /* [m3/(s*Pa^0.5)] hoisted: -(o[19].A*o[19].Cd*sqrt(2/o[19].rho)) */
     double q_79;  /* [m3/(s*Pa^0.5)] hoisted: -(o[20].A*o[20].Cd*sqrt(2/o[20].rho)) */
+    double q_80;  /* [1/m^3] hoisted: 1/v[1].V */
+    double q_81;  /* [1/m^3] hoisted: 1/v[2].V */
+    double q_82;  /* [1/m^3] hoisted: 1/v[3].V */
+    double q_83;  /* [1/m^3] hoisted: 1/v[4].V */
+    double q_84;  /* [1/m^3] hoisted: 1/v[5].V */
+    double q_85;  /* [1/m^3] hoisted: 1/v[6].V */
+    double q_86;  /* [1/m^3] hoisted: 1/v[7].V */
+    double q_87;  /* [1/m^3] hoisted: 1/v[8].V */
+    double q_88;  /* [1/m^3] hoisted: 1/v[9].V */
+    double q_89;  /* [1/m^3] hoisted: 1/v[10].V */
+    double q_90;  /* [1/m^3] hoisted: 1/v[11].V */
+    double q_91;  /* [1/m^3] hoisted: 1/v[12].V */
+    double q_92;  /* [1/m^3] hoisted: 1/v[13].V */
+    double q_93;  /* [1/m^3] hoisted: 1/v[14].V */
+    double q_94;  /* [1/m^3] hoisted: 1/v[15].V */
+    double q_95;  /* [1/m^3] hoisted: 1/v[16].V */
+    double q_96;  /* [1/m^3] hoisted: 1/v[17].V */
+    double q_97;  /* [1/m^3] hoisted: 1/v[18].V */
+    double q_98;  /* [1/m^3] hoisted: 1/v[19].V */
+    double q_99;  /* [1/m^3] hoisted: 1/v[20].V */
 } Chain_derived;
 
 /* Continuous states. */

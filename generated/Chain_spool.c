@@ -11,7 +11,7 @@
 typedef char Chain_check_x[sizeof(Chain_state) == 20 * sizeof(double) ? 1 : -1];
 typedef char Chain_check_p[sizeof(Chain_params) == 202 * sizeof(double) ? 1 : -1];
 typedef char Chain_check_y[sizeof(Chain_outputs) == 1 * sizeof(double) ? 1 : -1];
-typedef char Chain_check_q[sizeof(Chain_derived) == 80 * sizeof(double) ? 1 : -1];
+typedef char Chain_check_q[sizeof(Chain_derived) == 100 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"v[1].p", "Pa", "v[1].p0"},
@@ -322,6 +322,26 @@ static const SpoolSignal sig_params[] = {
     {"(-(o[18].A*o[18].Cd*sqrt(2/o[18].rho)))", "", "-(o[18].A*o[18].Cd*sqrt(2/o[18].rho))"},
     {"(-(o[19].A*o[19].Cd*sqrt(2/o[19].rho)))", "", "-(o[19].A*o[19].Cd*sqrt(2/o[19].rho))"},
     {"(-(o[20].A*o[20].Cd*sqrt(2/o[20].rho)))", "", "-(o[20].A*o[20].Cd*sqrt(2/o[20].rho))"},
+    {"(1/v[1].V)", "", "1/v[1].V"},
+    {"(1/v[2].V)", "", "1/v[2].V"},
+    {"(1/v[3].V)", "", "1/v[3].V"},
+    {"(1/v[4].V)", "", "1/v[4].V"},
+    {"(1/v[5].V)", "", "1/v[5].V"},
+    {"(1/v[6].V)", "", "1/v[6].V"},
+    {"(1/v[7].V)", "", "1/v[7].V"},
+    {"(1/v[8].V)", "", "1/v[8].V"},
+    {"(1/v[9].V)", "", "1/v[9].V"},
+    {"(1/v[10].V)", "", "1/v[10].V"},
+    {"(1/v[11].V)", "", "1/v[11].V"},
+    {"(1/v[12].V)", "", "1/v[12].V"},
+    {"(1/v[13].V)", "", "1/v[13].V"},
+    {"(1/v[14].V)", "", "1/v[14].V"},
+    {"(1/v[15].V)", "", "1/v[15].V"},
+    {"(1/v[16].V)", "", "1/v[16].V"},
+    {"(1/v[17].V)", "", "1/v[17].V"},
+    {"(1/v[18].V)", "", "1/v[18].V"},
+    {"(1/v[19].V)", "", "1/v[19].V"},
+    {"(1/v[20].V)", "", "1/v[20].V"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -539,6 +559,10 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -589,6 +613,10 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -827,7 +855,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel Chain_model = {
-    "Chain", 20, 0, 1, 282, 0, 0, 163,
+    "Chain", 20, 0, 1, 302, 0, 0, 163,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -836,6 +864,6 @@ const SpoolModel Chain_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     58, Chain_jac_pattern, g_jac_csc,
-    80, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    100, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

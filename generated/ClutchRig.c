@@ -193,6 +193,13 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_32 = t_b7a41f;
     q->q_33 = -3.14159265358979*t_43fab0;
     q->q_34 = -p->piston_A;
+    q->q_35 = 1.0/p->pipe_V;
+    q->q_36 = 1.0/p->prv_M;
+    const double t_931767 = 1.0/p->piston_v_seat;
+    q->q_37 = t_931767;
+    q->q_38 = 1.0/p->piston_M;
+    q->q_39 = 1.0/p->piston_V;
+    q->q_40 = 1.0/p->pid_Kf;
 }
 
 void ClutchRig_inputs_default(double t, const ClutchRig_params *p, const ClutchRig_derived *q, ClutchRig_inputs *u)
@@ -325,7 +332,7 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[5] = 1;
     }
-    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_c1dff4 = x->prv_v*q->q_22;
     const double t_bcdaa3 = ((double)(1.0 + t_c1dff4 > 0.0));
     c = t_bcdaa3;
     if (d->rel_3 != c) {
@@ -375,7 +382,7 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[11] = 1;
     }
-    const double t_ff8740 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    const double t_ff8740 = ((double)(1.0 + x->piston_v*q->q_30 > 0.0));
     c = t_ff8740;
     if (d->rel_9 != c) {
         d->rel_9 = c;
@@ -391,7 +398,7 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[13] = 1;
     }
-    const double t_80cfc5 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    const double t_80cfc5 = ((double)(1.0 - x->piston_v*q->q_37 > 0.0));
     c = t_80cfc5;
     if (d->rel_11 != c) {
         d->rel_11 = c;
@@ -602,7 +609,7 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     g[1] = x->prv_L;
     const double t_ff3446 = x->prv_L - p->prv_L_max;
     g[2] = t_ff3446;
-    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_c1dff4 = x->prv_v*q->q_22;
     const double t_cb888b = 1.0 + t_c1dff4;
     g[3] = t_cb888b;
     g[4] = x->prv_L - q->q_16;
@@ -613,10 +620,10 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     g[7] = t_13001b;
     const double t_f86549 = x->piston_x - p->piston_x_fill;
     g[8] = t_f86549;
-    const double t_e3e101 = 1.0 + x->piston_v/p->piston_v_pack;
+    const double t_e3e101 = 1.0 + x->piston_v*q->q_30;
     g[9] = t_e3e101;
     g[10] = x->piston_x;
-    const double t_070576 = 1.0 - x->piston_v/p->piston_v_seat;
+    const double t_070576 = 1.0 - x->piston_v*q->q_37;
     g[11] = t_070576;
 }
 
@@ -692,7 +699,7 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     {
     if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*(p->pid_Ts*d->pid_ki) + (pre->pid_integ + d->pid_e*d->pid_kp) + p->pid_N_d*d->pid_kd*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:221 */
-        double v1 = p->pid_umax*((d->pid_p_cmd*p->pid_A + p->pid_L0*p->pid_K)/p->pid_Kf - p->pid_imin)/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = p->pid_umax*((d->pid_p_cmd*p->pid_A + p->pid_L0*p->pid_K)*q->q_40 - p->pid_imin)/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;

@@ -9,7 +9,7 @@
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
 #define ClutchRig_NP 93  /* tunable parameters (ClutchRig_params) */
-#define ClutchRig_NQ 35  /* values derived from them (ClutchRig_derived) */
+#define ClutchRig_NQ 41  /* values derived from them (ClutchRig_derived) */
 #define ClutchRig_ND 26  /* discrete memory: 10 variables, 0 when conditions, 3 sample clocks, 13 held relations */
 #define ClutchRig_NK 0  /* solver work area (ClutchRig_work): Newton warm starts */
 #define ClutchRig_NZ 12  /* zero-crossing functions */
@@ -163,6 +163,12 @@ typedef struct ClutchRig_derived {
     double q_32;  /* [1] hoisted: sin(prv.theta)*cos(prv.theta) */
     double q_33;  /* [1] hoisted: -3.14159265358979*sin(prv.theta) */
     double q_34;  /* [m2] hoisted: -piston.A */
+    double q_35;  /* [1/m^3] hoisted: 1/pipe.V */
+    double q_36;  /* [1/kg] hoisted: 1/prv.M */
+    double q_37;  /* [s/m] hoisted: 1/piston.v_seat */
+    double q_38;  /* [1/kg] hoisted: 1/piston.M */
+    double q_39;  /* [1/m^3] hoisted: 1/piston.V */
+    double q_40;  /* [s^2*A/(kg*m)] hoisted: 1/pid.Kf */
 } ClutchRig_derived;
 
 /* Continuous states. */

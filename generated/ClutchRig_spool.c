@@ -12,7 +12,7 @@ typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1
 typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 93 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_q[sizeof(ClutchRig_derived) == 35 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_q[sizeof(ClutchRig_derived) == 41 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 26 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -157,6 +157,12 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv.theta)*cos(prv.theta))", "", "sin(prv.theta)*cos(prv.theta)"},
     {"(-3.14159265358979*sin(prv.theta))", "", "-3.14159265358979*sin(prv.theta)"},
     {"(-piston.A)", "", "-piston.A"},
+    {"(1/pipe.V)", "", "1/pipe.V"},
+    {"(1/prv.M)", "", "1/prv.M"},
+    {"(1/piston.v_seat)", "", "1/piston.v_seat"},
+    {"(1/piston.M)", "", "1/piston.M"},
+    {"(1/piston.V)", "", "1/piston.V"},
+    {"(1/pid.Kf)", "", "1/pid.Kf"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -238,6 +244,7 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND,
     0
 };
@@ -247,6 +254,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
@@ -415,7 +423,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 128, 26, 12, 53,
+    "ClutchRig", 6, 1, 9, 134, 26, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -424,6 +432,6 @@ const SpoolModel ClutchRig_model = {
     16, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    35, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    41, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

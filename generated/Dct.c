@@ -280,6 +280,27 @@ void Dct_params_derive(const Dct_params *p, Dct_derived *q)
     q->q_102 = q->wall_sump_G/q->housing_C;
     q->q_103 = q->wall_bell_G + q->wall_sump_G;
     q->q_104 = -p->m_cool*p->cooler_cp_cool;
+    q->q_105 = 1.0/q->q_36;
+    q->q_106 = 1.0/p->prv_1_Kf;
+    q->q_107 = 1.0/q->q_38;
+    q->q_108 = 1.0/p->prv_2_Kf;
+    q->q_109 = 1.0/p->m_ref;
+    q->q_110 = 1.0/p->line_V;
+    q->q_111 = 1.0/p->prv_1_M;
+    q->q_112 = 1.0/p->prv_2_M;
+    const double t_ac1510 = 1.0/p->pis_1_v_seat;
+    q->q_113 = t_ac1510;
+    q->q_114 = 1.0/p->pis_1_M;
+    q->q_115 = 1.0/p->pis_1_V;
+    const double t_fe1374 = 1.0/p->pis_2_v_seat;
+    q->q_116 = t_fe1374;
+    q->q_117 = 1.0/p->pis_2_M;
+    q->q_118 = 1.0/p->pis_2_V;
+    q->q_119 = 1.0/q->clu_1_C;
+    q->q_120 = 1.0/q->clu_2_C;
+    q->q_121 = 1.0/q->bell_C;
+    q->q_122 = 1.0/q->sump_C;
+    q->q_123 = 1.0/q->housing_C;
 }
 
 void Dct_inputs_default(double t, const Dct_params *p, const Dct_derived *q, Dct_inputs *u)
@@ -618,7 +639,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[9] = 1;
     }
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_71;
     const double t_f216d8 = ((double)(1.0 + t_f482aa > 0.0));
     c = t_f216d8;
     if (d->rel_10 != c) {
@@ -659,7 +680,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[14] = 1;
     }
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_74;
     const double t_b9de12 = ((double)(1.0 + t_be4bac > 0.0));
     c = t_b9de12;
     if (d->rel_15 != c) {
@@ -701,7 +722,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[19] = 1;
     }
-    const double t_7723f7 = ((double)(1.0 + x->pis_1_v/p->pis_1_v_pack > 0.0));
+    const double t_7723f7 = ((double)(1.0 + x->pis_1_v*q->q_82 > 0.0));
     c = t_7723f7;
     if (d->rel_20 != c) {
         d->rel_20 = c;
@@ -717,7 +738,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[21] = 1;
     }
-    const double t_e6dbad = ((double)(1.0 - x->pis_1_v/p->pis_1_v_seat > 0.0));
+    const double t_e6dbad = ((double)(1.0 - x->pis_1_v*q->q_113 > 0.0));
     c = t_e6dbad;
     if (d->rel_22 != c) {
         d->rel_22 = c;
@@ -734,7 +755,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[23] = 1;
     }
-    const double t_54e06c = ((double)(1.0 + x->pis_2_v/p->pis_2_v_pack > 0.0));
+    const double t_54e06c = ((double)(1.0 + x->pis_2_v*q->q_92 > 0.0));
     c = t_54e06c;
     if (d->rel_24 != c) {
         d->rel_24 = c;
@@ -750,7 +771,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[25] = 1;
     }
-    const double t_036444 = ((double)(1.0 - x->pis_2_v/p->pis_2_v_seat > 0.0));
+    const double t_036444 = ((double)(1.0 - x->pis_2_v*q->q_116 > 0.0));
     c = t_036444;
     if (d->rel_26 != c) {
         d->rel_26 = c;
@@ -1271,7 +1292,7 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[8] = x->prv_2_L;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     g[9] = t_0f636d;
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_71;
     const double t_18cf7d = 1.0 + t_f482aa;
     g[10] = t_18cf7d;
     g[11] = x->prv_1_L - q->q_55;
@@ -1280,7 +1301,7 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[13] = x->prv_1_L;
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     g[14] = t_1a1e34;
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_74;
     const double t_cbcfc5 = 1.0 + t_be4bac;
     g[15] = t_cbcfc5;
     g[16] = x->prv_2_L - q->q_58;
@@ -1289,17 +1310,17 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[18] = x->prv_2_L;
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     g[19] = t_6a5f22;
-    const double t_b8be48 = 1.0 + x->pis_1_v/p->pis_1_v_pack;
+    const double t_b8be48 = 1.0 + x->pis_1_v*q->q_82;
     g[20] = t_b8be48;
     g[21] = x->pis_1_x;
-    const double t_b48501 = 1.0 - x->pis_1_v/p->pis_1_v_seat;
+    const double t_b48501 = 1.0 - x->pis_1_v*q->q_113;
     g[22] = t_b48501;
     const double t_76905b = x->pis_2_P + p->pis_2_P_c;
     g[23] = t_76905b;
-    const double t_fd29dc = 1.0 + x->pis_2_v/p->pis_2_v_pack;
+    const double t_fd29dc = 1.0 + x->pis_2_v*q->q_92;
     g[24] = t_fd29dc;
     g[25] = x->pis_2_x;
-    const double t_d092e8 = 1.0 - x->pis_2_v/p->pis_2_v_seat;
+    const double t_d092e8 = 1.0 - x->pis_2_v*q->q_116;
     g[26] = t_d092e8;
     g[27] = w->cooler_dT1*w->cooler_dT2;
     const double t_7b4fde = 0.5*log((1e-300 + w->cooler_dT2*w->cooler_dT2)/(1e-300 + w->cooler_dT1*w->cooler_dT1));

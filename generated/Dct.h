@@ -9,7 +9,7 @@
 #define Dct_NU 5  /* inputs */
 #define Dct_NY 20  /* outputs */
 #define Dct_NP 136  /* tunable parameters (Dct_params) */
-#define Dct_NQ 105  /* values derived from them (Dct_derived) */
+#define Dct_NQ 124  /* values derived from them (Dct_derived) */
 #define Dct_ND 35  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 35 held relations */
 #define Dct_NK 0  /* solver work area (Dct_work): Newton warm starts */
 #define Dct_NZ 30  /* zero-crossing functions */
@@ -276,6 +276,25 @@ typedef struct Dct_derived {
     double q_102;  /* [1/s] hoisted: wall_sump.G/housing.C */
     double q_103;  /* [W/K] hoisted: wall_sump.G + wall_bell.G */
     double q_104;  /* [W/K] hoisted: cooler.cp_cool*(-m_cool) */
+    double q_105;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[1].imax - prv[1].imin) */
+    double q_106;  /* [s^2*A/(kg*m)] hoisted: 1/prv[1].Kf */
+    double q_107;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[2].imax - prv[2].imin) */
+    double q_108;  /* [s^2*A/(kg*m)] hoisted: 1/prv[2].Kf */
+    double q_109;  /* [s/kg] hoisted: 1/m_ref */
+    double q_110;  /* [1/m^3] hoisted: 1/line.V */
+    double q_111;  /* [1/kg] hoisted: 1/prv[1].M */
+    double q_112;  /* [1/kg] hoisted: 1/prv[2].M */
+    double q_113;  /* [s/m] hoisted: 1/pis[1].v_seat */
+    double q_114;  /* [1/kg] hoisted: 1/pis[1].M */
+    double q_115;  /* [1/m^3] hoisted: 1/pis[1].V */
+    double q_116;  /* [s/m] hoisted: 1/pis[2].v_seat */
+    double q_117;  /* [1/kg] hoisted: 1/pis[2].M */
+    double q_118;  /* [1/m^3] hoisted: 1/pis[2].V */
+    double q_119;  /* [s^2*K/(kg*m^2)] hoisted: 1/clu[1].C */
+    double q_120;  /* [s^2*K/(kg*m^2)] hoisted: 1/clu[2].C */
+    double q_121;  /* [s^2*K/(kg*m^2)] hoisted: 1/bell.C */
+    double q_122;  /* [s^2*K/(kg*m^2)] hoisted: 1/sump.C */
+    double q_123;  /* [s^2*K/(kg*m^2)] hoisted: 1/housing.C */
 } Dct_derived;
 
 /* Continuous states. */

@@ -12,7 +12,7 @@ typedef char Dct_check_x[sizeof(Dct_state) == 19 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_p[sizeof(Dct_params) == 136 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_u[sizeof(Dct_inputs) == 5 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_y[sizeof(Dct_outputs) == 20 * sizeof(double) ? 1 : -1];
-typedef char Dct_check_q[sizeof(Dct_derived) == 105 * sizeof(double) ? 1 : -1];
+typedef char Dct_check_q[sizeof(Dct_derived) == 124 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_d[sizeof(Dct_discrete) == 35 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -287,6 +287,25 @@ static const SpoolSignal sig_params[] = {
     {"(wall_sump.G/housing.C)", "", "wall_sump.G/housing.C"},
     {"(wall_sump.G + wall_bell.G)", "", "wall_sump.G + wall_bell.G"},
     {"(cooler.cp_cool*(-m_cool))", "", "cooler.cp_cool*(-m_cool)"},
+    {"(1/(prv[1].imax - prv[1].imin))", "", "1/(prv[1].imax - prv[1].imin)"},
+    {"(1/prv[1].Kf)", "", "1/prv[1].Kf"},
+    {"(1/(prv[2].imax - prv[2].imin))", "", "1/(prv[2].imax - prv[2].imin)"},
+    {"(1/prv[2].Kf)", "", "1/prv[2].Kf"},
+    {"(1/m_ref)", "", "1/m_ref"},
+    {"(1/line.V)", "", "1/line.V"},
+    {"(1/prv[1].M)", "", "1/prv[1].M"},
+    {"(1/prv[2].M)", "", "1/prv[2].M"},
+    {"(1/pis[1].v_seat)", "", "1/pis[1].v_seat"},
+    {"(1/pis[1].M)", "", "1/pis[1].M"},
+    {"(1/pis[1].V)", "", "1/pis[1].V"},
+    {"(1/pis[2].v_seat)", "", "1/pis[2].v_seat"},
+    {"(1/pis[2].M)", "", "1/pis[2].M"},
+    {"(1/pis[2].V)", "", "1/pis[2].V"},
+    {"(1/clu[1].C)", "", "1/clu[1].C"},
+    {"(1/clu[2].C)", "", "1/clu[2].C"},
+    {"(1/bell.C)", "", "1/bell.C"},
+    {"(1/sump.C)", "", "1/sump.C"},
+    {"(1/housing.C)", "", "1/housing.C"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -521,7 +540,10 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -565,7 +587,10 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -888,7 +913,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel Dct_model = {
-    "Dct", 19, 5, 20, 241, 35, 30, 187,
+    "Dct", 19, 5, 20, 260, 35, 30, 187,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -897,6 +922,6 @@ const SpoolModel Dct_model = {
     35, sig_conds, g_event_flips,
     p_lo, p_hi,
     55, Dct_jac_pattern, g_jac_csc,
-    105, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    124, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -9,7 +9,7 @@
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
 #define FourRigs_NP 321  /* tunable parameters (FourRigs_params) */
-#define FourRigs_NQ 113  /* values derived from them (FourRigs_derived) */
+#define FourRigs_NQ 134  /* values derived from them (FourRigs_derived) */
 #define FourRigs_ND 98  /* discrete memory: 40 variables, 0 when conditions, 12 sample clocks, 46 held relations */
 #define FourRigs_NK 0  /* solver work area (FourRigs_work): Newton warm starts */
 #define FourRigs_NZ 45  /* zero-crossing functions */
@@ -469,6 +469,27 @@ typedef struct FourRigs_derived {
     double q_110;  /* [1] hoisted: sin(prv[4].theta)*cos(prv[4].theta) */
     double q_111;  /* [1] hoisted: -3.14159265358979*sin(prv[4].theta) */
     double q_112;  /* [m2] hoisted: -piston[4].A */
+    double q_113;  /* [1/m^3] hoisted: 1/pipe.V */
+    double q_114;  /* [1/kg] hoisted: 1/prv[1].M */
+    double q_115;  /* [1/kg] hoisted: 1/prv[2].M */
+    double q_116;  /* [1/kg] hoisted: 1/prv[3].M */
+    double q_117;  /* [1/kg] hoisted: 1/prv[4].M */
+    double q_118;  /* [s/m] hoisted: 1/piston[1].v_seat */
+    double q_119;  /* [1/kg] hoisted: 1/piston[1].M */
+    double q_120;  /* [1/m^3] hoisted: 1/piston[1].V */
+    double q_121;  /* [s/m] hoisted: 1/piston[2].v_seat */
+    double q_122;  /* [1/kg] hoisted: 1/piston[2].M */
+    double q_123;  /* [1/m^3] hoisted: 1/piston[2].V */
+    double q_124;  /* [s/m] hoisted: 1/piston[3].v_seat */
+    double q_125;  /* [1/kg] hoisted: 1/piston[3].M */
+    double q_126;  /* [1/m^3] hoisted: 1/piston[3].V */
+    double q_127;  /* [s/m] hoisted: 1/piston[4].v_seat */
+    double q_128;  /* [1/kg] hoisted: 1/piston[4].M */
+    double q_129;  /* [1/m^3] hoisted: 1/piston[4].V */
+    double q_130;  /* [s^2*A/(kg*m)] hoisted: 1/pid[1].Kf */
+    double q_131;  /* [s^2*A/(kg*m)] hoisted: 1/pid[2].Kf */
+    double q_132;  /* [s^2*A/(kg*m)] hoisted: 1/pid[3].Kf */
+    double q_133;  /* [s^2*A/(kg*m)] hoisted: 1/pid[4].Kf */
 } FourRigs_derived;
 
 /* Continuous states. */

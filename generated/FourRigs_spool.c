@@ -12,7 +12,7 @@ typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 
 typedef char FourRigs_check_p[sizeof(FourRigs_params) == 321 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 113 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 134 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 98 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -481,6 +481,27 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv[4].theta)*cos(prv[4].theta))", "", "sin(prv[4].theta)*cos(prv[4].theta)"},
     {"(-3.14159265358979*sin(prv[4].theta))", "", "-3.14159265358979*sin(prv[4].theta)"},
     {"(-piston[4].A)", "", "-piston[4].A"},
+    {"(1/pipe.V)", "", "1/pipe.V"},
+    {"(1/prv[1].M)", "", "1/prv[1].M"},
+    {"(1/prv[2].M)", "", "1/prv[2].M"},
+    {"(1/prv[3].M)", "", "1/prv[3].M"},
+    {"(1/prv[4].M)", "", "1/prv[4].M"},
+    {"(1/piston[1].v_seat)", "", "1/piston[1].v_seat"},
+    {"(1/piston[1].M)", "", "1/piston[1].M"},
+    {"(1/piston[1].V)", "", "1/piston[1].V"},
+    {"(1/piston[2].v_seat)", "", "1/piston[2].v_seat"},
+    {"(1/piston[2].M)", "", "1/piston[2].M"},
+    {"(1/piston[2].V)", "", "1/piston[2].V"},
+    {"(1/piston[3].v_seat)", "", "1/piston[3].v_seat"},
+    {"(1/piston[3].M)", "", "1/piston[3].M"},
+    {"(1/piston[3].V)", "", "1/piston[3].V"},
+    {"(1/piston[4].v_seat)", "", "1/piston[4].v_seat"},
+    {"(1/piston[4].M)", "", "1/piston[4].M"},
+    {"(1/piston[4].V)", "", "1/piston[4].V"},
+    {"(1/pid[1].Kf)", "", "1/pid[1].Kf"},
+    {"(1/pid[2].Kf)", "", "1/pid[2].Kf"},
+    {"(1/pid[3].Kf)", "", "1/pid[3].Kf"},
+    {"(1/pid[4].Kf)", "", "1/pid[4].Kf"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -702,7 +723,10 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -778,7 +802,10 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -1078,7 +1105,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 434, 98, 45, 142,
+    "FourRigs", 21, 4, 17, 455, 98, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -1087,6 +1114,6 @@ const SpoolModel FourRigs_model = {
     58, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    113, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    134, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -11,7 +11,7 @@
 typedef char GearPair_check_x[sizeof(GearPair_state) == 1 * sizeof(double) ? 1 : -1];
 typedef char GearPair_check_p[sizeof(GearPair_params) == 4 * sizeof(double) ? 1 : -1];
 typedef char GearPair_check_y[sizeof(GearPair_outputs) == 3 * sizeof(double) ? 1 : -1];
-typedef char GearPair_check_q[sizeof(GearPair_derived) == 3 * sizeof(double) ? 1 : -1];
+typedef char GearPair_check_q[sizeof(GearPair_derived) == 6 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"in.w", "1/s", "0"},
@@ -28,6 +28,9 @@ static const SpoolSignal sig_params[] = {
     {"(-drive.T)", "", "-drive.T"},
     {"(-out.J/gear.r/in.J - gear.r)", "", "-out.J/gear.r/in.J - gear.r"},
     {"((drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J)", "", "(drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J"},
+    {"(1/gear.r)", "", "1/gear.r"},
+    {"(1/(-out.J/gear.r/in.J - gear.r))", "", "1/(-out.J/gear.r/in.J - gear.r)"},
+    {"(1/in.J)", "", "1/in.J"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -58,12 +61,12 @@ static const SpoolSignal sig_vars[] = {
 #define NO_BOUND 1.7976931348623157e308       /* DBL_MAX: no bound */
 static const double p_lo[] = {
     -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -157,7 +160,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel GearPair_model = {
-    "GearPair", 1, 0, 3, 7, 0, 0, 22,
+    "GearPair", 1, 0, 3, 10, 0, 0, 22,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -166,6 +169,6 @@ const SpoolModel GearPair_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    3, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    6, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

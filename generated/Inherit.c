@@ -31,6 +31,8 @@ void Inherit_params_derive(const Inherit_params *p, Inherit_derived *q)
     q->q_1 = -1.0/p->plant_lag_T;
     q->q_2 = p->slow_K/p->slow_T;
     q->q_3 = -1.0/p->slow_T;
+    q->q_4 = 1.0/p->plant_lag_T;
+    q->q_5 = 1.0/p->slow_T;
 }
 
 void Inherit_inputs_default(double t, const Inherit_params *p, const Inherit_derived *q, Inherit_inputs *u)

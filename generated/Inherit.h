@@ -9,7 +9,7 @@
 #define Inherit_NU 0  /* inputs */
 #define Inherit_NY 2  /* outputs */
 #define Inherit_NP 4  /* tunable parameters (Inherit_params) */
-#define Inherit_NQ 4  /* values derived from them (Inherit_derived) */
+#define Inherit_NQ 6  /* values derived from them (Inherit_derived) */
 #define Inherit_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define Inherit_NK 0  /* solver work area (Inherit_work): Newton warm starts */
 #define Inherit_NZ 0  /* zero-crossing functions */
@@ -43,6 +43,8 @@ typedef struct Inherit_derived {
     double q_1;  /* [1/s] hoisted: -1/plant.lag.T */
     double q_2;  /* [1/s] hoisted: slow.K/slow.T */
     double q_3;  /* [1/s] hoisted: -1/slow.T */
+    double q_4;  /* [1/s] hoisted: 1/plant.lag.T */
+    double q_5;  /* [1/s] hoisted: 1/slow.T */
 } Inherit_derived;
 
 /* Continuous states. */

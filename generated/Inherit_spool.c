@@ -11,7 +11,7 @@
 typedef char Inherit_check_x[sizeof(Inherit_state) == 2 * sizeof(double) ? 1 : -1];
 typedef char Inherit_check_p[sizeof(Inherit_params) == 4 * sizeof(double) ? 1 : -1];
 typedef char Inherit_check_y[sizeof(Inherit_outputs) == 2 * sizeof(double) ? 1 : -1];
-typedef char Inherit_check_q[sizeof(Inherit_derived) == 4 * sizeof(double) ? 1 : -1];
+typedef char Inherit_check_q[sizeof(Inherit_derived) == 6 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"plant.lag.y", "1", "0"},
@@ -30,6 +30,8 @@ static const SpoolSignal sig_params[] = {
     {"(-1/plant.lag.T)", "", "-1/plant.lag.T"},
     {"(slow.K/slow.T)", "", "slow.K/slow.T"},
     {"(-1/slow.T)", "", "-1/slow.T"},
+    {"(1/plant.lag.T)", "", "1/plant.lag.T"},
+    {"(1/slow.T)", "", "1/slow.T"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -118,7 +120,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel Inherit_model = {
-    "Inherit", 2, 0, 2, 8, 0, 0, 8,
+    "Inherit", 2, 0, 2, 10, 0, 0, 8,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -127,6 +129,6 @@ const SpoolModel Inherit_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    4, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    6, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

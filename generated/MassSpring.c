@@ -29,6 +29,7 @@ void MassSpring_params_derive(const MassSpring_params *p, MassSpring_derived *q)
     q->q_0 = -p->k;
     q->q_1 = -p->k/p->m;
     q->q_2 = -p->c/p->m;
+    q->q_3 = 1.0/p->m;
 }
 
 void MassSpring_inputs_default(double t, const MassSpring_params *p, const MassSpring_derived *q, MassSpring_inputs *u)

@@ -9,7 +9,7 @@
 #define MassSpring_NU 0  /* inputs */
 #define MassSpring_NY 2  /* outputs */
 #define MassSpring_NP 3  /* tunable parameters (MassSpring_params) */
-#define MassSpring_NQ 3  /* values derived from them (MassSpring_derived) */
+#define MassSpring_NQ 4  /* values derived from them (MassSpring_derived) */
 #define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define MassSpring_NK 0  /* solver work area (MassSpring_work): Newton warm starts */
 #define MassSpring_NZ 0  /* zero-crossing functions */
@@ -41,6 +41,7 @@ typedef struct MassSpring_derived {
     double q_0;  /* [N/m] hoisted: -k */
     double q_1;  /* [1/s^2] hoisted: -k/m */
     double q_2;  /* [1/s] hoisted: -c/m */
+    double q_3;  /* [1/kg] hoisted: 1/m */
 } MassSpring_derived;
 
 /* Continuous states. */

@@ -11,7 +11,7 @@
 typedef char MassSpring_check_x[sizeof(MassSpring_state) == 2 * sizeof(double) ? 1 : -1];
 typedef char MassSpring_check_p[sizeof(MassSpring_params) == 3 * sizeof(double) ? 1 : -1];
 typedef char MassSpring_check_y[sizeof(MassSpring_outputs) == 2 * sizeof(double) ? 1 : -1];
-typedef char MassSpring_check_q[sizeof(MassSpring_derived) == 3 * sizeof(double) ? 1 : -1];
+typedef char MassSpring_check_q[sizeof(MassSpring_derived) == 4 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"x", "m", "0.01"},
@@ -28,6 +28,7 @@ static const SpoolSignal sig_params[] = {
     {"(-k)", "", "-k"},
     {"(-k/m)", "", "-k/m"},
     {"(-c/m)", "", "-c/m"},
+    {"(1/m)", "", "1/m"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -110,7 +111,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel MassSpring_model = {
-    "MassSpring", 2, 0, 2, 6, 0, 0, 5,
+    "MassSpring", 2, 0, 2, 7, 0, 0, 5,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -119,6 +120,6 @@ const SpoolModel MassSpring_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    3, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    4, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

@@ -38,6 +38,7 @@ void OrificeDrain_params_derive(const OrificeDrain_params *p, OrificeDrain_deriv
     q->q_1 = sqrt(2.0/p->orf_rho)*(p->orf_A*p->orf_Cd);
     q->q_2 = p->orf_dp_lam*p->orf_dp_lam;
     q->q_3 = 1.0/p->vol_gamma;
+    q->q_4 = 1.0/p->vol_V;
 }
 
 void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, const OrificeDrain_derived *q, OrificeDrain_inputs *u)

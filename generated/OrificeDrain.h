@@ -9,7 +9,7 @@
 #define OrificeDrain_NU 0  /* inputs */
 #define OrificeDrain_NY 2  /* outputs */
 #define OrificeDrain_NP 11  /* tunable parameters (OrificeDrain_params) */
-#define OrificeDrain_NQ 4  /* values derived from them (OrificeDrain_derived) */
+#define OrificeDrain_NQ 5  /* values derived from them (OrificeDrain_derived) */
 #define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define OrificeDrain_NK 0  /* solver work area (OrificeDrain_work): Newton warm starts */
 #define OrificeDrain_NZ 0  /* zero-crossing functions */
@@ -50,6 +50,7 @@ typedef struct OrificeDrain_derived {
     double q_1;  /* [m3/(s*Pa^0.5)] hoisted: orf.A*orf.Cd*sqrt(2/orf.rho) */
     double q_2;  /* [kg^2/(m^2*s^4)] hoisted: orf.dp_lam*orf.dp_lam */
     double q_3;  /* [1] hoisted: 1/vol.gamma */
+    double q_4;  /* [1/m^3] hoisted: 1/vol.V */
 } OrificeDrain_derived;
 
 /* Continuous states. */

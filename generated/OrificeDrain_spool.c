@@ -11,7 +11,7 @@
 typedef char OrificeDrain_check_x[sizeof(OrificeDrain_state) == 1 * sizeof(double) ? 1 : -1];
 typedef char OrificeDrain_check_p[sizeof(OrificeDrain_params) == 11 * sizeof(double) ? 1 : -1];
 typedef char OrificeDrain_check_y[sizeof(OrificeDrain_outputs) == 2 * sizeof(double) ? 1 : -1];
-typedef char OrificeDrain_check_q[sizeof(OrificeDrain_derived) == 4 * sizeof(double) ? 1 : -1];
+typedef char OrificeDrain_check_q[sizeof(OrificeDrain_derived) == 5 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"vol.p", "Pa", "vol.p0"},
@@ -36,6 +36,7 @@ static const SpoolSignal sig_params[] = {
     {"(orf.A*orf.Cd*sqrt(2/orf.rho))", "", "orf.A*orf.Cd*sqrt(2/orf.rho)"},
     {"(orf.dp_lam*orf.dp_lam)", "", "orf.dp_lam*orf.dp_lam"},
     {"(1/vol.gamma)", "", "1/vol.gamma"},
+    {"(1/vol.V)", "", "1/vol.V"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -59,13 +60,13 @@ static const SpoolSignal sig_vars[] = {
 static const double p_lo[] = {
     -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -150,7 +151,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel OrificeDrain_model = {
-    "OrificeDrain", 1, 0, 2, 15, 0, 0, 14,
+    "OrificeDrain", 1, 0, 2, 16, 0, 0, 14,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -159,6 +160,6 @@ const SpoolModel OrificeDrain_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    4, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    5, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

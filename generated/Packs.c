@@ -49,6 +49,14 @@ void Packs_params_derive(const Packs_params *p, Packs_derived *q)
     q->q_5 = -1.0/p->c_2_R/p->c_2_C;
     q->q_6 = -1.0/p->c_3_R/p->c_3_C;
     q->q_7 = -1.0/p->c_4_R/p->c_4_C;
+    q->q_8 = 1.0/p->c_1_R;
+    q->q_9 = 1.0/p->c_1_C;
+    q->q_10 = 1.0/p->c_2_R;
+    q->q_11 = 1.0/p->c_2_C;
+    q->q_12 = 1.0/p->c_3_R;
+    q->q_13 = 1.0/p->c_3_C;
+    q->q_14 = 1.0/p->c_4_R;
+    q->q_15 = 1.0/p->c_4_C;
 }
 
 void Packs_inputs_default(double t, const Packs_params *p, const Packs_derived *q, Packs_inputs *u)

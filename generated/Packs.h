@@ -9,7 +9,7 @@
 #define Packs_NU 0  /* inputs */
 #define Packs_NY 3  /* outputs */
 #define Packs_NP 18  /* tunable parameters (Packs_params) */
-#define Packs_NQ 8  /* values derived from them (Packs_derived) */
+#define Packs_NQ 16  /* values derived from them (Packs_derived) */
 #define Packs_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define Packs_NK 0  /* solver work area (Packs_work): Newton warm starts */
 #define Packs_NZ 0  /* zero-crossing functions */
@@ -61,6 +61,14 @@ typedef struct Packs_derived {
     double q_5;  /* [1/s] hoisted: -1/c[2].R/c[2].C */
     double q_6;  /* [1/s] hoisted: -1/c[3].R/c[3].C */
     double q_7;  /* [1/s] hoisted: -1/c[4].R/c[4].C */
+    double q_8;  /* [m3/(s*Pa)] hoisted: 1/c[1].R */
+    double q_9;  /* [kg/(m^4*s^2)] hoisted: 1/c[1].C */
+    double q_10;  /* [m3/(s*Pa)] hoisted: 1/c[2].R */
+    double q_11;  /* [kg/(m^4*s^2)] hoisted: 1/c[2].C */
+    double q_12;  /* [m3/(s*Pa)] hoisted: 1/c[3].R */
+    double q_13;  /* [kg/(m^4*s^2)] hoisted: 1/c[3].C */
+    double q_14;  /* [m3/(s*Pa)] hoisted: 1/c[4].R */
+    double q_15;  /* [kg/(m^4*s^2)] hoisted: 1/c[4].C */
 } Packs_derived;
 
 /* Continuous states. */

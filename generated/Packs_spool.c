@@ -11,7 +11,7 @@
 typedef char Packs_check_x[sizeof(Packs_state) == 4 * sizeof(double) ? 1 : -1];
 typedef char Packs_check_p[sizeof(Packs_params) == 18 * sizeof(double) ? 1 : -1];
 typedef char Packs_check_y[sizeof(Packs_outputs) == 3 * sizeof(double) ? 1 : -1];
-typedef char Packs_check_q[sizeof(Packs_derived) == 8 * sizeof(double) ? 1 : -1];
+typedef char Packs_check_q[sizeof(Packs_derived) == 16 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"c[1].p", "Pa", "0"},
@@ -50,6 +50,14 @@ static const SpoolSignal sig_params[] = {
     {"(-1/c[2].R/c[2].C)", "", "-1/c[2].R/c[2].C"},
     {"(-1/c[3].R/c[3].C)", "", "-1/c[3].R/c[3].C"},
     {"(-1/c[4].R/c[4].C)", "", "-1/c[4].R/c[4].C"},
+    {"(1/c[1].R)", "", "1/c[1].R"},
+    {"(1/c[1].C)", "", "1/c[1].C"},
+    {"(1/c[2].R)", "", "1/c[2].R"},
+    {"(1/c[2].C)", "", "1/c[2].C"},
+    {"(1/c[3].R)", "", "1/c[3].R"},
+    {"(1/c[3].C)", "", "1/c[3].C"},
+    {"(1/c[4].R)", "", "1/c[4].R"},
+    {"(1/c[4].C)", "", "1/c[4].C"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -173,7 +181,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel Packs_model = {
-    "Packs", 4, 0, 3, 26, 0, 0, 25,
+    "Packs", 4, 0, 3, 34, 0, 0, 25,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -182,6 +190,6 @@ const SpoolModel Packs_model = {
     0, sig_conds, g_event_flips,
     NULL, NULL,
     0, NULL, NULL,
-    8, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    16, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

@@ -45,6 +45,7 @@ void SeriesOrifices_params_derive(const SeriesOrifices_params *p, SeriesOrifices
     const double t_48b285 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
     q->q_4 = -t_48b285;
     q->q_5 = 1.0/p->vol_gamma;
+    q->q_6 = 1.0/p->vol_V;
 }
 
 void SeriesOrifices_inputs_default(double t, const SeriesOrifices_params *p, const SeriesOrifices_derived *q, SeriesOrifices_inputs *u)

@@ -9,7 +9,7 @@
 #define SeriesOrifices_NU 0  /* inputs */
 #define SeriesOrifices_NY 3  /* outputs */
 #define SeriesOrifices_NP 15  /* tunable parameters (SeriesOrifices_params) */
-#define SeriesOrifices_NQ 6  /* values derived from them (SeriesOrifices_derived) */
+#define SeriesOrifices_NQ 7  /* values derived from them (SeriesOrifices_derived) */
 #define SeriesOrifices_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define SeriesOrifices_NK 1  /* solver work area (SeriesOrifices_work): Newton warm starts */
 #define SeriesOrifices_NZ 0  /* zero-crossing functions */
@@ -56,6 +56,7 @@ typedef struct SeriesOrifices_derived {
     double q_3;  /* [kg^2/(m^2*s^4)] hoisted: o2.dp_lam*o2.dp_lam */
     double q_4;  /* [m3/(s*Pa^0.5)] hoisted: -(o1.A*o1.Cd*sqrt(2/o1.rho)) */
     double q_5;  /* [1] hoisted: 1/vol.gamma */
+    double q_6;  /* [1/m^3] hoisted: 1/vol.V */
 } SeriesOrifices_derived;
 
 /* Continuous states. */

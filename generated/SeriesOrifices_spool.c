@@ -11,7 +11,7 @@
 typedef char SeriesOrifices_check_x[sizeof(SeriesOrifices_state) == 1 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_p[sizeof(SeriesOrifices_params) == 15 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_y[sizeof(SeriesOrifices_outputs) == 3 * sizeof(double) ? 1 : -1];
-typedef char SeriesOrifices_check_q[sizeof(SeriesOrifices_derived) == 6 * sizeof(double) ? 1 : -1];
+typedef char SeriesOrifices_check_q[sizeof(SeriesOrifices_derived) == 7 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_k[sizeof(SeriesOrifices_work) == 1 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -43,6 +43,7 @@ static const SpoolSignal sig_params[] = {
     {"(o2.dp_lam*o2.dp_lam)", "", "o2.dp_lam*o2.dp_lam"},
     {"(-(o1.A*o1.Cd*sqrt(2/o1.rho)))", "", "-(o1.A*o1.Cd*sqrt(2/o1.rho))"},
     {"(1/vol.gamma)", "", "1/vol.gamma"},
+    {"(1/vol.V)", "", "1/vol.V"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -71,14 +72,14 @@ static const double p_lo[] = {
     -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, 4.9406564584124654e-324,
     4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
     NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
     1, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -168,7 +169,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel SeriesOrifices_model = {
-    "SeriesOrifices", 1, 0, 3, 21, 1, 0, 18,
+    "SeriesOrifices", 1, 0, 3, 22, 1, 0, 18,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -177,6 +178,6 @@ const SpoolModel SeriesOrifices_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    6, 1,  /* n_derived (of n_p), n_work (of n_d) */
+    7, 1,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

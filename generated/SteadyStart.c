@@ -49,6 +49,8 @@ void SteadyStart_params_derive(const SteadyStart_params *p, SteadyStart_derived 
     const double t_48b285 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
     q->q_6 = -t_48b285;
     q->q_7 = -1.0/p->lag_T;
+    q->q_8 = 1.0/p->vol_V;
+    q->q_9 = 1.0/p->lag_T;
 }
 
 void SteadyStart_inputs_default(double t, const SteadyStart_params *p, const SteadyStart_derived *q, SteadyStart_inputs *u)

@@ -9,7 +9,7 @@
 #define SteadyStart_NU 0  /* inputs */
 #define SteadyStart_NY 4  /* outputs */
 #define SteadyStart_NP 17  /* tunable parameters (SteadyStart_params) */
-#define SteadyStart_NQ 8  /* values derived from them (SteadyStart_derived) */
+#define SteadyStart_NQ 10  /* values derived from them (SteadyStart_derived) */
 #define SteadyStart_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define SteadyStart_NK 0  /* solver work area (SteadyStart_work): Newton warm starts */
 #define SteadyStart_NZ 0  /* zero-crossing functions */
@@ -60,6 +60,8 @@ typedef struct SteadyStart_derived {
     double q_5;  /* [1] hoisted: 2*lag.k */
     double q_6;  /* [m3/(s*Pa^0.5)] hoisted: -(o1.A*o1.Cd*sqrt(2/o1.rho)) */
     double q_7;  /* [1/s] hoisted: -1/lag.T */
+    double q_8;  /* [1/m^3] hoisted: 1/vol.V */
+    double q_9;  /* [1/s] hoisted: 1/lag.T */
 } SteadyStart_derived;
 
 /* Continuous states. */

@@ -11,7 +11,7 @@
 typedef char SteadyStart_check_x[sizeof(SteadyStart_state) == 2 * sizeof(double) ? 1 : -1];
 typedef char SteadyStart_check_p[sizeof(SteadyStart_params) == 17 * sizeof(double) ? 1 : -1];
 typedef char SteadyStart_check_y[sizeof(SteadyStart_outputs) == 4 * sizeof(double) ? 1 : -1];
-typedef char SteadyStart_check_q[sizeof(SteadyStart_derived) == 8 * sizeof(double) ? 1 : -1];
+typedef char SteadyStart_check_q[sizeof(SteadyStart_derived) == 10 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"vol.p", "Pa", "vol.p0"},
@@ -47,6 +47,8 @@ static const SpoolSignal sig_params[] = {
     {"(2*lag.k)", "", "2*lag.k"},
     {"(-(o1.A*o1.Cd*sqrt(2/o1.rho)))", "", "-(o1.A*o1.Cd*sqrt(2/o1.rho))"},
     {"(-1/lag.T)", "", "-1/lag.T"},
+    {"(1/vol.V)", "", "1/vol.V"},
+    {"(1/lag.T)", "", "1/lag.T"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -81,7 +83,7 @@ static const double p_lo[] = {
     4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324,
     4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -89,7 +91,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     1, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -197,7 +199,7 @@ static int g_init_check(double t0, const double *u, const double *p, double *x, 
 }
 
 const SpoolModel SteadyStart_model = {
-    "SteadyStart", 2, 0, 4, 25, 0, 0, 23,
+    "SteadyStart", 2, 0, 4, 27, 0, 0, 23,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -206,6 +208,6 @@ const SpoolModel SteadyStart_model = {
     0, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    8, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    10, 0,  /* n_derived (of n_p), n_work (of n_d) */
     NULL
 };

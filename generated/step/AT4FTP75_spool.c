@@ -11,7 +11,7 @@
 typedef char AT4FTP75_check_x[sizeof(AT4FTP75_state) == 29 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_p[sizeof(AT4FTP75_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_y[sizeof(AT4FTP75_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char AT4FTP75_check_q[sizeof(AT4FTP75_derived) == 157 * sizeof(double) ? 1 : -1];
+typedef char AT4FTP75_check_q[sizeof(AT4FTP75_derived) == 173 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_d[sizeof(AT4FTP75_discrete) == 204 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_k[sizeof(AT4FTP75_work) == 7 * sizeof(double) ? 1 : -1];
 
@@ -583,38 +583,36 @@ static const SpoolSignal sig_params[] = {
     {"(-pt.a24.piston.k_seat)", "", "-pt.a24.piston.k_seat"},
     {"(1/pt.a24.piston.gamma)", "", "1/pt.a24.piston.gamma"},
     {"(pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n))", "", "pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n)"},
-    {"(1/pt.a123.piston.dx_ref)", "", "1/pt.a123.piston.dx_ref"},
-    {"(1/pt.a123.piston.v_pack)", "", "1/pt.a123.piston.v_pack"},
     {"(1/(pt.p1.S + pt.p1.R))", "", "1/(pt.p1.S + pt.p1.R)"},
-    {"(1/pt.p2.S)", "", "1/pt.p2.S"},
-    {"(1/pt.a24.piston.dx_ref)", "", "1/pt.a24.piston.dx_ref"},
-    {"(1/pt.a24.piston.v_pack)", "", "1/pt.a24.piston.v_pack"},
     {"(1/pt.fd.r)", "", "1/pt.fd.r"},
     {"(1/(1/pt.veh.r_r))", "", "1/(1/pt.veh.r_r)"},
+    {"(1/pt.a123.piston.dx_ref)", "", "1/pt.a123.piston.dx_ref"},
+    {"(1/pt.a123.piston.v_pack)", "", "1/pt.a123.piston.v_pack"},
     {"(1/pt.veh.v_eps)", "", "1/pt.veh.v_eps"},
+    {"(1/pt.a24.piston.dx_ref)", "", "1/pt.a24.piston.dx_ref"},
+    {"(1/pt.a24.piston.v_pack)", "", "1/pt.a24.piston.v_pack"},
+    {"(1/pt.p2.S)", "", "1/pt.p2.S"},
     {"(1/pt.a1r.piston.dx_ref)", "", "1/pt.a1r.piston.dx_ref"},
     {"(1/pt.a1r.piston.v_pack)", "", "1/pt.a1r.piston.v_pack"},
     {"(1/pt.a34.piston.dx_ref)", "", "1/pt.a34.piston.dx_ref"},
     {"(1/pt.a34.piston.v_pack)", "", "1/pt.a34.piston.v_pack"},
-    {"(1/(2*pt.tc.sr_blend))", "", "1/(2*pt.tc.sr_blend)"},
     {"(1/pt.tc.sr_blend)", "", "1/pt.tc.sr_blend"},
-    {"(1/pt.ring1.J)", "", "1/pt.ring1.J"},
-    {"(1/pt.c1r.w_mu)", "", "1/pt.c1r.w_mu"},
-    {"(1/pt.p1.S)", "", "1/pt.p1.S"},
-    {"(1/pt.turbine.J)", "", "1/pt.turbine.J"},
-    {"(1/pt.c34.w_mu)", "", "1/pt.c34.w_mu"},
-    {"(1/pt.c123.w_mu)", "", "1/pt.c123.w_mu"},
-    {"(1/pt.c123.T_lock)", "", "1/pt.c123.T_lock"},
+    {"(1/(2*pt.tc.sr_blend))", "", "1/(2*pt.tc.sr_blend)"},
+    {"(1/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))", "", "1/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))"},
+    {"(1/pt.sun2.J)", "", "1/pt.sun2.J"},
+    {"(1/pt.c24.w_mu)", "", "1/pt.c24.w_mu"},
     {"(1/pt.p2.R)", "", "1/pt.p2.R"},
+    {"(1/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))", "", "1/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R))"},
+    {"(1/pt.p1.R)", "", "1/pt.p1.R"},
+    {"(1/pt.c1r.w_mu)", "", "1/pt.c1r.w_mu"},
+    {"(1/pt.c34.w_mu)", "", "1/pt.c34.w_mu"},
     {"(1/pt.c1r.T_lock)", "", "1/pt.c1r.T_lock"},
+    {"(1/pt.turbine.J)", "", "1/pt.turbine.J"},
+    {"(1/pt.c123.w_mu)", "", "1/pt.c123.w_mu"},
+    {"(1/pt.sun1.J)", "", "1/pt.sun1.J"},
+    {"(1/pt.c123.T_lock)", "", "1/pt.c123.T_lock"},
     {"(1/pt.c34.T_lock)", "", "1/pt.c34.T_lock"},
     {"(1/pt.c24.T_lock)", "", "1/pt.c24.T_lock"},
-    {"(1/pt.c24.w_mu)", "", "1/pt.c24.w_mu"},
-    {"((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)", "", "(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J"},
-    {"(-((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J))", "", "-((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)"},
-    {"(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R))", "", "-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R)"},
-    {"(pt.p1.S + pt.p1.R - pt.p1.R*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J))", "", "pt.p1.S + pt.p1.R - pt.p1.R*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)"},
-    {"((pt.p2.S + pt.p2.R)*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) - pt.p2.R)", "", "(pt.p2.S + pt.p2.R)*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) - pt.p2.R"},
     {"(1/pt.eng.J)", "", "1/pt.eng.J"},
     {"(1/pt.line.pipe.V)", "", "1/pt.line.pipe.V"},
     {"(1/pt.a1r.prv.v_stop)", "", "1/pt.a1r.prv.v_stop"},
@@ -645,6 +643,24 @@ static const SpoolSignal sig_params[] = {
     {"(1/pt.a24.piston.v_seat)", "", "1/pt.a24.piston.v_seat"},
     {"(1/pt.a24.piston.M)", "", "1/pt.a24.piston.M"},
     {"(1/pt.a24.piston.V)", "", "1/pt.a24.piston.V"},
+    {"(1/pt.a1r.pid.Kf)", "", "1/pt.a1r.pid.Kf"},
+    {"(1/pt.a123.pid.Kf)", "", "1/pt.a123.pid.Kf"},
+    {"(1/pt.a34.pid.Kf)", "", "1/pt.a34.pid.Kf"},
+    {"(1/pt.a24.pid.Kf)", "", "1/pt.a24.pid.Kf"},
+    {"(1/pt.ctl.S1)", "", "1/pt.ctl.S1"},
+    {"(1/pt.ctl.t_torque)", "", "1/pt.ctl.t_torque"},
+    {"(1/pt.ctl.t_inertia)", "", "1/pt.ctl.t_inertia"},
+    {"(1/pt.ctl.t_apply)", "", "1/pt.ctl.t_apply"},
+    {"(1/(pt.p1.S + pt.p1.R))", "", "1/(pt.p1.S + pt.p1.R)"},
+    {"(1/(1/pt.veh.r_r))", "", "1/(1/pt.veh.r_r)"},
+    {"(1/(2*pt.tc.sr_blend))", "", "1/(2*pt.tc.sr_blend)"},
+    {"(1/pt.ring1.J)", "", "1/pt.ring1.J"},
+    {"(1/pt.p1.S)", "", "1/pt.p1.S"},
+    {"((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)", "", "(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J"},
+    {"(-((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J))", "", "-((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)"},
+    {"(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R))", "", "-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R)"},
+    {"(pt.p1.S + pt.p1.R - pt.p1.R*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J))", "", "pt.p1.S + pt.p1.R - pt.p1.R*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J)"},
+    {"((pt.p2.S + pt.p2.R)*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) - pt.p2.R)", "", "(pt.p2.S + pt.p2.R)*((pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.p2.R - (pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r)))/pt.ring1.J) - pt.p2.R"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -1141,6 +1157,9 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -1243,6 +1262,9 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -1848,7 +1870,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel AT4FTP75_model = {
-    "AT4FTP75", 29, 0, 17, 594, 211, 73, 390,
+    "AT4FTP75", 29, 0, 17, 610, 211, 73, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -1857,6 +1879,6 @@ const SpoolModel AT4FTP75_model = {
     113, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    157, 7,  /* n_derived (of n_p), n_work (of n_d) */
+    173, 7,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -9,7 +9,7 @@
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
 #define ClutchRig_NP 93  /* tunable parameters (ClutchRig_params) */
-#define ClutchRig_NQ 40  /* values derived from them (ClutchRig_derived) */
+#define ClutchRig_NQ 41  /* values derived from them (ClutchRig_derived) */
 #define ClutchRig_ND 30  /* discrete memory: 10 variables, 0 when conditions, 3 sample clocks, 17 held relations */
 #define ClutchRig_NK 0  /* solver work area (ClutchRig_work): Newton warm starts */
 #define ClutchRig_NZ 12  /* zero-crossing functions */
@@ -171,6 +171,7 @@ typedef struct ClutchRig_derived {
     double q_37;  /* [s/m] hoisted: 1/piston.v_seat */
     double q_38;  /* [1/kg] hoisted: 1/piston.M */
     double q_39;  /* [1/m^3] hoisted: 1/piston.V */
+    double q_40;  /* [s^2*A/(kg*m)] hoisted: 1/pid.Kf */
 } ClutchRig_derived;
 
 /* Continuous states. */

@@ -12,7 +12,7 @@ typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1
 typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 93 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_q[sizeof(ClutchRig_derived) == 40 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_q[sizeof(ClutchRig_derived) == 41 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 30 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -162,6 +162,7 @@ static const SpoolSignal sig_params[] = {
     {"(1/piston.v_seat)", "", "1/piston.v_seat"},
     {"(1/piston.M)", "", "1/piston.M"},
     {"(1/piston.V)", "", "1/piston.V"},
+    {"(1/pid.Kf)", "", "1/pid.Kf"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -244,7 +245,7 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND,
+    -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -270,7 +271,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND,
+    NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -432,7 +433,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 133, 30, 12, 53,
+    "ClutchRig", 6, 1, 9, 134, 30, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -441,6 +442,6 @@ const SpoolModel ClutchRig_model = {
     20, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    40, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    41, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -280,9 +280,9 @@ void Dct_params_derive(const Dct_params *p, Dct_derived *q)
     q->q_102 = q->wall_sump_G/q->housing_C;
     q->q_103 = q->wall_bell_G + q->wall_sump_G;
     q->q_104 = -p->m_cool*p->cooler_cp_cool;
-    q->q_105 = 1.0/t_4618af;
+    q->q_105 = 1.0/q->q_36;
     q->q_106 = 1.0/p->prv_1_Kf;
-    q->q_107 = 1.0/t_e37748;
+    q->q_107 = 1.0/q->q_38;
     q->q_108 = 1.0/p->prv_2_Kf;
     q->q_109 = 1.0/p->m_ref;
     q->q_110 = 1.0/p->line_V;
@@ -301,6 +301,8 @@ void Dct_params_derive(const Dct_params *p, Dct_derived *q)
     q->q_121 = 1.0/q->bell_C;
     q->q_122 = 1.0/q->sump_C;
     q->q_123 = 1.0/q->housing_C;
+    q->q_124 = 1.0/t_4618af;
+    q->q_125 = 1.0/t_e37748;
 }
 
 void Dct_inputs_default(double t, const Dct_params *p, const Dct_derived *q, Dct_inputs *u)
@@ -639,7 +641,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[9] = 1;
     }
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_71;
     const double t_f216d8 = ((double)(1.0 + t_f482aa > 0.0));
     c = t_f216d8;
     if (d->rel_10 != c) {
@@ -680,7 +682,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[14] = 1;
     }
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_74;
     const double t_b9de12 = ((double)(1.0 + t_be4bac > 0.0));
     c = t_b9de12;
     if (d->rel_15 != c) {
@@ -722,7 +724,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[19] = 1;
     }
-    const double t_7723f7 = ((double)(1.0 + x->pis_1_v/p->pis_1_v_pack > 0.0));
+    const double t_7723f7 = ((double)(1.0 + x->pis_1_v*q->q_82 > 0.0));
     c = t_7723f7;
     if (d->rel_20 != c) {
         d->rel_20 = c;
@@ -738,7 +740,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[21] = 1;
     }
-    const double t_e6dbad = ((double)(1.0 - x->pis_1_v/p->pis_1_v_seat > 0.0));
+    const double t_e6dbad = ((double)(1.0 - x->pis_1_v*q->q_113 > 0.0));
     c = t_e6dbad;
     if (d->rel_22 != c) {
         d->rel_22 = c;
@@ -755,7 +757,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[23] = 1;
     }
-    const double t_54e06c = ((double)(1.0 + x->pis_2_v/p->pis_2_v_pack > 0.0));
+    const double t_54e06c = ((double)(1.0 + x->pis_2_v*q->q_92 > 0.0));
     c = t_54e06c;
     if (d->rel_24 != c) {
         d->rel_24 = c;
@@ -771,7 +773,7 @@ static int Dct_held_update(double t, const Dct_state *x, Dct_discrete *d, Dct_wo
         if (flip)
             flip[25] = 1;
     }
-    const double t_036444 = ((double)(1.0 - x->pis_2_v/p->pis_2_v_seat > 0.0));
+    const double t_036444 = ((double)(1.0 - x->pis_2_v*q->q_116 > 0.0));
     c = t_036444;
     if (d->rel_26 != c) {
         d->rel_26 = c;
@@ -1358,7 +1360,7 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[8] = x->prv_2_L;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     g[9] = t_0f636d;
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_71;
     const double t_18cf7d = 1.0 + t_f482aa;
     g[10] = t_18cf7d;
     g[11] = x->prv_1_L - q->q_55;
@@ -1367,7 +1369,7 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[13] = x->prv_1_L;
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     g[14] = t_1a1e34;
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_74;
     const double t_cbcfc5 = 1.0 + t_be4bac;
     g[15] = t_cbcfc5;
     g[16] = x->prv_2_L - q->q_58;
@@ -1376,17 +1378,17 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
     g[18] = x->prv_2_L;
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     g[19] = t_6a5f22;
-    const double t_b8be48 = 1.0 + x->pis_1_v/p->pis_1_v_pack;
+    const double t_b8be48 = 1.0 + x->pis_1_v*q->q_82;
     g[20] = t_b8be48;
     g[21] = x->pis_1_x;
-    const double t_b48501 = 1.0 - x->pis_1_v/p->pis_1_v_seat;
+    const double t_b48501 = 1.0 - x->pis_1_v*q->q_113;
     g[22] = t_b48501;
     const double t_76905b = x->pis_2_P + p->pis_2_P_c;
     g[23] = t_76905b;
-    const double t_fd29dc = 1.0 + x->pis_2_v/p->pis_2_v_pack;
+    const double t_fd29dc = 1.0 + x->pis_2_v*q->q_92;
     g[24] = t_fd29dc;
     g[25] = x->pis_2_x;
-    const double t_d092e8 = 1.0 - x->pis_2_v/p->pis_2_v_seat;
+    const double t_d092e8 = 1.0 - x->pis_2_v*q->q_116;
     g[26] = t_d092e8;
     g[27] = w->cooler_dT1*w->cooler_dT2;
     const double t_7b4fde = 0.5*log((1e-300 + w->cooler_dT2*w->cooler_dT2)/(1e-300 + w->cooler_dT1*w->cooler_dT1));
@@ -1514,16 +1516,16 @@ static void Dct_rt_der(double t, const Dct_state *x, const Dct_discrete *d, Dct_
     const double t_3c95a6 = -(t_dff511 + (t_89648a + (t_a67df5 + ((d->rel_30 ? (x->line_p - q->relief_p_crack)*p->relief_G : 0.0) - (q->q_42 - (q->q_43 + x->line_p*q->pump_K1))))));
     f[0] = q->q_110*t_5be8e0*t_3c95a6;  /* models/lib/hydraulics.spool:50 */
     f[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     const double t_7c9491 = q->q_54*t_0f636d;
     const double t_18651a = x->prv_1_v*q->q_71;
     const double t_c2822a = 1.0 + t_18651a;
     const double t_e1033f = 1.0 - t_18651a;
     const double t_c232de = (x->prv_1_L + p->prv_1_L_max)*q->q_54;
-    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
-    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
-    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
-    f[2] = q->q_111*((d->rel_9 ? t_7c9491*(d->rel_35 ? t_c2822a : 0.0) : (d->rel_11 ? (d->rel_36 ? t_e1033f : 0.0)*t_c232de : 0.0)) + (p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_105)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A));  /* models/lib/hydraulics.spool:159 */
+    f[2] = q->q_111*(p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_124)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A + (d->rel_9 ? t_7c9491*(d->rel_35 ? t_c2822a : 0.0) : (d->rel_11 ? (d->rel_36 ? t_e1033f : 0.0)*t_c232de : 0.0)));  /* models/lib/hydraulics.spool:159 */
     f[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     const double t_f482ef = q->q_57*t_1a1e34;
@@ -1534,7 +1536,7 @@ static void Dct_rt_der(double t, const Dct_state *x, const Dct_discrete *d, Dct_
     const double t_73bf7e = q->q_37 + p->prv_2_A*(u->p_ref_2 - p->p_bias);
     const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
     const double t_74c5a5 = p->prv_2_D*x->prv_2_v;
-    f[4] = q->q_112*((d->rel_14 ? t_f482ef*(d->rel_37 ? t_411f9d : 0.0) : (d->rel_16 ? t_caaf33*(d->rel_38 ? t_bb1c50 : 0.0) : 0.0)) + (p->prv_2_Kf*(q->q_56*(q->q_107*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin) - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A));  /* models/lib/hydraulics.spool:159 */
+    f[4] = ((d->rel_14 ? t_f482ef*(d->rel_37 ? t_411f9d : 0.0) : (d->rel_16 ? t_caaf33*(d->rel_38 ? t_bb1c50 : 0.0) : 0.0)) + ((q->q_56*(q->q_125*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin)*p->prv_2_Kf - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A))*q->q_112;  /* models/lib/hydraulics.spool:159 */
     f[5] = x->pis_1_v;  /* models/lib/clutch.spool:88 */
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     const double t_1e8f80 = p->pis_1_A*t_6a5f22 - p->pis_1_K*(p->pis_1_x0 + x->pis_1_x) - p->pis_1_D*x->pis_1_v;
@@ -1734,6 +1736,9 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_57e932 = t_ef2895*t_3c95a6;
     f0[0] = t_57e932;  /* models/lib/hydraulics.spool:50 */
     f0[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     const double t_7c9491 = q->q_54*t_0f636d;
     const double t_18651a = x->prv_1_v*q->q_71;
@@ -1742,11 +1747,8 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_e1033f = 1.0 - t_18651a;
     const double t_80912b = (d->rel_36 ? t_e1033f : 0.0);
     const double t_c232de = (x->prv_1_L + p->prv_1_L_max)*q->q_54;
-    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
-    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
-    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
-    const double t_361ba4 = q->q_111*((d->rel_9 ? t_7c9491*t_e87a55 : (d->rel_11 ? t_80912b*t_c232de : 0.0)) + (p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_105)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A));
-    f0[2] = t_361ba4;  /* models/lib/hydraulics.spool:159 */
+    const double t_b589d8 = q->q_111*(p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_124)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A + (d->rel_9 ? t_7c9491*t_e87a55 : (d->rel_11 ? t_80912b*t_c232de : 0.0)));
+    f0[2] = t_b589d8;  /* models/lib/hydraulics.spool:159 */
     f0[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     const double t_f482ef = q->q_57*t_1a1e34;
@@ -1759,8 +1761,8 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_73bf7e = q->q_37 + p->prv_2_A*(u->p_ref_2 - p->p_bias);
     const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
     const double t_74c5a5 = p->prv_2_D*x->prv_2_v;
-    const double t_f36945 = q->q_112*((d->rel_14 ? t_f482ef*t_2f429d : (d->rel_16 ? t_caaf33*t_23ddfb : 0.0)) + (p->prv_2_Kf*(q->q_56*(q->q_107*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin) - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A));
-    f0[4] = t_f36945;  /* models/lib/hydraulics.spool:159 */
+    const double t_fadebb = ((d->rel_14 ? t_f482ef*t_2f429d : (d->rel_16 ? t_caaf33*t_23ddfb : 0.0)) + ((q->q_56*(q->q_125*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin)*p->prv_2_Kf - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A))*q->q_112;
+    f0[4] = t_fadebb;  /* models/lib/hydraulics.spool:159 */
     f0[5] = x->pis_1_v;  /* models/lib/clutch.spool:88 */
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     const double t_1e8f80 = p->pis_1_A*t_6a5f22 - p->pis_1_K*(p->pis_1_x0 + x->pis_1_x) - p->pis_1_D*x->pis_1_v;

@@ -12,7 +12,7 @@ typedef char Dct_check_x[sizeof(Dct_state) == 19 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_p[sizeof(Dct_params) == 136 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_u[sizeof(Dct_inputs) == 5 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_y[sizeof(Dct_outputs) == 20 * sizeof(double) ? 1 : -1];
-typedef char Dct_check_q[sizeof(Dct_derived) == 124 * sizeof(double) ? 1 : -1];
+typedef char Dct_check_q[sizeof(Dct_derived) == 126 * sizeof(double) ? 1 : -1];
 typedef char Dct_check_d[sizeof(Dct_discrete) == 43 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -306,6 +306,8 @@ static const SpoolSignal sig_params[] = {
     {"(1/bell.C)", "", "1/bell.C"},
     {"(1/sump.C)", "", "1/sump.C"},
     {"(1/housing.C)", "", "1/housing.C"},
+    {"(1/(prv[1].imax - prv[1].imin))", "", "1/(prv[1].imax - prv[1].imin)"},
+    {"(1/(prv[2].imax - prv[2].imin))", "", "1/(prv[2].imax - prv[2].imin)"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -543,7 +545,7 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -590,7 +592,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -927,7 +929,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel Dct_model = {
-    "Dct", 19, 5, 20, 260, 43, 30, 187,
+    "Dct", 19, 5, 20, 262, 43, 30, 187,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -936,6 +938,6 @@ const SpoolModel Dct_model = {
     43, sig_conds, g_event_flips,
     p_lo, p_hi,
     55, Dct_jac_pattern, g_jac_csc,
-    124, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    126, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -565,6 +565,10 @@ void FourRigs_params_derive(const FourRigs_params *p, FourRigs_derived *q)
     q->q_127 = t_d9f5e0;
     q->q_128 = 1.0/p->piston_4_M;
     q->q_129 = 1.0/p->piston_4_V;
+    q->q_130 = 1.0/p->pid_1_Kf;
+    q->q_131 = 1.0/p->pid_2_Kf;
+    q->q_132 = 1.0/p->pid_3_Kf;
+    q->q_133 = 1.0/p->pid_4_Kf;
 }
 
 void FourRigs_inputs_default(double t, const FourRigs_params *p, const FourRigs_derived *q, FourRigs_inputs *u)
@@ -858,7 +862,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[17] = 1;
     }
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_61;
     const double t_f216d8 = ((double)(1.0 + t_f482aa > 0.0));
     c = t_f216d8;
     if (d->rel_6 != c) {
@@ -899,7 +903,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[22] = 1;
     }
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_64;
     const double t_b9de12 = ((double)(1.0 + t_be4bac > 0.0));
     c = t_b9de12;
     if (d->rel_11 != c) {
@@ -940,7 +944,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[27] = 1;
     }
-    const double t_91da78 = x->prv_3_v/p->prv_3_v_stop;
+    const double t_91da78 = x->prv_3_v*q->q_67;
     const double t_1a2720 = ((double)(1.0 + t_91da78 > 0.0));
     c = t_1a2720;
     if (d->rel_16 != c) {
@@ -981,7 +985,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[32] = 1;
     }
-    const double t_7de928 = x->prv_4_v/p->prv_4_v_stop;
+    const double t_7de928 = x->prv_4_v*q->q_70;
     const double t_c0e495 = ((double)(1.0 + t_7de928 > 0.0));
     c = t_c0e495;
     if (d->rel_21 != c) {
@@ -1031,7 +1035,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[38] = 1;
     }
-    const double t_3c2c09 = ((double)(1.0 + x->piston_1_v/p->piston_1_v_pack > 0.0));
+    const double t_3c2c09 = ((double)(1.0 + x->piston_1_v*q->q_78 > 0.0));
     c = t_3c2c09;
     if (d->rel_27 != c) {
         d->rel_27 = c;
@@ -1047,7 +1051,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[40] = 1;
     }
-    const double t_316de7 = ((double)(1.0 - x->piston_1_v/p->piston_1_v_seat > 0.0));
+    const double t_316de7 = ((double)(1.0 - x->piston_1_v*q->q_118 > 0.0));
     c = t_316de7;
     if (d->rel_29 != c) {
         d->rel_29 = c;
@@ -1072,7 +1076,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[43] = 1;
     }
-    const double t_fee105 = ((double)(1.0 + x->piston_2_v/p->piston_2_v_pack > 0.0));
+    const double t_fee105 = ((double)(1.0 + x->piston_2_v*q->q_88 > 0.0));
     c = t_fee105;
     if (d->rel_32 != c) {
         d->rel_32 = c;
@@ -1088,7 +1092,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[45] = 1;
     }
-    const double t_c7d724 = ((double)(1.0 - x->piston_2_v/p->piston_2_v_seat > 0.0));
+    const double t_c7d724 = ((double)(1.0 - x->piston_2_v*q->q_121 > 0.0));
     c = t_c7d724;
     if (d->rel_34 != c) {
         d->rel_34 = c;
@@ -1113,7 +1117,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[48] = 1;
     }
-    const double t_23e067 = ((double)(1.0 + x->piston_3_v/p->piston_3_v_pack > 0.0));
+    const double t_23e067 = ((double)(1.0 + x->piston_3_v*q->q_98 > 0.0));
     c = t_23e067;
     if (d->rel_37 != c) {
         d->rel_37 = c;
@@ -1129,7 +1133,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[50] = 1;
     }
-    const double t_e89ea3 = ((double)(1.0 - x->piston_3_v/p->piston_3_v_seat > 0.0));
+    const double t_e89ea3 = ((double)(1.0 - x->piston_3_v*q->q_124 > 0.0));
     c = t_e89ea3;
     if (d->rel_39 != c) {
         d->rel_39 = c;
@@ -1154,7 +1158,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[53] = 1;
     }
-    const double t_082f0c = ((double)(1.0 + x->piston_4_v/p->piston_4_v_pack > 0.0));
+    const double t_082f0c = ((double)(1.0 + x->piston_4_v*q->q_108 > 0.0));
     c = t_082f0c;
     if (d->rel_42 != c) {
         d->rel_42 = c;
@@ -1170,7 +1174,7 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[55] = 1;
     }
-    const double t_f480c8 = ((double)(1.0 - x->piston_4_v/p->piston_4_v_seat > 0.0));
+    const double t_f480c8 = ((double)(1.0 - x->piston_4_v*q->q_127 > 0.0));
     c = t_f480c8;
     if (d->rel_44 != c) {
         d->rel_44 = c;
@@ -1851,7 +1855,7 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[4] = x->prv_4_L;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     g[5] = t_0f636d;
-    const double t_f482aa = x->prv_1_v/p->prv_1_v_stop;
+    const double t_f482aa = x->prv_1_v*q->q_61;
     const double t_18cf7d = 1.0 + t_f482aa;
     g[6] = t_18cf7d;
     g[7] = x->prv_1_L - q->q_31;
@@ -1860,7 +1864,7 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[9] = x->prv_1_L;
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     g[10] = t_1a1e34;
-    const double t_be4bac = x->prv_2_v/p->prv_2_v_stop;
+    const double t_be4bac = x->prv_2_v*q->q_64;
     const double t_cbcfc5 = 1.0 + t_be4bac;
     g[11] = t_cbcfc5;
     g[12] = x->prv_2_L - q->q_34;
@@ -1869,7 +1873,7 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[14] = x->prv_2_L;
     const double t_a3da76 = x->prv_3_L - p->prv_3_L_max;
     g[15] = t_a3da76;
-    const double t_91da78 = x->prv_3_v/p->prv_3_v_stop;
+    const double t_91da78 = x->prv_3_v*q->q_67;
     const double t_1c8cae = 1.0 + t_91da78;
     g[16] = t_1c8cae;
     g[17] = x->prv_3_L - q->q_37;
@@ -1878,7 +1882,7 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[19] = x->prv_3_L;
     const double t_cdbb5b = x->prv_4_L - p->prv_4_L_max;
     g[20] = t_cdbb5b;
-    const double t_7de928 = x->prv_4_v/p->prv_4_v_stop;
+    const double t_7de928 = x->prv_4_v*q->q_70;
     const double t_dc049c = 1.0 + t_7de928;
     g[21] = t_dc049c;
     g[22] = x->prv_4_L - q->q_40;
@@ -1889,37 +1893,37 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
     g[25] = t_5935ba;
     const double t_a427d0 = x->piston_1_x - p->piston_1_x_fill;
     g[26] = t_a427d0;
-    const double t_b143c4 = 1.0 + x->piston_1_v/p->piston_1_v_pack;
+    const double t_b143c4 = 1.0 + x->piston_1_v*q->q_78;
     g[27] = t_b143c4;
     g[28] = x->piston_1_x;
-    const double t_74d03d = 1.0 - x->piston_1_v/p->piston_1_v_seat;
+    const double t_74d03d = 1.0 - x->piston_1_v*q->q_118;
     g[29] = t_74d03d;
     const double t_fcb1cb = x->piston_2_P + p->piston_2_P_c;
     g[30] = t_fcb1cb;
     const double t_c2786d = x->piston_2_x - p->piston_2_x_fill;
     g[31] = t_c2786d;
-    const double t_f6ee59 = 1.0 + x->piston_2_v/p->piston_2_v_pack;
+    const double t_f6ee59 = 1.0 + x->piston_2_v*q->q_88;
     g[32] = t_f6ee59;
     g[33] = x->piston_2_x;
-    const double t_0e788c = 1.0 - x->piston_2_v/p->piston_2_v_seat;
+    const double t_0e788c = 1.0 - x->piston_2_v*q->q_121;
     g[34] = t_0e788c;
     const double t_738179 = p->piston_3_P_c + x->piston_3_P;
     g[35] = t_738179;
     const double t_7f70be = x->piston_3_x - p->piston_3_x_fill;
     g[36] = t_7f70be;
-    const double t_a3ee1a = 1.0 + x->piston_3_v/p->piston_3_v_pack;
+    const double t_a3ee1a = 1.0 + x->piston_3_v*q->q_98;
     g[37] = t_a3ee1a;
     g[38] = x->piston_3_x;
-    const double t_b31b48 = 1.0 - x->piston_3_v/p->piston_3_v_seat;
+    const double t_b31b48 = 1.0 - x->piston_3_v*q->q_124;
     g[39] = t_b31b48;
     const double t_fbda5d = x->piston_4_P + p->piston_4_P_c;
     g[40] = t_fbda5d;
     const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
     g[41] = t_cde87a;
-    const double t_078202 = 1.0 + x->piston_4_v/p->piston_4_v_pack;
+    const double t_078202 = 1.0 + x->piston_4_v*q->q_108;
     g[42] = t_078202;
     g[43] = x->piston_4_x;
-    const double t_bb06f4 = 1.0 - x->piston_4_v/p->piston_4_v_seat;
+    const double t_bb06f4 = 1.0 - x->piston_4_v*q->q_127;
     g[44] = t_bb06f4;
 }
 
@@ -2007,7 +2011,7 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     {
     if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = 6894.757293168361*(d->pid_1_kd*p->pid_1_N_d*(d->pid_1_e - pre->pid_1_e_f) + (d->pid_1_e*(d->pid_1_ki*p->pid_1_Ts) + (d->pid_1_kp*d->pid_1_e + pre->pid_1_integ))) + d->pid_1_ref_ok;  /* models/lib/clutch.spool:221 */
-        double v1 = ((d->pid_1_p_cmd*p->pid_1_A + p->pid_1_L0*p->pid_1_K)/p->pid_1_Kf - p->pid_1_imin)*p->pid_1_umax/(p->pid_1_imax - p->pid_1_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((d->pid_1_p_cmd*p->pid_1_A + p->pid_1_L0*p->pid_1_K)*q->q_130 - p->pid_1_imin)*p->pid_1_umax/(p->pid_1_imax - p->pid_1_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_1_p_cmd != v0) {
             d->pid_1_p_cmd = v0;
             changed |= 1;
@@ -2105,7 +2109,7 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     {
     if (t >= d->next_sample_4 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = 6894.757293168361*((d->pid_2_e - pre->pid_2_e_f)*(p->pid_2_N_d*d->pid_2_kd) + (d->pid_2_e*(p->pid_2_Ts*d->pid_2_ki) + (pre->pid_2_integ + d->pid_2_kp*d->pid_2_e))) + d->pid_2_ref_ok;  /* models/lib/clutch.spool:221 */
-        double v1 = ((p->pid_2_L0*p->pid_2_K + d->pid_2_p_cmd*p->pid_2_A)/p->pid_2_Kf - p->pid_2_imin)*p->pid_2_umax/(p->pid_2_imax - p->pid_2_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((p->pid_2_L0*p->pid_2_K + d->pid_2_p_cmd*p->pid_2_A)*q->q_131 - p->pid_2_imin)*p->pid_2_umax/(p->pid_2_imax - p->pid_2_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_2_p_cmd != v0) {
             d->pid_2_p_cmd = v0;
             changed |= 1;
@@ -2203,7 +2207,7 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     {
     if (t >= d->next_sample_7 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pid_3_ref_ok + 6894.757293168361*(d->pid_3_e*(d->pid_3_ki*p->pid_3_Ts) + (d->pid_3_e*d->pid_3_kp + pre->pid_3_integ) + (d->pid_3_e - pre->pid_3_e_f)*(d->pid_3_kd*p->pid_3_N_d));  /* models/lib/clutch.spool:221 */
-        double v1 = ((d->pid_3_p_cmd*p->pid_3_A + p->pid_3_L0*p->pid_3_K)/p->pid_3_Kf - p->pid_3_imin)*p->pid_3_umax/(p->pid_3_imax - p->pid_3_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((d->pid_3_p_cmd*p->pid_3_A + p->pid_3_L0*p->pid_3_K)*q->q_132 - p->pid_3_imin)*p->pid_3_umax/(p->pid_3_imax - p->pid_3_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_3_p_cmd != v0) {
             d->pid_3_p_cmd = v0;
             changed |= 1;
@@ -2301,7 +2305,7 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     {
     if (t >= d->next_sample_10 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
         double v0 = d->pid_4_ref_ok + 6894.757293168361*(d->pid_4_e*d->pid_4_kp + pre->pid_4_integ + d->pid_4_ki*p->pid_4_Ts*d->pid_4_e + (d->pid_4_e - pre->pid_4_e_f)*(p->pid_4_N_d*d->pid_4_kd));  /* models/lib/clutch.spool:221 */
-        double v1 = ((d->pid_4_p_cmd*p->pid_4_A + p->pid_4_L0*p->pid_4_K)/p->pid_4_Kf - p->pid_4_imin)*p->pid_4_umax/(p->pid_4_imax - p->pid_4_imin);  /* models/lib/clutch.spool:222 */
+        double v1 = ((d->pid_4_p_cmd*p->pid_4_A + p->pid_4_L0*p->pid_4_K)*q->q_133 - p->pid_4_imin)*p->pid_4_umax/(p->pid_4_imax - p->pid_4_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_4_p_cmd != v0) {
             d->pid_4_p_cmd = v0;
             changed |= 1;

@@ -9,7 +9,7 @@
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
 #define FourRigs_NP 321  /* tunable parameters (FourRigs_params) */
-#define FourRigs_NQ 130  /* values derived from them (FourRigs_derived) */
+#define FourRigs_NQ 134  /* values derived from them (FourRigs_derived) */
 #define FourRigs_ND 114  /* discrete memory: 40 variables, 0 when conditions, 12 sample clocks, 62 held relations */
 #define FourRigs_NK 0  /* solver work area (FourRigs_work): Newton warm starts */
 #define FourRigs_NZ 45  /* zero-crossing functions */
@@ -489,6 +489,10 @@ typedef struct FourRigs_derived {
     double q_127;  /* [s/m] hoisted: 1/piston[4].v_seat */
     double q_128;  /* [1/kg] hoisted: 1/piston[4].M */
     double q_129;  /* [1/m^3] hoisted: 1/piston[4].V */
+    double q_130;  /* [s^2*A/(kg*m)] hoisted: 1/pid[1].Kf */
+    double q_131;  /* [s^2*A/(kg*m)] hoisted: 1/pid[2].Kf */
+    double q_132;  /* [s^2*A/(kg*m)] hoisted: 1/pid[3].Kf */
+    double q_133;  /* [s^2*A/(kg*m)] hoisted: 1/pid[4].Kf */
 } FourRigs_derived;
 
 /* Continuous states. */

@@ -12,7 +12,7 @@ typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 
 typedef char FourRigs_check_p[sizeof(FourRigs_params) == 321 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 130 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 134 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 114 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -498,6 +498,10 @@ static const SpoolSignal sig_params[] = {
     {"(1/piston[4].v_seat)", "", "1/piston[4].v_seat"},
     {"(1/piston[4].M)", "", "1/piston[4].M"},
     {"(1/piston[4].V)", "", "1/piston[4].V"},
+    {"(1/pid[1].Kf)", "", "1/pid[1].Kf"},
+    {"(1/pid[2].Kf)", "", "1/pid[2].Kf"},
+    {"(1/pid[3].Kf)", "", "1/pid[3].Kf"},
+    {"(1/pid[4].Kf)", "", "1/pid[4].Kf"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -722,7 +726,7 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -801,7 +805,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -1123,7 +1127,7 @@ static const unsigned char d_shown[] = {
 };
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 451, 114, 45, 142,
+    "FourRigs", 21, 4, 17, 455, 114, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -1132,6 +1136,6 @@ const SpoolModel FourRigs_model = {
     74, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    130, 0,  /* n_derived (of n_p), n_work (of n_d) */
+    134, 0,  /* n_derived (of n_p), n_work (of n_d) */
     d_shown
 };

@@ -9,7 +9,7 @@
 #define GearPair_NU 0  /* inputs */
 #define GearPair_NY 3  /* outputs */
 #define GearPair_NP 4  /* tunable parameters (GearPair_params) */
-#define GearPair_NQ 6  /* values derived from them (GearPair_derived) */
+#define GearPair_NQ 7  /* values derived from them (GearPair_derived) */
 #define GearPair_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations */
 #define GearPair_NK 0  /* solver work area (GearPair_work): Newton warm starts */
 #define GearPair_NZ 0  /* zero-crossing functions */
@@ -45,9 +45,10 @@ typedef struct GearPair_derived {
     double q_0;  /* [N*m] hoisted: -drive.T */
     double q_1;  /* [1] hoisted: -out.J/gear.r/in.J - gear.r */
     double q_2;  /* [1/s^2] hoisted: (drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J */
-    double q_3;  /* [1] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
-    double q_4;  /* [1/(kg*m^2)] hoisted: 1/in.J */
-    double q_5;  /* [1] hoisted: 1/gear.r */
+    double q_3;  /* [1] hoisted: 1/gear.r */
+    double q_4;  /* [unit not inferred: a variable in it has none] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
+    double q_5;  /* [1/(kg*m^2)] hoisted: 1/in.J */
+    double q_6;  /* [1] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
 } GearPair_derived;
 
 /* Continuous states. */
