@@ -623,20 +623,19 @@ static int whole_10g(char *b, double v)
     return len;
 }
 
-#if LDBL_MANT_DIG >= 64
+#if LDBL_MANT_DIG == 64 || LDBL_MANT_DIG == 113
 /* 10^k for 0 <= k <= 27: exact in a 64-bit mantissa (10^k = 5^k 2^k, 5^27 < 2^64) */
 static const long double pow10_exact[28] = {
     1e0L, 1e1L, 1e2L, 1e3L, 1e4L, 1e5L, 1e6L, 1e7L, 1e8L, 1e9L, 1e10L, 1e11L, 1e12L, 1e13L,
     1e14L, 1e15L, 1e16L, 1e17L, 1e18L, 1e19L, 1e20L, 1e21L, 1e22L, 1e23L, 1e24L, 1e25L, 1e26L, 1e27L
 };
 
-/* 2^(p-1) for the long double's p mantissa bits: x + it - it rounds x (0 <= x < 2^(p-2)) to an integer */
+/* 2^(p-1) for the long double's p mantissa bits (IEEE binary: x87's 64, binary128's 113; not
+   double-double, whose sum would keep the fraction): x + it - it rounds x (0 <= x < 2^(p-2)) */
 #if LDBL_MANT_DIG == 64
 #define LDBL_ROUND 0x1p63L
-#elif LDBL_MANT_DIG == 113
-#define LDBL_ROUND 0x1p112L
 #else
-#define LDBL_ROUND ldexpl(1.0L, LDBL_MANT_DIG - 1)
+#define LDBL_ROUND 0x1p112L
 #endif
 
 /* a 10^k, multiplied or divided by exact powers of ten: at most 1 + |k|/27 roundings */
@@ -749,7 +748,7 @@ static int digits_10g(char *b, double v)
     return len;
 }
 #else
-/* long double no wider than double: the error bound above does not hold; printf prints */
+/* long double no wider than double, or double-double: the error bound above does not hold; printf prints */
 static int digits_10g(char *b, double v)
 {
     (void)b;

@@ -140,7 +140,7 @@ int main(void)
 
     ASSERT(0, nwrong);
     ASSERT(0, tie_fast);                           /* an exact tie left to printf */
-#if LDBL_MANT_DIG >= 64
+#if LDBL_MANT_DIG == 64 || LDBL_MANT_DIG == 113                /* csv.c's digits_10g: IEEE long doubles */
     /* the fast path is taken: only a 2e-6 band of fractions (|frac - 0.5| < 1e-6) falls back, expected
        about 1 in the 600 000 log-uniform values and 2 in the 1 000 000 finite bit patterns (all but
        the 1 in 2048 NaNs and infinities); 60 and 100 allow 50 times that */
