@@ -1160,13 +1160,17 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
     memset(&h, 0, sizeof h);
     h.fs = full->fs;
     hoist_schedule(&h, full);
-    recip_schedule(&h, full);
     if (rt) {
-        FlatSystem *rfs = rt->fs;
         h.recip = 1;                              /* other results: forget the full system's */
         if (h.capdone)
             memset(h.done, 0, sizeof *h.done * (size_t)h.capdone);
         hoist_schedule(&h, rt);
+    }
+    /* last: the derived values of both schedules keep the indices (and the
+       step its code) they have without the event code's reciprocals */
+    recip_schedule(&h, full);
+    if (rt) {
+        FlatSystem *rfs = rt->fs;
         /* the new parameters live in full->fs; rt's copy of the variable
            table gets them too, at the same indices */
         rfs->vars = arena_grow(rfs->arena, rfs->vars, &rfs->capvars, full->fs->nvars, sizeof *rfs->vars);

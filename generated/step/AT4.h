@@ -570,84 +570,84 @@ typedef struct AT4_derived {
     double q_92;  /* [N/m] hoisted: -a24.piston.k_seat */
     double q_93;  /* [1] hoisted: 1/a24.piston.gamma */
     double q_94;  /* [m] hoisted: a24.piston.R_mean*(a24.piston.mu*a24.piston.n) */
-    double q_95;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p1.S + p1.R) */
-    double q_96;  /* [1] hoisted: 1/fd.r */
-    double q_97;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1/veh.r_r) */
-    double q_98;  /* [1/m] hoisted: 1/a123.piston.dx_ref */
-    double q_99;  /* [s/m] hoisted: 1/a123.piston.v_pack */
-    double q_100;  /* [s/m] hoisted: 1/veh.v_eps */
-    double q_101;  /* [1/m] hoisted: 1/a24.piston.dx_ref */
-    double q_102;  /* [s/m] hoisted: 1/a24.piston.v_pack */
-    double q_103;  /* [1] hoisted: 1/p2.S */
+    double q_95;  /* [1/m] hoisted: 1/a123.piston.dx_ref */
+    double q_96;  /* [s/m] hoisted: 1/a123.piston.v_pack */
+    double q_97;  /* [1] hoisted: 1/(p1.S + p1.R) */
+    double q_98;  /* [1] hoisted: 1/p2.S */
+    double q_99;  /* [1/m] hoisted: 1/a24.piston.dx_ref */
+    double q_100;  /* [s/m] hoisted: 1/a24.piston.v_pack */
+    double q_101;  /* [1] hoisted: 1/fd.r */
+    double q_102;  /* [m] hoisted: 1/(1/veh.r_r) */
+    double q_103;  /* [s/m] hoisted: 1/veh.v_eps */
     double q_104;  /* [1/m] hoisted: 1/a1r.piston.dx_ref */
     double q_105;  /* [s/m] hoisted: 1/a1r.piston.v_pack */
     double q_106;  /* [1/m] hoisted: 1/a34.piston.dx_ref */
     double q_107;  /* [s/m] hoisted: 1/a34.piston.v_pack */
-    double q_108;  /* [1] hoisted: 1/tc.sr_blend */
-    double q_109;  /* [unit not inferred: a variable in it has none] hoisted: 1/(2*tc.sr_blend) */
-    double q_110;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)) */
-    double q_111;  /* [1/(kg*m^2)] hoisted: 1/sun2.J */
-    double q_112;  /* [s] hoisted: 1/c24.w_mu */
-    double q_113;  /* [1] hoisted: 1/p2.R */
-    double q_114;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) */
-    double q_115;  /* [1] hoisted: 1/p1.R */
-    double q_116;  /* [s] hoisted: 1/c1r.w_mu */
-    double q_117;  /* [s] hoisted: 1/c34.w_mu */
+    double q_108;  /* [1] hoisted: 1/(2*tc.sr_blend) */
+    double q_109;  /* [1] hoisted: 1/tc.sr_blend */
+    double q_110;  /* [1/(kg*m^2)] hoisted: 1/ring1.J */
+    double q_111;  /* [s] hoisted: 1/c1r.w_mu */
+    double q_112;  /* [1] hoisted: 1/p1.S */
+    double q_113;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
+    double q_114;  /* [s] hoisted: 1/c34.w_mu */
+    double q_115;  /* [s] hoisted: 1/c123.w_mu */
+    double q_116;  /* [1/s] hoisted: 1/c123.T_lock */
+    double q_117;  /* [1] hoisted: 1/p2.R */
     double q_118;  /* [1/s] hoisted: 1/c1r.T_lock */
-    double q_119;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
-    double q_120;  /* [s] hoisted: 1/c123.w_mu */
-    double q_121;  /* [1/(kg*m^2)] hoisted: 1/sun1.J */
-    double q_122;  /* [1/s] hoisted: 1/c123.T_lock */
-    double q_123;  /* [1/s] hoisted: 1/c34.T_lock */
-    double q_124;  /* [1/s] hoisted: 1/c24.T_lock */
-    double q_125;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
-    double q_126;  /* [1/m^3] hoisted: 1/line.pipe.V */
-    double q_127;  /* [s/m] hoisted: 1/a1r.prv.v_stop */
-    double q_128;  /* [1/kg] hoisted: 1/a1r.prv.M */
-    double q_129;  /* [s/m] hoisted: 1/a1r.piston.v_s */
-    double q_130;  /* [s/m] hoisted: 1/a1r.piston.v_eps */
-    double q_131;  /* [s/m] hoisted: 1/a1r.piston.v_seat */
-    double q_132;  /* [1/kg] hoisted: 1/a1r.piston.M */
-    double q_133;  /* [1/m^3] hoisted: 1/a1r.piston.V */
-    double q_134;  /* [s/m] hoisted: 1/a123.prv.v_stop */
-    double q_135;  /* [1/kg] hoisted: 1/a123.prv.M */
-    double q_136;  /* [s/m] hoisted: 1/a123.piston.v_s */
-    double q_137;  /* [s/m] hoisted: 1/a123.piston.v_eps */
-    double q_138;  /* [s/m] hoisted: 1/a123.piston.v_seat */
-    double q_139;  /* [1/kg] hoisted: 1/a123.piston.M */
-    double q_140;  /* [1/m^3] hoisted: 1/a123.piston.V */
-    double q_141;  /* [s/m] hoisted: 1/a34.prv.v_stop */
-    double q_142;  /* [1/kg] hoisted: 1/a34.prv.M */
-    double q_143;  /* [s/m] hoisted: 1/a34.piston.v_s */
-    double q_144;  /* [s/m] hoisted: 1/a34.piston.v_eps */
-    double q_145;  /* [s/m] hoisted: 1/a34.piston.v_seat */
-    double q_146;  /* [1/kg] hoisted: 1/a34.piston.M */
-    double q_147;  /* [1/m^3] hoisted: 1/a34.piston.V */
-    double q_148;  /* [s/m] hoisted: 1/a24.prv.v_stop */
-    double q_149;  /* [1/kg] hoisted: 1/a24.prv.M */
-    double q_150;  /* [s/m] hoisted: 1/a24.piston.v_s */
-    double q_151;  /* [s/m] hoisted: 1/a24.piston.v_eps */
-    double q_152;  /* [s/m] hoisted: 1/a24.piston.v_seat */
-    double q_153;  /* [1/kg] hoisted: 1/a24.piston.M */
-    double q_154;  /* [1/m^3] hoisted: 1/a24.piston.V */
-    double q_155;  /* [s^2*A/(kg*m)] hoisted: 1/a1r.pid.Kf */
-    double q_156;  /* [s^2*A/(kg*m)] hoisted: 1/a123.pid.Kf */
-    double q_157;  /* [s^2*A/(kg*m)] hoisted: 1/a34.pid.Kf */
-    double q_158;  /* [s^2*A/(kg*m)] hoisted: 1/a24.pid.Kf */
-    double q_159;  /* [1] hoisted: 1/ctl.S1 */
-    double q_160;  /* [1/s] hoisted: 1/ctl.t_torque */
-    double q_161;  /* [1/s] hoisted: 1/ctl.t_inertia */
-    double q_162;  /* [1/s] hoisted: 1/ctl.t_apply */
-    double q_163;  /* [1] hoisted: 1/(p1.S + p1.R) */
-    double q_164;  /* [m] hoisted: 1/(1/veh.r_r) */
-    double q_165;  /* [1] hoisted: 1/(2*tc.sr_blend) */
-    double q_166;  /* [1/(kg*m^2)] hoisted: 1/ring1.J */
-    double q_167;  /* [1] hoisted: 1/p1.S */
-    double q_168;  /* [1] hoisted: (p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J */
-    double q_169;  /* [1] hoisted: -((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) */
-    double q_170;  /* [kg*m2] hoisted: -(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R) */
-    double q_171;  /* [1] hoisted: p1.S + p1.R - p1.R*((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) */
-    double q_172;  /* [1] hoisted: (p2.S + p2.R)*((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) - p2.R */
+    double q_119;  /* [1/s] hoisted: 1/c34.T_lock */
+    double q_120;  /* [1/s] hoisted: 1/c24.T_lock */
+    double q_121;  /* [s] hoisted: 1/c24.w_mu */
+    double q_122;  /* [1] hoisted: (p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J */
+    double q_123;  /* [1] hoisted: -((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) */
+    double q_124;  /* [kg*m2] hoisted: -(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R) */
+    double q_125;  /* [1] hoisted: p1.S + p1.R - p1.R*((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) */
+    double q_126;  /* [1] hoisted: (p2.S + p2.R)*((p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/p2.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/ring1.J) - p2.R */
+    double q_127;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
+    double q_128;  /* [1/m^3] hoisted: 1/line.pipe.V */
+    double q_129;  /* [s/m] hoisted: 1/a1r.prv.v_stop */
+    double q_130;  /* [1/kg] hoisted: 1/a1r.prv.M */
+    double q_131;  /* [s/m] hoisted: 1/a1r.piston.v_s */
+    double q_132;  /* [s/m] hoisted: 1/a1r.piston.v_eps */
+    double q_133;  /* [s/m] hoisted: 1/a1r.piston.v_seat */
+    double q_134;  /* [1/kg] hoisted: 1/a1r.piston.M */
+    double q_135;  /* [1/m^3] hoisted: 1/a1r.piston.V */
+    double q_136;  /* [s/m] hoisted: 1/a123.prv.v_stop */
+    double q_137;  /* [1/kg] hoisted: 1/a123.prv.M */
+    double q_138;  /* [s/m] hoisted: 1/a123.piston.v_s */
+    double q_139;  /* [s/m] hoisted: 1/a123.piston.v_eps */
+    double q_140;  /* [s/m] hoisted: 1/a123.piston.v_seat */
+    double q_141;  /* [1/kg] hoisted: 1/a123.piston.M */
+    double q_142;  /* [1/m^3] hoisted: 1/a123.piston.V */
+    double q_143;  /* [s/m] hoisted: 1/a34.prv.v_stop */
+    double q_144;  /* [1/kg] hoisted: 1/a34.prv.M */
+    double q_145;  /* [s/m] hoisted: 1/a34.piston.v_s */
+    double q_146;  /* [s/m] hoisted: 1/a34.piston.v_eps */
+    double q_147;  /* [s/m] hoisted: 1/a34.piston.v_seat */
+    double q_148;  /* [1/kg] hoisted: 1/a34.piston.M */
+    double q_149;  /* [1/m^3] hoisted: 1/a34.piston.V */
+    double q_150;  /* [s/m] hoisted: 1/a24.prv.v_stop */
+    double q_151;  /* [1/kg] hoisted: 1/a24.prv.M */
+    double q_152;  /* [s/m] hoisted: 1/a24.piston.v_s */
+    double q_153;  /* [s/m] hoisted: 1/a24.piston.v_eps */
+    double q_154;  /* [s/m] hoisted: 1/a24.piston.v_seat */
+    double q_155;  /* [1/kg] hoisted: 1/a24.piston.M */
+    double q_156;  /* [1/m^3] hoisted: 1/a24.piston.V */
+    double q_157;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p1.S + p1.R) */
+    double q_158;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1/veh.r_r) */
+    double q_159;  /* [unit not inferred: a variable in it has none] hoisted: 1/(2*tc.sr_blend) */
+    double q_160;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)) */
+    double q_161;  /* [1/(kg*m^2)] hoisted: 1/sun2.J */
+    double q_162;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) */
+    double q_163;  /* [1] hoisted: 1/p1.R */
+    double q_164;  /* [1/(kg*m^2)] hoisted: 1/sun1.J */
+    double q_165;  /* [s^2*A/(kg*m)] hoisted: 1/a1r.pid.Kf */
+    double q_166;  /* [s^2*A/(kg*m)] hoisted: 1/a123.pid.Kf */
+    double q_167;  /* [s^2*A/(kg*m)] hoisted: 1/a34.pid.Kf */
+    double q_168;  /* [s^2*A/(kg*m)] hoisted: 1/a24.pid.Kf */
+    double q_169;  /* [1] hoisted: 1/ctl.S1 */
+    double q_170;  /* [1/s] hoisted: 1/ctl.t_torque */
+    double q_171;  /* [1/s] hoisted: 1/ctl.t_inertia */
+    double q_172;  /* [1/s] hoisted: 1/ctl.t_apply */
 } AT4_derived;
 
 /* Continuous states. */

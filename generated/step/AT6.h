@@ -193,54 +193,54 @@ typedef struct AT6_derived {
     double q_46;  /* [m] hoisted: ce.mu_s*ce.n*ce.R_mean */
     double q_47;  /* [m] hoisted: bc.mu_s*bc.n*bc.R_mean */
     double q_48;  /* [m] hoisted: bd.mu_s*bd.n*bd.R_mean */
-    double q_49;  /* [unit not inferred: a variable in it has none] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
-    double q_50;  /* [1] hoisted: 1/rav.ps.R */
-    double q_51;  /* [1] hoisted: 1/fd.r */
-    double q_52;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1/veh.r_r) */
-    double q_53;  /* [1] hoisted: 1/tc.sr_blend */
-    double q_54;  /* [unit not inferred: a variable in it has none] hoisted: 1/(2*tc.sr_blend) */
-    double q_55;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p1.S + p1.R) */
+    double q_49;  /* [1] hoisted: 1/(2*tc.sr_blend) */
+    double q_50;  /* [1] hoisted: 1/tc.sr_blend */
+    double q_51;  /* [1] hoisted: 1/(p1.S + p1.R) */
+    double q_52;  /* [1] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
+    double q_53;  /* [1] hoisted: 1/rav.ps.R */
+    double q_54;  /* [1] hoisted: 1/fd.r */
+    double q_55;  /* [m] hoisted: 1/(1/veh.r_r) */
     double q_56;  /* [s/m] hoisted: 1/veh.v_eps */
-    double q_57;  /* [1/(kg*m^2)] hoisted: 1/car1.J */
-    double q_58;  /* [s] hoisted: 1/cb.w_mu */
-    double q_59;  /* [s] hoisted: 1/ca.w_mu */
-    double q_60;  /* [1] hoisted: 1/p1.R */
-    double q_61;  /* [s] hoisted: 1/ce.w_mu */
-    double q_62;  /* [unit not inferred: a variable in it has none] hoisted: 1/((p1.S + p1.R)*((p1.S*(-turbine.J)/p1.R - turbine.J)/car1.J) - p1.R) */
-    double q_63;  /* [1/(kg*m^2)] hoisted: 1/suns.J */
-    double q_64;  /* [1] hoisted: 1/rav.pd.R */
-    double q_65;  /* [1] hoisted: 1/rav.ps.S */
-    double q_66;  /* [s] hoisted: 1/bc.w_mu */
-    double q_67;  /* [1/s] hoisted: 1/ca.T_lock */
-    double q_68;  /* [1/s] hoisted: 1/cb.T_lock */
-    double q_69;  /* [1/(kg*m^2)] hoisted: 1/car2.J */
-    double q_70;  /* [s] hoisted: 1/bd.w_mu */
-    double q_71;  /* [1/s] hoisted: 1/ce.T_lock */
-    double q_72;  /* [1/s] hoisted: 1/bc.T_lock */
-    double q_73;  /* [1/s] hoisted: 1/bd.T_lock */
-    double q_74;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
-    double q_75;  /* [1/s] hoisted: 1/aa.T_p */
-    double q_76;  /* [1/s] hoisted: 1/ab.T_p */
-    double q_77;  /* [1/s] hoisted: 1/ae.T_p */
-    double q_78;  /* [1/s] hoisted: 1/ac.T_p */
-    double q_79;  /* [1/s] hoisted: 1/ad.T_p */
-    double q_80;  /* [1] hoisted: 1/(2*tc.sr_blend) */
-    double q_81;  /* [1] hoisted: 1/(p1.S + p1.R) */
-    double q_82;  /* [1] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
-    double q_83;  /* [m] hoisted: 1/(1/veh.r_r) */
-    double q_84;  /* [1] hoisted: 1/(p1.S + p1.R - p1.R*(-(p1.R*(car1.J/(1 + p1.R/p1.S))/p1.S)/turbine.J)) */
-    double q_85;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
-    double q_86;  /* [1] hoisted: 1/p1.S */
-    double q_87;  /* [1] hoisted: 1/(1 + p1.R/p1.S) */
-    double q_88;  /* [1] hoisted: 1/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S) */
-    double q_89;  /* [1] hoisted: 1/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) */
-    double q_90;  /* [1/(kg*m^2)] hoisted: 1/sunl.J */
-    double q_91;  /* [1] hoisted: 1/rav.pd.S */
-    double q_92;  /* [1] hoisted: -(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)) */
-    double q_93;  /* [1] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J) */
-    double q_94;  /* [1] hoisted: -(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J */
-    double q_95;  /* [kg*m2] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))) - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))) */
-    double q_96;  /* [1] hoisted: -(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) - fd.r */
+    double q_57;  /* [1] hoisted: 1/(p1.S + p1.R - p1.R*(-(p1.R*(car1.J/(1 + p1.R/p1.S))/p1.S)/turbine.J)) */
+    double q_58;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
+    double q_59;  /* [s] hoisted: 1/ce.w_mu */
+    double q_60;  /* [1] hoisted: 1/p1.S */
+    double q_61;  /* [1] hoisted: 1/(1 + p1.R/p1.S) */
+    double q_62;  /* [s] hoisted: 1/ca.w_mu */
+    double q_63;  /* [s] hoisted: 1/cb.w_mu */
+    double q_64;  /* [1] hoisted: 1/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S) */
+    double q_65;  /* [1] hoisted: 1/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) */
+    double q_66;  /* [1/s] hoisted: 1/bd.T_lock */
+    double q_67;  /* [1/(kg*m^2)] hoisted: 1/sunl.J */
+    double q_68;  /* [s] hoisted: 1/bc.w_mu */
+    double q_69;  /* [1] hoisted: 1/rav.pd.S */
+    double q_70;  /* [1/s] hoisted: 1/ca.T_lock */
+    double q_71;  /* [1/s] hoisted: 1/cb.T_lock */
+    double q_72;  /* [1/s] hoisted: 1/ce.T_lock */
+    double q_73;  /* [1/s] hoisted: 1/bc.T_lock */
+    double q_74;  /* [s] hoisted: 1/bd.w_mu */
+    double q_75;  /* [1] hoisted: -(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)) */
+    double q_76;  /* [1] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J) */
+    double q_77;  /* [1] hoisted: -(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J */
+    double q_78;  /* [kg*m2] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))) - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))) */
+    double q_79;  /* [1] hoisted: -(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) - fd.r */
+    double q_80;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
+    double q_81;  /* [1/s] hoisted: 1/aa.T_p */
+    double q_82;  /* [1/s] hoisted: 1/ab.T_p */
+    double q_83;  /* [1/s] hoisted: 1/ae.T_p */
+    double q_84;  /* [1/s] hoisted: 1/ac.T_p */
+    double q_85;  /* [1/s] hoisted: 1/ad.T_p */
+    double q_86;  /* [unit not inferred: a variable in it has none] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
+    double q_87;  /* [unit not inferred: a variable in it has none] hoisted: 1/(1/veh.r_r) */
+    double q_88;  /* [unit not inferred: a variable in it has none] hoisted: 1/(2*tc.sr_blend) */
+    double q_89;  /* [unit not inferred: a variable in it has none] hoisted: 1/(p1.S + p1.R) */
+    double q_90;  /* [1/(kg*m^2)] hoisted: 1/car1.J */
+    double q_91;  /* [1] hoisted: 1/p1.R */
+    double q_92;  /* [unit not inferred: a variable in it has none] hoisted: 1/((p1.S + p1.R)*((p1.S*(-turbine.J)/p1.R - turbine.J)/car1.J) - p1.R) */
+    double q_93;  /* [1/(kg*m^2)] hoisted: 1/suns.J */
+    double q_94;  /* [1] hoisted: 1/rav.pd.R */
+    double q_95;  /* [1] hoisted: 1/rav.ps.S */
+    double q_96;  /* [1/(kg*m^2)] hoisted: 1/car2.J */
 } AT6_derived;
 
 /* Continuous states. */

@@ -280,9 +280,9 @@ void Dct_params_derive(const Dct_params *p, Dct_derived *q)
     q->q_102 = q->wall_sump_G/q->housing_C;
     q->q_103 = q->wall_bell_G + q->wall_sump_G;
     q->q_104 = -p->m_cool*p->cooler_cp_cool;
-    q->q_105 = 1.0/q->q_36;
+    q->q_105 = 1.0/t_4618af;
     q->q_106 = 1.0/p->prv_1_Kf;
-    q->q_107 = 1.0/q->q_38;
+    q->q_107 = 1.0/t_e37748;
     q->q_108 = 1.0/p->prv_2_Kf;
     q->q_109 = 1.0/p->m_ref;
     q->q_110 = 1.0/p->line_V;
@@ -301,8 +301,8 @@ void Dct_params_derive(const Dct_params *p, Dct_derived *q)
     q->q_121 = 1.0/q->bell_C;
     q->q_122 = 1.0/q->sump_C;
     q->q_123 = 1.0/q->housing_C;
-    q->q_124 = 1.0/t_4618af;
-    q->q_125 = 1.0/t_e37748;
+    q->q_124 = 1.0/q->q_36;
+    q->q_125 = 1.0/q->q_38;
 }
 
 void Dct_inputs_default(double t, const Dct_params *p, const Dct_derived *q, Dct_inputs *u)
@@ -1516,16 +1516,16 @@ static void Dct_rt_der(double t, const Dct_state *x, const Dct_discrete *d, Dct_
     const double t_3c95a6 = -(t_dff511 + (t_89648a + (t_a67df5 + ((d->rel_30 ? (x->line_p - q->relief_p_crack)*p->relief_G : 0.0) - (q->q_42 - (q->q_43 + x->line_p*q->pump_K1))))));
     f[0] = q->q_110*t_5be8e0*t_3c95a6;  /* models/lib/hydraulics.spool:50 */
     f[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
-    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
-    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
-    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     const double t_7c9491 = q->q_54*t_0f636d;
     const double t_18651a = x->prv_1_v*q->q_71;
     const double t_c2822a = 1.0 + t_18651a;
     const double t_e1033f = 1.0 - t_18651a;
     const double t_c232de = (x->prv_1_L + p->prv_1_L_max)*q->q_54;
-    f[2] = q->q_111*(p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_124)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A + (d->rel_9 ? t_7c9491*(d->rel_35 ? t_c2822a : 0.0) : (d->rel_11 ? (d->rel_36 ? t_e1033f : 0.0)*t_c232de : 0.0)));  /* models/lib/hydraulics.spool:159 */
+    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
+    f[2] = q->q_111*((d->rel_9 ? t_7c9491*(d->rel_35 ? t_c2822a : 0.0) : (d->rel_11 ? (d->rel_36 ? t_e1033f : 0.0)*t_c232de : 0.0)) + (p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_105)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A));  /* models/lib/hydraulics.spool:159 */
     f[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     const double t_f482ef = q->q_57*t_1a1e34;
@@ -1536,7 +1536,7 @@ static void Dct_rt_der(double t, const Dct_state *x, const Dct_discrete *d, Dct_
     const double t_73bf7e = q->q_37 + p->prv_2_A*(u->p_ref_2 - p->p_bias);
     const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
     const double t_74c5a5 = p->prv_2_D*x->prv_2_v;
-    f[4] = ((d->rel_14 ? t_f482ef*(d->rel_37 ? t_411f9d : 0.0) : (d->rel_16 ? t_caaf33*(d->rel_38 ? t_bb1c50 : 0.0) : 0.0)) + ((q->q_56*(q->q_125*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin)*p->prv_2_Kf - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A))*q->q_112;  /* models/lib/hydraulics.spool:159 */
+    f[4] = q->q_112*((d->rel_14 ? t_f482ef*(d->rel_37 ? t_411f9d : 0.0) : (d->rel_16 ? t_caaf33*(d->rel_38 ? t_bb1c50 : 0.0) : 0.0)) + (p->prv_2_Kf*(q->q_56*(q->q_107*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin) - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A));  /* models/lib/hydraulics.spool:159 */
     f[5] = x->pis_1_v;  /* models/lib/clutch.spool:88 */
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     const double t_1e8f80 = p->pis_1_A*t_6a5f22 - p->pis_1_K*(p->pis_1_x0 + x->pis_1_x) - p->pis_1_D*x->pis_1_v;
@@ -1736,9 +1736,6 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_57e932 = t_ef2895*t_3c95a6;
     f0[0] = t_57e932;  /* models/lib/hydraulics.spool:50 */
     f0[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
-    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
-    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
-    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     const double t_7c9491 = q->q_54*t_0f636d;
     const double t_18651a = x->prv_1_v*q->q_71;
@@ -1747,8 +1744,11 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_e1033f = 1.0 - t_18651a;
     const double t_80912b = (d->rel_36 ? t_e1033f : 0.0);
     const double t_c232de = (x->prv_1_L + p->prv_1_L_max)*q->q_54;
-    const double t_b589d8 = q->q_111*(p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_124)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A + (d->rel_9 ? t_7c9491*t_e87a55 : (d->rel_11 ? t_80912b*t_c232de : 0.0)));
-    f0[2] = t_b589d8;  /* models/lib/hydraulics.spool:159 */
+    const double t_cf8d1f = q->q_35 + (u->p_ref_1 - p->p_bias)*p->prv_1_A;
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_4ffc29 = p->prv_1_D*x->prv_1_v;
+    const double t_361ba4 = q->q_111*((d->rel_9 ? t_7c9491*t_e87a55 : (d->rel_11 ? t_80912b*t_c232de : 0.0)) + (p->prv_1_Kf*(p->prv_1_imin + q->q_53*((t_cf8d1f*q->q_106 - p->prv_1_imin)*p->prv_1_umax*q->q_105)) - t_b7dfaf - t_4ffc29 - x->pis_1_P*p->prv_1_A));
+    f0[2] = t_361ba4;  /* models/lib/hydraulics.spool:159 */
     f0[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     const double t_f482ef = q->q_57*t_1a1e34;
@@ -1761,8 +1761,8 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     const double t_73bf7e = q->q_37 + p->prv_2_A*(u->p_ref_2 - p->p_bias);
     const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
     const double t_74c5a5 = p->prv_2_D*x->prv_2_v;
-    const double t_fadebb = ((d->rel_14 ? t_f482ef*t_2f429d : (d->rel_16 ? t_caaf33*t_23ddfb : 0.0)) + ((q->q_56*(q->q_125*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin)*p->prv_2_Kf - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A))*q->q_112;
-    f0[4] = t_fadebb;  /* models/lib/hydraulics.spool:159 */
+    const double t_f36945 = q->q_112*((d->rel_14 ? t_f482ef*t_2f429d : (d->rel_16 ? t_caaf33*t_23ddfb : 0.0)) + (p->prv_2_Kf*(q->q_56*(q->q_107*((t_73bf7e*q->q_108 - p->prv_2_imin)*p->prv_2_umax)) + p->prv_2_imin) - t_59931d - t_74c5a5 - x->pis_2_P*p->prv_2_A));
+    f0[4] = t_f36945;  /* models/lib/hydraulics.spool:159 */
     f0[5] = x->pis_1_v;  /* models/lib/clutch.spool:88 */
     const double t_6a5f22 = x->pis_1_P + p->pis_1_P_c;
     const double t_1e8f80 = p->pis_1_A*t_6a5f22 - p->pis_1_K*(p->pis_1_x0 + x->pis_1_x) - p->pis_1_D*x->pis_1_v;

@@ -279,9 +279,9 @@ typedef struct Dct_derived {
     double q_102;  /* [1/s] hoisted: wall_sump.G/housing.C */
     double q_103;  /* [W/K] hoisted: wall_sump.G + wall_bell.G */
     double q_104;  /* [W/K] hoisted: cooler.cp_cool*(-m_cool) */
-    double q_105;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[1].imax - prv[1].imin) */
+    double q_105;  /* [1/A] hoisted: 1/(prv[1].imax - prv[1].imin) */
     double q_106;  /* [s^2*A/(kg*m)] hoisted: 1/prv[1].Kf */
-    double q_107;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[2].imax - prv[2].imin) */
+    double q_107;  /* [1/A] hoisted: 1/(prv[2].imax - prv[2].imin) */
     double q_108;  /* [s^2*A/(kg*m)] hoisted: 1/prv[2].Kf */
     double q_109;  /* [s/kg] hoisted: 1/m_ref */
     double q_110;  /* [1/m^3] hoisted: 1/line.V */
@@ -298,8 +298,8 @@ typedef struct Dct_derived {
     double q_121;  /* [s^2*K/(kg*m^2)] hoisted: 1/bell.C */
     double q_122;  /* [s^2*K/(kg*m^2)] hoisted: 1/sump.C */
     double q_123;  /* [s^2*K/(kg*m^2)] hoisted: 1/housing.C */
-    double q_124;  /* [1/A] hoisted: 1/(prv[1].imax - prv[1].imin) */
-    double q_125;  /* [1/A] hoisted: 1/(prv[2].imax - prv[2].imin) */
+    double q_124;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[1].imax - prv[1].imin) */
+    double q_125;  /* [unit not inferred: a variable in it has none] hoisted: 1/(prv[2].imax - prv[2].imin) */
 } Dct_derived;
 
 /* Continuous states. */

@@ -31,10 +31,10 @@ void GearPair_params_derive(const GearPair_params *p, GearPair_derived *q)
     q->q_1 = -p->out_J/p->gear_r/p->in_J - p->gear_r;
     const double t_34751d = -p->out_J/p->gear_r/p->in_J - p->gear_r;
     q->q_2 = (-(p->out_J*(-(p->drive_T/p->in_J)/t_34751d))/p->gear_r + p->drive_T)/p->in_J;
-    q->q_3 = 1.0/p->gear_r;
-    q->q_4 = 1.0/q->q_1;
-    q->q_5 = 1.0/p->in_J;
-    q->q_6 = 1.0/t_34751d;
+    q->q_3 = 1.0/t_34751d;
+    q->q_4 = 1.0/p->in_J;
+    q->q_5 = 1.0/p->gear_r;
+    q->q_6 = 1.0/q->q_1;
 }
 
 void GearPair_inputs_default(double t, const GearPair_params *p, const GearPair_derived *q, GearPair_inputs *u)

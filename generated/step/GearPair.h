@@ -45,10 +45,10 @@ typedef struct GearPair_derived {
     double q_0;  /* [N*m] hoisted: -drive.T */
     double q_1;  /* [1] hoisted: -out.J/gear.r/in.J - gear.r */
     double q_2;  /* [1/s^2] hoisted: (drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J */
-    double q_3;  /* [1] hoisted: 1/gear.r */
-    double q_4;  /* [unit not inferred: a variable in it has none] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
-    double q_5;  /* [1/(kg*m^2)] hoisted: 1/in.J */
-    double q_6;  /* [1] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
+    double q_3;  /* [1] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
+    double q_4;  /* [1/(kg*m^2)] hoisted: 1/in.J */
+    double q_5;  /* [1] hoisted: 1/gear.r */
+    double q_6;  /* [unit not inferred: a variable in it has none] hoisted: 1/(-out.J/gear.r/in.J - gear.r) */
 } GearPair_derived;
 
 /* Continuous states. */

@@ -28,9 +28,9 @@ static const SpoolSignal sig_params[] = {
     {"(-drive.T)", "", "-drive.T"},
     {"(-out.J/gear.r/in.J - gear.r)", "", "-out.J/gear.r/in.J - gear.r"},
     {"((drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J)", "", "(drive.T + (-(out.J*(-(drive.T/in.J)/(-out.J/gear.r/in.J - gear.r)))/gear.r))/in.J"},
-    {"(1/gear.r)", "", "1/gear.r"},
     {"(1/(-out.J/gear.r/in.J - gear.r))", "", "1/(-out.J/gear.r/in.J - gear.r)"},
     {"(1/in.J)", "", "1/in.J"},
+    {"(1/gear.r)", "", "1/gear.r"},
     {"(1/(-out.J/gear.r/in.J - gear.r))", "", "1/(-out.J/gear.r/in.J - gear.r)"},
     {NULL, NULL, NULL}
 };
