@@ -2892,16 +2892,6 @@ static void emit_held_update(Emit *em, FILE *f)
     fprintf(f, "    return changed;\n}\n\n");
 }
 
-/* One pass of the event iteration (numerics.md §6): solve with the held
-   relations, update them; if none changed, the when conditions (edges
-   against when_pre) and the every blocks due. Returns 1 if a held relation,
-   a discrete variable or a state changed, plus 2 if that may change a held
-   relation or a condition (the caller iterates); an assignment to what no
-   relation or condition reads (the PID's command) needs no further pass.
-   NAME_event iterates it and returns -1 (no fixed point), else bit 0 (1)
-   for a change and bit 1 (2) when a discrete variable is not finite after
-   the instant: the check NAME_step's status leaves to it (the step cannot
-   change d). */
 /* NAME_event's copy of what pre() reads, the values before the instant:
    those variables only, not the whole discrete memory (AT4: 24 of 204
    doubles at every 1 ms boundary); "pre.f = d->f;" for each, into f. */
@@ -2957,6 +2947,16 @@ static void emit_event(Emit *em, FILE *f)
     free(text);
 }
 
+/* One pass of the event iteration (numerics.md §6): solve with the held
+   relations, update them; if none changed, the when conditions (edges
+   against when_pre) and the every blocks due. Returns 1 if a held relation,
+   a discrete variable or a state changed, plus 2 if that may change a held
+   relation or a condition (the caller iterates); an assignment to what no
+   relation or condition reads (the PID's command) needs no further pass.
+   NAME_event iterates it and returns -1 (no fixed point), else bit 0 (1)
+   for a change and bit 1 (2) when a discrete variable is not finite after
+   the instant: the check NAME_step's status leaves to it (the step cannot
+   change d). */
 static void emit_event_body(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
