@@ -65,8 +65,7 @@ typedef struct Emit {
     CseSet *cse;
     int *aff_tag, *aff_val, capaff, aff_gen;      /* newton_linear's memo, by node id */
     int part_macro;                               /* NAME_PART defined in the file being written */
-    int one_pass;                                 /* linear blocks without their refinement (linear_passes) */
-    int use_recip;                                /* divisions by parameters as products (event_recip) */
+    int event_code;                               /* emitting the event code (event_fast) */
 } Emit;
 
 /* ------------------------------------------------------------ names */
@@ -669,6 +668,31 @@ static void emit_tables(Emit *em, FILE *f)
     }
 }
 
+/* Whether the code being emitted is the event code (NAME_solve_held,
+   NAME_solve_event, NAME_held_update, NAME_event_once, NAME_roots' functions)
+   and may round otherwise than NAME_solve: its linear blocks without the
+   refinement (linear_passes), its divisions by parameters as products
+   (recip_of). Only where NAME_roots computes the zero-crossing functions
+   from the event's own solves, or there are none: CVODE's roots and the
+   relations the event evaluates are then the same bits; else a crossing
+   one rounding apart could be lost. */
+static int event_fast(const Emit *em)
+{
+    return em->event_code && (em->roots_by_event || em->s->nroots == 0);
+}
+
+/* cse_set_recip's callback: in the fast event code a division by a
+   parameter c is a product with the derived value 1/c (sched_hoist_params,
+   fs->recip) */
+static const char *recip_of(void *ctx, const Expr *c)
+{
+    Emit *em = ctx;
+    const FlatSystem *fs = em->fs;
+    if (!event_fast(em) || c->kind != EX_VAR || c->var >= fs->nrecip || fs->recip[c->var] < 0)
+        return NULL;
+    return arena_printf(em->a, "q->%s", em->field[fs->recip[c->var]]);
+}
+
 /* The slot of a held relation, -1 for any other node (and for every
    node while the event code prints relations as computed). */
 static int held_of(void *ctx, const Expr *e)
@@ -683,27 +707,6 @@ static int held_of(void *ctx, const Expr *e)
    residuals, derivatives and Jacobians of both systems (the operands'
    own relations too), each once. == and != are computed where they are
    used (a held x == 0 would be false for good). */
-/* cse_set_recip's callback: in the event code (em->use_recip) a division
-   by a parameter c is a product with the derived value 1/c
-   (sched_hoist_params, fs->recip) */
-static const char *recip_of(void *ctx, const Expr *c)
-{
-    Emit *em = ctx;
-    const FlatSystem *fs = em->fs;
-    if (!em->use_recip || c->kind != EX_VAR || c->var >= fs->nrecip || fs->recip[c->var] < 0)
-        return NULL;
-    return arena_printf(em->a, "q->%s", em->field[fs->recip[c->var]]);
-}
-
-/* Whether the event code multiplies by reciprocals: its conditions, bodies
-   and solves, and NAME_roots with them (numerics.md §10). Only where the
-   zero-crossing functions come from the event's own solves: CVODE's roots
-   and the relations the event evaluates are then the same bits. */
-static int event_recip(const Emit *em)
-{
-    return em->roots_by_event || em->s->nroots == 0;
-}
-
 static void collect_held(Emit *em, Expr *e)
 {
     int i;
@@ -1072,7 +1075,7 @@ static void emit_dense_subst_line(Emit *em, FILE *f, int n)
    side sees (tests/generated's Jacobian check: 3e-7 where the derivative is
    0); the refinement removes it. NAME_step's own solve needs none (its
    error is the step's, orders above rounding), nor do the event's solves
-   (NAME_solve_held, NAME_solve_event: em->one_pass), whose values only the
+   (NAME_solve_held, NAME_solve_event: event_fast), whose values only the
    held relations, the when conditions and their bodies read: a comparison
    that rounding decides is decided by rounding with or without it. */
 enum { LINEAR_ITERS = 2 };
@@ -1080,7 +1083,7 @@ enum { LINEAR_ITERS = 2 };
 /* The passes of a linear block where it is being emitted */
 static int linear_passes(const Emit *em)
 {
-    return em->one_pass ? 1 : LINEAR_ITERS;
+    return event_fast(em) ? 1 : LINEAR_ITERS;
 }
 
 /* A nested C block for a Newton or linear block: what the enclosing code
@@ -1136,8 +1139,8 @@ static int jac_free(Emit *em, const SchedStep *st)
 }
 
 /* The largest parts of e that do not read the block's unknowns, as
-   temporaries before the block's loop (emit_linear_block) or before the
-   block (emit_newton_sens, at the step's own scope): counted once more, so
+   temporaries before the block, at the scope of the function that solves
+   it (hoist_block_free): counted once more, so
    that each is shared, and printed with what it needs (and counted, for the
    step's operation count). The residuals then read them instead of
    computing them in both passes, and in the step the code after the block
@@ -1160,6 +1163,15 @@ static void hoist_free(Emit *em, FILE *f, const SchedStep *st, Expr *e, const ch
         hoist_free(em, f, st, e->a[i], indent);
 }
 
+/* hoist_free of every residual of linear block st, before its C block */
+static void hoist_block_free(Emit *em, FILE *f, const SchedStep *st)
+{
+    int j;
+    em->aff_gen++;
+    for (j = 0; j < st->n; j++)
+        hoist_free(em, f, st, st->resid[j], "    ");
+}
+
 /* A linear block whose J does not read its unknowns (jac_free): J and its
    factors once, then linear_passes() passes of the residual and the
    substitution with those factors, the first from 0. The same bits as the
@@ -1172,9 +1184,7 @@ static void emit_linear_block(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
     int n = st->n, passes = linear_passes(em), j, saved, gen_outer;
-    em->aff_gen++;                                /* the residuals' parts free of the unknowns, once, before the */
-    for (j = 0; j < n; j++)                       /* block: the code after it may read them too */
-        hoist_free(em, f, st, st->resid[j], "    ");
+    hoist_block_free(em, f, st);                  /* before the block: the code after it may read them too */
     fprintf(f, "    {   /* linear block (residuals affine in its unknowns, J free of them): J factored once, a solve "
                "from 0%s:", passes > 1 ? " and one refinement" : "");
     for (j = 0; j < n; j++)
@@ -1447,6 +1457,13 @@ static int mark_needed(const Schedule *sch, char *need, char *mask)
     return n;
 }
 
+/* Whether the model has the event's solves (emit_solve_event): when
+   clauses or held relations, and steps they read */
+static int event_solves(const Emit *em)
+{
+    return (em->fs->nwhens || em->nheld) && em->nevent > 0;
+}
+
 /* The steps the integrator needs (core: backwards from the derivatives and
    the zero crossings) and those NAME_event needs (from the when conditions
    and the when/every bodies); NAME_event computes its own. */
@@ -1515,7 +1532,7 @@ static void compute_core(Emit *em)
     {
         char *rootmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
         (void)mark_needed(s, e.need, rootmask);
-        em->roots_by_event = s->nroots > 0 && (fs->nwhens || em->nheld) && em->nevent > 0;
+        em->roots_by_event = s->nroots > 0 && event_solves(em);
         for (i = 0; i < s->nsteps && em->roots_by_event; i++)
             em->roots_by_event = !rootmask[i] || em->evmask[i];
     }
@@ -2300,9 +2317,8 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
         emit_newton(em, f, st);
     if (R == 0)
         return;
-    if (lin)                                      /* before the block: the code after it may read them */
-        for (em->aff_gen++, j = 0; j < n; j++)
-            hoist_free(em, f, st, st->resid[j], "    ");
+    if (lin)
+        hoist_block_free(em, f, st);              /* before the block: the code after it may read them */
     fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities"
                                      : "sensitivities of the Newton block");
     for (j = 0; j < n; j++)
@@ -2822,13 +2838,13 @@ static void emit_roots(Emit *em, FILE *f)
     else
         fputs("    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;\n", f);
     scope_reset(em);
-    em->use_recip = em->roots_by_event;           /* as the event computes them (event_recip) */
+    em->event_code = 1;                           /* as the event computes them (event_fast) */
     for (i = 0; i < s->nroots; i++) {
         const Expr *r = s->roots[i];
         Expr *diff = expr_sub(em->fs->pool, r->a[0], r->a[1]);
         emit_assign(em, f, "    ", arena_printf(em->a, "g[%d]", i), diff, NO_SPAN);
     }
-    em->use_recip = 0;
+    em->event_code = 0;
     if (!s->nroots)
         fputs("    (void)g;\n", f);
     fprintf(f, "}\n\n");
@@ -2852,10 +2868,9 @@ static void emit_solve_event(Emit *em, FILE *f)
     const Schedule *s = em->s;
     char *rest;
     int i;
-    if (!(em->fs->nwhens || em->nheld) || !em->nevent)
+    if (!event_solves(em))
         return;
-    em->one_pass = 1;                             /* read by comparisons only (linear_passes) */
-    em->use_recip = event_recip(em);
+    em->event_code = 1;
     if (em->nheldsteps)
         emit_masked_solve(em, f, "solve_held", em->heldmask);
     if (em->nreststeps) {
@@ -2864,8 +2879,7 @@ static void emit_solve_event(Emit *em, FILE *f)
             rest[i] = em->evmask[i] && !em->heldmask[i];
         emit_masked_solve(em, f, "solve_event", rest);
     }
-    em->one_pass = 0;
-    em->use_recip = 0;
+    em->event_code = 0;
 }
 
 /* static NAME_held_update: every held relation computed from w (solved with
@@ -2880,7 +2894,7 @@ static void emit_held_update(Emit *em, FILE *f)
                "    int changed = 0;\n    double c;\n", M, model_args(em, 0, 1), M);
     fprintf(f, "    (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;\n");
     em->live = 1;
-    em->use_recip = event_recip(em);
+    em->event_code = 1;
     scope_reset(em);
     for (k = 0; k < em->nheld; k++) {
         emit_assign(em, f, "    ", "c", em->held[k], NO_SPAN);
@@ -2888,7 +2902,7 @@ static void emit_held_update(Emit *em, FILE *f)
                    "        if (flip)\n            flip[%d] = 1;\n    }\n", k, k, em->fs->nwhens + k);
     }
     em->live = 0;
-    em->use_recip = 0;
+    em->event_code = 0;
     fprintf(f, "    return changed;\n}\n\n");
 }
 
@@ -2975,7 +2989,7 @@ static void emit_event_body(Emit *em, FILE *f)
         fprintf(f, "    %s_solve_event(t, x, d, wk, u, p, q, w);\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
-    em->use_recip = event_recip(em);
+    em->event_code = 1;
     /* every condition from the same solve, before any body runs: a body
        that makes another condition true fires it in the next pass */
     scope_reset(em);
@@ -3017,7 +3031,7 @@ static void emit_event_body(Emit *em, FILE *f)
     }
     em->live = 0;
     em->use_pre_copy = 0;
-    em->use_recip = 0;
+    em->event_code = 0;
     fprintf(f, "    return changed;\n}\n\n");
 
     fprintf(f, "int %s_event(double t, %s)\n{\n", M, model_args(em, 1, 1));
@@ -3799,7 +3813,7 @@ static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
     if (em->rt)
         collect_held_schedule(em, em->rt);
     cse_set_held(em->cse, held_of, em);
-    cse_set_recip(em->cse, recip_of, em);         /* inactive until em->use_recip */
+    cse_set_recip(em->cse, recip_of, em);         /* inactive outside the event code (event_fast) */
     compute_core(em);
     if (em->rt)
         compute_rt_masks(em);
