@@ -1011,6 +1011,68 @@ static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
     fprintf(f, "        }\n");
 }
 
+/* The index of a row's entry in emit_dense_solve_cols's loops over the
+   columns: "m" for the row at offset 0, else "OFF + m". */
+static const char *col_at(Emit *em, int off)
+{
+    return off ? arena_printf(em->a, "%d + m", off) : "m";
+}
+
+/* emit_dense_solve_line for nrhs > 1 right-hand sides (a linear block with
+   its sensitivities: AT4's clutch block, 5 unknowns and 12 columns), the
+   same arithmetic in the same order, the same bits: J is factored first,
+   its rows exchanged whole so that each multiplier, kept where its entry
+   was eliminated, moves with its row, and pr[k] follows which row of r is
+   at position k; then each row of the columns is one loop over them, read
+   through pr (no exchange of r's rows at a data-dependent index, 4 x 12
+   loads and stores through piv in the clutch block), the eliminations and
+   the back substitution in the loop body. The loops have a fixed trip count
+   (every statement still runs on every call); gcc -O2 runs them on whole
+   vector registers. Declares what it uses (y: the eliminated columns). */
+static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
+{
+    int c, i, m;
+    fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line; then the %d columns of r "
+               "in loops, its rows read in the pivots' order pr */\n"
+               "        int piv, k, m, pr[%d];\n        double tmp, l, qd[%d], y[%d];\n", nrhs, n, n, n * nrhs);
+    for (i = 0; i < n; i++)
+        fprintf(f, "        pr[%d] = %d;\n", i, i);
+    for (c = 0; c < n; c++) {
+        fprintf(f, "        piv = %d;\n", c);
+        for (i = c + 1; i < n; i++)
+            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
+        for (m = 0; m < n && c < n - 1; m++)
+            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
+                    m, n, m);
+        if (c < n - 1)
+            fprintf(f, "        k = pr[%d]; pr[%d] = pr[piv]; pr[piv] = k;\n", c, c);
+        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
+        count_fixed(em, 0, 0, 1, n - c);
+        for (i = c + 1; i < n; i++) {
+            fprintf(f, "        l = J[%d] * qd[%d];\n        J[%d] = l;\n", i * n + c, c, i * n + c);
+            for (m = c + 1; m < n; m++)
+                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
+            count_fixed(em, n - c - 1 + nrhs, n - c + nrhs, 0, 0);
+        }
+    }
+    for (i = 0; i < n; i++) {                     /* the eliminations on r, in the order of the stages */
+        fprintf(f, "        for (m = 0; m < %d; m++)\n            y[%s] = r[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs), i,
+                nrhs);
+        for (c = 0; c < i; c++)
+            fprintf(f, " - J[%d] * y[%s]", i * n + c, col_at(em, c * nrhs));
+        fprintf(f, ";\n");
+    }
+    for (i = n - 1; i >= 0; i--) {                /* back substitution */
+        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = (y[%s]", nrhs, col_at(em, i * nrhs),
+                col_at(em, i * nrhs));
+        for (m = i + 1; m < n; m++)
+            fprintf(f, " - J[%d] * dz[%s]", i * n + m, col_at(em, m * nrhs));
+        fprintf(f, ") * qd[%d];\n", i);
+        count_fixed(em, (long)nrhs * (n - i - 1), (long)nrhs * (n - i), 0, 0);
+    }
+    fprintf(f, "        }\n");
+}
+
 /* emit_dense_solve_line in two halves, for a linear block whose J is the
    same in both of its passes: the factorisation of J once (the pivot rows
    in pv, the multipliers where the eliminated entries were: column c's
@@ -2347,7 +2409,9 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
     for (j = 0; j < n * n; j++)
         emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
     scope_reset(em);
-    if (lin)
+    if (lin && R > 1)
+        emit_dense_solve_cols(em, f, n, R);
+    else if (lin)
         emit_dense_solve_line(em, f, n, R);
     else
         emit_dense_solve(em, f, n, R);
