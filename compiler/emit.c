@@ -1034,11 +1034,13 @@ static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
     int c, i, m;
     fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line; then the %d columns of r "
                "in loops, its rows read in the pivots' order pr */\n"
-               "        int piv, k, m, pr[%d];\n        double tmp, l, qd[%d], y[%d];\n", nrhs, n, n, n * nrhs);
+               "        int %sm, pr[%d];\n        double %sqd[%d], y[%d];\n", nrhs, n > 1 ? "piv, k, " : "", n,
+            n > 1 ? "tmp, l, " : "", n, n * nrhs);
     for (i = 0; i < n; i++)
         fprintf(f, "        pr[%d] = %d;\n", i, i);
     for (c = 0; c < n; c++) {
-        fprintf(f, "        piv = %d;\n", c);
+        if (c < n - 1)                            /* the last column has no choice (and n = 1 no piv) */
+            fprintf(f, "        piv = %d;\n", c);
         for (i = c + 1; i < n; i++)
             fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
         for (m = 0; m < n && c < n - 1; m++)

@@ -7380,7 +7380,6 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
         l = J[23] * qd[3];
         J[23] = l;
         J[24] -= l * J[19];
-        piv = 4;
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         for (m = 0; m < 12; m++)
             y[m] = r[pr[0] * 12 + m];

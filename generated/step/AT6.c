@@ -5113,7 +5113,6 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         l = J[34] * qd[4];
         J[34] = l;
         J[35] -= l * J[29];
-        piv = 5;
         qd[5] = 1.0 / (J[35] != 0 ? J[35] : 1e-300);
         for (m = 0; m < 4; m++)
             y[m] = r[pr[0] * 4 + m];
