@@ -3058,16 +3058,10 @@ static void emit_event_body(Emit *em, FILE *f)
     em->event_code = 1;
     /* every condition from the same solve, before any body runs: a body
        that makes another condition true fires it in the next pass */
-    /* and their shared subexpressions computed once: every root counted
-       before any is printed (as a block's residuals) */
     scope_reset(em);
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period <= 0)
-            cse_add_root(em->cse, fs->whens[i].cond);
-    for (i = 0; i < fs->nwhens; i++)
-        if (fs->whens[i].period <= 0)
-            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "const double c%d", i), fs->whens[i].cond,
-                               fs->whens[i].span);
+            emit_assign(em, f, "    ", arena_printf(em->a, "const double c%d", i), fs->whens[i].cond, fs->whens[i].span);
     for (i = 0; i < fs->nwhens; i++) {
         const FlatWhen *wh = &fs->whens[i];
         scope_reset(em);
@@ -3082,11 +3076,8 @@ static void emit_event_body(Emit *em, FILE *f)
         }
         line_comment(f, wh->span);
         fputc('\n', f);
-        for (j = 0; j < wh->nacts; j++)        /* the body's values share their subexpressions */
-            cse_add_root(em->cse, wh->acts[j].value);
         for (j = 0; j < wh->nacts; j++)
-            emit_assign_rooted(em, f, "        ", arena_printf(em->a, "double v%d", j), wh->acts[j].value,
-                               wh->acts[j].span);
+            emit_assign(em, f, "        ", arena_printf(em->a, "double v%d", j), wh->acts[j].value, wh->acts[j].span);
         for (j = 0; j < wh->nacts; j++) {
             const FlatAction *act = &wh->acts[j];
             const char *tgt = arena_printf(em->a, "%s->%s", act->is_reinit ? "x" : "d", em->field[act->var]);

@@ -5587,11 +5587,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v0 = t_39f59f;  /* models/lib/clutch.spool:204 */
         double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_bcfa1a = ((double)(w->a1r_row < 0.5));
         const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((w->a1r_row < 0.5) ? ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_bcfa1a = ((double)(w->a1r_row < 0.5));
         const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
         const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
         const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
@@ -5599,7 +5600,6 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_e1168a = ((double)(w->a1r_row < 2.5));
         const double t_885511 = ((double)(w->a1r_row < 3.5));
         const double t_4cc189 = ((double)(w->a1r_row < 4.5));
-        double v2 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Kp_fill : (t_587068 ? p->a1r_pid_Kp_eng : (t_6a619a ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : (t_567e4c ? p->a1r_pid_Kp_low : (t_e1168a ? p->a1r_pid_Kp_fill : (t_885511 ? p->a1r_pid_Kp_eng : (t_4cc189 ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t_567e4c ? p->a1r_pid_Ki_low : (t_e1168a ? p->a1r_pid_Ki_fill : (t_885511 ? p->a1r_pid_Ki_eng : (t_4cc189 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_bcfa1a ? (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t_567e4c ? p->a1r_pid_Kd_low : (t_e1168a ? p->a1r_pid_Kd_fill : (t_885511 ? p->a1r_pid_Kd_eng : (t_4cc189 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a1r_pid_ref_ok != v0) {
@@ -5656,8 +5656,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        double v0 = (t_af5b52 ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_db5c4f = p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e;
         double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_e < 0.0) && (d->a1r_pid_u_pid < p->a1r_pid_u_lo)) || ((d->a1r_pid_e > 0.0) && (d->a1r_pid_u_pid > p->a1r_pid_u_hi))) ? pre->a1r_pid_integ : fmin(fmax(t_db5c4f + pre->a1r_pid_integ, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
@@ -5685,11 +5685,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v0 = t_709792;  /* models/lib/clutch.spool:204 */
         double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_f8997e = ((double)(w->a123_row < 0.5));
         const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((w->a123_row < 0.5) ? ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_f8997e = ((double)(w->a123_row < 0.5));
         const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
         const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
         const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
@@ -5697,7 +5698,6 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_b7d5fe = ((double)(w->a123_row < 2.5));
         const double t_f4b065 = ((double)(w->a123_row < 3.5));
         const double t_645425 = ((double)(w->a123_row < 4.5));
-        double v2 = (t_f8997e ? (t_40a508 ? p->a123_pid_Kp_fill : (t_6bab6c ? p->a123_pid_Kp_eng : (t_584d6e ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : (t_c41788 ? p->a123_pid_Kp_low : (t_b7d5fe ? p->a123_pid_Kp_fill : (t_f4b065 ? p->a123_pid_Kp_eng : (t_645425 ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_f8997e ? (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t_c41788 ? p->a123_pid_Ki_low : (t_b7d5fe ? p->a123_pid_Ki_fill : (t_f4b065 ? p->a123_pid_Ki_eng : (t_645425 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_f8997e ? (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t_c41788 ? p->a123_pid_Kd_low : (t_b7d5fe ? p->a123_pid_Kd_fill : (t_f4b065 ? p->a123_pid_Kd_eng : (t_645425 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a123_pid_ref_ok != v0) {
@@ -5754,8 +5754,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        double v0 = (t_53c3b6 ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_44546d = p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e;
         double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_e < 0.0) && (d->a123_pid_u_pid < p->a123_pid_u_lo)) || ((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0))) ? pre->a123_pid_integ : fmin(fmax(t_44546d + pre->a123_pid_integ, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
@@ -5783,11 +5783,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v0 = t_1a41c2;  /* models/lib/clutch.spool:204 */
         double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_1033a3 = ((double)(w->a34_row < 0.5));
         const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((w->a34_row < 0.5) ? ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_1033a3 = ((double)(w->a34_row < 0.5));
         const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
         const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
         const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
@@ -5795,7 +5796,6 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_a0f28b = ((double)(w->a34_row < 2.5));
         const double t_60759c = ((double)(w->a34_row < 3.5));
         const double t_911a04 = ((double)(w->a34_row < 4.5));
-        double v2 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Kp_fill : (t_3fdf69 ? p->a34_pid_Kp_eng : (t_ebe101 ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : (t_deee09 ? p->a34_pid_Kp_low : (t_a0f28b ? p->a34_pid_Kp_fill : (t_60759c ? p->a34_pid_Kp_eng : (t_911a04 ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t_deee09 ? p->a34_pid_Ki_low : (t_a0f28b ? p->a34_pid_Ki_fill : (t_60759c ? p->a34_pid_Ki_eng : (t_911a04 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_1033a3 ? (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t_deee09 ? p->a34_pid_Kd_low : (t_a0f28b ? p->a34_pid_Kd_fill : (t_60759c ? p->a34_pid_Kd_eng : (t_911a04 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a34_pid_ref_ok != v0) {
@@ -5852,8 +5852,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        double v0 = (t_e319a7 ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
         double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_e < 0.0) && (d->a34_pid_u_pid < p->a34_pid_u_lo)) || ((d->a34_pid_e > 0.0) && (d->a34_pid_u_pid > p->a34_pid_u_hi))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
@@ -5881,11 +5881,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v0 = t_696c49;  /* models/lib/clutch.spool:204 */
         double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_c1b77c = ((double)(w->a24_row < 0.5));
         const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((w->a24_row < 0.5) ? ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c1b77c = ((double)(w->a24_row < 0.5));
         const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
         const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
         const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
@@ -5893,7 +5894,6 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_91528c = ((double)(w->a24_row < 2.5));
         const double t_68b13f = ((double)(w->a24_row < 3.5));
         const double t_098483 = ((double)(w->a24_row < 4.5));
-        double v2 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Kp_fill : (t_d7b46b ? p->a24_pid_Kp_eng : (t_4970a0 ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : (t_dd7ee2 ? p->a24_pid_Kp_low : (t_91528c ? p->a24_pid_Kp_fill : (t_68b13f ? p->a24_pid_Kp_eng : (t_098483 ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t_dd7ee2 ? p->a24_pid_Ki_low : (t_91528c ? p->a24_pid_Ki_fill : (t_68b13f ? p->a24_pid_Ki_eng : (t_098483 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_c1b77c ? (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t_dd7ee2 ? p->a24_pid_Kd_low : (t_91528c ? p->a24_pid_Kd_fill : (t_68b13f ? p->a24_pid_Kd_eng : (t_098483 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a24_pid_ref_ok != v0) {
@@ -5950,8 +5950,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        double v0 = (t_9f651b ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_b72119 = d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki);
         double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_e > 0.0) && (d->a24_pid_u_pid > p->a24_pid_u_hi)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_b72119, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
@@ -5996,21 +5996,21 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:208 */
         const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = (((d->ctl_nxt > 0.5) && t_93dd48) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
         const double t_ebc67a = ((double)((d->ctl_nxt > 0.5) && t_93dd48));
         const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v1 = (t_ebc67a ? t_034eec : d->ctl_g_to);  /* models/lib/shift.spool:209 */
         double v2 = (t_ebc67a ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
         double v3 = (t_ebc67a ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_ebc67a ? ((t_034eec < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_034eec < 3.5) ? 1.0 : 0.0)) + 3.0*((t_034eec > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_c429bc = ((t_034eec < 1.5) ? 1.0 : 0.0);
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
         const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
         const double t_2efb15 = ((t_034eec < 3.5) ? 1.0 : 0.0);
-        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
-        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_2146c5 = (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
         const double t_a65cb1 = (((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0));
-        double v4 = (t_ebc67a ? t_c429bc*(1.0 - t_878805) + (1.0 - t_c81a8b)*(2.0*t_2efb15) + 3.0*t_63d0b0*(1.0 - t_65bc77) + (1.0 - t_2146c5)*(4.0*t_a65cb1) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
         double v5 = (t_ebc67a ? (1.0 - t_63d0b0)*(3.0*t_65bc77) + ((1.0 - t_c429bc)*t_878805 + 2.0*t_c81a8b*(1.0 - t_2efb15)) + 4.0*t_2146c5*(1.0 - t_a65cb1) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
         const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
         double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
@@ -6105,19 +6105,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
         const double t_c79878 = p->ctl_R1*q->q_159;
         const double t_bded1f = p->ctl_R1 + p->ctl_S1;
-        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
-        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
         const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
         const double t_13dc83 = t_c02ae8*p->ctl_S1;
-        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
-        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
-        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : t_c9c0b9) : (t_b80c60 ? (t_087780 ? t_c5b5f3 : 1.0) : (t_e9b15f ? t_989842 : t_1bfb68)))));
+        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_bded1f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_bded1f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_13dc83 : p->ctl_S2/t_c02ae8)))));
         const double t_4ff675 = t - d->ctl_t_ph;
-        const double t_2c8d89 = fmin(t_4ff675*q->q_160, 1.0);
         const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
         const double t_3a89db = ((double)(d->ctl_ph < 3.5));
-        const double t_d3efd6 = fabs(d->ctl_T0);
-        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*t_2c8d89*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)*q->q_161 + t_d3efd6))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675*q->q_162, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675*q->q_160, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)*q->q_161 + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675*q->q_162, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:222 */
         const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
         const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
@@ -6128,8 +6122,14 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
         const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
+        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
+        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
+        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
         const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
         const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
+        const double t_2c8d89 = fmin(t_4ff675*q->q_160, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
         double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
@@ -6151,11 +6151,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
         const double t_c9610a = ((double)(d->ctl_ph > 0.5));
         const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
-        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_878805));  /* models/lib/shift.spool:240 */
+        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + (q->ctl_p_full - p->ctl_p_release)*t_878805));  /* models/lib/shift.spool:240 */
         const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
         const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
         const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
         const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
         double v1 = (((t_37e07f && (d->ctl_k_on > 1.5)) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 1.5) && t_66a5f7) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_c81a8b));  /* models/lib/shift.spool:242 */
@@ -6167,8 +6167,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
         double v3 = (((d->ctl_k_on > 3.5) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_2146c5));  /* models/lib/shift.spool:246 */
         const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v4 = ((t_c9610a && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t_aab9c6 ? 2.0 : 3.0) : (((fabs(1.0 - d->ctl_k_off) < 0.5) && t_c9610a) ? 5.0 : 1.0 + 3.0*t_878805));  /* models/lib/shift.spool:248 */
         const double t_4ad627 = (t_aab9c6 ? 2.0 : 3.0);
-        double v4 = ((t_c9610a && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? t_4ad627 : (((fabs(1.0 - d->ctl_k_off) < 0.5) && t_c9610a) ? 5.0 : 1.0 + 3.0*t_878805));  /* models/lib/shift.spool:248 */
         double v5 = (((fabs(2.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_c81a8b));  /* models/lib/shift.spool:249 */
         const double t_2bf22c = 3.0*t_65bc77;
         double v6 = (((fabs(3.0 - d->ctl_k_on) < 0.5) && t_c9610a) ? t_4ad627 : ((t_c9610a && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_2bf22c));  /* models/lib/shift.spool:250 */
@@ -6226,9 +6226,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
+        double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_344420 = w->drv_v_ref - w->drv_v;
         const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
-        double v0 = t_defb47;  /* models/lib/powertrain.spool:136 */
         double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;

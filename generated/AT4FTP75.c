@@ -5828,11 +5828,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_86cd0a = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v0 = t_86cd0a;  /* models/lib/clutch.spool:204 */
         double v1 = (t_86cd0a - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_0e38a5 = ((double)(w->pt_a1r_row < 0.5));
         const double t_ac0a98 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t_ac0a98 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t_ac0a98 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t_ac0a98 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_0e38a5 = ((double)(w->pt_a1r_row < 0.5));
         const double t_789ce9 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_eng));
         const double t_09d309 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_high));
         const double t_5155cc = ((double)(t_ac0a98 < p->pt_a1r_pid_t_rel));
@@ -5840,7 +5841,6 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_3d429d = ((double)(w->pt_a1r_row < 2.5));
         const double t_041e7a = ((double)(w->pt_a1r_row < 3.5));
         const double t_f22afe = ((double)(w->pt_a1r_row < 4.5));
-        double v2 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Kp_fill : (t_09d309 ? p->pt_a1r_pid_Kp_eng : (t_5155cc ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : (t_925927 ? p->pt_a1r_pid_Kp_low : (t_3d429d ? p->pt_a1r_pid_Kp_fill : (t_041e7a ? p->pt_a1r_pid_Kp_eng : (t_f22afe ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Ki_fill : (t_09d309 ? p->pt_a1r_pid_Ki_eng : (t_5155cc ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t_925927 ? p->pt_a1r_pid_Ki_low : (t_3d429d ? p->pt_a1r_pid_Ki_fill : (t_041e7a ? p->pt_a1r_pid_Ki_eng : (t_f22afe ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_0e38a5 ? (t_789ce9 ? p->pt_a1r_pid_Kd_fill : (t_09d309 ? p->pt_a1r_pid_Kd_eng : (t_5155cc ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t_925927 ? p->pt_a1r_pid_Kd_low : (t_3d429d ? p->pt_a1r_pid_Kd_fill : (t_041e7a ? p->pt_a1r_pid_Kd_eng : (t_f22afe ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a1r_pid_ref_ok != v0) {
@@ -5897,8 +5897,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        double v0 = (t_ee9189 ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
         double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_e > 0.0) && (d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi)) || ((d->pt_a1r_pid_e < 0.0) && (d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo))) ? pre->pt_a1r_pid_integ : fmin(fmax(t_4408d0 + pre->pt_a1r_pid_integ, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
@@ -5926,11 +5926,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_35d5c2 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v0 = t_35d5c2;  /* models/lib/clutch.spool:204 */
         double v1 = (t_35d5c2 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_4c9652 = ((double)(w->pt_a123_row < 0.5));
         const double t_a135e2 = t - p->pt_a123_pid_t_start;
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t_a135e2 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t_a135e2 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t_a135e2 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_4c9652 = ((double)(w->pt_a123_row < 0.5));
         const double t_834d18 = ((double)(t_a135e2 < p->pt_a123_pid_t_eng));
         const double t_0a0f12 = ((double)(t_a135e2 < p->pt_a123_pid_t_high));
         const double t_625ed7 = ((double)(t_a135e2 < p->pt_a123_pid_t_rel));
@@ -5938,7 +5939,6 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_6f92d2 = ((double)(w->pt_a123_row < 2.5));
         const double t_8122c9 = ((double)(w->pt_a123_row < 3.5));
         const double t_d2c7d1 = ((double)(w->pt_a123_row < 4.5));
-        double v2 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Kp_fill : (t_0a0f12 ? p->pt_a123_pid_Kp_eng : (t_625ed7 ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : (t_8401d4 ? p->pt_a123_pid_Kp_low : (t_6f92d2 ? p->pt_a123_pid_Kp_fill : (t_8122c9 ? p->pt_a123_pid_Kp_eng : (t_d2c7d1 ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Ki_fill : (t_0a0f12 ? p->pt_a123_pid_Ki_eng : (t_625ed7 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t_8401d4 ? p->pt_a123_pid_Ki_low : (t_6f92d2 ? p->pt_a123_pid_Ki_fill : (t_8122c9 ? p->pt_a123_pid_Ki_eng : (t_d2c7d1 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_4c9652 ? (t_834d18 ? p->pt_a123_pid_Kd_fill : (t_0a0f12 ? p->pt_a123_pid_Kd_eng : (t_625ed7 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t_8401d4 ? p->pt_a123_pid_Kd_low : (t_6f92d2 ? p->pt_a123_pid_Kd_fill : (t_8122c9 ? p->pt_a123_pid_Kd_eng : (t_d2c7d1 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a123_pid_ref_ok != v0) {
@@ -5995,8 +5995,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        double v0 = (t_0e7264 ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_a8d666 = p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e;
         double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0)) || ((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(t_a8d666 + pre->pt_a123_pid_integ, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
@@ -6024,11 +6024,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_0828ab = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v0 = t_0828ab;  /* models/lib/clutch.spool:204 */
         double v1 = (t_0828ab - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_ea9cbd = ((double)(w->pt_a34_row < 0.5));
         const double t_dd271d = t - p->pt_a34_pid_t_start;
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t_dd271d < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t_dd271d < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t_dd271d < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_ea9cbd = ((double)(w->pt_a34_row < 0.5));
         const double t_a77707 = ((double)(t_dd271d < p->pt_a34_pid_t_eng));
         const double t_5de0d5 = ((double)(t_dd271d < p->pt_a34_pid_t_high));
         const double t_f846ac = ((double)(t_dd271d < p->pt_a34_pid_t_rel));
@@ -6036,7 +6037,6 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_156145 = ((double)(w->pt_a34_row < 2.5));
         const double t_4159f2 = ((double)(w->pt_a34_row < 3.5));
         const double t_f7a1c6 = ((double)(w->pt_a34_row < 4.5));
-        double v2 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Kp_fill : (t_5de0d5 ? p->pt_a34_pid_Kp_eng : (t_f846ac ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : (t_2524af ? p->pt_a34_pid_Kp_low : (t_156145 ? p->pt_a34_pid_Kp_fill : (t_4159f2 ? p->pt_a34_pid_Kp_eng : (t_f7a1c6 ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Ki_fill : (t_5de0d5 ? p->pt_a34_pid_Ki_eng : (t_f846ac ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t_2524af ? p->pt_a34_pid_Ki_low : (t_156145 ? p->pt_a34_pid_Ki_fill : (t_4159f2 ? p->pt_a34_pid_Ki_eng : (t_f7a1c6 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_ea9cbd ? (t_a77707 ? p->pt_a34_pid_Kd_fill : (t_5de0d5 ? p->pt_a34_pid_Kd_eng : (t_f846ac ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t_2524af ? p->pt_a34_pid_Kd_low : (t_156145 ? p->pt_a34_pid_Kd_fill : (t_4159f2 ? p->pt_a34_pid_Kd_eng : (t_f7a1c6 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a34_pid_ref_ok != v0) {
@@ -6093,8 +6093,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        double v0 = (t_043efd ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
         double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_e > 0.0) && (d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi)) || ((d->pt_a34_pid_e < 0.0) && (d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo))) ? pre->pt_a34_pid_integ : fmin(fmax(t_047291 + pre->pt_a34_pid_integ, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
@@ -6122,11 +6122,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_6a4195 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v0 = t_6a4195;  /* models/lib/clutch.spool:204 */
         double v1 = (t_6a4195 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_157196 = ((double)(w->pt_a24_row < 0.5));
         const double t_600a1e = t - p->pt_a24_pid_t_start;
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t_600a1e < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t_600a1e < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t_600a1e < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_157196 = ((double)(w->pt_a24_row < 0.5));
         const double t_adf22a = ((double)(t_600a1e < p->pt_a24_pid_t_eng));
         const double t_a34ce5 = ((double)(t_600a1e < p->pt_a24_pid_t_high));
         const double t_24e2ed = ((double)(t_600a1e < p->pt_a24_pid_t_rel));
@@ -6134,7 +6135,6 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_3a6326 = ((double)(w->pt_a24_row < 2.5));
         const double t_8f7cdd = ((double)(w->pt_a24_row < 3.5));
         const double t_a5542d = ((double)(w->pt_a24_row < 4.5));
-        double v2 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Kp_fill : (t_a34ce5 ? p->pt_a24_pid_Kp_eng : (t_24e2ed ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : (t_24b950 ? p->pt_a24_pid_Kp_low : (t_3a6326 ? p->pt_a24_pid_Kp_fill : (t_8f7cdd ? p->pt_a24_pid_Kp_eng : (t_a5542d ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Ki_fill : (t_a34ce5 ? p->pt_a24_pid_Ki_eng : (t_24e2ed ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t_24b950 ? p->pt_a24_pid_Ki_low : (t_3a6326 ? p->pt_a24_pid_Ki_fill : (t_8f7cdd ? p->pt_a24_pid_Ki_eng : (t_a5542d ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_157196 ? (t_adf22a ? p->pt_a24_pid_Kd_fill : (t_a34ce5 ? p->pt_a24_pid_Kd_eng : (t_24e2ed ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t_24b950 ? p->pt_a24_pid_Kd_low : (t_3a6326 ? p->pt_a24_pid_Kd_fill : (t_8f7cdd ? p->pt_a24_pid_Kd_eng : (t_a5542d ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a24_pid_ref_ok != v0) {
@@ -6191,8 +6191,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        double v0 = (t_86c92c ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_2a943f = p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e;
         double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_e < 0.0) && (d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo)) || ((d->pt_a24_pid_e > 0.0) && (d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi))) ? pre->pt_a24_pid_integ : fmin(fmax(t_2a943f + pre->pt_a24_pid_integ, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
@@ -6237,21 +6237,21 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
         double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:208 */
         const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t_826158 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
         const double t_33f922 = ((double)(t_826158 && (d->pt_ctl_nxt > 0.5)));
         const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        const double t_615318 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v1 = (t_33f922 ? t_615318 : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
         double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
         double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
-        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t_a9a9bf = ((t_615318 < 3.5) ? 1.0 : 0.0);
-        const double t_81e184 = ((t_615318 < 1.5) ? 1.0 : 0.0);
-        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_615318 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? (1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_615318 < 3.5) ? 1.0 : 0.0)) + ((t_615318 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0))*(3.0*((t_615318 > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
         const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_9ea3a3 = ((t_615318 > 2.5) ? 1.0 : 0.0);
+        const double t_81e184 = ((t_615318 < 1.5) ? 1.0 : 0.0);
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_a9a9bf = ((t_615318 < 3.5) ? 1.0 : 0.0);
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
         const double t_d8f93f = (((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0));
-        double v4 = (t_33f922 ? (1.0 - t_114a06)*(2.0*t_a9a9bf) + t_81e184*(1.0 - t_48f590) + (1.0 - t_8b9604)*(3.0*t_9ea3a3) + (1.0 - t_bc5c59)*(4.0*t_d8f93f) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
         double v5 = (t_33f922 ? 3.0*t_8b9604*(1.0 - t_9ea3a3) + ((1.0 - t_81e184)*t_48f590 + 2.0*t_114a06*(1.0 - t_a9a9bf)) + 4.0*t_bc5c59*(1.0 - t_d8f93f) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
         const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
         double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
@@ -6346,19 +6346,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
         const double t_ce55a6 = p->pt_ctl_R1*q->q_159;
         const double t_0acc55 = p->pt_ctl_R1 + p->pt_ctl_S1;
-        const double t_49ab66 = p->pt_ctl_S1/t_0acc55;
-        const double t_8c1aa2 = p->pt_ctl_R1/t_0acc55;
         const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
         const double t_d7763a = p->pt_ctl_S1*t_64de5a;
-        const double t_db2093 = p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a;
-        const double t_e02b85 = p->pt_ctl_S2/t_64de5a;
-        const double t_4430fc = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->pt_ctl_g_to > 1.5) && t_aeb20f) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : t_49ab66) : (t_a9fa1f ? (t_0c6d90 ? t_8c1aa2 : 1.0) : (t_aeb20f ? t_db2093 : t_e02b85)))));
+        const double t_4430fc = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->pt_ctl_g_to > 1.5) && t_aeb20f) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0acc55) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0acc55 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a : p->pt_ctl_S2/t_64de5a)))));
         const double t_9adf03 = t - d->pt_ctl_t_ph;
-        const double t_d714c1 = fmin(t_9adf03*q->q_160, 1.0);
         const double t_1171e1 = p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_A;
         const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
-        const double t_7e2398 = fabs(d->pt_ctl_T0);
-        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*t_d714c1*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(t_7e2398 + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)*q->q_161))/t_1171e1)) : fmin(t_9adf03*q->q_162, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03*q->q_160, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)*q->q_161))/t_1171e1)) : fmin(t_9adf03*q->q_162, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:222 */
         const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
         const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
         const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
@@ -6368,9 +6362,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_49ab66 = p->pt_ctl_S1/t_0acc55;
+        const double t_8c1aa2 = p->pt_ctl_R1/t_0acc55;
+        const double t_db2093 = p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a;
+        const double t_e02b85 = p->pt_ctl_S2/t_64de5a;
         const double t_f0293f = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_49ab66) : (t_4114dc ? (t_200d84 ? t_8c1aa2 : 1.0) : (t_aafac3 ? t_db2093 : t_e02b85)))));
         const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
         const double t_7aa4c0 = (t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_mu*p->pt_ctl_A;
+        const double t_7e2398 = fabs(d->pt_ctl_T0);
+        const double t_d714c1 = fmin(t_9adf03*q->q_160, 1.0);
         double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? (fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_f0293f*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : fmax(-w->pt_tc_turbine_tau, 0.0)*p->pt_ctl_c_flare))/t_7aa4c0) - d->pt_ctl_p_off0)*fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0) + d->pt_ctl_p_off0 : (t_928aa8 ? p->pt_ctl_p_touch + fabs((t_0e2e63 ? t_7e2398 : fmax(d->pt_ctl_T0, 0.0)*p->pt_ctl_c_flare)*((1.0 - t_d714c1)*t_f0293f))/t_7aa4c0 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
@@ -6393,12 +6393,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
         const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
         const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v0 = ((t_4a79ba && ((d->pt_ctl_k_on > 0.5) && t_b0a142)) ? d->pt_ctl_p_on : (((t_d0ea49 && (d->pt_ctl_k_off > 0.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*t_0c83ca));  /* models/lib/shift.spool:240 */
+        double v0 = ((t_4a79ba && ((d->pt_ctl_k_on > 0.5) && t_b0a142)) ? d->pt_ctl_p_on : (((t_d0ea49 && (d->pt_ctl_k_off > 0.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
         const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
         const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
         const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
         const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
         double v1 = ((((d->pt_ctl_k_on > 1.5) && t_91d12c) && t_4a79ba) ? d->pt_ctl_p_on : ((((d->pt_ctl_k_off > 1.5) && t_a1e3cb) && t_4a79ba) ? d->pt_ctl_p_off : t_114a06*t_0c83ca + p->pt_ctl_p_release));  /* models/lib/shift.spool:242 */
         const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
         const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
@@ -6408,8 +6408,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
         double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:246 */
         const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v4 = (((fabs(1.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? (t_807656 ? 2.0 : 3.0) : (((fabs(1.0 - d->pt_ctl_k_off) < 0.5) && t_4a79ba) ? 5.0 : 1.0 + 3.0*t_48f590));  /* models/lib/shift.spool:248 */
         const double t_3a34b3 = (t_807656 ? 2.0 : 3.0);
-        double v4 = (((fabs(1.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? t_3a34b3 : (((fabs(1.0 - d->pt_ctl_k_off) < 0.5) && t_4a79ba) ? 5.0 : 1.0 + 3.0*t_48f590));  /* models/lib/shift.spool:248 */
         double v5 = (((fabs(2.0 - d->pt_ctl_k_on) < 0.5) && t_4a79ba) ? t_3a34b3 : ((t_4a79ba && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t_114a06));  /* models/lib/shift.spool:249 */
         const double t_e6450a = 3.0*t_8b9604;
         double v6 = ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t_3a34b3 : ((t_4a79ba && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t_e6450a));  /* models/lib/shift.spool:250 */
@@ -6467,9 +6467,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
+        double v0 = (w->pt_v_ref - w->pt_drv_v)*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
         const double t_0e1851 = t_4b6ca7*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;
-        double v0 = t_0e1851;  /* models/lib/powertrain.spool:136 */
         double v1 = ((fabs(t_0e1851) < 1.0) ? 0.01*t_4b6ca7 + d->pt_drv_integ : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;

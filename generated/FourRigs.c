@@ -1828,11 +1828,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     FourRigs_solve_event(t, x, d, wk, u, p, q, w);
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_a410af = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);
-        double v0 = t_a410af;  /* models/lib/clutch.spool:204 */
         double v1 = (t_a410af - w->pid_1_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_556e0b = ((double)(w->pid_1_row < 0.5));
         const double t_a7e5c2 = t - p->pid_1_t_start;
+        double v2 = ((w->pid_1_row < 0.5) ? ((t_a7e5c2 < p->pid_1_t_eng) ? p->pid_1_Kp_fill : ((t_a7e5c2 < p->pid_1_t_high) ? p->pid_1_Kp_eng : ((t_a7e5c2 < p->pid_1_t_rel) ? p->pid_1_Kp_high : p->pid_1_Kp_dis))) : ((w->pid_1_row < 1.5) ? p->pid_1_Kp_low : ((w->pid_1_row < 2.5) ? p->pid_1_Kp_fill : ((w->pid_1_row < 3.5) ? p->pid_1_Kp_eng : ((w->pid_1_row < 4.5) ? p->pid_1_Kp_high : p->pid_1_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_556e0b = ((double)(w->pid_1_row < 0.5));
         const double t_ccaf55 = ((double)(t_a7e5c2 < p->pid_1_t_eng));
         const double t_3d9d77 = ((double)(t_a7e5c2 < p->pid_1_t_high));
         const double t_740dc5 = ((double)(t_a7e5c2 < p->pid_1_t_rel));
@@ -1840,7 +1841,6 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t_e65143 = ((double)(w->pid_1_row < 2.5));
         const double t_9a7504 = ((double)(w->pid_1_row < 3.5));
         const double t_2b0c9c = ((double)(w->pid_1_row < 4.5));
-        double v2 = (t_556e0b ? (t_ccaf55 ? p->pid_1_Kp_fill : (t_3d9d77 ? p->pid_1_Kp_eng : (t_740dc5 ? p->pid_1_Kp_high : p->pid_1_Kp_dis))) : (t_1866e1 ? p->pid_1_Kp_low : (t_e65143 ? p->pid_1_Kp_fill : (t_9a7504 ? p->pid_1_Kp_eng : (t_2b0c9c ? p->pid_1_Kp_high : p->pid_1_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_556e0b ? (t_ccaf55 ? p->pid_1_Ki_fill : (t_3d9d77 ? p->pid_1_Ki_eng : (t_740dc5 ? p->pid_1_Ki_high : p->pid_1_Ki_dis))) : (t_1866e1 ? p->pid_1_Ki_low : (t_e65143 ? p->pid_1_Ki_fill : (t_9a7504 ? p->pid_1_Ki_eng : (t_2b0c9c ? p->pid_1_Ki_high : p->pid_1_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_556e0b ? (t_ccaf55 ? p->pid_1_Kd_fill : (t_3d9d77 ? p->pid_1_Kd_eng : (t_740dc5 ? p->pid_1_Kd_high : p->pid_1_Kd_dis))) : (t_1866e1 ? p->pid_1_Kd_low : (t_e65143 ? p->pid_1_Kd_fill : (t_9a7504 ? p->pid_1_Kd_eng : (t_2b0c9c ? p->pid_1_Kd_high : p->pid_1_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_1_ref_ok != v0) {
@@ -1897,8 +1897,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_1_e) < p->pid_1_e_max) ? fmin(fmax(d->pid_1_u_pid, p->pid_1_u_lo), p->pid_1_u_hi) : pre->pid_1_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_264895 = ((double)(fabs(d->pid_1_e) < p->pid_1_e_max));
-        double v0 = (t_264895 ? fmin(fmax(d->pid_1_u_pid, p->pid_1_u_lo), p->pid_1_u_hi) : pre->pid_1_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_c2aea6 = d->pid_1_e*(d->pid_1_ki*p->pid_1_Ts);
         double v1 = ((!(fabs(pre->pid_1_integ) <= p->pid_1_integ_max)) ? 0.0 : ((!t_264895) ? pre->pid_1_integ : ((((d->pid_1_e < 0.0) && (d->pid_1_u_pid < p->pid_1_u_lo)) || ((d->pid_1_e > 0.0) && (d->pid_1_u_pid > p->pid_1_u_hi))) ? pre->pid_1_integ : fmin(fmax(t_c2aea6 + pre->pid_1_integ, -p->pid_1_integ_max), p->pid_1_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_671f1e = d->pid_1_e - pre->pid_1_e_f;
@@ -1926,11 +1926,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_3 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_2_ref) < p->pid_2_ref_max) ? w->pid_2_ref : pre->pid_2_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_92512e = ((fabs(w->pid_2_ref) < p->pid_2_ref_max) ? w->pid_2_ref : pre->pid_2_ref_ok);
-        double v0 = t_92512e;  /* models/lib/clutch.spool:204 */
         double v1 = (t_92512e - w->pid_2_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_2c637d = ((double)(w->pid_2_row < 0.5));
         const double t_3cc6bc = t - p->pid_2_t_start;
+        double v2 = ((w->pid_2_row < 0.5) ? ((t_3cc6bc < p->pid_2_t_eng) ? p->pid_2_Kp_fill : ((t_3cc6bc < p->pid_2_t_high) ? p->pid_2_Kp_eng : ((t_3cc6bc < p->pid_2_t_rel) ? p->pid_2_Kp_high : p->pid_2_Kp_dis))) : ((w->pid_2_row < 1.5) ? p->pid_2_Kp_low : ((w->pid_2_row < 2.5) ? p->pid_2_Kp_fill : ((w->pid_2_row < 3.5) ? p->pid_2_Kp_eng : ((w->pid_2_row < 4.5) ? p->pid_2_Kp_high : p->pid_2_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_2c637d = ((double)(w->pid_2_row < 0.5));
         const double t_705d11 = ((double)(t_3cc6bc < p->pid_2_t_eng));
         const double t_585b02 = ((double)(t_3cc6bc < p->pid_2_t_high));
         const double t_e2861f = ((double)(t_3cc6bc < p->pid_2_t_rel));
@@ -1938,7 +1939,6 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t_6b1105 = ((double)(w->pid_2_row < 2.5));
         const double t_3939b2 = ((double)(w->pid_2_row < 3.5));
         const double t_89bc86 = ((double)(w->pid_2_row < 4.5));
-        double v2 = (t_2c637d ? (t_705d11 ? p->pid_2_Kp_fill : (t_585b02 ? p->pid_2_Kp_eng : (t_e2861f ? p->pid_2_Kp_high : p->pid_2_Kp_dis))) : (t_58ef6f ? p->pid_2_Kp_low : (t_6b1105 ? p->pid_2_Kp_fill : (t_3939b2 ? p->pid_2_Kp_eng : (t_89bc86 ? p->pid_2_Kp_high : p->pid_2_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_2c637d ? (t_705d11 ? p->pid_2_Ki_fill : (t_585b02 ? p->pid_2_Ki_eng : (t_e2861f ? p->pid_2_Ki_high : p->pid_2_Ki_dis))) : (t_58ef6f ? p->pid_2_Ki_low : (t_6b1105 ? p->pid_2_Ki_fill : (t_3939b2 ? p->pid_2_Ki_eng : (t_89bc86 ? p->pid_2_Ki_high : p->pid_2_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_2c637d ? (t_705d11 ? p->pid_2_Kd_fill : (t_585b02 ? p->pid_2_Kd_eng : (t_e2861f ? p->pid_2_Kd_high : p->pid_2_Kd_dis))) : (t_58ef6f ? p->pid_2_Kd_low : (t_6b1105 ? p->pid_2_Kd_fill : (t_3939b2 ? p->pid_2_Kd_eng : (t_89bc86 ? p->pid_2_Kd_high : p->pid_2_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_2_ref_ok != v0) {
@@ -1995,8 +1995,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_5 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_2_e) < p->pid_2_e_max) ? fmin(fmax(d->pid_2_u_pid, p->pid_2_u_lo), p->pid_2_u_hi) : pre->pid_2_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_2bdcc0 = ((double)(fabs(d->pid_2_e) < p->pid_2_e_max));
-        double v0 = (t_2bdcc0 ? fmin(fmax(d->pid_2_u_pid, p->pid_2_u_lo), p->pid_2_u_hi) : pre->pid_2_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_937da1 = d->pid_2_e*(p->pid_2_Ts*d->pid_2_ki);
         double v1 = ((!(fabs(pre->pid_2_integ) <= p->pid_2_integ_max)) ? 0.0 : ((!t_2bdcc0) ? pre->pid_2_integ : ((((d->pid_2_u_pid > p->pid_2_u_hi) && (d->pid_2_e > 0.0)) || ((d->pid_2_u_pid < p->pid_2_u_lo) && (d->pid_2_e < 0.0))) ? pre->pid_2_integ : fmin(fmax(pre->pid_2_integ + t_937da1, -p->pid_2_integ_max), p->pid_2_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_4cf096 = d->pid_2_e - pre->pid_2_e_f;
@@ -2024,11 +2024,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_6 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_3_ref) < p->pid_3_ref_max) ? w->pid_3_ref : pre->pid_3_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_578faa = ((fabs(w->pid_3_ref) < p->pid_3_ref_max) ? w->pid_3_ref : pre->pid_3_ref_ok);
-        double v0 = t_578faa;  /* models/lib/clutch.spool:204 */
         double v1 = (t_578faa - w->pid_3_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_c8bfba = ((double)(w->pid_3_row < 0.5));
         const double t_a022d6 = t - p->pid_3_t_start;
+        double v2 = ((w->pid_3_row < 0.5) ? ((t_a022d6 < p->pid_3_t_eng) ? p->pid_3_Kp_fill : ((t_a022d6 < p->pid_3_t_high) ? p->pid_3_Kp_eng : ((t_a022d6 < p->pid_3_t_rel) ? p->pid_3_Kp_high : p->pid_3_Kp_dis))) : ((w->pid_3_row < 1.5) ? p->pid_3_Kp_low : ((w->pid_3_row < 2.5) ? p->pid_3_Kp_fill : ((w->pid_3_row < 3.5) ? p->pid_3_Kp_eng : ((w->pid_3_row < 4.5) ? p->pid_3_Kp_high : p->pid_3_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c8bfba = ((double)(w->pid_3_row < 0.5));
         const double t_1955c9 = ((double)(t_a022d6 < p->pid_3_t_eng));
         const double t_836e1f = ((double)(t_a022d6 < p->pid_3_t_high));
         const double t_61c66c = ((double)(t_a022d6 < p->pid_3_t_rel));
@@ -2036,7 +2037,6 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t_e0e4ea = ((double)(w->pid_3_row < 2.5));
         const double t_e6e331 = ((double)(w->pid_3_row < 3.5));
         const double t_4bc669 = ((double)(w->pid_3_row < 4.5));
-        double v2 = (t_c8bfba ? (t_1955c9 ? p->pid_3_Kp_fill : (t_836e1f ? p->pid_3_Kp_eng : (t_61c66c ? p->pid_3_Kp_high : p->pid_3_Kp_dis))) : (t_ced96c ? p->pid_3_Kp_low : (t_e0e4ea ? p->pid_3_Kp_fill : (t_e6e331 ? p->pid_3_Kp_eng : (t_4bc669 ? p->pid_3_Kp_high : p->pid_3_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_c8bfba ? (t_1955c9 ? p->pid_3_Ki_fill : (t_836e1f ? p->pid_3_Ki_eng : (t_61c66c ? p->pid_3_Ki_high : p->pid_3_Ki_dis))) : (t_ced96c ? p->pid_3_Ki_low : (t_e0e4ea ? p->pid_3_Ki_fill : (t_e6e331 ? p->pid_3_Ki_eng : (t_4bc669 ? p->pid_3_Ki_high : p->pid_3_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_c8bfba ? (t_1955c9 ? p->pid_3_Kd_fill : (t_836e1f ? p->pid_3_Kd_eng : (t_61c66c ? p->pid_3_Kd_high : p->pid_3_Kd_dis))) : (t_ced96c ? p->pid_3_Kd_low : (t_e0e4ea ? p->pid_3_Kd_fill : (t_e6e331 ? p->pid_3_Kd_eng : (t_4bc669 ? p->pid_3_Kd_high : p->pid_3_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_3_ref_ok != v0) {
@@ -2093,8 +2093,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_8 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_3_e) < p->pid_3_e_max) ? fmin(fmax(d->pid_3_u_pid, p->pid_3_u_lo), p->pid_3_u_hi) : pre->pid_3_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_59891d = ((double)(fabs(d->pid_3_e) < p->pid_3_e_max));
-        double v0 = (t_59891d ? fmin(fmax(d->pid_3_u_pid, p->pid_3_u_lo), p->pid_3_u_hi) : pre->pid_3_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_84a0a5 = d->pid_3_e*(d->pid_3_ki*p->pid_3_Ts);
         double v1 = ((!(fabs(pre->pid_3_integ) <= p->pid_3_integ_max)) ? 0.0 : ((!t_59891d) ? pre->pid_3_integ : ((((d->pid_3_u_pid < p->pid_3_u_lo) && (d->pid_3_e < 0.0)) || ((d->pid_3_e > 0.0) && (d->pid_3_u_pid > p->pid_3_u_hi))) ? pre->pid_3_integ : fmin(fmax(t_84a0a5 + pre->pid_3_integ, -p->pid_3_integ_max), p->pid_3_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_bd772f = d->pid_3_e - pre->pid_3_e_f;
@@ -2122,11 +2122,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_9 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_4_ref) < p->pid_4_ref_max) ? w->pid_4_ref : pre->pid_4_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_3bbaa4 = ((fabs(w->pid_4_ref) < p->pid_4_ref_max) ? w->pid_4_ref : pre->pid_4_ref_ok);
-        double v0 = t_3bbaa4;  /* models/lib/clutch.spool:204 */
         double v1 = (t_3bbaa4 - w->pid_4_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_c83518 = ((double)(w->pid_4_row < 0.5));
         const double t_d1d32a = t - p->pid_4_t_start;
+        double v2 = ((w->pid_4_row < 0.5) ? ((t_d1d32a < p->pid_4_t_eng) ? p->pid_4_Kp_fill : ((t_d1d32a < p->pid_4_t_high) ? p->pid_4_Kp_eng : ((t_d1d32a < p->pid_4_t_rel) ? p->pid_4_Kp_high : p->pid_4_Kp_dis))) : ((w->pid_4_row < 1.5) ? p->pid_4_Kp_low : ((w->pid_4_row < 2.5) ? p->pid_4_Kp_fill : ((w->pid_4_row < 3.5) ? p->pid_4_Kp_eng : ((w->pid_4_row < 4.5) ? p->pid_4_Kp_high : p->pid_4_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c83518 = ((double)(w->pid_4_row < 0.5));
         const double t_a21f12 = ((double)(t_d1d32a < p->pid_4_t_eng));
         const double t_4c7e5a = ((double)(t_d1d32a < p->pid_4_t_high));
         const double t_f001e3 = ((double)(t_d1d32a < p->pid_4_t_rel));
@@ -2134,7 +2135,6 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t_f3bc68 = ((double)(w->pid_4_row < 2.5));
         const double t_04392b = ((double)(w->pid_4_row < 3.5));
         const double t_06a477 = ((double)(w->pid_4_row < 4.5));
-        double v2 = (t_c83518 ? (t_a21f12 ? p->pid_4_Kp_fill : (t_4c7e5a ? p->pid_4_Kp_eng : (t_f001e3 ? p->pid_4_Kp_high : p->pid_4_Kp_dis))) : (t_c2e916 ? p->pid_4_Kp_low : (t_f3bc68 ? p->pid_4_Kp_fill : (t_04392b ? p->pid_4_Kp_eng : (t_06a477 ? p->pid_4_Kp_high : p->pid_4_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_c83518 ? (t_a21f12 ? p->pid_4_Ki_fill : (t_4c7e5a ? p->pid_4_Ki_eng : (t_f001e3 ? p->pid_4_Ki_high : p->pid_4_Ki_dis))) : (t_c2e916 ? p->pid_4_Ki_low : (t_f3bc68 ? p->pid_4_Ki_fill : (t_04392b ? p->pid_4_Ki_eng : (t_06a477 ? p->pid_4_Ki_high : p->pid_4_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_c83518 ? (t_a21f12 ? p->pid_4_Kd_fill : (t_4c7e5a ? p->pid_4_Kd_eng : (t_f001e3 ? p->pid_4_Kd_high : p->pid_4_Kd_dis))) : (t_c2e916 ? p->pid_4_Kd_low : (t_f3bc68 ? p->pid_4_Kd_fill : (t_04392b ? p->pid_4_Kd_eng : (t_06a477 ? p->pid_4_Kd_high : p->pid_4_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_4_ref_ok != v0) {
@@ -2191,8 +2191,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     {
     if (t >= d->next_sample_11 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_4_e) < p->pid_4_e_max) ? fmin(fmax(d->pid_4_u_pid, p->pid_4_u_lo), p->pid_4_u_hi) : pre->pid_4_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_d75a34 = ((double)(fabs(d->pid_4_e) < p->pid_4_e_max));
-        double v0 = (t_d75a34 ? fmin(fmax(d->pid_4_u_pid, p->pid_4_u_lo), p->pid_4_u_hi) : pre->pid_4_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_ece624 = d->pid_4_ki*p->pid_4_Ts*d->pid_4_e;
         double v1 = ((!(fabs(pre->pid_4_integ) <= p->pid_4_integ_max)) ? 0.0 : ((!t_d75a34) ? pre->pid_4_integ : ((((d->pid_4_e < 0.0) && (d->pid_4_u_pid < p->pid_4_u_lo)) || ((d->pid_4_u_pid > p->pid_4_u_hi) && (d->pid_4_e > 0.0))) ? pre->pid_4_integ : fmin(fmax(pre->pid_4_integ + t_ece624, -p->pid_4_integ_max), p->pid_4_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_d974ad = d->pid_4_e - pre->pid_4_e_f;

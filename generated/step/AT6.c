@@ -4387,9 +4387,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (t >= d->next_sample_15 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
+        double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_344420 = w->drv_v_ref - w->drv_v;
         const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
-        double v0 = t_defb47;  /* models/lib/powertrain.spool:136 */
         double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;

@@ -681,11 +681,12 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     ClutchRig_solve_event(t, x, d, wk, u, p, q, w);
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t_1cc0b6 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v0 = t_1cc0b6;  /* models/lib/clutch.spool:204 */
         double v1 = (t_1cc0b6 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
-        const double t_c0f098 = ((double)(w->pid_row < 0.5));
         const double t_31e268 = t - p->pid_t_start;
+        double v2 = ((w->pid_row < 0.5) ? ((t_31e268 < p->pid_t_eng) ? p->pid_Kp_fill : ((t_31e268 < p->pid_t_high) ? p->pid_Kp_eng : ((t_31e268 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t_c0f098 = ((double)(w->pid_row < 0.5));
         const double t_223df6 = ((double)(t_31e268 < p->pid_t_eng));
         const double t_fbbb81 = ((double)(t_31e268 < p->pid_t_high));
         const double t_58f445 = ((double)(t_31e268 < p->pid_t_rel));
@@ -693,7 +694,6 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
         const double t_a5f1e8 = ((double)(w->pid_row < 2.5));
         const double t_775dab = ((double)(w->pid_row < 3.5));
         const double t_058ef7 = ((double)(w->pid_row < 4.5));
-        double v2 = (t_c0f098 ? (t_223df6 ? p->pid_Kp_fill : (t_fbbb81 ? p->pid_Kp_eng : (t_58f445 ? p->pid_Kp_high : p->pid_Kp_dis))) : (t_a46596 ? p->pid_Kp_low : (t_a5f1e8 ? p->pid_Kp_fill : (t_775dab ? p->pid_Kp_eng : (t_058ef7 ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         double v3 = (t_c0f098 ? (t_223df6 ? p->pid_Ki_fill : (t_fbbb81 ? p->pid_Ki_eng : (t_58f445 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t_a46596 ? p->pid_Ki_low : (t_a5f1e8 ? p->pid_Ki_fill : (t_775dab ? p->pid_Ki_eng : (t_058ef7 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
         double v4 = (t_c0f098 ? (t_223df6 ? p->pid_Kd_fill : (t_fbbb81 ? p->pid_Kd_eng : (t_58f445 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t_a46596 ? p->pid_Kd_low : (t_a5f1e8 ? p->pid_Kd_fill : (t_775dab ? p->pid_Kd_eng : (t_058ef7 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_ref_ok != v0) {
@@ -750,8 +750,8 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     {
     if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_54ff17 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        double v0 = (t_54ff17 ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t_54ff3e = d->pid_e*(p->pid_Ts*d->pid_ki);
         double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t_54ff17) ? pre->pid_integ : ((((d->pid_e > 0.0) && (d->pid_u_pid > p->pid_u_hi)) || ((d->pid_e < 0.0) && (d->pid_u_pid < p->pid_u_lo))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t_54ff3e, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t_1d578c = d->pid_e - pre->pid_e_f;
