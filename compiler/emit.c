@@ -1011,6 +1011,39 @@ static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
     fprintf(f, "        }\n");
 }
 
+/* The stages of a straight-line factorisation of J with partial pivoting,
+   the multipliers kept where the entries they eliminate were. cols == 0
+   (emit_dense_factor_line): the pivot rows in pv, rows exchanged from column
+   c on (each multiplier stays by position at its elimination); cols > 0
+   (emit_dense_solve_cols): rows exchanged whole (each multiplier moves with
+   its row), pr following them, and the count of the cols columns'
+   eliminations, which that solve's loops make later. */
+static void emit_factor_stages(Emit *em, FILE *f, int n, int cols)
+{
+    int c, i, m;
+    for (c = 0; c < n; c++) {
+        if (!cols || c < n - 1)                   /* the last column has no choice (and n = 1 no piv) */
+            fprintf(f, "        piv = %d;\n", c);
+        for (i = c + 1; i < n; i++)
+            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
+        if (!cols)
+            fprintf(f, "        pv[%d] = piv;\n", c);
+        for (m = cols ? 0 : c; m < n && c < n - 1; m++)
+            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
+                    m, n, m);
+        if (cols && c < n - 1)
+            fprintf(f, "        k = pr[%d]; pr[%d] = pr[piv]; pr[piv] = k;\n", c, c);
+        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
+        count_fixed(em, 0, 0, 1, n - c);
+        for (i = c + 1; i < n; i++) {
+            fprintf(f, "        l = J[%d] * qd[%d];\n        J[%d] = l;\n", i * n + c, c, i * n + c);
+            for (m = c + 1; m < n; m++)
+                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
+            count_fixed(em, n - c - 1 + cols, n - c + cols, 0, 0);
+        }
+    }
+}
+
 /* The index of a row's entry in emit_dense_solve_cols's loops over the
    columns: "m" for the row at offset 0, else "OFF + m". */
 static const char *col_at(Emit *em, int off)
@@ -1038,25 +1071,7 @@ static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
             n > 1 ? "tmp, l, " : "", n, n * nrhs);
     for (i = 0; i < n; i++)
         fprintf(f, "        pr[%d] = %d;\n", i, i);
-    for (c = 0; c < n; c++) {
-        if (c < n - 1)                            /* the last column has no choice (and n = 1 no piv) */
-            fprintf(f, "        piv = %d;\n", c);
-        for (i = c + 1; i < n; i++)
-            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
-        for (m = 0; m < n && c < n - 1; m++)
-            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
-                    m, n, m);
-        if (c < n - 1)
-            fprintf(f, "        k = pr[%d]; pr[%d] = pr[piv]; pr[piv] = k;\n", c, c);
-        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
-        count_fixed(em, 0, 0, 1, n - c);
-        for (i = c + 1; i < n; i++) {
-            fprintf(f, "        l = J[%d] * qd[%d];\n        J[%d] = l;\n", i * n + c, c, i * n + c);
-            for (m = c + 1; m < n; m++)
-                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
-            count_fixed(em, n - c - 1 + nrhs, n - c + nrhs, 0, 0);
-        }
-    }
+    emit_factor_stages(em, f, n, nrhs);
     for (i = 0; i < n; i++) {                     /* the eliminations on r, in the order of the stages */
         fprintf(f, "        for (m = 0; m < %d; m++)\n            y[%s] = r[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs), i,
                 nrhs);
@@ -1085,26 +1100,9 @@ static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
    again. The caller declares pv[n] and qd[n]. */
 static void emit_dense_factor_line(Emit *em, FILE *f, int n)
 {
-    int c, i, m;
     fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line: pv, multipliers, qd */\n"
                "        int piv;\n%s", n > 1 ? "        double tmp, l;\n" : "");
-    for (c = 0; c < n; c++) {
-        fprintf(f, "        piv = %d;\n", c);
-        for (i = c + 1; i < n; i++)
-            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
-        fprintf(f, "        pv[%d] = piv;\n", c);
-        for (m = c; m < n && c < n - 1; m++)
-            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
-                    m, n, m);
-        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
-        count_fixed(em, 0, 0, 1, n - c);
-        for (i = c + 1; i < n; i++) {
-            fprintf(f, "        l = J[%d] * qd[%d];\n        J[%d] = l;\n", i * n + c, c, i * n + c);
-            for (m = c + 1; m < n; m++)
-                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
-            count_fixed(em, n - c - 1, n - c, 0, 0);
-        }
-    }
+    emit_factor_stages(em, f, n, 0);
     fprintf(f, "        }\n");
 }
 
