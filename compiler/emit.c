@@ -1061,26 +1061,27 @@ static const char *col_at(Emit *em, int off)
    loads and stores through piv in the clutch block), the eliminations and
    the back substitution in the loop body. The loops have a fixed trip count
    (every statement still runs on every call); gcc -O2 runs them on whole
-   vector registers. Declares what it uses (y: the eliminated columns). */
+   vector registers. The eliminated columns go into dz, the back substitution
+   works in place: no array beside the caller's r and dz. Declares what it uses. */
 static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
 {
     int c, i, m;
     fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line; then the %d columns of r "
                "in loops, its rows read in the pivots' order pr */\n"
-               "        int %sm, pr[%d];\n        double %sqd[%d], y[%d];\n", nrhs, n > 1 ? "piv, k, " : "", n,
-            n > 1 ? "tmp, l, " : "", n, n * nrhs);
+               "        int %sm, pr[%d];\n        double %sqd[%d];\n", nrhs, n > 1 ? "piv, k, " : "", n,
+            n > 1 ? "tmp, l, " : "", n);
     for (i = 0; i < n; i++)
         fprintf(f, "        pr[%d] = %d;\n", i, i);
     emit_factor_stages(em, f, n, nrhs);
-    for (i = 0; i < n; i++) {                     /* the eliminations on r, in the order of the stages */
-        fprintf(f, "        for (m = 0; m < %d; m++)\n            y[%s] = r[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs), i,
+    for (i = 0; i < n; i++) {                     /* the eliminations on r, in the order of the stages, into dz */
+        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = r[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs), i,
                 nrhs);
         for (c = 0; c < i; c++)
-            fprintf(f, " - J[%d] * y[%s]", i * n + c, col_at(em, c * nrhs));
+            fprintf(f, " - J[%d] * dz[%s]", i * n + c, col_at(em, c * nrhs));
         fprintf(f, ";\n");
     }
-    for (i = n - 1; i >= 0; i--) {                /* back substitution */
-        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = (y[%s]", nrhs, col_at(em, i * nrhs),
+    for (i = n - 1; i >= 0; i--) {                /* back substitution, in place */
+        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = (dz[%s]", nrhs, col_at(em, i * nrhs),
                 col_at(em, i * nrhs));
         for (m = i + 1; m < n; m++)
             fprintf(f, " - J[%d] * dz[%s]", i * n + m, col_at(em, m * nrhs));

@@ -7056,7 +7056,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
         J[24] = q->q_126;
         {   /* Gaussian elimination of J, partial pivoting, straight-line; then the 12 columns of r in loops, its rows read in the pivots' order pr */
         int piv, k, m, pr[5];
-        double tmp, l, qd[5], y[60];
+        double tmp, l, qd[5];
         pr[0] = 0;
         pr[1] = 1;
         pr[2] = 2;
@@ -7156,25 +7156,25 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
         J[24] -= l * J[19];
         qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
         for (m = 0; m < 12; m++)
-            y[m] = r[pr[0] * 12 + m];
+            dz[m] = r[pr[0] * 12 + m];
         for (m = 0; m < 12; m++)
-            y[12 + m] = r[pr[1] * 12 + m] - J[5] * y[m];
+            dz[12 + m] = r[pr[1] * 12 + m] - J[5] * dz[m];
         for (m = 0; m < 12; m++)
-            y[24 + m] = r[pr[2] * 12 + m] - J[10] * y[m] - J[11] * y[12 + m];
+            dz[24 + m] = r[pr[2] * 12 + m] - J[10] * dz[m] - J[11] * dz[12 + m];
         for (m = 0; m < 12; m++)
-            y[36 + m] = r[pr[3] * 12 + m] - J[15] * y[m] - J[16] * y[12 + m] - J[17] * y[24 + m];
+            dz[36 + m] = r[pr[3] * 12 + m] - J[15] * dz[m] - J[16] * dz[12 + m] - J[17] * dz[24 + m];
         for (m = 0; m < 12; m++)
-            y[48 + m] = r[pr[4] * 12 + m] - J[20] * y[m] - J[21] * y[12 + m] - J[22] * y[24 + m] - J[23] * y[36 + m];
+            dz[48 + m] = r[pr[4] * 12 + m] - J[20] * dz[m] - J[21] * dz[12 + m] - J[22] * dz[24 + m] - J[23] * dz[36 + m];
         for (m = 0; m < 12; m++)
-            dz[48 + m] = (y[48 + m]) * qd[4];
+            dz[48 + m] = (dz[48 + m]) * qd[4];
         for (m = 0; m < 12; m++)
-            dz[36 + m] = (y[36 + m] - J[19] * dz[48 + m]) * qd[3];
+            dz[36 + m] = (dz[36 + m] - J[19] * dz[48 + m]) * qd[3];
         for (m = 0; m < 12; m++)
-            dz[24 + m] = (y[24 + m] - J[13] * dz[36 + m] - J[14] * dz[48 + m]) * qd[2];
+            dz[24 + m] = (dz[24 + m] - J[13] * dz[36 + m] - J[14] * dz[48 + m]) * qd[2];
         for (m = 0; m < 12; m++)
-            dz[12 + m] = (y[12 + m] - J[7] * dz[24 + m] - J[8] * dz[36 + m] - J[9] * dz[48 + m]) * qd[1];
+            dz[12 + m] = (dz[12 + m] - J[7] * dz[24 + m] - J[8] * dz[36 + m] - J[9] * dz[48 + m]) * qd[1];
         for (m = 0; m < 12; m++)
-            dz[m] = (y[m] - J[1] * dz[12 + m] - J[2] * dz[24 + m] - J[3] * dz[36 + m] - J[4] * dz[48 + m]) * qd[0];
+            dz[m] = (dz[m] - J[1] * dz[12 + m] - J[2] * dz[24 + m] - J[3] * dz[36 + m] - J[4] * dz[48 + m]) * qd[0];
         }
         w->c1r_s = -dz[0];
         w->c34_s = -dz[12];

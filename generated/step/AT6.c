@@ -4961,7 +4961,7 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         J[35] = q->q_79;
         {   /* Gaussian elimination of J, partial pivoting, straight-line; then the 4 columns of r in loops, its rows read in the pivots' order pr */
         int piv, k, m, pr[6];
-        double tmp, l, qd[6], y[24];
+        double tmp, l, qd[6];
         pr[0] = 0;
         pr[1] = 1;
         pr[2] = 2;
@@ -5115,29 +5115,29 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         J[35] -= l * J[29];
         qd[5] = 1.0 / (J[35] != 0 ? J[35] : 1e-300);
         for (m = 0; m < 4; m++)
-            y[m] = r[pr[0] * 4 + m];
+            dz[m] = r[pr[0] * 4 + m];
         for (m = 0; m < 4; m++)
-            y[4 + m] = r[pr[1] * 4 + m] - J[6] * y[m];
+            dz[4 + m] = r[pr[1] * 4 + m] - J[6] * dz[m];
         for (m = 0; m < 4; m++)
-            y[8 + m] = r[pr[2] * 4 + m] - J[12] * y[m] - J[13] * y[4 + m];
+            dz[8 + m] = r[pr[2] * 4 + m] - J[12] * dz[m] - J[13] * dz[4 + m];
         for (m = 0; m < 4; m++)
-            y[12 + m] = r[pr[3] * 4 + m] - J[18] * y[m] - J[19] * y[4 + m] - J[20] * y[8 + m];
+            dz[12 + m] = r[pr[3] * 4 + m] - J[18] * dz[m] - J[19] * dz[4 + m] - J[20] * dz[8 + m];
         for (m = 0; m < 4; m++)
-            y[16 + m] = r[pr[4] * 4 + m] - J[24] * y[m] - J[25] * y[4 + m] - J[26] * y[8 + m] - J[27] * y[12 + m];
+            dz[16 + m] = r[pr[4] * 4 + m] - J[24] * dz[m] - J[25] * dz[4 + m] - J[26] * dz[8 + m] - J[27] * dz[12 + m];
         for (m = 0; m < 4; m++)
-            y[20 + m] = r[pr[5] * 4 + m] - J[30] * y[m] - J[31] * y[4 + m] - J[32] * y[8 + m] - J[33] * y[12 + m] - J[34] * y[16 + m];
+            dz[20 + m] = r[pr[5] * 4 + m] - J[30] * dz[m] - J[31] * dz[4 + m] - J[32] * dz[8 + m] - J[33] * dz[12 + m] - J[34] * dz[16 + m];
         for (m = 0; m < 4; m++)
-            dz[20 + m] = (y[20 + m]) * qd[5];
+            dz[20 + m] = (dz[20 + m]) * qd[5];
         for (m = 0; m < 4; m++)
-            dz[16 + m] = (y[16 + m] - J[29] * dz[20 + m]) * qd[4];
+            dz[16 + m] = (dz[16 + m] - J[29] * dz[20 + m]) * qd[4];
         for (m = 0; m < 4; m++)
-            dz[12 + m] = (y[12 + m] - J[22] * dz[16 + m] - J[23] * dz[20 + m]) * qd[3];
+            dz[12 + m] = (dz[12 + m] - J[22] * dz[16 + m] - J[23] * dz[20 + m]) * qd[3];
         for (m = 0; m < 4; m++)
-            dz[8 + m] = (y[8 + m] - J[15] * dz[12 + m] - J[16] * dz[16 + m] - J[17] * dz[20 + m]) * qd[2];
+            dz[8 + m] = (dz[8 + m] - J[15] * dz[12 + m] - J[16] * dz[16 + m] - J[17] * dz[20 + m]) * qd[2];
         for (m = 0; m < 4; m++)
-            dz[4 + m] = (y[4 + m] - J[8] * dz[8 + m] - J[9] * dz[12 + m] - J[10] * dz[16 + m] - J[11] * dz[20 + m]) * qd[1];
+            dz[4 + m] = (dz[4 + m] - J[8] * dz[8 + m] - J[9] * dz[12 + m] - J[10] * dz[16 + m] - J[11] * dz[20 + m]) * qd[1];
         for (m = 0; m < 4; m++)
-            dz[m] = (y[m] - J[1] * dz[4 + m] - J[2] * dz[8 + m] - J[3] * dz[12 + m] - J[4] * dz[16 + m] - J[5] * dz[20 + m]) * qd[0];
+            dz[m] = (dz[m] - J[1] * dz[4 + m] - J[2] * dz[8 + m] - J[3] * dz[12 + m] - J[4] * dz[16 + m] - J[5] * dz[20 + m]) * qd[0];
         }
         w->ca_s = -dz[0];
         w->cb_s = -dz[4];
