@@ -969,48 +969,6 @@ static int newton_linear(Emit *em, const SchedStep *st)
     return 1;
 }
 
-/* emit_dense_solve as straight-line code (for the step's linear blocks):
-   the same partial pivoting (the pivot row a data-dependent index, every
-   statement run on every call), the rows swapped from column c on (the
-   multipliers are not kept), one reciprocal per pivot instead of a
-   division per entry of the back substitution. Declares what it uses. */
-static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
-{
-    int c, i, m;
-    fprintf(f, "        {   /* Gaussian elimination, partial pivoting, straight-line */\n"
-               "        int piv;\n        double tmp, l, qd[%d];\n", n);
-    for (c = 0; c < n; c++) {
-        fprintf(f, "        piv = %d;\n", c);
-        for (i = c + 1; i < n; i++)
-            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
-        for (m = c; m < n && c < n - 1; m++)
-            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
-                    m, n, m);
-        for (m = 0; m < nrhs && c < n - 1; m++)
-            fprintf(f, "        tmp = r[%d]; r[%d] = r[piv * %d + %d]; r[piv * %d + %d] = tmp;\n", c * nrhs + m,
-                    c * nrhs + m, nrhs, m, nrhs, m);
-        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
-        count_fixed(em, 0, 0, 1, n - c);
-        for (i = c + 1; i < n; i++) {
-            fprintf(f, "        l = J[%d] * qd[%d];\n", i * n + c, c);
-            for (m = c + 1; m < n; m++)
-                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
-            for (m = 0; m < nrhs; m++)
-                fprintf(f, "        r[%d] -= l * r[%d];\n", i * nrhs + m, c * nrhs + m);
-            count_fixed(em, n - c - 1 + nrhs, n - c + nrhs, 0, 0);
-        }
-    }
-    for (i = n - 1; i >= 0; i--)                  /* back substitution */
-        for (c = 0; c < nrhs; c++) {
-            fprintf(f, "        dz[%d] = (r[%d]", i * nrhs + c, i * nrhs + c);
-            for (m = i + 1; m < n; m++)
-                fprintf(f, " - J[%d] * dz[%d]", i * n + m, m * nrhs + c);
-            fprintf(f, ") * qd[%d];\n", i);
-            count_fixed(em, n - i - 1, n - i, 0, 0);
-        }
-    fprintf(f, "        }\n");
-}
-
 /* The stages of a straight-line factorisation of J with partial pivoting,
    the multipliers kept where the entries they eliminate were. cols == 0
    (emit_dense_factor_line): the pivot rows in pv, rows exchanged from column
@@ -1051,9 +1009,10 @@ static const char *col_at(Emit *em, int off)
     return off ? arena_printf(em->a, "%d + m", off) : "m";
 }
 
-/* emit_dense_solve_line for nrhs > 1 right-hand sides (a linear block with
-   its sensitivities: AT4's clutch block, 5 unknowns and 12 columns), the
-   same arithmetic in the same order, the same bits: J is factored first,
+/* A straight-line solve for nrhs > 1 right-hand sides (a linear block with
+   its sensitivities: AT4's clutch block, 5 unknowns and 12 columns), each
+   column with the arithmetic of emit_dense_solve_line in the same order,
+   the same bits: J is factored first,
    its rows exchanged whole so that each multiplier, kept where its entry
    was eliminated, moves with its row, and pr[k] follows which row of r is
    at position k; then each row of the columns is one loop over them, read
@@ -1091,14 +1050,14 @@ static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
     fprintf(f, "        }\n");
 }
 
-/* emit_dense_solve_line in two halves, for a linear block whose J is the
-   same in both of its passes: the factorisation of J once (the pivot rows
-   in pv, the multipliers where the eliminated entries were: column c's
-   below its pivot, kept by position at its elimination, as the rows are
-   swapped from column c on only), then per right-hand side the same row
-   exchanges, eliminations and back substitution, each operation on r as
-   emit_dense_solve_line orders it: the same bits, without factoring J
-   again. The caller declares pv[n] and qd[n]. */
+/* The factorisation of J, straight-line, with partial pivoting: the pivot
+   rows in pv, the multipliers where the eliminated entries were (column
+   c's below its pivot, kept by position at its elimination, as the rows
+   are swapped from column c on only). emit_dense_subst_line then applies
+   the same row exchanges and eliminations to a right-hand side, and the
+   back substitution: emit_dense_solve_line is the two; a linear block
+   whose J is the same in both of its passes factors once and substitutes
+   per pass (emit_linear_block). The caller declares pv[n] and qd[n]. */
 static void emit_dense_factor_line(Emit *em, FILE *f, int n)
 {
     fprintf(f, "        {   /* Gaussian elimination of J, partial pivoting, straight-line: pv, multipliers, qd */\n"
@@ -1129,6 +1088,22 @@ static void emit_dense_subst_line(Emit *em, FILE *f, int n)
         count_fixed(em, k * (n - i - 1), k * (n - i), 0, 0);
     }
     fprintf(f, "            }\n");
+}
+
+/* emit_dense_solve as straight-line code, for one right-hand side (a
+   linear block whose J reads its unknowns, or the step's without
+   sensitivity columns): emit_dense_factor_line, then emit_dense_subst_line
+   with those factors, the same partial pivoting (the pivot row a
+   data-dependent index, every statement run on every call) and one
+   reciprocal per pivot instead of a division per entry of the back
+   substitution. Declares what it uses. */
+static void emit_dense_solve_line(Emit *em, FILE *f, int n)
+{
+    fprintf(f, "        {   /* Gaussian elimination, partial pivoting, straight-line */\n"
+               "        double qd[%d];\n        int pv[%d];\n", n, n);
+    emit_dense_factor_line(em, f, n);
+    emit_dense_subst_line(em, f, n);
+    fprintf(f, "        }\n");
 }
 
 /* A linear block's iterations: the solve from 0, then one refinement with
@@ -1317,7 +1292,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
                                NO_SPAN);
     scope_reset(em);
     if (lin)
-        emit_dense_solve_line(em, f, n, 1);
+        emit_dense_solve_line(em, f, n);
     else
         emit_dense_solve(em, f, n, 1);
     emit_block_end(em, f, st, iters, saved, gen_outer);
@@ -2029,7 +2004,7 @@ static int rr_members(const Emit *em, int *R)
 /* det J_RR of m > 3 reduced states, J_RR in jrr_<i>_<j>: Gaussian
    elimination with partial pivoting as straight-line code (the pivot row a
    data-dependent index, every statement run on every call, as in
-   emit_dense_solve_line), det = sign of the row exchanges times the
+   emit_dense_factor_line), det = sign of the row exchanges times the
    product of the pivots. A zero column leaves a zero pivot, whose quotients
    make the later pivots NaN: the indicator's comparison is then false, the
    step invalid, as for a singular J_RR. Its declarations and the name of
@@ -2413,7 +2388,7 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
     if (lin && R > 1)
         emit_dense_solve_cols(em, f, n, R);
     else if (lin)
-        emit_dense_solve_line(em, f, n, R);
+        emit_dense_solve_line(em, f, n);          /* R = 1: the solution alone */
     else
         emit_dense_solve(em, f, n, R);
     for (j = 0; lin && j < n; j++) {
