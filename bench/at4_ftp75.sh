@@ -1,10 +1,11 @@
 #!/bin/sh
 # at4_ftp75.sh: the whole FTP-75 (1877 s) on models/at4_ftp75.spool (not a
-# test: it prints). The suite's tests/at4 case ftp75 runs the first 60 s
-# under CVODE only: CVODE restarts at every root and at each 1 ms PID sample
-# whose new valve command jumps the derivatives beyond the tolerance
-# (docs/numerics.md §6); the whole cycle took 774 s wall under CVODE on the
-# idle 2-core machine. Prints the wall time of the run itself (the simulator
+# test: it prints). The suite's tests/at4 case ftp75 runs the same whole
+# cycle under CVODE and at the 1 ms step and asserts issue 8's limits; this
+# script times the runs: CVODE restarts at every root and at each 1 ms PID
+# sample whose new valve command jumps the derivatives beyond the tolerance
+# (docs/numerics.md §6), about 241 s wall for the cycle on the idle 2-core
+# machine. Prints the wall time of the run itself (the simulator
 # built once: `spool compile` into a directory, then the C compiler, as
 # `spool run` does internally; the simulator's 1 877 000 steps with a row
 # every 10 ms timed alone), of the compile part (reference run, analysis,

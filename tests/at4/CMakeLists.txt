@@ -12,4 +12,8 @@ foreach(line ${at4_cases})
   add_test(NAME at4.${c} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/at4.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR} ${c})
   set_tests_properties(at4.${c} PROPERTIES TIMEOUT ${SPOOL_T600} LABELS at4)
 endforeach()
+# The whole FTP-75 under CVODE takes about 245 s of one core: with -j the
+# suite starts it first (a cost above any other test's seconds), so that it
+# runs beside the rest instead of after them.
+set_tests_properties(at4.ftp75 PROPERTIES COST 1000)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS at4.sh)

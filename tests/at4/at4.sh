@@ -102,46 +102,54 @@ case_ramp() {
     le "$e" 0.5 && ok "speed held at 25 m/s in 4th: error $e m/s at 40 s (limit 0.5 m/s)" || bad "speed error $e m/s at 40 s"
 }
 
-# The FTP-75 (at4_ftp75.spool). With each clutch's valve, piston and 1 ms
-# PID, CVODE restarts at every 1 ms sample and the whole 1877 s cycle takes
-# about half an hour of CPU: the suite runs its first 60 s under CVODE (rtol 1e-6;
-# a launch and the shifts 1-2, 2-3, 3-4, 4-3, 3-2) and its first 140 s (the
-# first hill, to the stop: every shift type, 2-1 included) at the 1 ms step;
-# bench/at4_ftp75.sh runs the whole cycle. Under CVODE: the thesis's RMS
-# speed error below 1 m/s, the engine at most 2800 rpm, the shift count and
-# the time in each gear printed, the shift quality of the types in it. At
-# the 1 ms step (--solver rt) against that run, on the sample times both
-# CSVs hold (the first row of each): NRMSE (RMS difference over the CVODE
-# range) at most 1 % on v_vehicle, w_engine and w_turbine, 2 % on each
-# clutch pressure (issue 8's limits; CVODE's own error at rtol 1e-6 is far
-# below them); the same sequence of gears; then the shift quality of every
-# type over the 1 ms step's 140 s.
+# The FTP-75 (at4_ftp75.spool), the whole 1877 s cycle, as issue 8 accepts
+# it: under CVODE (rtol 1e-6; about 245 s of one core on the project's
+# 2-core machine, the suite's longest test, started first by its COST) the
+# thesis's RMS speed error below 1 m/s, the engine at most 2800 rpm, the
+# shift count and the time in each gear printed, every shift type within the
+# issue's limits; at the 1 ms step (--solver rt, a few seconds) against that
+# run: the run completes with every value finite, NRMSE (RMS difference over
+# the CVODE range, on the sample times both CSVs hold: the first row of each)
+# at most 1 % on v_vehicle, w_engine and w_turbine, 2 % on each clutch
+# pressure (issue 8's limits; CVODE's own error at rtol 1e-6 is far below
+# them), the same sequence of gears, each change at most 0.1 s from CVODE's
+# (ten samples of the 10 ms shift schedule: a change decided one sample
+# apart is 0.01 s; 0.030 s is the largest seen), and the shift quality of
+# every type.
 case_ftp75() {
-    "$spool" run "$src/models/at4_ftp75.spool" --stop 60 --sample 0.01 --rtol 1e-6 --no-progress \
+    "$spool" run "$src/models/at4_ftp75.spool" --stop 1877 --sample 0.01 --rtol 1e-6 --no-progress \
         --output "$tmp/cv.csv" || { bad "spool run failed"; return; }
     awk -f "$src/tests/lib/ftp75.awk" "$tmp/cv.csv" >"$tmp/fa"
     set -- $(cat "$tmp/fa")
     [ $# -eq 10 ] || { bad "analysis failed"; return; }
-    echo "  ${10} s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
-    le 59.9 "${10}" && ok "the run reaches 60 s" || bad "run ended at ${10} s"
+    echo "  CVODE, ${10} s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
+    le 1876.9 "${10}" && ok "the run reaches 1877 s, the whole cycle" || bad "run ended at ${10} s"
     le "$1" 1 && ok "RMS speed error $1 m/s (limit 1 m/s, the thesis's figure)" || bad "RMS speed error $1 m/s"
     le "$2" 2800 && ok "max engine speed $2 rpm (limit 2800 rpm)" || bad "max engine speed $2 rpm"
-    [ "$4" -ge 3 ] && ok "$4 up-shifts" || bad "only $4 up-shifts"
     shiftq "$tmp/cv.csv" >"$tmp/sq" || { bad "shift analysis failed"; return; }
-    cat "$tmp/sq"
-    check_shifts "$tmp/sq" 1-2 2-3 3-4 4-3 3-2
-    "$spool" run "$src/models/at4_ftp75.spool" --solver rt --step 1ms --stop 140 --sample 0.01 --no-progress \
+    grep -v '^shift .*: whole' "$tmp/sq"
+    check_shifts "$tmp/sq" 1-2 2-3 3-4 4-3 3-2 2-1
+    "$spool" run "$src/models/at4_ftp75.spool" --solver rt --step 1ms --stop 1877 --sample 0.01 --no-progress \
         --output "$tmp/rt.csv" || { bad "spool run --solver rt failed"; return; }
+    set -- $(awk -f "$src/tests/lib/ftp75.awk" "$tmp/rt.csv")
+    le 1876.9 "${10:-0}" && ok "the 1 ms step reaches 1877 s" || bad "the 1 ms step ended at ${10:-?} s"
+    n=$(awk -F, 'NR > 1 { for (i = 1; i <= NF; i++) if ($i ~ /[nN][aA][nN]|[iI][nN][fF]/) { bad++; break } }
+        END { print bad + 0 }' "$tmp/rt.csv")
+    [ "$n" -eq 0 ] && ok "the 1 ms step: every value of every row finite" || bad "the 1 ms step: $n rows with a non-finite value"
     for k in v_vehicle:1 w_engine:1 w_turbine:1 p_C1R:2 p_C123:2 p_C34:2 p_C24:2; do
         col=${k%:*}; lim=${k#*:}
-        e=$(awk -v k="$col" -v min=5000 -f "$src/tests/lib/nrmse.awk" "$tmp/cv.csv" "$tmp/rt.csv")
+        e=$(awk -v k="$col" -v min=150000 -f "$src/tests/lib/nrmse.awk" "$tmp/cv.csv" "$tmp/rt.csv")
         le "$e" "$lim" && ok "1 ms step: $col NRMSE $e % against CVODE (limit $lim %)" || bad "1 ms step: $col NRMSE $e %"
     done
-    a=$(awk -v until=60 -f "$src/tests/lib/gears.awk" "$tmp/cv.csv"); b=$(awk -v until=60 -f "$src/tests/lib/gears.awk" "$tmp/rt.csv")
-    [ -n "$a" ] && [ "$a" = "$b" ] && ok "the same gear sequence ($a)" || bad "gear sequences differ: CVODE $a, 1 ms $b"
-    echo "  the 1 ms step, 140 s:"
+    a=$(awk -f "$src/tests/lib/gears.awk" "$tmp/cv.csv"); b=$(awk -f "$src/tests/lib/gears.awk" "$tmp/rt.csv")
+    [ -n "$a" ] && [ "$a" = "$b" ] && ok "the same gear sequence, ${#a} gears engaged in turn" \
+        || bad "gear sequences differ: CVODE $a, 1 ms $b"
+    d=$(awk -f "$src/tests/lib/gear_times.awk" "$tmp/cv.csv" "$tmp/rt.csv")
+    le "$d" 0.1 && ok "each gear change of the 1 ms step at most $d s from CVODE's (limit 0.1 s)" \
+        || bad "a gear change of the 1 ms step ${d:-?} s from CVODE's"
+    echo "  the 1 ms step:"
     shiftq "$tmp/rt.csv" >"$tmp/sqr" || { bad "shift analysis failed"; return; }
-    cat "$tmp/sqr"
+    grep -v '^shift .*: whole' "$tmp/sqr"
     check_shifts "$tmp/sqr" 1-2 2-3 3-4 4-3 3-2 2-1
 }
 
