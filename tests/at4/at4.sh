@@ -107,7 +107,8 @@ case_ramp() {
 # 2-core machine, the suite's longest test, started first by its COST) the
 # thesis's RMS speed error below 1 m/s, the engine at most 2800 rpm, the
 # shift count and the time in each gear printed, every shift type within the
-# issue's limits; at the 1 ms step (--solver rt, a few seconds) against that
+# issue's limits; at the 1 ms step (--solver rt, about 15 s with its compile
+# and verification) against that
 # run: the run completes with every value finite, NRMSE (RMS difference over
 # the CVODE range, on the sample times both CSVs hold: the first row of each)
 # at most 1 % on v_vehicle, w_engine and w_turbine, 2 % on each clutch
@@ -132,7 +133,10 @@ case_ftp75() {
     "$spool" run "$src/models/at4_ftp75.spool" --solver rt --step 1ms --stop 1877 --sample 0.01 --no-progress \
         --output "$tmp/rt.csv" || { bad "spool run --solver rt failed"; return; }
     set -- $(awk -f "$src/tests/lib/ftp75.awk" "$tmp/rt.csv")
-    le 1876.9 "${10:-0}" && ok "the 1 ms step reaches 1877 s" || bad "the 1 ms step ended at ${10:-?} s"
+    [ $# -eq 10 ] || { bad "analysis of the 1 ms step failed"; return; }
+    echo "  1 ms step, ${10} s: RMS speed error $1 m/s, max engine speed $2 rpm, $3 shifts ($4 up, $5 down);" \
+        "time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
+    le 1876.9 "${10}" && ok "the 1 ms step reaches 1877 s" || bad "the 1 ms step ended at ${10} s"
     n=$(awk -F, 'NR > 1 { for (i = 1; i <= NF; i++) if ($i ~ /[nN][aA][nN]|[iI][nN][fF]/) { bad++; break } }
         END { print bad + 0 }' "$tmp/rt.csv")
     [ "$n" -eq 0 ] && ok "the 1 ms step: every value of every row finite" || bad "the 1 ms step: $n rows with a non-finite value"

@@ -1,6 +1,7 @@
 # gear_times.awk: how far apart two runs of the 4-speed automatic change gear: the largest
-# difference, in s, between the times of the k-th gear change of each (their column "gear"),
-# over the changes both hold; "nan" when the sequences of gears differ or neither changes gear:
+# difference, in s, between the times at which each run engages its k-th gear (their column
+# "gear"; the first is the gear of the first row); "nan" when the two sequences of gears differ,
+# in order or in number, or the reference never changes gear:
 #   awk -f tests/lib/gear_times.awk REFERENCE.csv RUN.csv   (tests/at4/at4.sh)
 BEGIN { FS = "," }
 FNR == 1 { f++; for (i = 1; i <= NF; i++) if ($i == "gear") c = i; g = ""; next }
