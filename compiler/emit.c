@@ -1032,14 +1032,20 @@ static void emit_dense_solve_cols(Emit *em, FILE *f, int n, int nrhs)
     for (i = 0; i < n; i++)
         fprintf(f, "        pr[%d] = %d;\n", i, i);
     emit_factor_stages(em, f, n, nrhs);
-    for (i = 0; i < n; i++) {                     /* the eliminations on r, in the order of the stages, into dz */
-        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = r[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs), i,
-                nrhs);
+    /* the eliminations on r, in the order of the stages, into dz; the last
+       row's loop also takes its back substitution's product with qd (the
+       same operations in the same order, one loop over the columns less) */
+    for (i = 0; i < n; i++) {
+        fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = %sr[pr[%d] * %d + m]", nrhs, col_at(em, i * nrhs),
+                i == n - 1 ? "(" : "", i, nrhs);
         for (c = 0; c < i; c++)
             fprintf(f, " - J[%d] * dz[%s]", i * n + c, col_at(em, c * nrhs));
+        if (i == n - 1)
+            fprintf(f, ") * qd[%d]", i);
         fprintf(f, ";\n");
     }
-    for (i = n - 1; i >= 0; i--) {                /* back substitution, in place */
+    count_fixed(em, 0, nrhs, 0, 0);
+    for (i = n - 2; i >= 0; i--) {                /* the rest of the back substitution, in place */
         fprintf(f, "        for (m = 0; m < %d; m++)\n            dz[%s] = (dz[%s]", nrhs, col_at(em, i * nrhs),
                 col_at(em, i * nrhs));
         for (m = i + 1; m < n; m++)

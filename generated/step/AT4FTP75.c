@@ -7390,9 +7390,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
         for (m = 0; m < 12; m++)
             dz[36 + m] = r[pr[3] * 12 + m] - J[15] * dz[m] - J[16] * dz[12 + m] - J[17] * dz[24 + m];
         for (m = 0; m < 12; m++)
-            dz[48 + m] = r[pr[4] * 12 + m] - J[20] * dz[m] - J[21] * dz[12 + m] - J[22] * dz[24 + m] - J[23] * dz[36 + m];
-        for (m = 0; m < 12; m++)
-            dz[48 + m] = (dz[48 + m]) * qd[4];
+            dz[48 + m] = (r[pr[4] * 12 + m] - J[20] * dz[m] - J[21] * dz[12 + m] - J[22] * dz[24 + m] - J[23] * dz[36 + m]) * qd[4];
         for (m = 0; m < 12; m++)
             dz[36 + m] = (dz[36 + m] - J[19] * dz[48 + m]) * qd[3];
         for (m = 0; m < 12; m++)

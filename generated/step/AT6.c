@@ -5125,9 +5125,7 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
         for (m = 0; m < 4; m++)
             dz[16 + m] = r[pr[4] * 4 + m] - J[24] * dz[m] - J[25] * dz[4 + m] - J[26] * dz[8 + m] - J[27] * dz[12 + m];
         for (m = 0; m < 4; m++)
-            dz[20 + m] = r[pr[5] * 4 + m] - J[30] * dz[m] - J[31] * dz[4 + m] - J[32] * dz[8 + m] - J[33] * dz[12 + m] - J[34] * dz[16 + m];
-        for (m = 0; m < 4; m++)
-            dz[20 + m] = (dz[20 + m]) * qd[5];
+            dz[20 + m] = (r[pr[5] * 4 + m] - J[30] * dz[m] - J[31] * dz[4 + m] - J[32] * dz[8 + m] - J[33] * dz[12 + m] - J[34] * dz[16 + m]) * qd[5];
         for (m = 0; m < 4; m++)
             dz[16 + m] = (dz[16 + m] - J[29] * dz[20 + m]) * qd[4];
         for (m = 0; m < 4; m++)
